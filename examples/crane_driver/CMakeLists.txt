@@ -1,0 +1,13 @@
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_executable(crane_driver crane_driver.cpp)
+target_link_libraries(crane_driver PRIVATE swayless::swayless swayless_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+# Example tests: the default run must meet the issue's targets; errors exit 2.
+find_program(SWAYLESS_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT SWAYLESS_TEST_PYTHON)
+  find_program(SWAYLESS_TEST_PYTHON NAMES python3)
+endif()
+add_test(NAME example_crane_driver
+  COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_crane_driver.py $<TARGET_FILE:crane_driver>)

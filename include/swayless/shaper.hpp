@@ -1,0 +1,290 @@
+#pragma once
+/// @file shaper.hpp
+/// The real-time identify-then-shape state machine of the paper's Algorithm 1.
+///
+///  1. From t = 0 command the first step K·v_max (the TDF's first amplitude).
+///  2. Feed every measured payload position (t, x) to the algebraic estimator
+///     (eq. 21, or eq. 20 alone with a known ζ); inside the window
+///     [window_start, window_end] keep the latest valid estimate.
+///  3. At the first sample with t ≥ window_end ("lock"), design the TDF from that
+///     estimate (eqs. 6, 8) and schedule the rest of the staircase: switches at
+///     T1, T2, t_f, t_f + T1, t_f + T2 (t_f = |x_f| / v_max).
+///  4. update() then returns the scheduled velocity; after the last switch, 0.
+///
+/// The paper's failure case, T̂ ≤ t_lock (the first switch is already in the past
+/// when the estimate is locked), is detected. With LateLockPolicy::postpone (the
+/// default) both remaining delays are postponed by the fewest whole damped
+/// periods m that put T1 = (1+2m)T̂ after the lock (tdf.hpp: the amplitudes are
+/// recomputed for the longer delays, so the identified mode is still cancelled;
+/// the move takes 2mT̂ longer) and lock_info().extra_periods reports m. With
+/// LateLockPolicy::stop, or if m would exceed max_extra_periods, the shaper
+/// faults. A fault (also: no valid estimate in the window, an infeasible design,
+/// a move too short for the filter) commands velocity 0 from that sample on:
+/// the trolley stops where it is rather than run a profile designed on a wrong
+/// or missing estimate; fault() names the reason.
+///
+/// Commands are evaluated at sample times by update(t, x). A drive that can time
+/// its own switches (a stepper controller with a timer) should execute the exact
+/// schedule (switch_times(), velocities(), or schedule()) after the lock instead
+/// of sampling update(): that removes the up-to-one-sample timing error.
+///
+/// Construction validates and throws; update() is noexcept and never allocates.
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "swayless/algebraic_estimator.hpp"
+#include "swayless/profile.hpp"
+#include "swayless/tdf.hpp"
+
+namespace swayless {
+
+enum class LateLockPolicy {
+  postpone,  ///< postpone the delays by whole damped periods (still cancels the mode)
+  stop,      ///< fault and stop
+};
+
+enum class ShaperPhase {
+  identifying,  ///< commanding K·v_max, estimating
+  shaping,      ///< locked; following the scheduled staircase
+  finished,     ///< after the last switch; commanding 0
+  faulted,      ///< stopped, see fault()
+};
+
+enum class ShaperFault {
+  none,
+  no_valid_estimate,  ///< no valid estimate inside the window
+  late_first_switch,  ///< T̂1 ≤ t_lock and postponing was not allowed or too long
+  design_failed,      ///< the TDF could not be designed from the estimate (e.g. K > M/(1+M))
+  move_too_short,     ///< t_f ≤ T̂2: the move ends before the filter does
+};
+
+inline const char* to_string(ShaperPhase p) noexcept {
+  switch (p) {
+    case ShaperPhase::identifying: return "identifying";
+    case ShaperPhase::shaping: return "shaping";
+    case ShaperPhase::finished: return "finished";
+    case ShaperPhase::faulted: return "faulted";
+  }
+  return "unknown";
+}
+
+inline const char* to_string(ShaperFault f) noexcept {
+  switch (f) {
+    case ShaperFault::none: return "none";
+    case ShaperFault::no_valid_estimate: return "no valid estimate inside the identification window";
+    case ShaperFault::late_first_switch: return "the identified first switch time is already in the past at lock";
+    case ShaperFault::design_failed: return "the time-delay filter cannot be designed from the estimate";
+    case ShaperFault::move_too_short: return "the move is shorter than the identified filter (t_f <= T2)";
+  }
+  return "unknown";
+}
+
+template <typename Scalar>
+struct ShaperConfig {
+  Scalar K = Scalar(0.25);          ///< first-step gain, (0, 1]
+  Scalar v_max = Scalar(240);       ///< maximum trolley speed (> 0)
+  Scalar distance = Scalar(600);    ///< signed move length (≠ 0)
+  Scalar window_start = Scalar(0.35);  ///< identification window [start, end], s from the step
+  Scalar window_end = Scalar(0.45);
+  std::optional<Scalar> known_damping;  ///< set to estimate ωn alone
+  LateLockPolicy late_lock = LateLockPolicy::postpone;
+  int max_extra_periods = 4;
+};
+
+template <typename Scalar>
+struct ShaperCommand {
+  Scalar velocity = 0;  ///< velocity to command now
+  ShaperPhase phase = ShaperPhase::identifying;
+};
+
+/// What happened at lock time.
+template <typename Scalar>
+struct LockInfo {
+  bool locked = false;
+  Scalar time = 0;                  ///< t of the sample that triggered the lock
+  ModeEstimate<Scalar> estimate;    ///< the estimate the filter was designed from
+  TimeDelayFilter<Scalar> filter;   ///< valid only if fault == none
+  int extra_periods = 0;            ///< m > 0: the paper's failure case was handled by postponing
+  ShaperFault fault = ShaperFault::none;
+};
+
+template <typename Scalar>
+class RealTimeShaper {
+ public:
+  using Config = ShaperConfig<Scalar>;
+  static constexpr std::size_t switch_count = 5;
+
+  /// @throws std::invalid_argument naming the bad value.
+  explicit RealTimeShaper(const Config& config) : config_(validated(config)), estimator_(estimator_options(config_)) {
+    reset();
+  }
+
+  /// Start a new move (the step is again at t = 0).
+  void reset() noexcept {
+    estimator_.reset();
+    candidate_ = ModeEstimate<Scalar>{};
+    lock_ = LockInfo<Scalar>{};
+    phase_ = ShaperPhase::identifying;
+    rejected_ = 0;
+    switch_times_.fill(Scalar(0));
+    velocities_.fill(Scalar(0));
+    last_velocity_ = first_step_velocity();
+  }
+
+  /// Feed the payload position x measured at time t (from the step, x from rest)
+  /// and get the velocity to command now. Non-finite or out-of-order samples are
+  /// ignored (counted in rejected_samples()) and the previous command is repeated.
+  ShaperCommand<Scalar> update(Scalar t, Scalar x) noexcept {
+    using std::isfinite;
+    if (!isfinite(t) || !isfinite(x) || t < Scalar(0)) {
+      ++rejected_;
+      return {last_velocity_, phase_};
+    }
+    switch (phase_) {
+      case ShaperPhase::identifying: {
+        const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon() *
+                           (config_.window_end > Scalar(1) ? config_.window_end : Scalar(1));
+        if (estimator_.update(t, x) == EstimateStatus::rejected_sample) {
+          ++rejected_;
+          return {last_velocity_, phase_};
+        }
+        const auto& e = estimator_.estimate();
+        if (e.valid() && t >= config_.window_start - tol && t <= config_.window_end + tol) candidate_ = e;
+        if (t >= config_.window_end - tol) lock(t);
+        break;
+      }
+      case ShaperPhase::shaping:
+        if (t >= switch_times_[switch_count - 1]) phase_ = ShaperPhase::finished;
+        break;
+      case ShaperPhase::finished:
+      case ShaperPhase::faulted: break;
+    }
+    last_velocity_ = velocity_at(t);
+    return {last_velocity_, phase_};
+  }
+
+  /// The command for time t under the current state (no side effects): K·v_max
+  /// while identifying, the scheduled staircase after the lock, 0 when faulted.
+  Scalar velocity_at(Scalar t) const noexcept {
+    switch (phase_) {
+      case ShaperPhase::identifying: return first_step_velocity();
+      case ShaperPhase::faulted: return Scalar(0);
+      case ShaperPhase::shaping:
+      case ShaperPhase::finished:
+        for (std::size_t i = 0; i < switch_count; ++i)
+          if (t < switch_times_[i]) return velocities_[i];
+        return Scalar(0);
+    }
+    return Scalar(0);
+  }
+
+  ShaperPhase phase() const noexcept { return phase_; }
+  ShaperFault fault() const noexcept { return lock_.fault; }
+  const LockInfo<Scalar>& lock_info() const noexcept { return lock_; }
+  /// Latest valid estimate inside the window so far (the one a lock would use).
+  const ModeEstimate<Scalar>& candidate() const noexcept { return candidate_; }
+  const AlgebraicEstimator<Scalar>& estimator() const noexcept { return estimator_; }
+  const Config& config() const noexcept { return config_; }
+  std::size_t rejected_samples() const noexcept { return rejected_; }
+  /// Scheduled switches (valid after a successful lock), the paper's convention.
+  const std::array<Scalar, switch_count>& switch_times() const noexcept { return switch_times_; }
+  const std::array<Scalar, switch_count>& velocities() const noexcept { return velocities_; }
+  /// The scheduled profile as a Profile (allocates; not for the real-time loop).
+  /// @throws std::logic_error if the shaper has not locked successfully.
+  Profile<Scalar> schedule() const {
+    if (!lock_.locked || lock_.fault != ShaperFault::none)
+      throw std::logic_error("RealTimeShaper::schedule: no schedule (phase " + std::string(to_string(phase_)) +
+                             ", fault: " + to_string(lock_.fault) + ")");
+    return Profile<Scalar>({switch_times_.begin(), switch_times_.end()}, {velocities_.begin(), velocities_.end()});
+  }
+  Scalar first_step_velocity() const noexcept { return config_.K * signed_v_max(); }
+
+ private:
+  Scalar signed_v_max() const noexcept { return config_.distance > Scalar(0) ? config_.v_max : -config_.v_max; }
+
+  static Config validated(const Config& c) {
+    using std::isfinite;
+    auto bad = [](const std::string& what, double value) {
+      throw std::invalid_argument("RealTimeShaper: " + what + ", got " + std::to_string(value));
+    };
+    if (!isfinite(c.K) || !(c.K > Scalar(0)) || c.K > Scalar(1))
+      bad("first-step gain K must be in (0, 1] (K = 0 gives no motion to identify from)", static_cast<double>(c.K));
+    if (!isfinite(c.v_max) || !(c.v_max > Scalar(0))) bad("v_max must be positive", static_cast<double>(c.v_max));
+    if (!isfinite(c.distance) || c.distance == Scalar(0))
+      bad("distance must be finite and non-zero", static_cast<double>(c.distance));
+    if (!isfinite(c.window_start) || c.window_start < Scalar(0))
+      bad("window_start must be >= 0", static_cast<double>(c.window_start));
+    if (!isfinite(c.window_end) || !(c.window_end > c.window_start))
+      bad("window_end must be after window_start = " + std::to_string(static_cast<double>(c.window_start)),
+          static_cast<double>(c.window_end));
+    if (c.known_damping && (!isfinite(*c.known_damping) || *c.known_damping < Scalar(0) || *c.known_damping >= Scalar(1)))
+      bad("known damping ratio must be in [0, 1)", static_cast<double>(*c.known_damping));
+    if (c.max_extra_periods < 0) bad("max_extra_periods must be >= 0", c.max_extra_periods);
+    const Scalar tf = c.distance > 0 ? c.distance / c.v_max : -c.distance / c.v_max;
+    if (!(tf > c.window_end))
+      bad("the move (t_f = |distance| / v_max = " + std::to_string(static_cast<double>(tf)) +
+              " s) must last longer than the identification window; window_end",
+          static_cast<double>(c.window_end));
+    return c;
+  }
+
+  static EstimatorOptions<Scalar> estimator_options(const Config& c) {
+    EstimatorOptions<Scalar> o;
+    o.input = StepInput::velocity;
+    o.magnitude = c.K * (c.distance > 0 ? c.v_max : -c.v_max);
+    o.known_damping = c.known_damping;
+    return o;
+  }
+
+  void fail(ShaperFault f) noexcept {
+    lock_.fault = f;
+    phase_ = ShaperPhase::faulted;
+  }
+
+  void lock(Scalar t) noexcept {
+    using std::ceil;
+    lock_.locked = true;
+    lock_.time = t;
+    lock_.estimate = candidate_;
+    if (!candidate_.valid()) return fail(ShaperFault::no_valid_estimate);
+    TdfDesign<Scalar> d = try_design_tdf(candidate_.wn, candidate_.zeta, config_.K);
+    if (!d.ok()) return fail(ShaperFault::design_failed);
+    int m = 0;
+    if (!(d.filter.delays()[1] > t)) {  // the paper's failure case: T̂ already past
+      if (config_.late_lock == LateLockPolicy::stop) return fail(ShaperFault::late_first_switch);
+      const Scalar T = d.filter.T;
+      m = static_cast<int>(ceil((t - T) / (Scalar(2) * T)));
+      if (!((Scalar(1 + 2 * m)) * T > t)) ++m;
+      if (m > config_.max_extra_periods) return fail(ShaperFault::late_first_switch);
+      d = try_design_tdf(candidate_.wn, candidate_.zeta, config_.K, m);
+      if (!d.ok()) return fail(ShaperFault::design_failed);
+    }
+    lock_.extra_periods = m;
+    lock_.filter = d.filter;
+    const auto delays = d.filter.delays();
+    const Scalar tf = (config_.distance > 0 ? config_.distance : -config_.distance) / config_.v_max;
+    if (!(tf > delays[2])) return fail(ShaperFault::move_too_short);
+    const auto sw = staircase_switches(d.filter, tf, signed_v_max());
+    switch_times_ = sw.switch_times;
+    velocities_ = sw.velocities;
+    phase_ = ShaperPhase::shaping;
+  }
+
+  Config config_;
+  AlgebraicEstimator<Scalar> estimator_;
+  ModeEstimate<Scalar> candidate_;
+  LockInfo<Scalar> lock_;
+  ShaperPhase phase_ = ShaperPhase::identifying;
+  std::size_t rejected_ = 0;
+  std::array<Scalar, switch_count> switch_times_{};
+  std::array<Scalar, switch_count> velocities_{};
+  Scalar last_velocity_ = 0;
+};
+
+}  // namespace swayless

@@ -1,0 +1,15 @@
+find_package(Catch2 2 REQUIRED)
+
+add_executable(swayless_tests
+  main.cpp test_integrals.cpp test_estimator.cpp test_tdf.cpp test_profile.cpp
+  test_shaper.cpp test_plant_analysis.cpp test_maneuver.cpp)
+target_link_libraries(swayless_tests PRIVATE swayless::swayless swayless_warnings Catch2::Catch2)
+add_test(NAME cpp_unit_tests COMMAND swayless_tests --order rand --rng-seed 1)
+
+# The installed package, consumed by a separate project (find_package(swayless CONFIG)).
+add_test(NAME cpp_install_consumer
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_install_test.cmake)

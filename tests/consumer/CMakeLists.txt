@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.16)
+project(swayless_consumer LANGUAGES CXX)
+find_package(swayless 0.1 CONFIG REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE swayless::swayless)
+target_compile_options(consumer PRIVATE -Wall -Wextra -Wpedantic -Werror)
