@@ -182,8 +182,8 @@ TEST_CASE("seeded random plants, uniform and +-30% jittered sampling", "[estimat
   for (int i = 0; i < plants; ++i) {
     const double wn = uw(rng), zeta = uz(rng);
     const double period = 2 * M_PI / wn;
-    const double h = period / ur(rng);        // 20-60 samples per period
-    const double t_lock = ul(rng) * period;   // lock within the first period
+    const double h = period / ur(rng);       // 20-60 samples per period
+    const double t_lock = ul(rng) * period;  // lock within the first period
     for (double jitter : {0.0, 0.3}) {
       const auto ts = swayless_test::sample_times(h, t_lock, jitter, 1000 + i);
       const auto e = run_velocity<double>(wn, zeta, 50, ts, t_lock);

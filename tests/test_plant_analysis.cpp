@@ -11,7 +11,9 @@ TEST_CASE("linear plant matches the analytic step response", "[plant]") {
   LinearModePlant<double> p(4.273, 0.05);
   for (int k = 1; k <= 3000; ++k) {
     p.advance(1e-3, 60.0);
-    if (k % 97 == 0) CHECK(p.payload_position() == Approx(swayless_test::velocity_step_response(k * 1e-3, 4.273, 0.05, 60)).epsilon(1e-10));
+    if (k % 97 == 0)
+      CHECK(p.payload_position() ==
+            Approx(swayless_test::velocity_step_response(k * 1e-3, 4.273, 0.05, 60)).epsilon(1e-10));
   }
   CHECK(p.trolley_position() == Approx(180.0));
   CHECK(p.time() == Approx(3.0));

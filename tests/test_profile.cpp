@@ -70,8 +70,8 @@ TEST_CASE("pulse", "[profile]") {
 
 TEST_CASE("profile validation names the value", "[profile][errors]") {
   const auto f = design_tdf(4.273, 0.0, 0.25);  // 2T = 1.4705 s
-  REQUIRE_THROWS_WITH(staircase(f, 300.0, 240.0), Catch::Contains("t_f") && Catch::Contains("1.25") &&
-                                                      Catch::Contains("1.47"));
+  REQUIRE_THROWS_WITH(staircase(f, 300.0, 240.0),
+                      Catch::Contains("t_f") && Catch::Contains("1.25") && Catch::Contains("1.47"));
   REQUIRE_THROWS_WITH(staircase(f, 0.0, 240.0), Catch::Contains("distance"));
   REQUIRE_THROWS_WITH(staircase(f, 600.0, 0.0), Catch::Contains("v_max"));
   REQUIRE_THROWS_WITH(pulse(600.0, -1.0), Catch::Contains("-1"));

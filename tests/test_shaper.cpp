@@ -48,7 +48,8 @@ void feed_until_lock(RealTimeShaper<Scalar>& s, double wn, double zeta, double r
   const double V = static_cast<double>(s.first_step_velocity());
   for (int k = 0; s.phase() == ShaperPhase::identifying && k < 100000; ++k) {
     const double t = k / rate;
-    const auto c = s.update(static_cast<Scalar>(t), static_cast<Scalar>(swayless_test::velocity_step_response(t, wn, zeta, V)));
+    const auto c =
+        s.update(static_cast<Scalar>(t), static_cast<Scalar>(swayless_test::velocity_step_response(t, wn, zeta, V)));
     if (c.phase == ShaperPhase::identifying) REQUIRE(c.velocity == static_cast<Scalar>(V));
   }
 }

@@ -96,8 +96,8 @@ TEST_CASE("design validation names the value", "[tdf][errors]") {
   REQUIRE_THROWS_WITH(design_tdf(2.0, -0.1, 0.25), Catch::Contains("-0.1"));
   REQUIRE_THROWS_WITH(design_tdf(2.0, 0.1, 1.5), Catch::Contains("K") && Catch::Contains("1.5"));
   REQUIRE_THROWS_WITH(design_tdf(2.0, 0.1, -0.5), Catch::Contains("-0.5"));
-  REQUIRE_THROWS_WITH(design_tdf(2.0, 0.0, 0.75), Catch::Contains("A2") && Catch::Contains("exceed v_max") &&
-                                                      Catch::Contains("0.5"));
+  REQUIRE_THROWS_WITH(design_tdf(2.0, 0.0, 0.75),
+                      Catch::Contains("A2") && Catch::Contains("exceed v_max") && Catch::Contains("0.5"));
   REQUIRE_THROWS_WITH(design_tdf(2.0, 0.0, 0.25, -1), Catch::Contains("extra_periods"));
   CHECK(try_design_tdf(2.0, 0.0, 0.75).status == DesignStatus::negative_amplitude);
   CHECK(try_design_tdf(2.0, 0.0, 0.5).ok());  // the boundary K = M/(1+M) itself is allowed

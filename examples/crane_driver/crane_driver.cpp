@@ -10,27 +10,26 @@
 // naming the value on stderr, exit code 2.
 
 #include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
-#include <swayless/swayless.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <swayless/swayless.hpp>
 #include <vector>
 
 namespace {
 
 struct Options {
-  double wn = 4.273;       // rad/s, the paper's rig (L = 0.53 m)
+  double wn = 4.273;  // rad/s, the paper's rig (L = 0.53 m)
   double zeta = 0.01;
   double K = 0.25;
-  double v_max = 240;      // mm/s
-  double distance = 600;   // mm
-  double rate = 300;       // Hz
-  double noise = 0;        // mm
+  double v_max = 240;     // mm/s
+  double distance = 600;  // mm
+  double rate = 300;      // Hz
+  double noise = 0;       // mm
   std::uint64_t seed = 1;
   std::vector<double> window{0.35, 0.6};
   std::optional<double> assume_zeta;
@@ -64,10 +63,11 @@ nlohmann::json run(const Plant& plant, const Options& o) {
   j["plant"] = {{"model", o.plant}, {"wn", o.wn}, {"zeta", o.zeta}};
   const auto& e = r.lock.estimate;
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
-  j["estimate"] = {{"wn", num(e.wn)},           {"zeta", num(e.zeta)},  {"cond", num(e.condition)},
-                   {"t_lock", r.lock.time},     {"status", to_string(e.status)},
-                   {"damping_assumed", o.assume_zeta.has_value()}};
-  j["shaper"] = {{"phase", to_string(r.phase)}, {"fault", r.lock.fault == ShaperFault::none ? "none" : to_string(r.lock.fault)},
+  j["estimate"] = {
+      {"wn", num(e.wn)},       {"zeta", num(e.zeta)},           {"cond", num(e.condition)},
+      {"t_lock", r.lock.time}, {"status", to_string(e.status)}, {"damping_assumed", o.assume_zeta.has_value()}};
+  j["shaper"] = {{"phase", to_string(r.phase)},
+                 {"fault", r.lock.fault == ShaperFault::none ? "none" : to_string(r.lock.fault)},
                  {"extra_periods", r.lock.extra_periods}};
   if (r.lock.fault == ShaperFault::none) {
     j["filter"] = {{"K", r.lock.filter.K}, {"T", r.lock.filter.T}, {"A1", r.lock.filter.A1}, {"A2", r.lock.filter.A2}};
@@ -76,7 +76,8 @@ nlohmann::json run(const Plant& plant, const Options& o) {
     const auto segments = to_step_segments(Profile<double>(r.switch_times, r.velocities));
     std::int64_t steps = 0;
     for (const auto& s : segments) steps += s.steps;
-    j["stepper"] = {{"total_steps", steps}, {"final_position", static_cast<double>(steps) / StepperGeometry{}.steps_per_unit()}};
+    j["stepper"] = {{"total_steps", steps},
+                    {"final_position", static_cast<double>(steps) / StepperGeometry{}.steps_per_unit()}};
   } else {
     j["filter"] = nullptr;
     j["profile"] = nullptr;
@@ -103,7 +104,8 @@ void print_human(const nlohmann::json& j) {
     << " rad/s, zeta = " << p["zeta"].get<double>() << "\n";
   const auto& e = j["estimate"];
   s << "identified at t = " << e["t_lock"].get<double>() << " s: ";
-  if (e["wn"].is_null()) s << "no valid estimate (" << e["status"].get<std::string>() << ")\n";
+  if (e["wn"].is_null())
+    s << "no valid estimate (" << e["status"].get<std::string>() << ")\n";
   else
     s << "wn = " << e["wn"].get<double>() << " rad/s, zeta = " << e["zeta"].get<double>()
       << (e["damping_assumed"].get<bool>() ? " (assumed)" : "") << ", cond(B) = " << e["cond"].get<double>() << "\n";
@@ -113,7 +115,8 @@ void print_human(const nlohmann::json& j) {
       << j["final_position"].get<double>() << " mm\n";
   } else {
     const auto& f = j["filter"];
-    s << "filter: K = " << f["K"].get<double>() << ", T = " << f["T"].get<double>() << " s, A1 = " << f["A1"].get<double>();
+    s << "filter: K = " << f["K"].get<double>() << ", T = " << f["T"].get<double>()
+      << " s, A1 = " << f["A1"].get<double>();
     if (sh["extra_periods"].get<int>() > 0)
       s << "  (identification ended after T: delays postponed by " << sh["extra_periods"].get<int>() << " period(s))";
     s << "\nprofile:   switch time [s]   velocity [mm/s]\n";
@@ -137,8 +140,9 @@ void print_human(const nlohmann::json& j) {
 
 int main(int argc, char** argv) {
   Options o;
-  CLI::App app{"swayless crane driver: identify the swing mode during the first step, then shape the rest of the "
-               "move (simulated crane; units mm, s, rad/s)"};
+  CLI::App app{
+      "swayless crane driver: identify the swing mode during the first step, then shape the rest of the "
+      "move (simulated crane; units mm, s, rad/s)"};
   app.add_option("--wn", o.wn, "natural frequency of the simulated crane, rad/s")->capture_default_str();
   app.add_option("--zeta", o.zeta, "damping ratio of the simulated crane")->capture_default_str();
   app.add_option("--K", o.K, "first-step gain K of the filter, in (0, 1]")->capture_default_str();
@@ -179,8 +183,10 @@ int main(int argc, char** argv) {
            std::to_string(exact.duration()) + " s of the plant (wn = " + std::to_string(o.wn) + ")");
     nlohmann::json j = o.plant == "pendulum" ? run(swayless::PendulumPlant<double>(o.wn, o.zeta), o)
                                              : run(swayless::LinearModePlant<double>(o.wn, o.zeta), o);
-    if (o.json) std::cout << j.dump(2) << "\n";
-    else print_human(j);
+    if (o.json)
+      std::cout << j.dump(2) << "\n";
+    else
+      print_human(j);
     return j["shaper"]["fault"].get<std::string>() == "none" ? 0 : 3;
   } catch (const std::invalid_argument& e) {
     fail(e.what());

@@ -65,10 +65,10 @@ inline const char* to_string(EstimateStatus s) noexcept {
 /// (otherwise they hold whatever the solve gave, possibly NaN).
 template <typename Scalar>
 struct ModeEstimate {
-  Scalar wn = std::numeric_limits<Scalar>::quiet_NaN();    ///< natural frequency, rad/s
-  Scalar zeta = std::numeric_limits<Scalar>::quiet_NaN();  ///< damping ratio
+  Scalar wn = std::numeric_limits<Scalar>::quiet_NaN();        ///< natural frequency, rad/s
+  Scalar zeta = std::numeric_limits<Scalar>::quiet_NaN();      ///< damping ratio
   Scalar condition = std::numeric_limits<Scalar>::infinity();  ///< 2-norm condition number of A or B (paper Fig. 3)
-  Scalar time = Scalar(0);                                 ///< time of the sample it was computed at
+  Scalar time = Scalar(0);                                     ///< time of the sample it was computed at
   EstimateStatus status = EstimateStatus::not_yet_valid;
   bool valid() const noexcept { return status == EstimateStatus::valid; }
 };
@@ -197,8 +197,8 @@ class AlgebraicEstimator {
       }
       e.wn = sqrt(wn_squared);
       e.zeta = two_zeta_wn / (Scalar(2) * e.wn);
-      e.status = (e.zeta >= Scalar(0) && e.zeta < Scalar(1)) ? EstimateStatus::valid
-                                                              : EstimateStatus::damping_out_of_range;
+      e.status =
+          (e.zeta >= Scalar(0) && e.zeta < Scalar(1)) ? EstimateStatus::valid : EstimateStatus::damping_out_of_range;
     }
     estimate_ = e;
   }

@@ -39,7 +39,8 @@ Scalar residual_amplitude(Plant plant, const Profile<Scalar>& profile, Scalar ob
   using std::abs;
   using std::isfinite;
   if (!isfinite(dt) || !(dt > Scalar(0)))
-    throw std::invalid_argument("residual_amplitude: dt must be positive, got " + std::to_string(static_cast<double>(dt)));
+    throw std::invalid_argument("residual_amplitude: dt must be positive, got " +
+                                std::to_string(static_cast<double>(dt)));
   if (!(observe > Scalar(0))) observe = Scalar(4) * Scalar(3.14159265358979323846) / plant.natural_frequency();
   advance_along(plant, profile.duration(), profile.switch_times(), [&](Scalar t) { return profile.velocity(t); });
   Scalar peak = abs(plant.relative_position());
@@ -82,8 +83,7 @@ Spectrum<Scalar> amplitude_spectrum(const std::vector<Scalar>& signal, Scalar sa
   // Twiddle table e^{−2πi j/N}; index (k·j) mod N keeps every angle exact-ish.
   const double two_pi = 6.283185307179586476925;
   std::vector<std::complex<double>> w(n);
-  for (std::size_t j = 0; j < n; ++j)
-    w[j] = std::polar(1.0, -two_pi * static_cast<double>(j) / static_cast<double>(n));
+  for (std::size_t j = 0; j < n; ++j) w[j] = std::polar(1.0, -two_pi * static_cast<double>(j) / static_cast<double>(n));
   Spectrum<Scalar> out;
   const std::size_t bins = n / 2 + 1;
   out.frequencies.resize(bins);
@@ -98,7 +98,8 @@ Spectrum<Scalar> amplitude_spectrum(const std::vector<Scalar>& signal, Scalar sa
     }
     const bool edge = (k == 0) || (n % 2 == 0 && k == n / 2);
     out.amplitudes[k] = static_cast<Scalar>(std::abs(acc) / static_cast<double>(n) * (edge ? 1.0 : 2.0));
-    out.frequencies[k] = static_cast<Scalar>(static_cast<double>(k) * static_cast<double>(sample_rate) / static_cast<double>(n));
+    out.frequencies[k] =
+        static_cast<Scalar>(static_cast<double>(k) * static_cast<double>(sample_rate) / static_cast<double>(n));
   }
   return out;
 }

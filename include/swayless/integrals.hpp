@@ -30,9 +30,9 @@ namespace swayless {
 
 /// Result of feeding one sample to an integrator.
 enum class SampleStatus {
-  accepted,          ///< sample used
-  rejected_time,     ///< t not finite, or not strictly after the previous sample
-  rejected_value,    ///< x not finite
+  accepted,        ///< sample used
+  rejected_time,   ///< t not finite, or not strictly after the previous sample
+  rejected_value,  ///< x not finite
 };
 
 /// Iterated integrals I_1 … I_N of x(t) from t = t_0 (the first sample).
@@ -115,19 +115,14 @@ class IteratedIntegrals {
       f[i] = xs_[i];
     }
     for (int level = 1; level < m; ++level)
-      for (int i = m - 1; i >= level; --i)
-        f[i] =
-            (f[i] - f[i - 1]) /
-            (z[i] - z[i - level]);
+      for (int i = m - 1; i >= level; --i) f[i] = (f[i] - f[i - 1]) / (z[i] - z[i - level]);
     // Newton form p(s) = f0 + f1 (s − z0) + f2 (s − z0)(s − z1) + f3 (s − z0)(s − z1)(s − z2)
     // -> monomial coefficients in s.
     std::array<Scalar, 4> c{f[0], Scalar(0), Scalar(0), Scalar(0)};
     std::array<Scalar, 4> basis{Scalar(1), Scalar(0), Scalar(0), Scalar(0)};  // Π (s − z_j)
     for (int k = 1; k < m; ++k) {
       const Scalar zk = z[k - 1];
-      for (int d = k; d > 0; --d)
-        basis[d] =
-            basis[d - 1] - zk * basis[d];
+      for (int d = k; d > 0; --d) basis[d] = basis[d - 1] - zk * basis[d];
       basis[0] = -zk * basis[0];
       for (int d = 0; d <= k; ++d) c[d] += f[k] * basis[d];
     }
@@ -181,10 +176,7 @@ class TrapezoidCascade {
       const Scalar h = t - t_;
       Values next = values_;
       next[0] = x;
-      for (int n = 1; n <= N; ++n)
-        next[n] =
-            values_[n] +
-            Scalar(0.5) * h * (values_[n - 1] + next[n - 1]);
+      for (int n = 1; n <= N; ++n) next[n] = values_[n] + Scalar(0.5) * h * (values_[n - 1] + next[n - 1]);
       values_ = next;
     } else {
       values_.fill(Scalar(0));

@@ -27,12 +27,12 @@ namespace swayless {
 
 template <typename Scalar>
 struct ManeuverOptions {
-  Scalar rate = Scalar(300);    ///< measurement rate, Hz
-  Scalar noise = Scalar(0);     ///< std of white Gaussian measurement noise (length unit)
-  Scalar jitter = Scalar(0);    ///< each sample interval is (1 + jitter·u)/rate, u ~ U[−1, 1]; in [0, 1)
-  std::uint64_t seed = 1;       ///< seeds noise and jitter
-  bool record = false;          ///< keep per-sample traces
-  Scalar observe = Scalar(0);   ///< residual observation time after the move; ≤ 0: two periods
+  Scalar rate = Scalar(300);   ///< measurement rate, Hz
+  Scalar noise = Scalar(0);    ///< std of white Gaussian measurement noise (length unit)
+  Scalar jitter = Scalar(0);   ///< each sample interval is (1 + jitter·u)/rate, u ~ U[−1, 1]; in [0, 1)
+  std::uint64_t seed = 1;      ///< seeds noise and jitter
+  bool record = false;         ///< keep per-sample traces
+  Scalar observe = Scalar(0);  ///< residual observation time after the move; ≤ 0: two periods
 };
 
 template <typename Scalar>
@@ -46,10 +46,10 @@ struct ManeuverResult {
   LockInfo<Scalar> lock;
   ShaperPhase phase = ShaperPhase::identifying;
   std::vector<Scalar> switch_times, velocities;  ///< the executed schedule (empty on a fault)
-  Scalar end_time = 0;                ///< when the commanded motion ended (last switch, or fault)
+  Scalar end_time = 0;                           ///< when the commanded motion ended (last switch, or fault)
   Scalar final_trolley_position = 0;
   Scalar final_payload_position = 0;
-  Scalar residual_amplitude = 0;      ///< max |x − x_i| after end_time
+  Scalar residual_amplitude = 0;  ///< max |x − x_i| after end_time
   ManeuverTrace<Scalar> trace;
 };
 

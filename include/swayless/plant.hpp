@@ -73,7 +73,7 @@ class LinearModePlant {
   }
 
   Scalar time() const noexcept { return t_; }
-  Scalar payload_position() const noexcept { return x_; }   ///< absolute x
+  Scalar payload_position() const noexcept { return x_; }  ///< absolute x
   Scalar payload_velocity() const noexcept { return v_payload_; }
   Scalar trolley_position() const noexcept { return xi_; }  ///< x_i
   /// Payload relative to the trolley, x − x_i (what a trolley-mounted camera sees).

@@ -135,20 +135,20 @@ Profile<Scalar> staircase(const TimeDelayFilter<Scalar>& filter, Scalar distance
     std::ostringstream msg;
     msg.precision(6);
     msg << "staircase: pulse time t_f = |distance| / v_max = " << tf << " s must exceed the filter length T2 = " << d[2]
-        << " s (2T for T = " << filter.T << " s); lengthen the move or lower v_max below "
-        << std::abs(distance) / d[2];
+        << " s (2T for T = " << filter.T << " s); lengthen the move or lower v_max below " << std::abs(distance) / d[2];
     throw std::invalid_argument(msg.str());
   }
   const auto sw = staircase_switches(filter, tf, distance > 0 ? v_max : -v_max);
-  return Profile<Scalar>({sw.switch_times.begin(), sw.switch_times.end()}, {sw.velocities.begin(), sw.velocities.end()});
+  return Profile<Scalar>({sw.switch_times.begin(), sw.switch_times.end()},
+                         {sw.velocities.begin(), sw.velocities.end()});
 }
 
 /// One segment of a stepper schedule.
 struct StepSegment {
-  double start = 0;       ///< s
-  double duration = 0;    ///< s
-  std::int64_t steps = 0; ///< signed step count of the segment
-  double rate = 0;        ///< steps / s (signed) = steps / duration
+  double start = 0;        ///< s
+  double duration = 0;     ///< s
+  std::int64_t steps = 0;  ///< signed step count of the segment
+  double rate = 0;         ///< steps / s (signed) = steps / duration
 };
 
 /// Stepper geometry; the paper's rig: 400 steps/rev on a 40 mm/rev belt.
@@ -177,7 +177,8 @@ std::vector<StepSegment> to_step_segments(const Profile<Scalar>& profile, const 
   std::int64_t done = 0;
   for (std::size_t i = 0; i < profile.switch_times().size(); ++i) {
     const double end = static_cast<double>(profile.switch_times()[i]);
-    const auto target = static_cast<std::int64_t>(std::llround(static_cast<double>(profile.position(profile.switch_times()[i])) * per_unit));
+    const auto target = static_cast<std::int64_t>(
+        std::llround(static_cast<double>(profile.position(profile.switch_times()[i])) * per_unit));
     StepSegment seg;
     seg.start = start;
     seg.duration = end - start;

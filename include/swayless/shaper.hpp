@@ -87,9 +87,9 @@ inline const char* to_string(ShaperFault f) noexcept {
 
 template <typename Scalar>
 struct ShaperConfig {
-  Scalar K = Scalar(0.25);          ///< first-step gain, (0, 1]
-  Scalar v_max = Scalar(240);       ///< maximum trolley speed (> 0)
-  Scalar distance = Scalar(600);    ///< signed move length (≠ 0)
+  Scalar K = Scalar(0.25);             ///< first-step gain, (0, 1]
+  Scalar v_max = Scalar(240);          ///< maximum trolley speed (> 0)
+  Scalar distance = Scalar(600);       ///< signed move length (≠ 0)
   Scalar window_start = Scalar(0.35);  ///< identification window [start, end], s from the step
   Scalar window_end = Scalar(0.45);
   std::optional<Scalar> known_damping;  ///< set to estimate ωn alone
@@ -107,10 +107,10 @@ struct ShaperCommand {
 template <typename Scalar>
 struct LockInfo {
   bool locked = false;
-  Scalar time = 0;                  ///< t of the sample that triggered the lock
-  ModeEstimate<Scalar> estimate;    ///< the estimate the filter was designed from
-  TimeDelayFilter<Scalar> filter;   ///< valid only if fault == none
-  int extra_periods = 0;            ///< m > 0: the paper's failure case was handled by postponing
+  Scalar time = 0;                 ///< t of the sample that triggered the lock
+  ModeEstimate<Scalar> estimate;   ///< the estimate the filter was designed from
+  TimeDelayFilter<Scalar> filter;  ///< valid only if fault == none
+  int extra_periods = 0;           ///< m > 0: the paper's failure case was handled by postponing
   ShaperFault fault = ShaperFault::none;
 };
 
@@ -223,7 +223,8 @@ class RealTimeShaper {
     if (!isfinite(c.window_end) || !(c.window_end > c.window_start))
       bad("window_end must be after window_start = " + std::to_string(static_cast<double>(c.window_start)),
           static_cast<double>(c.window_end));
-    if (c.known_damping && (!isfinite(*c.known_damping) || *c.known_damping < Scalar(0) || *c.known_damping >= Scalar(1)))
+    if (c.known_damping &&
+        (!isfinite(*c.known_damping) || *c.known_damping < Scalar(0) || *c.known_damping >= Scalar(1)))
       bad("known damping ratio must be in [0, 1)", static_cast<double>(*c.known_damping));
     if (c.max_extra_periods < 0) bad("max_extra_periods must be >= 0", c.max_extra_periods);
     const Scalar tf = c.distance > 0 ? c.distance / c.v_max : -c.distance / c.v_max;

@@ -35,12 +35,12 @@ namespace swayless {
 /// A designed TDF: amplitudes {K, A1, A2} at delays {0, T1, T2}.
 template <typename Scalar>
 struct TimeDelayFilter {
-  Scalar K = 0;     ///< first-step gain (amplitude at delay 0)
-  Scalar A1 = 0;    ///< amplitude at delay T1, eq. 8
-  Scalar A2 = 0;    ///< amplitude at delay T2, 1 − K − A1
-  Scalar T = 0;     ///< half damped period, eq. 6
+  Scalar K = 0;           ///< first-step gain (amplitude at delay 0)
+  Scalar A1 = 0;          ///< amplitude at delay T1, eq. 8
+  Scalar A2 = 0;          ///< amplitude at delay T2, 1 − K − A1
+  Scalar T = 0;           ///< half damped period, eq. 6
   int extra_periods = 0;  ///< m: delays postponed by m damped periods (0 = the paper's filter)
-  Scalar wn = 0;    ///< the mode it was designed for
+  Scalar wn = 0;          ///< the mode it was designed for
   Scalar zeta = 0;
 
   std::array<Scalar, 3> amplitudes() const noexcept { return {K, A1, A2}; }
@@ -132,10 +132,14 @@ TdfDesign<Scalar> try_design_tdf(Scalar wn, Scalar zeta, Scalar K, int extra_per
   using std::pow;
   using std::sqrt;
   TdfDesign<Scalar> d;
-  if (!isfinite(wn) || !(wn > Scalar(0))) d.status = DesignStatus::natural_frequency_not_positive;
-  else if (!isfinite(zeta) || zeta < Scalar(0) || zeta >= Scalar(1)) d.status = DesignStatus::damping_out_of_range;
-  else if (!isfinite(K) || K < Scalar(0) || K > Scalar(1)) d.status = DesignStatus::gain_out_of_range;
-  else if (extra_periods < 0) d.status = DesignStatus::extra_periods_out_of_range;
+  if (!isfinite(wn) || !(wn > Scalar(0)))
+    d.status = DesignStatus::natural_frequency_not_positive;
+  else if (!isfinite(zeta) || zeta < Scalar(0) || zeta >= Scalar(1))
+    d.status = DesignStatus::damping_out_of_range;
+  else if (!isfinite(K) || K < Scalar(0) || K > Scalar(1))
+    d.status = DesignStatus::gain_out_of_range;
+  else if (extra_periods < 0)
+    d.status = DesignStatus::extra_periods_out_of_range;
   if (!d.ok()) return d;
   const Scalar pi = Scalar(3.14159265358979323846);
   const Scalar root = sqrt(Scalar(1) - zeta * zeta);
@@ -144,15 +148,17 @@ TdfDesign<Scalar> try_design_tdf(Scalar wn, Scalar zeta, Scalar K, int extra_per
   f.wn = wn;
   f.zeta = zeta;
   f.extra_periods = extra_periods;
-  f.T = pi / (wn * root);                                // eq. 6
-  const Scalar m = exp(pi * zeta / root);                // M = e^{ζωn T}
+  f.T = pi / (wn * root);                  // eq. 6
+  const Scalar m = exp(pi * zeta / root);  // M = e^{ζωn T}
   const Scalar m1 = pow(m, Scalar(1 + 2 * extra_periods));
   const Scalar m2 = m1 * m;
-  f.A1 = (K + (Scalar(1) - K) * m2) / (m1 + m2);       // eq. 8 (m = 0)
+  f.A1 = (K + (Scalar(1) - K) * m2) / (m1 + m2);  // eq. 8 (m = 0)
   f.A2 = Scalar(1) - K - f.A1;
   // A1 > 0 always (K ≥ 0, M ≥ 1). A2 may be slightly negative by rounding at K = K_max.
-  if (f.A2 < -Scalar(16) * std::numeric_limits<Scalar>::epsilon()) d.status = DesignStatus::negative_amplitude;
-  else if (f.A2 < Scalar(0)) f.A2 = Scalar(0);
+  if (f.A2 < -Scalar(16) * std::numeric_limits<Scalar>::epsilon())
+    d.status = DesignStatus::negative_amplitude;
+  else if (f.A2 < Scalar(0))
+    f.A2 = Scalar(0);
   return d;
 }
 
@@ -168,19 +174,13 @@ TimeDelayFilter<Scalar> design_tdf(Scalar wn, Scalar zeta, Scalar K, int extra_p
     case DesignStatus::natural_frequency_not_positive:
       msg << "natural frequency wn must be positive and finite, got " << wn;
       break;
-    case DesignStatus::damping_out_of_range:
-      msg << "damping ratio zeta must be in [0, 1), got " << zeta;
-      break;
-    case DesignStatus::gain_out_of_range:
-      msg << "first-step gain K must be in [0, 1], got " << K;
-      break;
+    case DesignStatus::damping_out_of_range: msg << "damping ratio zeta must be in [0, 1), got " << zeta; break;
+    case DesignStatus::gain_out_of_range: msg << "first-step gain K must be in [0, 1], got " << K; break;
     case DesignStatus::negative_amplitude:
       msg << "amplitude A2 = 1 - K - A1 = " << d.filter.A2 << " < 0 for K = " << K << " (zeta = " << zeta
           << "): the staircase would exceed v_max; K must be <= " << max_first_step_gain(zeta, extra_periods);
       break;
-    case DesignStatus::extra_periods_out_of_range:
-      msg << "extra_periods must be >= 0, got " << extra_periods;
-      break;
+    case DesignStatus::extra_periods_out_of_range: msg << "extra_periods must be >= 0, got " << extra_periods; break;
     case DesignStatus::ok: break;
   }
   throw std::invalid_argument(msg.str());

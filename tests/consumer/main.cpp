@@ -1,8 +1,7 @@
 // Builds against the *installed* swayless package and checks one paper number.
-#include <swayless/swayless.hpp>
-
 #include <cmath>
 #include <cstdio>
+#include <swayless/swayless.hpp>
 
 int main() {
   const auto f = swayless::design_tdf(2 * M_PI, 0.1, 0.25);  // paper section II-B
