@@ -1,35 +1,13 @@
-#include <atomic>
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 
+#include "alloc_counter.hpp"
 #include "swayless/maneuver.hpp"
 #include "swayless/shaper.hpp"
 #include "test_helpers.hpp"
 
 using namespace swayless;
 using swayless_test::rel_err;
-
-// ---- operator new counter (whole test binary; counts only while armed) ----
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  if (g_count_allocations.load()) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  if (g_count_allocations.load()) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 ShaperConfig<double> paper_config() {
@@ -206,8 +184,7 @@ TEST_CASE("update() never allocates, through a whole maneuver", "[shaper][realti
   AlgebraicEstimator<double> e(EstimatorOptions<double>{StepInput::velocity, 60.0, {}});
   LinearModePlant<double> plant(2 * M_PI, 0.1);
   // warm up nothing: the first call must not allocate either
-  g_allocations = 0;
-  g_count_allocations = true;
+  swayless_test::arm_allocation_counter();
   double t = 0;
   long calls = 0;
   for (int k = 0; k < 1200; ++k) {
@@ -218,14 +195,12 @@ TEST_CASE("update() never allocates, through a whole maneuver", "[shaper][realti
     s.update(std::nan(""), 0.0);
     ++calls;
   }
-  g_count_allocations = false;
+  const long allocations = swayless_test::disarm_allocation_counter();
   CHECK(s.phase() == ShaperPhase::finished);
   CHECK(calls == 1200);
-  CHECK(g_allocations.load() == 0);
+  CHECK(allocations == 0);
   // the counter itself works
-  g_count_allocations = true;
-  auto* p = new std::vector<int>(10);
-  g_count_allocations = false;
-  delete p;
-  CHECK(g_allocations.load() >= 1);
+  swayless_test::arm_allocation_counter();
+  std::vector<int> v(10);
+  CHECK(swayless_test::disarm_allocation_counter() >= 1);
 }
