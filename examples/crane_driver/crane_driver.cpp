@@ -26,10 +26,13 @@ struct Options {
   double wn = 4.273;  // rad/s, the paper's rig (L = 0.53 m)
   double zeta = 0.01;
   double K = 0.25;
-  double v_max = 240;     // mm/s
-  double distance = 600;  // mm
-  double rate = 300;      // Hz
-  double noise = 0;       // mm
+  double v_max = 240;            // mm/s
+  double distance = 600;         // mm
+  double rate = 300;             // Hz
+  double noise = 0;              // mm
+  std::optional<double> offset;  // mm, unknown to the estimator
+  double outliers = 0;           // fraction of samples with a +-20 mm glitch
+  std::string estimator = "refined";
   std::uint64_t seed = 1;
   std::vector<double> window{0.35, 0.6};
   std::optional<double> assume_zeta;
@@ -52,10 +55,14 @@ nlohmann::json run(const Plant& plant, const Options& o) {
   config.window_start = o.window[0];
   config.window_end = o.window[1];
   config.known_damping = o.assume_zeta;
+  config.estimator = o.estimator == "pointwise" ? EstimatorKind::pointwise : EstimatorKind::refined;
+  config.offset_known = !o.offset.has_value();
   ManeuverOptions<double> mo;
   mo.rate = o.rate;
   mo.noise = o.noise;
   mo.seed = o.seed;
+  mo.offset = o.offset.value_or(0.0);
+  mo.outlier_fraction = o.outliers;
   const ManeuverResult<double> r = simulate_maneuver(plant, config, mo);
   const double pulse_residual = residual_amplitude(plant, pulse(o.distance, o.v_max));
 
@@ -66,6 +73,19 @@ nlohmann::json run(const Plant& plant, const Options& o) {
   j["estimate"] = {
       {"wn", num(e.wn)},       {"zeta", num(e.zeta)},           {"cond", num(e.condition)},
       {"t_lock", r.lock.time}, {"status", to_string(e.status)}, {"damping_assumed", o.assume_zeta.has_value()}};
+  const auto& rf = r.lock.refined;
+  auto& je = j["estimate"];
+  je["estimator"] = to_string(r.lock.used);
+  je["fallback_to_pointwise"] = r.lock.used_fallback;
+  je["damping_clamped"] = r.lock.damping_clamped;
+  // Standard deviations from the refined fit (null for the pointwise estimator).
+  const bool refined = r.lock.used == EstimatorKind::refined;
+  je["wn_std"] = refined ? num(rf.wn_std) : nlohmann::json(nullptr);
+  je["zeta_std"] = refined ? num(rf.zeta_std) : nlohmann::json(nullptr);
+  je["noise_std"] = refined ? num(rf.noise_std) : nlohmann::json(nullptr);
+  je["offset"] = refined && o.offset ? num(rf.offset) : nlohmann::json(nullptr);
+  je["outliers_rejected"] = refined ? rf.outliers : 0;
+  je["samples_used"] = refined ? rf.samples : 0;
   j["shaper"] = {{"phase", to_string(r.phase)},
                  {"fault", r.lock.fault == ShaperFault::none ? "none" : to_string(r.lock.fault)},
                  {"extra_periods", r.lock.extra_periods}};
@@ -85,7 +105,11 @@ nlohmann::json run(const Plant& plant, const Options& o) {
   j["closed_form_filter"] = nullptr;
   const TdfDesign<double> exact = try_design_tdf(o.wn, o.zeta, o.K);
   if (exact.ok()) j["closed_form_filter"] = {{"T", exact.filter.T}, {"A1", exact.filter.A1}};
-  j["samples"] = {{"rate", o.rate}, {"noise", o.noise}, {"seed", o.seed}};
+  j["samples"] = {{"rate", o.rate},
+                  {"noise", o.noise},
+                  {"seed", o.seed},
+                  {"offset", o.offset ? nlohmann::json(*o.offset) : nlohmann::json(nullptr)},
+                  {"outliers", o.outliers}};
   j["final_position"] = r.final_trolley_position;
   j["final_payload_position"] = r.final_payload_position;
   j["move_time"] = r.end_time;
@@ -108,7 +132,13 @@ void print_human(const nlohmann::json& j) {
     s << "no valid estimate (" << e["status"].get<std::string>() << ")\n";
   else
     s << "wn = " << e["wn"].get<double>() << " rad/s, zeta = " << e["zeta"].get<double>()
-      << (e["damping_assumed"].get<bool>() ? " (assumed)" : "") << ", cond(B) = " << e["cond"].get<double>() << "\n";
+      << (e["damping_assumed"].get<bool>() ? " (assumed)" : "") << ", cond(B) = " << e["cond"].get<double>() << " ["
+      << e["estimator"].get<std::string>() << "]\n";
+  if (!e["wn_std"].is_null())
+    s << "  uncertainty: std(wn) = " << e["wn_std"].get<double>()
+      << " rad/s, std(zeta) = " << e["zeta_std"].get<double>() << ", noise = " << e["noise_std"].get<double>()
+      << " mm, outliers rejected: " << e["outliers_rejected"].get<int>()
+      << (e["damping_clamped"].get<bool>() ? ", fitted zeta < 0 projected to 0" : "") << "\n";
   const auto& sh = j["shaper"];
   if (sh["fault"].get<std::string>() != "none") {
     s << "SHAPER FAULT: " << sh["fault"].get<std::string>() << " — the trolley was stopped at "
@@ -151,6 +181,14 @@ int main(int argc, char** argv) {
   app.add_option("--rate", o.rate, "measurement rate, Hz")->capture_default_str();
   app.add_option("--noise", o.noise, "measurement noise std, mm")->capture_default_str();
   app.add_option("--seed", o.seed, "random seed of the measurement noise")->capture_default_str();
+  app.add_option("--offset", o.offset,
+                 "add MM to every measurement (a mounting offset) and declare the offset unknown to the estimator");
+  app.add_option("--outliers", o.outliers, "fraction of samples replaced by +-20 mm glitches, in [0, 1]")
+      ->capture_default_str();
+  app.add_option("--estimator", o.estimator,
+                 "refined: least-squares fit at lock (default); pointwise: the paper's eq. 21 solve at lock")
+      ->check(CLI::IsMember({"pointwise", "refined"}))
+      ->capture_default_str();
   app.add_option("--window", o.window, "identification window LO,HI in s")
       ->delimiter(',')
       ->expected(2)
@@ -174,6 +212,8 @@ int main(int argc, char** argv) {
     // Feasibility that the library cannot check before identification.
     if (!(o.rate > 0) || !std::isfinite(o.rate)) fail("--rate must be positive, got " + std::to_string(o.rate));
     if (!(o.noise >= 0) || !std::isfinite(o.noise)) fail("--noise must be >= 0, got " + std::to_string(o.noise));
+    if (!(o.outliers >= 0 && o.outliers <= 1)) fail("--outliers must be in [0, 1], got " + std::to_string(o.outliers));
+    if (o.offset && !std::isfinite(*o.offset)) fail("--offset must be finite");
     if (!(o.K > 0) || o.K > 1) fail("--K must be in (0, 1], got " + std::to_string(o.K));
     // The closed-form filter of the true plant must fit the move (t_f > 2T).
     const auto exact = swayless::design_tdf(o.wn, o.zeta, o.K);

@@ -27,12 +27,15 @@ namespace swayless {
 
 template <typename Scalar>
 struct ManeuverOptions {
-  Scalar rate = Scalar(300);   ///< measurement rate, Hz
-  Scalar noise = Scalar(0);    ///< std of white Gaussian measurement noise (length unit)
-  Scalar jitter = Scalar(0);   ///< each sample interval is (1 + jitter·u)/rate, u ~ U[−1, 1]; in [0, 1)
-  std::uint64_t seed = 1;      ///< seeds noise and jitter
-  bool record = false;         ///< keep per-sample traces
-  Scalar observe = Scalar(0);  ///< residual observation time after the move; ≤ 0: two periods
+  Scalar rate = Scalar(300);              ///< measurement rate, Hz
+  Scalar noise = Scalar(0);               ///< std of white Gaussian measurement noise (length unit)
+  Scalar jitter = Scalar(0);              ///< each sample interval is (1 + jitter·u)/rate, u ~ U[−1, 1]; in [0, 1)
+  std::uint64_t seed = 1;                 ///< seeds noise and jitter
+  Scalar offset = Scalar(0);              ///< constant added to every measurement (mounting offset)
+  Scalar outlier_fraction = Scalar(0);    ///< fraction of samples hit by a glitch
+  Scalar outlier_magnitude = Scalar(20);  ///< a glitch adds ±outlier_magnitude (random sign)
+  bool record = false;                    ///< keep per-sample traces
+  Scalar observe = Scalar(0);             ///< residual observation time after the move; ≤ 0: two periods
 };
 
 template <typename Scalar>
@@ -66,6 +69,15 @@ ManeuverResult<Scalar> simulate_maneuver(Plant plant, const ShaperConfig<Scalar>
   if (!isfinite(options.noise) || options.noise < Scalar(0))
     throw std::invalid_argument("simulate_maneuver: noise must be >= 0, got " +
                                 std::to_string(static_cast<double>(options.noise)));
+  if (!isfinite(options.offset))
+    throw std::invalid_argument("simulate_maneuver: offset must be finite, got " +
+                                std::to_string(static_cast<double>(options.offset)));
+  if (!isfinite(options.outlier_fraction) || options.outlier_fraction < Scalar(0) ||
+      options.outlier_fraction > Scalar(1))
+    throw std::invalid_argument("simulate_maneuver: outlier fraction must be in [0, 1], got " +
+                                std::to_string(static_cast<double>(options.outlier_fraction)));
+  if (!isfinite(options.outlier_magnitude))
+    throw std::invalid_argument("simulate_maneuver: outlier magnitude must be finite");
   if (!isfinite(options.jitter) || options.jitter < Scalar(0) || !(options.jitter < Scalar(1)))
     throw std::invalid_argument("simulate_maneuver: jitter must be in [0, 1), got " +
                                 std::to_string(static_cast<double>(options.jitter)));
@@ -90,8 +102,11 @@ ManeuverResult<Scalar> simulate_maneuver(Plant plant, const ShaperConfig<Scalar>
         plant.advance(t_next - plant.time(), command);
       t = t_next;
     }
-    const Scalar noise = options.noise > Scalar(0) ? options.noise * Scalar(gauss(rng)) : Scalar(0);
-    const Scalar measured = plant.payload_position() + noise;
+    Scalar error = options.offset;
+    if (options.noise > Scalar(0)) error += options.noise * Scalar(gauss(rng));
+    if (options.outlier_fraction > Scalar(0) && Scalar(0.5 * (uniform(rng) + 1.0)) < options.outlier_fraction)
+      error += uniform(rng) < 0.0 ? -options.outlier_magnitude : options.outlier_magnitude;
+    const Scalar measured = plant.payload_position() + error;
     const ShaperCommand<Scalar> c = shaper.update(t, measured);
     command = c.velocity;
     if (options.record) {

@@ -6,9 +6,16 @@
 ///  2. Feed every measured payload position (t, x) to the algebraic estimator
 ///     (eq. 21, or eq. 20 alone with a known ζ); inside the window
 ///     [window_start, window_end] keep the latest valid estimate.
-///  3. At the first sample with t ≥ window_end ("lock"), design the TDF from that
-///     estimate (eqs. 6, 8) and schedule the rest of the staircase: switches at
+///  3. At the first sample with t ≥ window_end ("lock"), take the estimate —
+///     EstimatorKind::refined (default): the least-squares fit of all samples
+///     since the step (refined_estimator.hpp), which reaches the Cramér–Rao bound
+///     and reports its standard deviation; EstimatorKind::pointwise: the paper's
+///     eq. 21 solve, the latest valid one in the window — design the TDF from it
+///     (eqs. 6, 8) and schedule the rest of the staircase: switches at
 ///     T1, T2, t_f, t_f + T1, t_f + T2 (t_f = |x_f| / v_max).
+///     A refined ζ̂ < 0 (possible with noise when ζ ≈ 0) is projected onto ζ = 0
+///     by refitting with ζ held at 0 (LockInfo::damping_clamped). If the refined
+///     fit fails, the pointwise estimate is used (LockInfo::used_fallback).
 ///  4. update() then returns the scheduled velocity; after the last switch, 0.
 ///
 /// The paper's failure case, T̂ ≤ t_lock (the first switch is already in the past
@@ -40,6 +47,7 @@
 
 #include "swayless/algebraic_estimator.hpp"
 #include "swayless/profile.hpp"
+#include "swayless/refined_estimator.hpp"
 #include "swayless/tdf.hpp"
 
 namespace swayless {
@@ -48,6 +56,14 @@ enum class LateLockPolicy {
   postpone,  ///< postpone the delays by whole damped periods (still cancels the mode)
   stop,      ///< fault and stop
 };
+
+/// Which estimate the shaper locks.
+enum class EstimatorKind {
+  refined,    ///< least-squares fit of all samples at lock time (default)
+  pointwise,  ///< the paper's eq. 21 solve: the latest valid one in the window
+};
+
+inline const char* to_string(EstimatorKind k) noexcept { return k == EstimatorKind::refined ? "refined" : "pointwise"; }
 
 enum class ShaperPhase {
   identifying,  ///< commanding K·v_max, estimating
@@ -95,6 +111,15 @@ struct ShaperConfig {
   std::optional<Scalar> known_damping;  ///< set to estimate ωn alone
   LateLockPolicy late_lock = LateLockPolicy::postpone;
   int max_extra_periods = 4;
+  EstimatorKind estimator = EstimatorKind::refined;
+  /// false: the measurements carry an unknown constant offset, estimated by the
+  /// refined fit (and removed from the pointwise one by subtracting the first sample).
+  bool offset_known = true;
+  /// Samples stored for the refined fit (allocated at construction); enough for
+  /// window_end · rate samples.
+  std::size_t max_samples = 4096;
+  /// Outlier rejection threshold of the refined fit, robust standard deviations (≤ 0: off).
+  Scalar outlier_threshold = Scalar(4.5);
 };
 
 template <typename Scalar>
@@ -107,10 +132,14 @@ struct ShaperCommand {
 template <typename Scalar>
 struct LockInfo {
   bool locked = false;
-  Scalar time = 0;                 ///< t of the sample that triggered the lock
-  ModeEstimate<Scalar> estimate;   ///< the estimate the filter was designed from
-  TimeDelayFilter<Scalar> filter;  ///< valid only if fault == none
-  int extra_periods = 0;           ///< m > 0: the paper's failure case was handled by postponing
+  Scalar time = 0;                                ///< t of the sample that triggered the lock
+  ModeEstimate<Scalar> estimate;                  ///< the estimate the filter was designed from (ωn, ζ, cond, t)
+  RefinedEstimate<Scalar> refined;                ///< the refined fit (status not_yet_valid if only pointwise was used)
+  EstimatorKind used = EstimatorKind::pointwise;  ///< where `estimate` came from
+  bool damping_clamped = false;                   ///< the fit gave ζ̂ < 0; `refined` is the refit with ζ held at 0
+  bool used_fallback = false;                     ///< refined requested but failed; the pointwise estimate was used
+  TimeDelayFilter<Scalar> filter;                 ///< valid only if fault == none
+  int extra_periods = 0;                          ///< m > 0: the paper's failure case was handled by postponing
   ShaperFault fault = ShaperFault::none;
 };
 
@@ -154,7 +183,7 @@ class RealTimeShaper {
           ++rejected_;
           return {last_velocity_, phase_};
         }
-        const auto& e = estimator_.estimate();
+        const auto& e = estimator_.pointwise();
         if (e.valid() && t >= config_.window_start - tol && t <= config_.window_end + tol) candidate_ = e;
         if (t >= config_.window_end - tol) lock(t);
         break;
@@ -189,7 +218,10 @@ class RealTimeShaper {
   const LockInfo<Scalar>& lock_info() const noexcept { return lock_; }
   /// Latest valid estimate inside the window so far (the one a lock would use).
   const ModeEstimate<Scalar>& candidate() const noexcept { return candidate_; }
-  const AlgebraicEstimator<Scalar>& estimator() const noexcept { return estimator_; }
+  /// The algebraic (pointwise) estimator, whose per-sample estimate is estimator().estimate().
+  const AlgebraicEstimator<Scalar>& estimator() const noexcept { return estimator_.algebraic(); }
+  /// The refined estimator (sample buffer and lock-time fit).
+  const RefinedEstimator<Scalar>& refined_estimator() const noexcept { return estimator_; }
   const Config& config() const noexcept { return config_; }
   std::size_t rejected_samples() const noexcept { return rejected_; }
   /// Scheduled switches (valid after a successful lock), the paper's convention.
@@ -227,6 +259,9 @@ class RealTimeShaper {
         (!isfinite(*c.known_damping) || *c.known_damping < Scalar(0) || *c.known_damping >= Scalar(1)))
       bad("known damping ratio must be in [0, 1)", static_cast<double>(*c.known_damping));
     if (c.max_extra_periods < 0) bad("max_extra_periods must be >= 0", c.max_extra_periods);
+    if (c.max_samples < 8) bad("max_samples must be >= 8", static_cast<double>(c.max_samples));
+    if (!isfinite(c.outlier_threshold))
+      bad("outlier_threshold must be finite", static_cast<double>(c.outlier_threshold));
     const Scalar tf = c.distance > 0 ? c.distance / c.v_max : -c.distance / c.v_max;
     if (!(tf > c.window_end))
       bad("the move (t_f = |distance| / v_max = " + std::to_string(static_cast<double>(tf)) +
@@ -235,11 +270,13 @@ class RealTimeShaper {
     return c;
   }
 
-  static EstimatorOptions<Scalar> estimator_options(const Config& c) {
-    EstimatorOptions<Scalar> o;
-    o.input = StepInput::velocity;
+  static RefinedOptions<Scalar> estimator_options(const Config& c) {
+    RefinedOptions<Scalar> o;
     o.magnitude = c.K * (c.distance > 0 ? c.v_max : -c.v_max);
     o.known_damping = c.known_damping;
+    o.offset_known = c.offset_known;
+    o.capacity = c.max_samples;
+    o.outlier_threshold = c.outlier_threshold;
     return o;
   }
 
@@ -253,8 +290,32 @@ class RealTimeShaper {
     lock_.locked = true;
     lock_.time = t;
     lock_.estimate = candidate_;
-    if (!candidate_.valid()) return fail(ShaperFault::no_valid_estimate);
-    TdfDesign<Scalar> d = try_design_tdf(candidate_.wn, candidate_.zeta, config_.K);
+    lock_.used = EstimatorKind::pointwise;
+    if (config_.estimator == EstimatorKind::refined) {
+      lock_.refined = estimator_.refine();
+      const auto& r = lock_.refined;
+      if (r.status == EstimateStatus::damping_out_of_range && r.zeta < Scalar(0)) {
+        // ζ̂ < 0: the constrained fit (ζ held at its bound 0) is the estimate
+        const RefinedEstimate<Scalar> clamped = estimator_.refine(Scalar(0));
+        if (clamped.valid()) {
+          lock_.refined = clamped;
+          lock_.damping_clamped = true;
+        }
+      }
+      if (r.valid()) {
+        lock_.estimate.wn = r.wn;
+        lock_.estimate.zeta = r.zeta;
+        lock_.estimate.time = r.time;
+        lock_.estimate.status = EstimateStatus::valid;
+        lock_.estimate.condition = estimator_.pointwise().condition;
+        lock_.used = EstimatorKind::refined;
+      } else {
+        lock_.used_fallback = true;
+      }
+    }
+    const ModeEstimate<Scalar>& est = lock_.estimate;
+    if (!est.valid()) return fail(ShaperFault::no_valid_estimate);
+    TdfDesign<Scalar> d = try_design_tdf(est.wn, est.zeta, config_.K);
     if (!d.ok()) return fail(ShaperFault::design_failed);
     int m = 0;
     if (!(d.filter.delays()[1] > t)) {  // the paper's failure case: T̂ already past
@@ -263,7 +324,7 @@ class RealTimeShaper {
       m = static_cast<int>(ceil((t - T) / (Scalar(2) * T)));
       if (!((Scalar(1 + 2 * m)) * T > t)) ++m;
       if (m > config_.max_extra_periods) return fail(ShaperFault::late_first_switch);
-      d = try_design_tdf(candidate_.wn, candidate_.zeta, config_.K, m);
+      d = try_design_tdf(est.wn, est.zeta, config_.K, m);
       if (!d.ok()) return fail(ShaperFault::design_failed);
     }
     lock_.extra_periods = m;
@@ -278,7 +339,7 @@ class RealTimeShaper {
   }
 
   Config config_;
-  AlgebraicEstimator<Scalar> estimator_;
+  RefinedEstimator<Scalar> estimator_;
   ModeEstimate<Scalar> candidate_;
   LockInfo<Scalar> lock_;
   ShaperPhase phase_ = ShaperPhase::identifying;

@@ -9,6 +9,8 @@
 #include "swayless/maneuver.hpp"
 #include "swayless/plant.hpp"
 #include "swayless/profile.hpp"
+#include "swayless/refined_estimator.hpp"
 #include "swayless/shaper.hpp"
+#include "swayless/step_response.hpp"
 #include "swayless/tdf.hpp"
 #include "swayless/version.hpp"

@@ -1,0 +1,459 @@
+#pragma once
+/// @file refined_estimator.hpp
+/// A lock-time estimate of (ωn, ζ) at the statistical limit, with its uncertainty.
+///
+/// The algebraic estimate of eq. 21 is exact for noise-free data but uses the
+/// data of one instant: measurement noise in x(t) at that instant goes straight
+/// into it. RefinedEstimator keeps the algebraic O(1) estimator running (the
+/// paper's "pointwise" estimate, also its starting point) and stores every sample
+/// in a buffer whose capacity is fixed at construction. At lock time refine()
+/// fits the analytic velocity-step response (step_response.hpp)
+///
+///   y_k = x(t_k; ωn, ζ) [+ c] + n_k
+///
+/// to all stored samples by Levenberg–Marquardt (maximum likelihood for white
+/// Gaussian noise, which is efficient: it reaches the Cramér–Rao bound), with
+///  - an unknown constant offset c (camera-to-marker mounting) as a third
+///    parameter when the user declares the offset unknown, and not otherwise
+///    (estimating a known offset would only cost accuracy);
+///  - outlier rejection: after a fit, samples whose residual exceeds
+///    `outlier_threshold` robust standard deviations (1.4826 · median |r|) are
+///    dropped and the fit is repeated (at most three rounds);
+///  - the covariance s² (JᵀJ)⁻¹ at the solution, s² = Σ r² / (n − p) over the
+///    samples kept, giving wn_std, zeta_std and noise_std.
+///
+/// Per-sample update() is O(1), noexcept and allocation-free; refine() is O(n)
+/// per iteration, noexcept and allocation-free (all buffers are sized at
+/// construction). Construction validates and throws std::invalid_argument.
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "swayless/algebraic_estimator.hpp"
+#include "swayless/integrals.hpp"
+#include "swayless/step_response.hpp"
+
+namespace swayless {
+
+template <typename Scalar>
+struct RefinedOptions {
+  /// Velocity step V (units of x per s), signed, non-zero.
+  Scalar magnitude = Scalar(1);
+  /// If set, ζ is known and only ωn (and the offset) is fitted.
+  std::optional<Scalar> known_damping;
+  /// false: the measurements carry an unknown constant offset (estimated).
+  bool offset_known = true;
+  /// Most samples stored for the fit; later samples still feed the algebraic
+  /// estimator but are not stored (dropped_samples() counts them).
+  std::size_t capacity = 4096;
+  /// Outlier threshold in robust standard deviations; ≤ 0 disables rejection.
+  Scalar outlier_threshold = Scalar(4.5);
+  int max_iterations = 50;
+};
+
+/// A refined estimate. status: valid; damping_out_of_range (ζ̂ < 0 or ≥ 1, the
+/// values are the unconstrained fit); not_yet_valid (too few samples);
+/// nonpositive_stiffness / singular (no usable start or a degenerate fit).
+template <typename Scalar>
+struct RefinedEstimate {
+  Scalar wn = std::numeric_limits<Scalar>::quiet_NaN();
+  Scalar zeta = std::numeric_limits<Scalar>::quiet_NaN();
+  Scalar wn_std = std::numeric_limits<Scalar>::quiet_NaN();    ///< from the fit's covariance
+  Scalar zeta_std = std::numeric_limits<Scalar>::quiet_NaN();  ///< 0 when ζ is known
+  Scalar offset = Scalar(0);                                   ///< estimated offset (0 if known)
+  Scalar offset_std = Scalar(0);
+  Scalar noise_std = std::numeric_limits<Scalar>::quiet_NaN();  ///< s, from the residuals
+  Scalar time = Scalar(0);                                      ///< newest sample used
+  std::size_t samples = 0;                                      ///< samples in the fit (after rejection)
+  std::size_t outliers = 0;                                     ///< samples rejected
+  int iterations = 0;
+  bool damping_fixed = false;  ///< ζ was not fitted (known, or fixed by the caller)
+  EstimateStatus status = EstimateStatus::not_yet_valid;
+  bool valid() const noexcept { return status == EstimateStatus::valid; }
+};
+
+template <typename Scalar>
+class RefinedEstimator {
+ public:
+  using Options = RefinedOptions<Scalar>;
+  using Estimate = RefinedEstimate<Scalar>;
+
+  /// @throws std::invalid_argument on a zero/non-finite magnitude, a known damping
+  ///         outside [0, 1), capacity < 8 or max_iterations < 1.
+  explicit RefinedEstimator(const Options& options)
+      : options_(validated(options)), pointwise_(algebraic_options(options_)) {
+    t_.resize(options_.capacity);
+    y_.resize(options_.capacity);
+    r_.resize(options_.capacity);
+    keep_.resize(options_.capacity);
+    scratch_.resize(options_.capacity);
+    reset();
+  }
+
+  void reset() noexcept {
+    pointwise_.reset();
+    n_ = 0;
+    dropped_ = 0;
+    first_ = Scalar(0);
+    have_first_ = false;
+  }
+
+  /// Feed the measurement y at time t (s from the step). O(1), noexcept.
+  /// With an unknown offset, the algebraic (pointwise) estimator sees y − y(first
+  /// sample): the payload is at rest at t = 0, so this removes the offset up to
+  /// the noise of one sample; the fit estimates it properly.
+  EstimateStatus update(Scalar t, Scalar y) noexcept {
+    using std::isfinite;
+    if (!isfinite(t) || !isfinite(y) || t < Scalar(0) || (n_ + dropped_ > 0 && !(t > last_t_)))
+      return EstimateStatus::rejected_sample;
+    if (!have_first_) {
+      first_ = options_.offset_known ? Scalar(0) : y;
+      have_first_ = true;
+    }
+    const EstimateStatus s = pointwise_.update(t, y - first_);
+    last_t_ = t;
+    if (n_ < options_.capacity) {
+      t_[n_] = t;
+      y_[n_] = y;
+      ++n_;
+    } else {
+      ++dropped_;
+    }
+    return s;
+  }
+
+  /// The algebraic (eq. 21) estimate after the latest sample.
+  const ModeEstimate<Scalar>& pointwise() const noexcept { return pointwise_.estimate(); }
+  /// The algebraic estimator itself (integrals, options).
+  const AlgebraicEstimator<Scalar>& algebraic() const noexcept { return pointwise_; }
+  std::size_t stored_samples() const noexcept { return n_; }
+  std::size_t dropped_samples() const noexcept { return dropped_; }
+  const Options& options() const noexcept { return options_; }
+
+  /// Fit all stored samples (see file comment). noexcept, no allocation.
+  /// @param fixed_damping if set, ζ is held at this value (overrides the fit of ζ;
+  ///        used to project a slightly negative ζ̂ onto ζ = 0).
+  Estimate refine(std::optional<Scalar> fixed_damping = std::nullopt) noexcept {
+    Estimate e;
+    e.time = n_ > 0 ? t_[n_ - 1] : Scalar(0);
+    const std::optional<Scalar> zeta_fixed = fixed_damping ? fixed_damping : options_.known_damping;
+    e.damping_fixed = zeta_fixed.has_value();
+    const int p = 1 + (zeta_fixed ? 0 : 1) + (options_.offset_known ? 0 : 1);
+    if (n_ < static_cast<std::size_t>(p) + 4) return e;  // not_yet_valid
+
+    // Starting point.
+    Vec theta = Vec::Zero(p);
+    if (!initial_guess(theta, zeta_fixed)) {
+      e.status = EstimateStatus::nonpositive_stiffness;
+      return e;
+    }
+    for (std::size_t i = 0; i < n_; ++i) keep_[i] = 1;
+    std::size_t kept = n_, rejected = 0;
+    int iterations = 0;
+    Mat normal(p, p);
+    Vec gradient(p);
+    Scalar cost = 0;
+    if (!zeta_fixed) {
+      // Stage 1: ζ held at its starting value. With less than a period of data ζ
+      // is weakly determined and a joint start far from the optimum can wander;
+      // ωn (and the offset) first, then everything from there.
+      Vec reduced(p - 1);
+      reduced(0) = theta(0);
+      if (p == 3) reduced(1) = theta(2);
+      Mat n1(p - 1, p - 1);
+      Vec g1(p - 1);
+      iterations += fit(reduced, std::optional<Scalar>(theta(1)), n1, g1, cost);
+      theta(0) = reduced(0);
+      if (p == 3) theta(2) = reduced(1);
+    }
+    for (int round = 0; round < 4; ++round) {
+      iterations += fit(theta, zeta_fixed, normal, gradient, cost);
+      if (!(options_.outlier_threshold > Scalar(0)) || round == 3) break;
+      const std::size_t newly = reject_outliers(kept);
+      if (newly == 0) break;
+      rejected += newly;
+      kept -= newly;
+      if (kept < static_cast<std::size_t>(p) + 4) {
+        e.status = EstimateStatus::singular;
+        return e;
+      }
+    }
+    // Final normal equations at the solution (fit() leaves them there).
+    const Scalar dof = Scalar(kept) - Scalar(p);
+    const Scalar s2 = cost / dof;
+    Eigen::LDLT<Mat> ldlt(normal);
+    if (ldlt.info() != Eigen::Success || !(ldlt.isPositive())) {
+      e.status = EstimateStatus::singular;
+      return e;
+    }
+    const Mat cov = ldlt.solve(Mat::Identity(p, p)) * s2;
+    int i = 0;
+    e.wn = theta(i);
+    e.wn_std = std::sqrt(std::max(cov(i, i), Scalar(0)));
+    ++i;
+    if (zeta_fixed) {
+      e.zeta = *zeta_fixed;
+      e.zeta_std = Scalar(0);
+    } else {
+      e.zeta = theta(i);
+      e.zeta_std = std::sqrt(std::max(cov(i, i), Scalar(0)));
+      ++i;
+    }
+    if (!options_.offset_known) {
+      e.offset = theta(i);
+      e.offset_std = std::sqrt(std::max(cov(i, i), Scalar(0)));
+    }
+    e.noise_std = std::sqrt(std::max(s2, Scalar(0)));
+    e.samples = kept;
+    e.outliers = rejected;
+    e.iterations = iterations;
+    using std::isfinite;
+    if (!isfinite(e.wn) || !isfinite(e.zeta) || !isfinite(e.wn_std))
+      e.status = EstimateStatus::singular;
+    else if (!(e.wn > Scalar(0)))
+      e.status = EstimateStatus::nonpositive_stiffness;
+    else if (e.zeta < Scalar(0) || !(e.zeta < Scalar(1)))
+      e.status = EstimateStatus::damping_out_of_range;
+    else
+      e.status = EstimateStatus::valid;
+    return e;
+  }
+
+ private:
+  using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
+  using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1, 0, 3, 1>;
+
+  static Options validated(const Options& o) {
+    using std::isfinite;
+    if (!isfinite(o.magnitude) || o.magnitude == Scalar(0))
+      throw std::invalid_argument("RefinedEstimator: step magnitude must be finite and non-zero, got " +
+                                  std::to_string(static_cast<double>(o.magnitude)));
+    if (o.known_damping &&
+        (!isfinite(*o.known_damping) || *o.known_damping < Scalar(0) || *o.known_damping >= Scalar(1)))
+      throw std::invalid_argument("RefinedEstimator: known damping ratio must be in [0, 1), got " +
+                                  std::to_string(static_cast<double>(*o.known_damping)));
+    if (o.capacity < 8)
+      throw std::invalid_argument("RefinedEstimator: capacity must be at least 8 samples, got " +
+                                  std::to_string(o.capacity));
+    if (o.max_iterations < 1)
+      throw std::invalid_argument("RefinedEstimator: max_iterations must be >= 1, got " +
+                                  std::to_string(o.max_iterations));
+    if (!isfinite(o.outlier_threshold))
+      throw std::invalid_argument("RefinedEstimator: outlier_threshold must be finite");
+    return o;
+  }
+  static EstimatorOptions<Scalar> algebraic_options(const Options& o) {
+    EstimatorOptions<Scalar> a;
+    a.input = StepInput::velocity;
+    a.magnitude = o.magnitude;
+    a.known_damping = o.known_damping;
+    return a;
+  }
+
+  // Starting point. Candidates from the algebraic equations over the stored
+  // samples, the best (lowest least-squares cost) wins:
+  //  1. least squares of the second row (eq. 20, integrals only: little noise)
+  //     over the second half of the samples, for (a, b) = (2ζωn, ωn²), on y − y₀
+  //     when the offset is unknown (y₀ the first sample: the payload is at rest);
+  //  2. offset c unknown: I_n(y) = I_n(x) + c tⁿ/n!, so eq. 20 is linear in
+  //     (a, b, c, ac, bc):  I1 + a I2 + b (I3 − V t⁴/24) − c t − (ac) t²/2 − (bc) t³/6 = 0,
+  //     least squares over the last three quarters of the samples;
+  //  3. the pointwise estimate (eq. 21, or eq. 20 with ζ known) at the newest sample.
+  bool initial_guess(Vec& theta, const std::optional<Scalar>& zeta_fixed) const noexcept {
+    using std::isfinite;
+    using std::sqrt;
+    const Scalar V = options_.magnitude;
+    const bool with_offset = !options_.offset_known;
+    const Scalar y0 = with_offset ? y_[0] : Scalar(0);
+    using Mat5 = Eigen::Matrix<Scalar, 5, 5>;
+    using Vec5 = Eigen::Matrix<Scalar, 5, 1>;
+    Mat5 n_plain = Mat5::Zero(), n_offset = Mat5::Zero();
+    Vec5 r_plain = Vec5::Zero(), r_offset = Vec5::Zero(), phi;
+    IteratedIntegrals<Scalar, 3> plain, raw;  // of y − y0, and of y
+    if (t_[0] > Scalar(0)) {
+      plain.update(Scalar(0), Scalar(0));
+      raw.update(Scalar(0), y0);
+    }
+    const Scalar t_end = t_[n_ - 1];
+    for (std::size_t k = 0; k < n_; ++k) {
+      const Scalar t = t_[k], t4 = V * t * t * t * t / Scalar(24);
+      plain.update(t, y_[k] - y0);
+      if (t >= Scalar(0.5) * t_end && plain.count() >= 4) {
+        phi.head(2) << plain.integral(2), plain.integral(3) - t4;
+        n_plain.topLeftCorner(2, 2).noalias() += phi.head(2) * phi.head(2).transpose();
+        r_plain.head(2).noalias() -= phi.head(2) * plain.integral(1);
+      }
+      if (!with_offset) continue;
+      raw.update(t, y_[k]);
+      if (t >= Scalar(0.25) * t_end && raw.count() >= 4) {
+        phi << raw.integral(2), raw.integral(3) - t4, -t, -t * t / Scalar(2), -t * t * t / Scalar(6);
+        n_offset.noalias() += phi * phi.transpose();
+        r_offset.noalias() -= phi * raw.integral(1);
+      }
+    }
+    Scalar best_cost = std::numeric_limits<Scalar>::infinity();
+    auto consider = [&](Scalar wn, Scalar zeta) {
+      if (!(isfinite(wn) && wn > Scalar(0))) return;
+      if (zeta_fixed) zeta = *zeta_fixed;
+      if (!isfinite(zeta)) zeta = Scalar(0);
+      zeta = std::min(std::max(zeta, Scalar(0)), Scalar(0.5));
+      Scalar offset = 0;
+      const Scalar c = start_cost(wn, zeta, offset);
+      if (!(c < best_cost)) return;
+      best_cost = c;
+      int i = 0;
+      theta(i++) = wn;
+      if (!zeta_fixed) theta(i++) = zeta;
+      if (with_offset) theta(i++) = offset;
+    };
+    auto from_ls = [&](const Mat5& normal, const Vec5& rhs, int q) {
+      Vec5 scale = Vec5::Ones();  // column equilibration: the columns differ by orders of magnitude
+      for (int i = 0; i < q; ++i) scale(i) = normal(i, i) > Scalar(0) ? Scalar(1) / sqrt(normal(i, i)) : Scalar(1);
+      const Mat5 scaled = scale.asDiagonal() * normal * scale.asDiagonal();
+      const Eigen::Matrix<Scalar, Eigen::Dynamic, 1, 0, 5, 1> u =
+          scale.head(q).asDiagonal() * scaled.topLeftCorner(q, q).ldlt().solve((scale.asDiagonal() * rhs).head(q));
+      if (u.allFinite() && u(1) > Scalar(0)) consider(sqrt(u(1)), u(0) / (Scalar(2) * sqrt(u(1))));
+    };
+    from_ls(n_plain, r_plain, 2);
+    // ζ = 0 in eq. 20: b alone (robust when the two-unknown solve is not)
+    if (n_plain(1, 1) > Scalar(0) && r_plain(1) > Scalar(0)) consider(sqrt(r_plain(1) / n_plain(1, 1)), Scalar(0));
+    if (with_offset) from_ls(n_offset, r_offset, 5);
+    const auto& pe = pointwise_.estimate();
+    consider(pe.wn, pe.zeta);
+    return isfinite(best_cost);
+  }
+
+  // Least-squares cost of a start (ωn, ζ) on the kept samples, with the offset
+  // (if unknown) at its optimum, the mean residual.
+  Scalar start_cost(Scalar wn, Scalar zeta, Scalar& offset) const noexcept {
+    const VelocityStepModel<Scalar> model(wn, zeta, options_.magnitude);
+    Scalar sum = 0, sum2 = 0;
+    for (std::size_t k = 0; k < n_; ++k) {
+      const Scalar r = y_[k] - model(t_[k]).x;
+      sum += r;
+      sum2 += r * r;
+    }
+    if (options_.offset_known) {
+      offset = 0;
+      return sum2;
+    }
+    offset = sum / Scalar(n_);
+    return sum2 - sum * offset;
+  }
+
+  // One pass: residuals r = y − model, normal matrix JᵀJ and gradient Jᵀr over
+  // the kept samples; returns the cost Σ r².
+  Scalar pass(const Vec& theta, const std::optional<Scalar>& zeta_fixed, Mat& normal, Vec& gradient) noexcept {
+    const int p = static_cast<int>(theta.size());
+    const Scalar wn = theta(0);
+    const Scalar zeta = zeta_fixed ? *zeta_fixed : theta(1);
+    const Scalar offset = options_.offset_known ? Scalar(0) : theta(p - 1);
+    normal.setZero(p, p);
+    gradient.setZero(p);
+    Scalar cost = 0;
+    Eigen::Matrix<Scalar, Eigen::Dynamic, 1, 0, 3, 1> j(p);
+    const VelocityStepModel<Scalar> model(wn, zeta, options_.magnitude);
+    for (std::size_t k = 0; k < n_; ++k) {
+      const auto m = model(t_[k]);
+      const Scalar r = y_[k] - m.x - offset;
+      r_[k] = r;
+      if (!keep_[k]) continue;
+      int i = 0;
+      j(i++) = m.d_wn;
+      if (!zeta_fixed) j(i++) = m.d_zeta;
+      if (!options_.offset_known) j(i++) = Scalar(1);
+      normal.noalias() += j * j.transpose();
+      gradient.noalias() += j * r;
+      cost += r * r;
+    }
+    return cost;
+  }
+
+  // Levenberg–Marquardt from theta; leaves normal/gradient/cost at the solution.
+  int fit(Vec& theta, const std::optional<Scalar>& zeta_fixed, Mat& normal, Vec& gradient, Scalar& cost) noexcept {
+    using std::abs;
+    using std::isfinite;
+    const int p = static_cast<int>(theta.size());
+    cost = pass(theta, zeta_fixed, normal, gradient);
+    bool residuals_current = true;
+    Scalar lambda = Scalar(1e-4);
+    Mat trial_normal(p, p);
+    Vec trial_gradient(p);
+    int it = 0;
+    for (; it < options_.max_iterations; ++it) {
+      Mat damped = normal;
+      for (int i = 0; i < p; ++i) damped(i, i) *= (Scalar(1) + lambda);
+      const Vec step = damped.ldlt().solve(gradient);
+      Vec trial = theta + step;
+      const bool in_domain = isfinite(trial(0)) && trial(0) > Scalar(0) &&
+                             (zeta_fixed || (trial(1) > Scalar(-0.9) && trial(1) < Scalar(0.99)));
+      Scalar trial_cost = std::numeric_limits<Scalar>::infinity();
+      if (in_domain) {
+        trial_cost = pass(trial, zeta_fixed, trial_normal, trial_gradient);
+        residuals_current = false;
+      }
+      if (isfinite(trial_cost) && trial_cost <= cost) {
+        // Converged when the step in ωn is far below any statistical resolution
+        // (std(ω̂)/ωn is ≥ 1e-5 for any realistic data) or the cost stalls.
+        const bool converged =
+            abs(step(0)) <= Scalar(1e-9) * abs(theta(0)) || (cost - trial_cost) <= Scalar(1e-12) * cost;
+        theta = trial;
+        normal = trial_normal;
+        gradient = trial_gradient;
+        cost = trial_cost;
+        residuals_current = true;
+        lambda = std::max(lambda / Scalar(10), Scalar(1e-12));
+        if (converged) break;
+      } else {
+        lambda *= Scalar(10);
+        if (lambda > Scalar(1e12)) break;
+      }
+    }
+    // r_ must hold the residuals at theta: redo the pass if a rejected trial overwrote them.
+    if (!residuals_current) cost = pass(theta, zeta_fixed, normal, gradient);
+    return it + 1;
+  }
+
+  // Marks samples with |r| > threshold · 1.4826 · median|r| (kept samples only).
+  std::size_t reject_outliers(std::size_t kept) noexcept {
+    using std::abs;
+    std::size_t m = 0;
+    Scalar largest = 0;
+    for (std::size_t k = 0; k < n_; ++k)
+      if (keep_[k]) {
+        scratch_[m++] = abs(r_[k]);
+        largest = std::max(largest, abs(y_[k]));
+      }
+    if (m == 0 || m != kept) return 0;
+    auto mid = scratch_.begin() + static_cast<std::ptrdiff_t>(m / 2);
+    std::nth_element(scratch_.begin(), mid, scratch_.begin() + static_cast<std::ptrdiff_t>(m));
+    const Scalar robust_std = Scalar(1.4826) * *mid;
+    // Floor: never call round-off an outlier (noise-free data).
+    const Scalar floor = Scalar(1e3) * std::numeric_limits<Scalar>::epsilon() * (largest + Scalar(1));
+    const Scalar limit = std::max(options_.outlier_threshold * robust_std, floor);
+    std::size_t newly = 0;
+    for (std::size_t k = 0; k < n_; ++k)
+      if (keep_[k] && abs(r_[k]) > limit) {
+        keep_[k] = 0;
+        ++newly;
+      }
+    return newly;
+  }
+
+  Options options_;
+  AlgebraicEstimator<Scalar> pointwise_;
+  std::vector<Scalar> t_, y_, r_, scratch_;
+  std::vector<unsigned char> keep_;
+  std::size_t n_ = 0, dropped_ = 0;
+  Scalar first_ = 0, last_t_ = 0;
+  bool have_first_ = false;
+};
+
+}  // namespace swayless
