@@ -1,0 +1,74 @@
+# pybind11 bindings of swayless: builds the extension _swayless into
+# <build>/python/swayless/ next to a copy of the pure-Python package, so that
+# PYTHONPATH=<build>/python makes `import swayless` work from the build tree.
+
+# An interpreter that has numpy: /usr/bin/python3 on Debian, unless told otherwise.
+if(NOT DEFINED Python_EXECUTABLE AND DEFINED PYTHON_EXECUTABLE)
+  set(Python_EXECUTABLE "${PYTHON_EXECUTABLE}")
+endif()
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python 3.7 REQUIRED COMPONENTS Interpreter Development.Module)
+
+# pybind11's CMake package: Debian's (/usr/lib/cmake/pybind11), or the one that
+# ships with the pip package of the chosen interpreter.
+if(NOT pybind11_DIR)
+  execute_process(COMMAND "${Python_EXECUTABLE}" -m pybind11 --cmakedir
+                  OUTPUT_VARIABLE _swayless_pybind11_dir OUTPUT_STRIP_TRAILING_WHITESPACE
+                  RESULT_VARIABLE _swayless_pybind11_rc ERROR_QUIET)
+  if(_swayless_pybind11_rc EQUAL 0 AND EXISTS "${_swayless_pybind11_dir}")
+    list(APPEND CMAKE_PREFIX_PATH "${_swayless_pybind11_dir}")
+  endif()
+endif()
+find_package(pybind11 2.6 CONFIG REQUIRED)
+
+set(SWAYLESS_PYTHON_PACKAGE_DIR "${CMAKE_CURRENT_BINARY_DIR}/swayless")
+
+pybind11_add_module(_swayless
+  src/module.cpp
+  src/bind_core.cpp
+  src/bind_shaper.cpp
+  src/bind_analysis.cpp)
+target_link_libraries(_swayless PRIVATE swayless::swayless swayless_warnings)
+target_compile_features(_swayless PRIVATE cxx_std_17)
+set_target_properties(_swayless PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY "${SWAYLESS_PYTHON_PACKAGE_DIR}"
+  # multi-config generators: same directory for every configuration
+  LIBRARY_OUTPUT_DIRECTORY_DEBUG "${SWAYLESS_PYTHON_PACKAGE_DIR}"
+  LIBRARY_OUTPUT_DIRECTORY_RELEASE "${SWAYLESS_PYTHON_PACKAGE_DIR}"
+  LIBRARY_OUTPUT_DIRECTORY_RELWITHDEBINFO "${SWAYLESS_PYTHON_PACKAGE_DIR}")
+# The module is a numerical workhorse (.run() over 10^6 samples): optimise even
+# when the top-level build type is left empty.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  target_compile_options(_swayless PRIVATE -O2)
+endif()
+
+# The pure-Python part of the package, copied next to the extension (re-copied
+# whenever a file changes: configure_file registers the dependency).
+file(GLOB _swayless_py_files CONFIGURE_DEPENDS
+  "${CMAKE_CURRENT_SOURCE_DIR}/swayless/*.py"
+  "${CMAKE_CURRENT_SOURCE_DIR}/swayless/*.pyi"
+  "${CMAKE_CURRENT_SOURCE_DIR}/swayless/py.typed")
+foreach(_f IN LISTS _swayless_py_files)
+  get_filename_component(_name "${_f}" NAME)
+  configure_file("${_f}" "${SWAYLESS_PYTHON_PACKAGE_DIR}/${_name}" COPYONLY)
+endforeach()
+
+# ---- tests -----------------------------------------------------------------------
+set(_swayless_py_env
+  "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}"
+  "PYTHONDONTWRITEBYTECODE=1"
+  "MPLBACKEND=Agg")
+# Run from the build directory so that the source package python/swayless (which
+# has no compiled extension) is not the one imported.
+add_test(NAME python_tests
+  COMMAND "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}/tests"
+  WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+set_tests_properties(python_tests PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 600)
+
+add_test(NAME python_example_paper_simulation
+  COMMAND "${Python_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/examples/python/paper_simulation.py"
+          --outdir "${CMAKE_CURRENT_BINARY_DIR}/example_figures"
+  WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+set_tests_properties(python_example_paper_simulation PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 600)

@@ -1,0 +1,102 @@
+"""Builds the swayless extension (pybind11) for pip.
+
+    python3 -m pip install ./python                          # PyPI reachable
+    python3 -m pip install --no-build-isolation ./python     # offline, Debian packages
+
+The C++ core is header-only and lives in ../include (the repository's include/).
+The include directory is looked up, in order, in:
+  1. $SWAYLESS_INCLUDE_DIR,
+  2. ./include next to this file (present in an sdist: `sdist` vendors it),
+  3. ../include relative to this file's *real* location (a checkout; symlinks
+     resolved, so a copied or linked python/ still finds it).
+The core uses only the standard library; Eigen is added to the include path
+when found ($EIGEN3_INCLUDE_DIR or the usual system places) in case it is needed.
+"""
+
+import os
+import re
+import shutil
+import sys
+from pathlib import Path
+
+from pybind11.setup_helpers import Pybind11Extension, build_ext
+from setuptools import setup
+from setuptools.command.sdist import sdist
+
+HERE = Path(__file__).resolve().parent
+MARKER = Path("swayless") / "swayless.hpp"
+
+
+def _candidates():
+    env = os.environ.get("SWAYLESS_INCLUDE_DIR")
+    if env:
+        yield Path(env)
+    yield HERE / "include"
+    yield HERE.parent / "include"
+
+
+def find_include_dir() -> Path:
+    tried = []
+    for c in _candidates():
+        c = c.resolve()
+        tried.append(str(c))
+        if (c / MARKER).is_file():
+            return c
+    sys.exit(
+        "swayless setup.py: cannot find the C++ headers (swayless/swayless.hpp); tried:\n  "
+        + "\n  ".join(tried)
+        + "\nSet SWAYLESS_INCLUDE_DIR to the repository's include/ directory."
+    )
+
+
+def find_eigen():
+    env = os.environ.get("EIGEN3_INCLUDE_DIR")
+    places = [env] if env else []
+    prefix = os.environ.get("CONDA_PREFIX")
+    if prefix:
+        places.append(os.path.join(prefix, "include", "eigen3"))
+    places += ["/usr/include/eigen3", "/usr/local/include/eigen3", "/opt/homebrew/include/eigen3"]
+    for p in places:
+        if p and os.path.isfile(os.path.join(p, "Eigen", "Core")):
+            return [p]
+    return []
+
+
+def read_version(include: Path) -> str:
+    text = (include / "swayless" / "version.hpp").read_text()
+    parts = [re.search(rf"SWAYLESS_VERSION_{k}\s+(\d+)", text).group(1) for k in ("MAJOR", "MINOR", "PATCH")]
+    return ".".join(parts)
+
+
+class vendoring_sdist(sdist):
+    """sdist that copies ../include into the source tree first, so that the
+    sdist builds on its own (python/include is git-ignored)."""
+
+    def run(self):
+        target = HERE / "include"
+        source = HERE.parent / "include"
+        if (source / MARKER).is_file() and source.resolve() != target.resolve():
+            if target.exists():
+                shutil.rmtree(target)
+            shutil.copytree(source, target)
+        super().run()
+
+
+INCLUDE = find_include_dir()
+
+ext = Pybind11Extension(
+    "swayless._swayless",
+    sorted(str(p.relative_to(HERE)) for p in (HERE / "src").glob("*.cpp")),
+    include_dirs=[str(INCLUDE), str(HERE / "src")] + find_eigen(),
+    cxx_std=17,
+)
+ext.depends = sorted(str(p) for p in (HERE / "src").glob("*.hpp")) + sorted(
+    str(p) for p in (INCLUDE / "swayless").glob("*.hpp")
+)
+
+setup(
+    version=read_version(INCLUDE),
+    ext_modules=[ext],
+    cmdclass={"build_ext": build_ext, "sdist": vendoring_sdist},
+    zip_safe=False,
+)

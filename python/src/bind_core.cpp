@@ -1,0 +1,450 @@
+// Bindings: enums, the algebraic estimator, iterated integrals, the TDF designer
+// and velocity profiles.
+
+#include <cstdint>
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include "common.hpp"
+
+namespace swayless_py {
+namespace {
+
+using Estimator = swayless::AlgebraicEstimator<double>;
+using Estimate = swayless::ModeEstimate<double>;
+using Tdf = swayless::TimeDelayFilter<double>;
+using Profile = swayless::Profile<double>;
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+/// Per-sample results of AlgebraicEstimator.run().
+struct EstimatorRun {
+  py::array_t<double> wn, zeta, cond, time;
+  py::array_t<std::int8_t> status;
+};
+
+const char* step_name(swayless::StepInput s) { return s == swayless::StepInput::velocity ? "velocity" : "position"; }
+
+/// Feeds samples [0, n) to `integrals` and writes the 4 values after each one.
+template <typename Integrals>
+py::tuple run_integrals(Integrals& in, const ArrayLike& t_obj, const ArrayLike& x_obj) {
+  DoubleArray t = vector_arg(t_obj.obj, "t"), x = vector_arg(x_obj.obj, "x");
+  require_same_length(t, "t", x, "x");
+  const py::ssize_t n = t.shape(0);
+  py::array_t<double> values({n, py::ssize_t(4)});
+  py::array_t<std::int8_t> status(n);
+  const double* pt = t.data();
+  const double* px = x.data();
+  double* pv = values.mutable_data();
+  std::int8_t* ps = status.mutable_data();
+  {
+    py::gil_scoped_release release;
+    for (py::ssize_t i = 0; i < n; ++i) {
+      ps[i] = static_cast<std::int8_t>(in.update(pt[i], px[i]));
+      const auto& v = in.values();
+      for (int j = 0; j < 4; ++j) pv[4 * i + j] = v[static_cast<std::size_t>(j)];
+    }
+  }
+  return py::make_tuple(values, status);
+}
+
+template <typename Integrals>
+void bind_integrals(py::module_& m, const char* name, const char* doc) {
+  py::class_<Integrals>(m, name, doc)
+      .def(py::init<>())
+      .def("reset", &Integrals::reset, "Forget all samples.")
+      .def("update", &Integrals::update, py::arg("t"), py::arg("x"),
+           "Add the sample (t, x); returns a SampleStatus (rejected samples leave the state untouched).")
+      .def_property_readonly(
+          "values", [](const Integrals& in) { return to_numpy<double>(in.values()); },
+          "numpy array [x, I1, I2, I3] at the newest sample.")
+      .def("integral", &Integrals::integral, py::arg("n"), "I_n at the newest sample (n = 0 gives x).")
+      .def_property_readonly("time", &Integrals::time, "Time of the newest sample.")
+      .def_property_readonly("count", &Integrals::count, "Number of accepted samples.")
+      .def("run", &run_integrals<Integrals>, py::arg("t"), py::arg("x"),
+           R"doc(Feed whole arrays (same as calling update() per sample, in order).
+
+Returns (values, status): values is an (n, 4) array whose row i is
+[x, I1, I2, I3] after sample i, status an int8 array of SampleStatus codes.)doc");
+}
+
+std::string estimate_repr(const Estimate& e) {
+  return "ModeEstimate(wn=" + fmt(e.wn) + ", zeta=" + fmt(e.zeta) + ", cond=" + fmt(e.condition) +
+         ", time=" + fmt(e.time) + ", status='" + swayless::to_string(e.status) + "')";
+}
+
+}  // namespace
+
+swayless::StepInput parse_step(const py::handle& h) {
+  if (py::isinstance<py::str>(h)) {
+    const std::string s = h.cast<std::string>();
+    if (s == "velocity") return swayless::StepInput::velocity;
+    if (s == "position") return swayless::StepInput::position;
+    throw py::value_error("step must be 'velocity' or 'position', got '" + s + "'");
+  }
+  if (py::isinstance<swayless::StepInput>(h)) return h.cast<swayless::StepInput>();
+  throw py::type_error("step must be 'velocity', 'position' or a StepInput, got " +
+                       py::str(py::type::of(h)).cast<std::string>());
+}
+
+void bind_core(py::module_& m) {
+  // ---- enums ------------------------------------------------------------------
+  py::enum_<swayless::StepInput> enum_StepInput(m, "StepInput", py::arithmetic(),
+                                 "Which step the identification experiment applies at t = 0.");
+  enum_StepInput
+      .value("velocity", swayless::StepInput::velocity, "commanded velocity jumps to V (matrix B, eq. 21)")
+      .value("position", swayless::StepInput::position, "commanded position jumps to K (matrix A, eqs. 13-14)");
+  int_comparable(enum_StepInput);
+
+  py::enum_<swayless::EstimateStatus> enum_EstimateStatus(m, "EstimateStatus", py::arithmetic(),
+                                      "What an estimate is worth. The int codes are those of AlgebraicEstimator.run().status.");
+  enum_EstimateStatus
+      .value("not_yet_valid", swayless::EstimateStatus::not_yet_valid, "fewer than 4 samples, or t <= 0")
+      .value("valid", swayless::EstimateStatus::valid, "wn > 0 and 0 <= zeta < 1")
+      .value("singular", swayless::EstimateStatus::singular, "the matrix is singular to working precision")
+      .value("nonpositive_stiffness", swayless::EstimateStatus::nonpositive_stiffness, "the solve gave wn^2 <= 0")
+      .value("damping_out_of_range", swayless::EstimateStatus::damping_out_of_range, "the solve gave zeta < 0 or >= 1")
+      .value("rejected_sample", swayless::EstimateStatus::rejected_sample,
+             "the sample was not finite, negative-time or not later than the last; ignored");
+  int_comparable(enum_EstimateStatus);
+
+  py::enum_<swayless::SampleStatus> enum_SampleStatus(m, "SampleStatus", py::arithmetic(), "Result of feeding one sample to an integrator.");
+  enum_SampleStatus
+      .value("accepted", swayless::SampleStatus::accepted, "sample used")
+      .value("rejected_time", swayless::SampleStatus::rejected_time, "t not finite or not after the previous sample")
+      .value("rejected_value", swayless::SampleStatus::rejected_value, "x not finite");
+  int_comparable(enum_SampleStatus);
+
+  py::enum_<swayless::DesignStatus> enum_DesignStatus(m, "DesignStatus", py::arithmetic(), "Why try_design_tdf() refused a design.");
+  enum_DesignStatus
+      .value("ok", swayless::DesignStatus::ok)
+      .value("natural_frequency_not_positive", swayless::DesignStatus::natural_frequency_not_positive)
+      .value("damping_out_of_range", swayless::DesignStatus::damping_out_of_range)
+      .value("gain_out_of_range", swayless::DesignStatus::gain_out_of_range)
+      .value("negative_amplitude", swayless::DesignStatus::negative_amplitude)
+      .value("extra_periods_out_of_range", swayless::DesignStatus::extra_periods_out_of_range);
+  int_comparable(enum_DesignStatus);
+
+  // ---- integrals ------------------------------------------------------------------
+  bind_integrals<swayless::IteratedIntegrals<double, 3>>(
+      m, "IteratedIntegrals",
+      R"doc(Iterated integrals I1, I2, I3 of a sampled signal, O(1) per sample.
+
+Cauchy's formula I_n(t) = int_0^t (t - tau)^(n-1)/(n-1)! x(tau) dtau evaluated
+exactly on a piecewise-cubic interpolant of the samples (O(h^4); any spacing).
+These are the integrals of the paper's eqs. 11-14 and 19-21.)doc");
+  bind_integrals<swayless::TrapezoidCascade<double, 3>>(
+      m, "TrapezoidCascade",
+      "The trapezoid rule applied three times in cascade (O(h^2), the paper's accuracy level); for comparison.");
+
+  // ---- estimate + estimator ----------------------------------------------------------
+  py::class_<Estimate>(m, "ModeEstimate",
+                       "One estimate of the mode. wn and zeta are meaningful only when status is valid.")
+      .def_readonly("wn", &Estimate::wn, "natural frequency, rad/s (NaN until a solve gave one)")
+      .def_readonly("zeta", &Estimate::zeta, "damping ratio")
+      .def_readonly("cond", &Estimate::condition, "2-norm condition number of matrix A/B (paper Fig. 3); inf if singular")
+      .def_readonly("condition", &Estimate::condition, "alias of cond")
+      .def_readonly("time", &Estimate::time, "time of the sample it was computed at, s")
+      .def_readonly("status", &Estimate::status, "EstimateStatus")
+      .def_property_readonly("valid", &Estimate::valid, "status == EstimateStatus.valid")
+      .def("__repr__", &estimate_repr);
+
+  py::class_<EstimatorRun>(m, "EstimatorRun", "Per-sample results of AlgebraicEstimator.run() (numpy arrays).")
+      .def_readonly("wn", &EstimatorRun::wn, "float64 array: estimate.wn after each sample")
+      .def_readonly("zeta", &EstimatorRun::zeta, "float64 array: estimate.zeta after each sample")
+      .def_readonly("cond", &EstimatorRun::cond, "float64 array: condition number after each sample")
+      .def_readonly("time", &EstimatorRun::time, "float64 array: estimate.time after each sample")
+      .def_readonly("status", &EstimatorRun::status,
+                    "int8 array of EstimateStatus codes (compare with int(EstimateStatus.valid))")
+      .def_property_readonly(
+          "valid",
+          [](const EstimatorRun& r) {
+            return r.status.attr("__eq__")(static_cast<int>(swayless::EstimateStatus::valid));
+          },
+          "bool array: status == valid")
+      .def("__len__", [](const EstimatorRun& r) { return r.wn.shape(0); })
+      .def("__repr__",
+           [](const EstimatorRun& r) { return "EstimatorRun(" + std::to_string(r.wn.shape(0)) + " samples)"; });
+
+  py::class_<Estimator>(m, "AlgebraicEstimator", R"doc(
+Algebraic identification of one mode (wn, zeta) from the response to a step
+applied at t = 0, updated at O(1) cost per sample (paper eqs. 11-14 and 19-21).
+
+Plant (eqs. 9, 15-16): x'' + 2 zeta wn x' + wn^2 x = wn^2 u, zero initial
+conditions. With I1, I2, I3 the single, double and triple integrals of x,
+
+    [ I1   I2 - c_p ] [2 zeta wn]   [ -x  ]
+    [ I2   I3 - c_q ] [  wn^2   ] = [ -I1 ]      (matrix A, eq. 13-14; B, eq. 21b)
+
+velocity step u' = V ("velocity", the crane): c_p = V t^3/6, c_q = V t^4/24;
+position step u = K ("position", spring-mass):  c_p = K t^2/2, c_q = K t^3/6.
+With a known damping ratio (zeta given; the paper's experiment uses zeta = 0)
+only the second row is used (eq. 12 / 20) and solved for wn alone.
+
+Parameters
+----------
+step : {"velocity", "position"} or StepInput
+magnitude : float
+    V (velocity step, length/s) or K (position step, length); finite, non-zero.
+zeta : float, optional
+    Known damping ratio in [0, 1); estimate wn only.
+
+Raises ValueError on a zero/non-finite magnitude or zeta outside [0, 1).
+
+Example
+-------
+>>> est = swayless.AlgebraicEstimator(step="velocity", magnitude=60.0)
+>>> res = est.run(t, x)            # whole arrays in one C++ call
+>>> res.wn[-1], res.zeta[-1], res.cond[-1]
+)doc")
+      .def(py::init([](const py::object& step, double magnitude, std::optional<double> zeta) {
+             swayless::EstimatorOptions<double> o;
+             o.input = parse_step(step);
+             o.magnitude = magnitude;
+             o.known_damping = zeta;
+             return Estimator(o);
+           }),
+           py::arg("step"), py::arg("magnitude"), py::arg("zeta") = py::none())
+      .def("update", &Estimator::update, py::arg("t"), py::arg("x"), R"doc(
+Feed one sample x(t) (t >= 0 from the step, x from rest) and return the
+EstimateStatus of the estimate now held. Samples that are not finite, at
+t < 0, or not later than the previous one are ignored (rejected_sample).
+If the first sample is later than t = 0, x(0) = 0 is used as the start.)doc")
+      .def(
+          "run",
+          [](Estimator& e, const ArrayLike& t_obj, const ArrayLike& x_obj) {
+            DoubleArray t = vector_arg(t_obj.obj, "t"), x = vector_arg(x_obj.obj, "x");
+            require_same_length(t, "t", x, "x");
+            const py::ssize_t n = t.shape(0);
+            EstimatorRun r{py::array_t<double>(n), py::array_t<double>(n), py::array_t<double>(n),
+                           py::array_t<double>(n), py::array_t<std::int8_t>(n)};
+            const double* pt = t.data();
+            const double* px = x.data();
+            double* wn = r.wn.mutable_data();
+            double* zeta = r.zeta.mutable_data();
+            double* cond = r.cond.mutable_data();
+            double* time = r.time.mutable_data();
+            std::int8_t* st = r.status.mutable_data();
+            {
+              py::gil_scoped_release release;
+              for (py::ssize_t i = 0; i < n; ++i) {
+                e.update(pt[i], px[i]);
+                const Estimate& s = e.estimate();
+                wn[i] = s.wn;
+                zeta[i] = s.zeta;
+                cond[i] = s.condition;
+                time[i] = s.time;
+                st[i] = static_cast<std::int8_t>(s.status);
+              }
+            }
+            return r;
+          },
+          py::arg("t"), py::arg("x"), R"doc(
+Feed whole 1-D arrays t and x (same length) in one C++ call, the GIL released.
+
+Exactly equivalent to calling update(t[i], x[i]) for i = 0, 1, ... in order
+(bit-identical results); it continues from the current state, so a signal can be
+fed in chunks. Returns an EstimatorRun with per-sample arrays wn, zeta, cond,
+time and status (int8 EstimateStatus codes).
+
+Raises TypeError for non-numeric input, ValueError for arrays that are not 1-D
+or have different lengths.)doc")
+      .def("reset", &Estimator::reset, "Forget all samples (a new experiment; the step is again at t = 0).")
+      .def_property_readonly(
+          "estimate", [](const Estimator& e) { return e.estimate(); }, "The ModeEstimate after the latest sample.")
+      .def_property_readonly(
+          "step", [](const Estimator& e) { return e.options().input; }, "StepInput")
+      .def_property_readonly(
+          "magnitude", [](const Estimator& e) { return e.options().magnitude; }, "step magnitude V or K")
+      .def_property_readonly(
+          "known_damping", [](const Estimator& e) { return e.options().known_damping; },
+          "the known damping ratio, or None")
+      .def_property_readonly(
+          "integrals", [](const Estimator& e) { return to_numpy<double>(e.integrals().values()); },
+          "numpy array [x, I1, I2, I3] at the newest sample")
+      .def("__repr__", [](const Estimator& e) {
+        std::string s = "AlgebraicEstimator(step='" + std::string(step_name(e.options().input)) +
+                        "', magnitude=" + fmt(e.options().magnitude);
+        if (e.options().known_damping) s += ", zeta=" + fmt(*e.options().known_damping);
+        return s + ")";
+      });
+
+  // ---- TDF ------------------------------------------------------------------------
+  py::class_<Tdf>(m, "TimeDelayFilter", R"doc(
+A designed time-delay filter G(s) = K + A1 e^{-s T1} + A2 e^{-s T2} (eq. 2).
+
+T1 = (1 + 2m) T, T2 = (2 + 2m) T with T the half damped period (eq. 6) and
+m = extra_periods (0 for the paper's filter). Make one with design_tdf().)doc")
+      .def_readonly("K", &Tdf::K, "first-step gain (amplitude at delay 0)")
+      .def_readonly("A1", &Tdf::A1, "amplitude at delay T1 (eq. 8)")
+      .def_readonly("A2", &Tdf::A2, "amplitude at delay T2, 1 - K - A1")
+      .def_readonly("T", &Tdf::T, "half damped period pi / (wn sqrt(1 - zeta^2)) (eq. 6), s")
+      .def_readonly("extra_periods", &Tdf::extra_periods, "m: delays postponed by m damped periods")
+      .def_readonly("wn", &Tdf::wn, "natural frequency it was designed for, rad/s")
+      .def_readonly("zeta", &Tdf::zeta, "damping ratio it was designed for")
+      .def_property_readonly(
+          "amplitudes", [](const Tdf& f) { return to_numpy<double>(f.amplitudes()); },
+          "numpy array [K, A1, A2]")
+      .def_property_readonly(
+          "delays", [](const Tdf& f) { return to_numpy<double>(f.delays()); }, "numpy array [0, T1, T2], s")
+      .def_property_readonly("duration", &Tdf::duration, "T2, the time the filter adds to a move, s")
+      .def(
+          "frequency_response",
+          [](const Tdf& f, const ArrayLike& w) {
+            return map_unary<std::complex<double>>(w.obj, "w", [&f](double v) { return f.frequency_response(v); });
+          },
+          py::arg("w"), R"doc(
+G(j w) of eq. 2 on the imaginary axis (paper Fig. 9 plots |G(j w)|).
+
+w : float or array of angular frequencies, rad/s (any shape).
+Returns a complex (for a scalar) or a complex128 array of w's shape.)doc")
+      .def(
+          "residual_vibration",
+          [](const Tdf& f, const ArrayLike& w, const ArrayLike& zeta) {
+            return map_binary<double>(w.obj, "w", zeta.obj, "zeta",
+                                      [&f](double a, double z) { return f.residual_vibration(a, z); });
+          },
+          py::arg("w"), py::arg("zeta") = ArrayLike{py::float_(0.0)}, R"doc(
+Residual vibration V(w, zeta): the vibration amplitude the filtered step leaves
+in a mode (w, zeta), relative to the unfiltered step (the classical input-shaping
+sensitivity measure; 0 at the design point):
+
+    V = e^{-zeta w t_N} sqrt(C^2 + S^2),
+    C = sum A_i e^{zeta w t_i} cos(w_d t_i),  S = sum A_i e^{zeta w t_i} sin(w_d t_i).
+
+w and zeta are floats or arrays, broadcast together numpy-style.)doc")
+      .def("__repr__", [](const Tdf& f) {
+        return "TimeDelayFilter(K=" + fmt(f.K) + ", A1=" + fmt(f.A1) + ", A2=" + fmt(f.A2) + ", T=" + fmt(f.T) +
+               ", wn=" + fmt(f.wn) + ", zeta=" + fmt(f.zeta) +
+               (f.extra_periods ? ", extra_periods=" + std::to_string(f.extra_periods) : std::string()) + ")";
+      });
+
+  m.def("design_tdf", &swayless::design_tdf<double>, py::arg("wn"), py::arg("zeta"), py::arg("K"),
+        py::arg("extra_periods") = 0, R"doc(
+Design the closed-form time-delay filter of the paper (eqs. 2, 6, 8).
+
+    G(s) = K + A1 e^{-sT} + A2 e^{-2sT},  A2 = 1 - K - A1          (eq. 2)
+    T  = pi / (wn sqrt(1 - zeta^2))                                (eq. 6)
+    M  = exp(pi zeta / sqrt(1 - zeta^2))
+    A1 = (K + (1 - K) M^2) / (M + M^2)                             (eq. 8)
+
+The zeros of G cancel the mode's poles -zeta wn +- i wd. At zeta = 0, K = 1/2 gives
+the ZV shaper (shortest), K = 1/4 ZVD (most robust of the family).
+With extra_periods = m > 0 both delays are postponed by m damped periods
+(T1 = (1+2m)T, T2 = (2+2m)T) and A1 = (K + (1-K) M^{2+2m}) / (M^{1+2m} + M^{2+2m}).
+
+Parameters
+----------
+wn : float     natural frequency, rad/s, > 0
+zeta : float   damping ratio, 0 <= zeta < 1
+K : float      first-step gain, 0 <= K <= M/(1+M) (so that A2 >= 0; 1/2 at zeta = 0)
+extra_periods : int, default 0
+
+Returns a TimeDelayFilter. Raises ValueError (the C++ message names the value)
+on any invalid argument, e.g. K too large for A2 >= 0.
+
+Example (paper section III-B): design_tdf(3.779, 0.0, 0.25).T == 0.8313...)doc");
+
+  m.def(
+      "try_design_tdf",
+      [](double wn, double zeta, double K, int extra_periods) {
+        const auto d = swayless::try_design_tdf(wn, zeta, K, extra_periods);
+        return py::make_tuple(d.status, d.ok() ? py::cast(d.filter) : py::none());
+      },
+      py::arg("wn"), py::arg("zeta"), py::arg("K"), py::arg("extra_periods") = 0,
+      "Like design_tdf() but never raises: returns (DesignStatus, TimeDelayFilter or None).");
+
+  m.def("max_first_step_gain", &swayless::max_first_step_gain<double>, py::arg("zeta"), py::arg("extra_periods") = 0,
+        "Largest K with all amplitudes >= 0: A2 >= 0 <=> K <= M/(1+M) (1/2 at zeta = 0).");
+
+  // ---- profiles -------------------------------------------------------------------
+  py::class_<Profile>(m, "Profile", R"doc(
+A piecewise-constant velocity profile starting at t = 0.
+
+Convention (the paper's): velocities[i] is held from the previous switch (t = 0
+for i = 0) until switch_times[i]; the velocity is zero before t = 0 and after the
+last switch. Made by pulse(), staircase(), Shaper.schedule(), or directly from
+two 1-D arrays (ValueError unless same non-zero length, finite, and switch times
+strictly increasing from > 0).)doc")
+      .def(py::init([](const ArrayLike& st, const ArrayLike& v) {
+             DoubleArray a = vector_arg(st.obj, "switch_times"), b = vector_arg(v.obj, "velocities");
+             return Profile(std::vector<double>(a.data(), a.data() + a.shape(0)),
+                            std::vector<double>(b.data(), b.data() + b.shape(0)));
+           }),
+           py::arg("switch_times"), py::arg("velocities"))
+      .def_property_readonly(
+          "switch_times", [](const Profile& p) { return to_numpy<double>(p.switch_times()); },
+          "numpy array of switch times, s (increasing)")
+      .def_property_readonly(
+          "velocities", [](const Profile& p) { return to_numpy<double>(p.velocities()); },
+          "numpy array: velocities[i] holds until switch_times[i]")
+      .def_property_readonly("duration", &Profile::duration, "time of the last switch, s")
+      .def_property_readonly("distance", &Profile::distance, "total displacement, integral of v")
+      .def(
+          "velocity",
+          [](const Profile& p, const ArrayLike& t) {
+            return map_unary<double>(t.obj, "t", [&p](double s) { return p.velocity(s); });
+          },
+          py::arg("t"), "v(t) for a float or an array of times (any shape; same shape out).")
+      .def(
+          "position",
+          [](const Profile& p, const ArrayLike& t) {
+            return map_unary<double>(t.obj, "t", [&p](double s) { return p.position(s); });
+          },
+          py::arg("t"), "x(t) = integral of v from 0 to t (piecewise linear), for a float or an array.")
+      .def("__len__", [](const Profile& p) { return p.switch_times().size(); })
+      .def("__repr__", [](const Profile& p) {
+        std::string s = "Profile(switch_times=[";
+        for (std::size_t i = 0; i < p.switch_times().size(); ++i) s += (i ? ", " : "") + fmt(p.switch_times()[i]);
+        s += "], velocities=[";
+        for (std::size_t i = 0; i < p.velocities().size(); ++i) s += (i ? ", " : "") + fmt(p.velocities()[i]);
+        return s + "])";
+      });
+
+  m.def("pulse", &swayless::pulse<double>, py::arg("distance"), py::arg("v_max"), R"doc(
+The unshaped pulse (paper section II-A): v_max (signed as distance) for
+t_f = |distance| / v_max. Raises ValueError on v_max <= 0 or distance == 0.)doc");
+
+  m.def("staircase", &swayless::staircase<double>, py::arg("tdf"), py::arg("distance"), py::arg("v_max"), R"doc(
+The TDF staircase: v(s) = v_max G(s) (1 - e^{-s t_f}), t_f = |distance| / v_max.
+
+Levels (times v_max) K, K+A1, 1, 1-K, 1-K-A1 until the switch times
+T1, T2, t_f, t_f+T1, t_f+T2; zero afterwards. The displacement is exactly
+distance. Raises ValueError if t_f <= T2 (move too short for the filter) or on
+invalid distance / v_max.
+
+Example (paper III-B): staircase(design_tdf(3.779, 0, 0.25), 600, 240).switch_times
+-> [0.831, 1.662, 2.500, 3.331, 4.162], velocities [60, 180, 240, 180, 60].)doc");
+
+  py::class_<swayless::StepSegment>(m, "StepSegment", "One segment of a stepper schedule.")
+      .def_readonly("start", &swayless::StepSegment::start, "s")
+      .def_readonly("duration", &swayless::StepSegment::duration, "s")
+      .def_readonly("steps", &swayless::StepSegment::steps, "signed step count of the segment")
+      .def_readonly("rate", &swayless::StepSegment::rate, "steps / s (signed)")
+      .def("__repr__", [](const swayless::StepSegment& s) {
+        return "StepSegment(start=" + fmt(s.start) + ", duration=" + fmt(s.duration) +
+               ", steps=" + std::to_string(s.steps) + ", rate=" + fmt(s.rate) + ")";
+      });
+
+  m.def(
+      "to_step_segments",
+      [](const Profile& p, double steps_per_rev, double distance_per_rev) {
+        swayless::StepperGeometry g;
+        g.steps_per_rev = steps_per_rev;
+        g.distance_per_rev = distance_per_rev;
+        return swayless::to_step_segments(p, g);
+      },
+      py::arg("profile"), py::arg("steps_per_rev") = 400.0, py::arg("distance_per_rev") = 40.0, R"doc(
+Convert a profile to per-segment stepper step counts and rates (list of
+StepSegment). Steps are assigned by rounding the cumulative position at each
+switch, so none is lost. Default geometry: the paper's rig, 400 steps/rev,
+40 mm/rev. Raises ValueError on a non-positive geometry.)doc");
+}
+
+}  // namespace swayless_py

@@ -1,0 +1,234 @@
+// Bindings: the real-time shaper (paper Algorithm 1).
+
+#include <cstdint>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <utility>
+
+#include "common.hpp"
+
+namespace swayless_py {
+namespace {
+
+using Shaper = swayless::RealTimeShaper<double>;
+using Lock = swayless::LockInfo<double>;
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+swayless::LateLockPolicy parse_late_lock(const py::handle& h) {
+  if (py::isinstance<py::str>(h)) {
+    const std::string s = h.cast<std::string>();
+    if (s == "postpone") return swayless::LateLockPolicy::postpone;
+    if (s == "stop") return swayless::LateLockPolicy::stop;
+    throw py::value_error("late_lock must be 'postpone' or 'stop', got '" + s + "'");
+  }
+  if (py::isinstance<swayless::LateLockPolicy>(h)) return h.cast<swayless::LateLockPolicy>();
+  throw py::type_error("late_lock must be 'postpone', 'stop' or a LateLockPolicy, got " +
+                       py::str(py::type::of(h)).cast<std::string>());
+}
+
+swayless::ShaperConfig<double> shaper_config(double K, double v_max, double distance,
+                                             const std::pair<double, double>& window, std::optional<double> zeta,
+                                             const py::object& late_lock, int max_extra_periods) {
+  swayless::ShaperConfig<double> c;
+  c.K = K;
+  c.v_max = v_max;
+  c.distance = distance;
+  c.window_start = window.first;
+  c.window_end = window.second;
+  c.known_damping = zeta;
+  c.late_lock = parse_late_lock(late_lock);
+  c.max_extra_periods = max_extra_periods;
+  return c;
+}
+
+void bind_shaper(py::module_& m) {
+  py::enum_<swayless::LateLockPolicy> enum_LateLockPolicy(m, "LateLockPolicy", py::arithmetic(),
+                                      "What the shaper does when the identified first switch is already past at lock.");
+  enum_LateLockPolicy
+      .value("postpone", swayless::LateLockPolicy::postpone,
+             "postpone the delays by whole damped periods (still cancels the mode)")
+      .value("stop", swayless::LateLockPolicy::stop, "fault and stop");
+  int_comparable(enum_LateLockPolicy);
+
+  py::enum_<swayless::ShaperPhase> enum_ShaperPhase(m, "ShaperPhase", py::arithmetic(),
+                                   "State of the shaper. The int codes are those of Shaper.run()'s phase array.");
+  enum_ShaperPhase
+      .value("identifying", swayless::ShaperPhase::identifying, "commanding K v_max, estimating")
+      .value("shaping", swayless::ShaperPhase::shaping, "locked; following the scheduled staircase")
+      .value("finished", swayless::ShaperPhase::finished, "after the last switch; commanding 0")
+      .value("faulted", swayless::ShaperPhase::faulted, "stopped (velocity 0), see Shaper.fault");
+  int_comparable(enum_ShaperPhase);
+
+  py::enum_<swayless::ShaperFault> enum_ShaperFault(m, "ShaperFault", py::arithmetic(), "Why the shaper faulted.");
+  enum_ShaperFault
+      .value("none", swayless::ShaperFault::none)
+      .value("no_valid_estimate", swayless::ShaperFault::no_valid_estimate, "no valid estimate inside the window")
+      .value("late_first_switch", swayless::ShaperFault::late_first_switch,
+             "T1 <= t_lock and postponing was not allowed or too long")
+      .value("design_failed", swayless::ShaperFault::design_failed, "the TDF could not be designed from the estimate")
+      .value("move_too_short", swayless::ShaperFault::move_too_short, "t_f <= T2");
+  int_comparable(enum_ShaperFault);
+
+  py::class_<Lock>(m, "LockInfo", "What happened when the shaper locked its estimate (at the end of the window).")
+      .def_readonly("locked", &Lock::locked, "whether the lock has happened")
+      .def_readonly("time", &Lock::time, "t of the sample that triggered the lock, s")
+      .def_readonly("estimate", &Lock::estimate, "the ModeEstimate the filter was designed from")
+      .def_property_readonly(
+          "filter",
+          [](const Lock& l) -> py::object {
+            if (!l.locked || (l.fault != swayless::ShaperFault::none && l.fault != swayless::ShaperFault::move_too_short))
+              return py::none();
+            return py::cast(l.filter);
+          },
+          "the designed TimeDelayFilter, or None if none was designed")
+      .def_readonly("extra_periods", &Lock::extra_periods,
+                    "m > 0: the paper's failure case (T1 <= t_lock) was handled by postponing m periods")
+      .def_readonly("fault", &Lock::fault, "ShaperFault")
+      .def_property_readonly(
+          "fault_message", [](const Lock& l) { return std::string(swayless::to_string(l.fault)); },
+          "human-readable fault")
+      .def("__repr__", [](const Lock& l) {
+        return "LockInfo(locked=" + std::string(l.locked ? "True" : "False") + ", time=" + fmt(l.time) +
+               ", wn=" + fmt(l.estimate.wn) + ", zeta=" + fmt(l.estimate.zeta) +
+               ", extra_periods=" + std::to_string(l.extra_periods) + ", fault='" +
+               (l.fault == swayless::ShaperFault::none ? std::string("none") : swayless::to_string(l.fault)) + "')";
+      });
+
+  py::class_<Shaper>(m, "Shaper", R"doc(
+The real-time identify-then-shape state machine of the paper's Algorithm 1
+(C++ RealTimeShaper<double>).
+
+1. From t = 0 command the first step K v_max.
+2. Feed every measured payload position (t, x) to the algebraic estimator
+   (eq. 21, or eq. 20 alone when zeta is given); inside window = (lo, hi) keep
+   the latest valid estimate.
+3. At the first sample with t >= hi, design the TDF (eqs. 6, 8) and schedule
+   the staircase: switches T1, T2, t_f, t_f+T1, t_f+T2 (t_f = |distance|/v_max).
+4. Then command the scheduled staircase; 0 after the last switch.
+
+If the identified first switch is already past at lock (the paper's failure
+case), late_lock="postpone" postpones both delays by the fewest whole damped
+periods m <= max_extra_periods (lock_info.extra_periods = m); "stop" faults.
+A fault commands velocity 0 from then on; .fault names the reason.
+
+All arguments are keyword-only. Raises ValueError on an invalid configuration
+(the C++ message names the value).
+
+Example
+-------
+>>> sh = swayless.Shaper(K=0.25, v_max=240, distance=600, window=(0.35, 0.45))
+>>> v, phase = sh.update(t, x)     # per sample, in the control loop
+>>> v_arr, phase_arr = sh.run(t_arr, x_arr)   # or whole arrays (offline)
+)doc")
+      .def(py::init([](double K, double v_max, double distance, std::pair<double, double> window,
+                       std::optional<double> zeta, const py::object& late_lock, int max_extra_periods) {
+             return Shaper(shaper_config(K, v_max, distance, window, zeta, late_lock, max_extra_periods));
+           }),
+           py::kw_only(), py::arg("K") = 0.25, py::arg("v_max") = 240.0, py::arg("distance") = 600.0,
+           py::arg("window") = std::make_pair(0.35, 0.45), py::arg("zeta") = py::none(),
+           py::arg("late_lock") = "postpone", py::arg("max_extra_periods") = 4)
+      .def(
+          "update",
+          [](Shaper& s, double t, double x) {
+            const auto c = s.update(t, x);
+            return py::make_tuple(c.velocity, c.phase);
+          },
+          py::arg("t"), py::arg("x"), R"doc(
+Feed the payload position x measured at time t (s from the step; x from rest)
+and return (velocity, phase): the velocity to command now and the ShaperPhase.
+Non-finite, negative-time or out-of-order samples are ignored (counted in
+rejected_samples) and the previous command is repeated.)doc")
+      .def(
+          "run",
+          [](Shaper& s, const ArrayLike& t_obj, const ArrayLike& x_obj) {
+            DoubleArray t = vector_arg(t_obj.obj, "t"), x = vector_arg(x_obj.obj, "x");
+            require_same_length(t, "t", x, "x");
+            const py::ssize_t n = t.shape(0);
+            py::array_t<double> v(n);
+            py::array_t<std::int8_t> ph(n);
+            const double* pt = t.data();
+            const double* px = x.data();
+            double* pv = v.mutable_data();
+            std::int8_t* pp = ph.mutable_data();
+            {
+              py::gil_scoped_release release;
+              for (py::ssize_t i = 0; i < n; ++i) {
+                const auto c = s.update(pt[i], px[i]);
+                pv[i] = c.velocity;
+                pp[i] = static_cast<std::int8_t>(c.phase);
+              }
+            }
+            return py::make_tuple(v, ph);
+          },
+          py::arg("t"), py::arg("x"), R"doc(
+Feed whole 1-D arrays (same length) in one C++ call, the GIL released; exactly
+equivalent to update() per sample in order (continues from the current state).
+Returns (velocity, phase): a float64 array and an int8 array of ShaperPhase codes.
+Note: offline, x does not react to the commands; for a closed loop use
+simulate_maneuver() or call update() inside your own loop.)doc")
+      .def(
+          "velocity_at",
+          [](const Shaper& s, const ArrayLike& t) {
+            return map_unary<double>(t.obj, "t", [&s](double v) { return s.velocity_at(v); });
+          },
+          py::arg("t"),
+          "The command for time(s) t under the current state, no side effects (float or array).")
+      .def("reset", &Shaper::reset, "Start a new move (the step is again at t = 0).")
+      .def_property_readonly("phase", &Shaper::phase, "ShaperPhase")
+      .def_property_readonly("fault", &Shaper::fault, "ShaperFault (none unless faulted)")
+      .def_property_readonly(
+          "fault_message", [](const Shaper& s) { return std::string(swayless::to_string(s.fault())); },
+          "human-readable fault")
+      .def_property_readonly(
+          "lock_info", [](const Shaper& s) { return s.lock_info(); }, "LockInfo (a copy)")
+      .def_property_readonly(
+          "candidate", [](const Shaper& s) { return s.candidate(); },
+          "latest valid ModeEstimate inside the window so far (what a lock would use)")
+      .def_property_readonly(
+          "estimate", [](const Shaper& s) { return s.estimator().estimate(); },
+          "the estimator's latest ModeEstimate")
+      .def_property_readonly("rejected_samples", &Shaper::rejected_samples, "number of ignored samples")
+      .def_property_readonly(
+          "switch_times", [](const Shaper& s) { return to_numpy<double>(s.switch_times()); },
+          "numpy array of the 5 scheduled switch times (zeros until a successful lock)")
+      .def_property_readonly(
+          "velocities", [](const Shaper& s) { return to_numpy<double>(s.velocities()); },
+          "numpy array of the 5 scheduled velocities; velocities[i] holds until switch_times[i]")
+      .def("schedule", &Shaper::schedule,
+           "The scheduled staircase as a Profile. Raises RuntimeError before a successful lock.")
+      .def_property_readonly("first_step_velocity", &Shaper::first_step_velocity, "K v_max, signed as distance")
+      .def_property_readonly(
+          "K", [](const Shaper& s) { return s.config().K; }, "first-step gain")
+      .def_property_readonly(
+          "v_max", [](const Shaper& s) { return s.config().v_max; }, "maximum trolley speed")
+      .def_property_readonly(
+          "distance", [](const Shaper& s) { return s.config().distance; }, "signed move length")
+      .def_property_readonly(
+          "window", [](const Shaper& s) { return std::make_pair(s.config().window_start, s.config().window_end); },
+          "identification window (lo, hi), s")
+      .def_property_readonly(
+          "zeta", [](const Shaper& s) { return s.config().known_damping; }, "known damping ratio, or None")
+      .def_property_readonly(
+          "late_lock", [](const Shaper& s) { return s.config().late_lock; }, "LateLockPolicy")
+      .def_property_readonly(
+          "max_extra_periods", [](const Shaper& s) { return s.config().max_extra_periods; },
+          "longest postponement allowed, damped periods")
+      .def("__repr__", [](const Shaper& s) {
+        const auto& c = s.config();
+        std::string r = "Shaper(K=" + fmt(c.K) + ", v_max=" + fmt(c.v_max) + ", distance=" + fmt(c.distance) +
+                        ", window=(" + fmt(c.window_start) + ", " + fmt(c.window_end) + ")";
+        if (c.known_damping) r += ", zeta=" + fmt(*c.known_damping);
+        return r + ", phase='" + swayless::to_string(s.phase()) + "')";
+      });
+}
+
+}  // namespace swayless_py

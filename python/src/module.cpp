@@ -1,0 +1,14 @@
+// The swayless Python extension module (_swayless). See docs/python.md.
+
+#include "common.hpp"
+
+PYBIND11_MODULE(_swayless, m) {
+  m.doc() = R"doc(swayless: real-time identification and reference shaping of suspended payloads.
+
+C++ core (header-only) bound with pybind11; numpy in and out. Equation numbers
+refer to the paper "real-time time-delay filtering ... ArUco" (docs/).)doc";
+  m.attr("__version__") = swayless::version;
+  swayless_py::bind_core(m);
+  swayless_py::bind_shaper(m);
+  swayless_py::bind_analysis(m);
+}

@@ -1,0 +1,163 @@
+"""The real-time shaper (Algorithm 1) through Python."""
+import math
+
+import numpy as np
+import pytest
+
+import swayless
+from conftest import PAPER_K, PAPER_VMAX, PAPER_WINDOW, PAPER_WN, PAPER_XF, PAPER_ZETA
+
+P = swayless.ShaperPhase
+
+
+def paper_shaper(**kw):
+    args = dict(K=PAPER_K, v_max=PAPER_VMAX, distance=PAPER_XF, window=PAPER_WINDOW)
+    args.update(kw)
+    return swayless.Shaper(**args)
+
+
+def closed_loop(shaper, plant, rate=100.0):
+    """The closed loop of simulate_maneuver written in Python with per-sample update()."""
+    h = 1.0 / rate
+    t, command, rows = 0.0, 0.0, []
+    for k in range(100000):
+        if k > 0:
+            t_next = k * h
+            if shaper.phase in (P.shaping, P.finished):
+                plant.follow(shaper.schedule(), [t_next])
+            else:
+                plant.advance(t_next - plant.time, command)
+            t = t_next
+        x = plant.payload_position
+        command, phase = shaper.update(t, x)
+        rows.append((t, x, command, int(phase)))
+        if phase in (P.finished, P.faulted) or (phase == P.shaping and t >= shaper.switch_times[-1]):
+            break
+    return [np.array(c) for c in zip(*rows)]
+
+
+def test_closed_loop_in_python_matches_simulate_maneuver_bit_for_bit():
+    sh = paper_shaper()
+    t, x, cmd, _ = closed_loop(sh, swayless.LinearModePlant(PAPER_WN, PAPER_ZETA))
+    r = swayless.simulate_maneuver("linear", PAPER_WN, PAPER_ZETA, rate=100, record=True)
+    n = len(t)
+    assert n == len(r.trace.t)
+    assert np.array_equal(t, r.trace.t)
+    assert np.array_equal(x, r.trace.payload)
+    assert np.array_equal(cmd, r.trace.command)
+    assert np.array_equal(sh.switch_times, r.switch_times)
+    assert sh.lock_info.estimate.wn == r.lock.estimate.wn
+
+
+def test_paper_simulation_lock():
+    sh = paper_shaper()
+    t, x, cmd, phase = closed_loop(sh, swayless.LinearModePlant(PAPER_WN, PAPER_ZETA))
+    info = sh.lock_info
+    assert info.locked and info.fault == swayless.ShaperFault.none and info.extra_periods == 0
+    assert info.time == pytest.approx(0.45)
+    assert abs(info.estimate.wn / PAPER_WN - 1) <= 1e-5
+    assert abs(info.estimate.zeta / PAPER_ZETA - 1) <= 1e-4
+    assert info.filter.T == pytest.approx(0.50252, abs=1e-5)
+    assert info.filter.A1 * PAPER_VMAX == pytest.approx(122.5435, abs=5e-3)
+    np.testing.assert_allclose(sh.velocities / PAPER_VMAX, [0.25, 0.25 + info.filter.A1, 1, 0.75, 0.75 - info.filter.A1])
+    prof = sh.schedule()
+    np.testing.assert_array_equal(prof.switch_times, sh.switch_times)
+    assert prof.distance == pytest.approx(PAPER_XF)
+    assert cmd[0] == PAPER_K * PAPER_VMAX and phase[0] == P.identifying
+    assert sh.phase == P.finished or sh.phase == P.shaping
+    assert sh.first_step_velocity == 60.0
+    assert sh.window == PAPER_WINDOW and sh.K == PAPER_K and sh.zeta is None
+    assert sh.late_lock == swayless.LateLockPolicy.postpone
+
+
+def test_run_equals_update_bit_for_bit():
+    # open-loop data: the plant's response to the first step (the lock happens at 0.45 s)
+    t = np.arange(0, 400) / 100.0
+    x = swayless.LinearModePlant(PAPER_WN, PAPER_ZETA).follow(swayless.Profile([1e6], [60.0]), t).payload
+    a = paper_shaper()
+    v, ph = a.run(t, x)
+    b = paper_shaper()
+    out = [b.update(ti, xi) for ti, xi in zip(t, x)]
+    assert np.array_equal(v, np.array([o[0] for o in out]))
+    assert np.array_equal(ph, np.array([int(o[1]) for o in out]))
+    assert ph.dtype == np.int8
+    assert np.array_equal(a.switch_times, b.switch_times)
+    assert set(np.unique(ph)) == {int(P.identifying), int(P.shaping), int(P.finished)}
+    # velocity_at vectorized == scalar
+    tt = np.linspace(0, 5, 501)
+    assert np.array_equal(a.velocity_at(tt), np.array([a.velocity_at(float(s)) for s in tt]))
+    a.reset()
+    assert a.phase == P.identifying and a.lock_info.locked is False
+
+
+def test_known_damping_shaper_and_rejected_samples():
+    sh = paper_shaper(zeta=0.1)
+    assert sh.zeta == 0.1
+    sh.update(0.0, 0.0)
+    v, phase = sh.update(math.nan, 0.0)
+    assert v == 60.0 and phase == P.identifying and sh.rejected_samples == 1
+    t, x, _, _ = closed_loop(paper_shaper(zeta=0.1), swayless.LinearModePlant(PAPER_WN, PAPER_ZETA))
+    assert x[-1] != 0
+
+
+def test_late_lock_postpone_and_stop():
+    # window ends after T = 0.5025 s: the paper's failure case
+    post = paper_shaper(window=(0.35, 0.6))
+    closed_loop(post, swayless.LinearModePlant(PAPER_WN, PAPER_ZETA))
+    assert post.lock_info.extra_periods == 1 and post.fault == swayless.ShaperFault.none
+    assert post.lock_info.filter.extra_periods == 1
+    stop = paper_shaper(window=(0.35, 0.6), late_lock="stop")
+    _, _, cmd, phase = closed_loop(stop, swayless.LinearModePlant(PAPER_WN, PAPER_ZETA))
+    assert stop.phase == P.faulted and stop.fault == swayless.ShaperFault.late_first_switch
+    assert "already in the past" in stop.fault_message
+    assert cmd[-1] == 0.0 and phase[-1] == P.faulted
+    assert stop.lock_info.filter is None
+    with pytest.raises(RuntimeError, match="no schedule"):
+        stop.schedule()
+    assert swayless.Shaper(late_lock=swayless.LateLockPolicy.stop).late_lock == swayless.LateLockPolicy.stop
+
+
+def test_schedule_before_lock_raises():
+    with pytest.raises(RuntimeError, match="no schedule"):
+        paper_shaper().schedule()
+
+
+@pytest.mark.parametrize(
+    "kwargs, exc, match",
+    [
+        (dict(K=0.0), ValueError, r"first-step gain K must be in \(0, 1\]"),
+        (dict(K=1.5), ValueError, "first-step gain"),
+        (dict(v_max=-1.0), ValueError, "v_max must be positive"),
+        (dict(distance=0.0), ValueError, "distance must be finite and non-zero"),
+        (dict(window=(0.5, 0.4)), ValueError, "window_end must be after window_start"),
+        (dict(window=(-0.1, 0.4)), ValueError, "window_start must be >= 0"),
+        (dict(zeta=1.2), ValueError, "known damping ratio must be in"),
+        (dict(max_extra_periods=-1), ValueError, "max_extra_periods must be >= 0"),
+        (dict(distance=50.0), ValueError, "must last longer than the identification window"),
+        (dict(late_lock="later"), ValueError, "late_lock must be 'postpone' or 'stop'"),
+        (dict(late_lock=1), TypeError, "late_lock must be"),
+        (dict(window=(0.1, 0.2, 0.3)), TypeError, ""),
+        (dict(window=0.4), TypeError, ""),
+        (dict(unknown=1), TypeError, ""),
+    ],
+)
+def test_shaper_errors(kwargs, exc, match):
+    with pytest.raises(exc, match=match):
+        paper_shaper(**kwargs)
+
+
+def test_shaper_positional_arguments_are_refused():
+    with pytest.raises(TypeError):
+        swayless.Shaper(0.25, 240.0, 600.0)
+
+
+def test_shaper_run_bad_arrays():
+    sh = paper_shaper()
+    with pytest.raises(ValueError, match="same length"):
+        sh.run(np.zeros(3), np.zeros(2))
+    with pytest.raises(ValueError, match="1-D"):
+        sh.run(np.zeros((2, 2)), np.zeros((2, 2)))
+    with pytest.raises(TypeError):
+        sh.run(["x"], [1.0])
+    with pytest.raises(TypeError):
+        sh.update("0.1", 0.0)
