@@ -120,3 +120,22 @@ TEST_CASE("integration starts at the first sample time", "[integrals]") {
   CHECK(in.integral(1) == Approx(3.0).epsilon(1e-12));
   CHECK(in.integral(2) == Approx(1.5).epsilon(1e-12));
 }
+
+TEST_CASE("the unrolled N = 3 path agrees with the general one", "[integrals]") {
+  // N = 3 runs the closed-form steady-state update; N = 4 the general Newton/Taylor one.
+  IteratedIntegrals<double, 3> fast;
+  IteratedIntegrals<double, 4> general;
+  IteratedIntegrals<float, 3> fast_f;
+  IteratedIntegrals<float, 4> general_f;
+  for (double t : swayless_test::sample_times(1.0 / 300, 3.0, 0.3, 5)) {
+    const double x = std::sin(4.273 * t) + 0.2 * t * t;
+    fast.update(t, x);
+    general.update(t, x);
+    fast_f.update(static_cast<float>(t), static_cast<float>(x));
+    general_f.update(static_cast<float>(t), static_cast<float>(x));
+    for (int n = 1; n <= 3; ++n) {
+      CHECK(fast.integral(n) == Approx(general.integral(n)).epsilon(1e-13).margin(1e-15));
+      CHECK(fast_f.integral(n) == Approx(general_f.integral(n)).epsilon(2e-5).margin(1e-6));
+    }
+  }
+}

@@ -87,15 +87,21 @@ struct EstimatorOptions {
 /// 2-norm condition number of [[a, b], [c, d]] from its singular values
 /// (σ²max,min = (s ± √(s² − 4 det²))/2, s = Frobenius norm²). ∞ if singular.
 template <typename Scalar>
-Scalar condition_number_2x2(Scalar a, Scalar b, Scalar c, Scalar d) noexcept {
+Scalar condition_number_2x2(Scalar a, Scalar b, Scalar c, Scalar d, Scalar determinant) noexcept {
   using std::abs;
   using std::sqrt;
-  const Scalar det = abs(a * d - b * c);
+  const Scalar det = abs(determinant);
   if (!(det > Scalar(0))) return std::numeric_limits<Scalar>::infinity();
   const Scalar s = a * a + b * b + c * c + d * d;
   const Scalar disc = s * s - Scalar(4) * det * det;
   const Scalar root = disc > Scalar(0) ? sqrt(disc) : Scalar(0);
   return (s + root) / (Scalar(2) * det);
+}
+
+/// The same, computing the determinant a·d − b·c.
+template <typename Scalar>
+Scalar condition_number_2x2(Scalar a, Scalar b, Scalar c, Scalar d) noexcept {
+  return condition_number_2x2(a, b, c, d, a * d - b * c);
 }
 
 /// The algebraic estimator of eqs. 13/21 (and the known-damping variant).
@@ -176,19 +182,22 @@ class AlgebraicEstimator {
     }
     const Scalar b00 = i1, b01 = i2 - cp, b10 = i2, b11 = i3 - cq;  // eq. 13 / 21b
     const Scalar r0 = -x, r1 = -i1;                                 // eq. 13 / 21a
-    e.condition = condition_number_2x2(b00, b01, b10, b11);
     if (options_.known_damping) {
+      e.condition = condition_number_2x2(b00, b01, b10, b11);
       solve_known_damping(e, b10, b11, r1);
     } else {
       const Scalar det = b00 * b11 - b01 * b10;
       const Scalar scale = abs(b00 * b11) + abs(b01 * b10);
       if (!(abs(det) > Scalar(8) * std::numeric_limits<Scalar>::epsilon() * scale)) {
+        e.condition = condition_number_2x2(b00, b01, b10, b11);
         e.status = EstimateStatus::singular;
         estimate_ = e;
         return;
       }
-      const Scalar two_zeta_wn = (r0 * b11 - b01 * r1) / det;
-      const Scalar wn_squared = (b00 * r1 - b10 * r0) / det;
+      const Scalar inv_det = Scalar(1) / det;
+      e.condition = condition_number_2x2(b00, b01, b10, b11, det);
+      const Scalar two_zeta_wn = (r0 * b11 - b01 * r1) * inv_det;
+      const Scalar wn_squared = (b00 * r1 - b10 * r0) * inv_det;
       if (!(wn_squared > Scalar(0))) {
         e.wn = std::numeric_limits<Scalar>::quiet_NaN();
         e.status = EstimateStatus::nonpositive_stiffness;

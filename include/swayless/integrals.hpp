@@ -81,6 +81,8 @@ class IteratedIntegrals {
       // Re-integrate the start [t_0, t_3] with the cubic through all four.
       values_ = start_;
       advance(times_[3], times_[0]);
+    } else if (count_ > 4) {
+      advance_cubic();
     } else {
       advance(times_[1], times_[0]);
     }
@@ -144,6 +146,53 @@ class IteratedIntegrals {
     }
   }
 
+  // Steady state (count_ > 4, N = 3 used by the estimators): the same exact
+  // integration of the cubic through the four newest samples over the newest
+  // interval, unrolled in closed form: three independent divisions, the kernel
+  // moments i!/(n+i)! as constants.
+  void advance_cubic() noexcept {
+    if constexpr (N != 3) {
+      advance(times_[1], times_[0]);
+    } else {
+      const Scalar h0 = times_[0] - times_[1], h1 = times_[1] - times_[2], h2 = times_[2] - times_[3];
+      const Scalar x0 = xs_[0], x1 = xs_[1], x2 = xs_[2], x3 = xs_[3];
+      // Newton divided differences, nodes z = (h0, 0, −h1, −h1−h2) relative to a = t_{k−1}
+      // f[t_{k-1}, t_{k-2}] and f[t_{k-1}, t_{k-2}, t_{k-3}] are the previous sample's
+      // f01 and f012 (same operands, so bitwise the same values): carried.
+      Scalar f12, f123;
+      if (count_ > 5) {
+        f12 = dd1_;
+        f123 = dd2_;
+      } else {
+        const Scalar f23 = (x2 - x3) / h2;
+        f12 = (x1 - x2) / h1;
+        f123 = (f12 - f23) / (h1 + h2);
+      }
+      // three independent reciprocals (pipelined) instead of a chain of divisions
+      const Scalar ra = Scalar(1) / h0, rb = Scalar(1) / (h0 + h1), rc = Scalar(1) / (h0 + h1 + h2);
+      const Scalar f01 = (x0 - x1) * ra;
+      const Scalar f012 = (f01 - f12) * rb;
+      const Scalar f0123 = (f012 - f123) * rc;
+      dd1_ = f01;
+      dd2_ = f012;
+      // p(s) = x1 + c1 s + c2 s² + c3 s³ on s ∈ [0, h0]
+      const Scalar c0 = x1;
+      const Scalar c1 = f01 - h0 * f012 - h0 * h1 * f0123;
+      const Scalar c2 = f012 + (h1 - h0) * f0123;
+      const Scalar c3 = f0123;
+      const Scalar h = h0, hh = h * h, hhh = hh * h;
+      const Scalar i1 = values_[1], i2 = values_[2], i3 = values_[3];
+      values_[1] = i1 + h * (c0 + h * (c1 / Scalar(2) + h * (c2 * Scalar(1.0 / 3) + h * c3 / Scalar(4))));
+      values_[2] =
+          i2 + h * i1 +
+          hh * (c0 / Scalar(2) + h * (c1 * Scalar(1.0 / 6) + h * (c2 * Scalar(1.0 / 12) + h * c3 * Scalar(1.0 / 20))));
+      values_[3] = i3 + h * i2 + hh / Scalar(2) * i1 +
+                   hhh * (c0 * Scalar(1.0 / 6) +
+                          h * (c1 * Scalar(1.0 / 24) + h * (c2 * Scalar(1.0 / 60) + h * c3 * Scalar(1.0 / 120))));
+    }
+  }
+
+  Scalar dd1_ = Scalar(0), dd2_ = Scalar(0);  // carried divided differences (advance_cubic)
   Values values_{};
   Values start_{};
   std::array<Scalar, 4> times_{};  // newest first

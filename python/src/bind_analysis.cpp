@@ -1,11 +1,11 @@
 // Bindings: simulation plants, the closed-loop maneuver and the analysis helpers.
 
 #include <cmath>
-#include <type_traits>
 #include <cstdint>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -59,8 +59,8 @@ Trajectory follow(Plant& plant, const Profile& profile, const ArrayLike& t_obj) 
     if (i == 0 && pt[0] < plant.time())
       throw py::value_error("t[0] = " + fmt(pt[0]) + " is before the plant's time " + fmt(plant.time()));
     if (i > 0 && pt[i] < pt[i - 1])
-      throw py::value_error("t must be non-decreasing; t[" + std::to_string(i) + "] = " + fmt(pt[i]) +
-                            " < t[" + std::to_string(i - 1) + "]");
+      throw py::value_error("t must be non-decreasing; t[" + std::to_string(i) + "] = " + fmt(pt[i]) + " < t[" +
+                            std::to_string(i - 1) + "]");
   }
   py::array_t<double> xp(n), vp(n), xt(n), xr(n), th(n), om(n);
   double *pxp = xp.mutable_data(), *pvp = vp.mutable_data(), *pxt = xt.mutable_data(), *pxr = xr.mutable_data(),
@@ -107,9 +107,11 @@ void plant_common(Class& c) {
                              "payload relative to the trolley, x - x_i (what a trolley camera sees)")
       .def_property_readonly("natural_frequency", &Plant::natural_frequency, "wn, rad/s")
       .def_property_readonly("damping_ratio", &Plant::damping_ratio, "zeta")
-      .def("copy", [](const Plant& p) { return Plant(p); }, "An independent copy (same state).")
+      .def(
+          "copy", [](const Plant& p) { return Plant(p); }, "An independent copy (same state).")
       .def("__copy__", [](const Plant& p) { return Plant(p); })
-      .def("__deepcopy__", [](const Plant& p, const py::dict&) { return Plant(p); }, py::arg("memo"));
+      .def(
+          "__deepcopy__", [](const Plant& p, const py::dict&) { return Plant(p); }, py::arg("memo"));
 }
 
 py::object numpy_or_empty(const std::vector<double>& v) { return to_numpy<double>(v); }
@@ -132,8 +134,8 @@ Maneuver run_maneuver(const Plant& plant, const swayless::ShaperConfig<double>& 
   out.final_payload_position = r.final_payload_position;
   out.residual_amplitude = r.residual_amplitude;
   const auto& tr = r.trace;
-  out.trace = Trace{to_numpy<double>(tr.t),       to_numpy<double>(tr.measured), to_numpy<double>(tr.payload),
-                    to_numpy<double>(tr.trolley), to_numpy<double>(tr.command),  to_numpy<double>(tr.wn),
+  out.trace = Trace{to_numpy<double>(tr.t),       to_numpy<double>(tr.measured),  to_numpy<double>(tr.payload),
+                    to_numpy<double>(tr.trolley), to_numpy<double>(tr.command),   to_numpy<double>(tr.wn),
                     to_numpy<double>(tr.zeta),    to_numpy<double>(tr.condition), to_numpy<std::int8_t>(tr.status)};
   return out;
 }
@@ -172,8 +174,8 @@ damped by viscous drag on its absolute velocity:
 wn : small-angle natural frequency sqrt(g/L), rad/s;  zeta : damping ratio;
 gravity : g in the length unit per s^2 (default 9806.65 mm/s^2);  max_step : s.
 Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0.)doc");
-  pendulum.def(py::init<double, double, double, double>(), py::arg("wn"), py::arg("zeta"),
-               py::arg("gravity") = 9806.65, py::arg("max_step") = 1e-3);
+  pendulum.def(py::init<double, double, double, double>(), py::arg("wn"), py::arg("zeta"), py::arg("gravity") = 9806.65,
+               py::arg("max_step") = 1e-3);
   plant_common<Pendulum>(pendulum);
   pendulum.def_property_readonly("angle", &Pendulum::angle, "theta, rad")
       .def_property_readonly("angular_velocity", &Pendulum::angular_velocity, "theta', rad/s")
@@ -209,13 +211,14 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
           "schedule",
           [](const Maneuver& r) -> py::object {
             if (py::len(r.switch_times) == 0) return py::none();
-            return py::cast(Profile(r.switch_times.cast<std::vector<double>>(), r.velocities.cast<std::vector<double>>()));
+            return py::cast(
+                Profile(r.switch_times.cast<std::vector<double>>(), r.velocities.cast<std::vector<double>>()));
           },
           "the executed staircase as a Profile, or None on a fault")
       .def("__repr__", [](const Maneuver& r) {
-        return "ManeuverResult(phase='" + std::string(swayless::to_string(r.phase)) + "', wn=" +
-               fmt(r.lock.estimate.wn) + ", zeta=" + fmt(r.lock.estimate.zeta) + ", end_time=" + fmt(r.end_time) +
-               ", residual_amplitude=" + fmt(r.residual_amplitude) + ")";
+        return "ManeuverResult(phase='" + std::string(swayless::to_string(r.phase)) +
+               "', wn=" + fmt(r.lock.estimate.wn) + ", zeta=" + fmt(r.lock.estimate.zeta) +
+               ", end_time=" + fmt(r.end_time) + ", residual_amplitude=" + fmt(r.residual_amplitude) + ")";
       });
 
   m.def(
@@ -236,7 +239,8 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
           const std::string name = plant.cast<std::string>();
           if (name != "linear" && name != "pendulum")
             throw py::value_error("plant must be 'linear', 'pendulum' or a plant object, got '" + name + "'");
-          if (!wn || !zeta) throw py::value_error("simulate_maneuver: wn and zeta are required with plant='" + name + "'");
+          if (!wn || !zeta)
+            throw py::value_error("simulate_maneuver: wn and zeta are required with plant='" + name + "'");
           if (name == "linear") return run_maneuver(Linear(*wn, *zeta), config, o);
           return run_maneuver(Pendulum(*wn, *zeta), config, o);
         }

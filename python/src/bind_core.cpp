@@ -96,16 +96,15 @@ swayless::StepInput parse_step(const py::handle& h) {
 void bind_core(py::module_& m) {
   // ---- enums ------------------------------------------------------------------
   py::enum_<swayless::StepInput> enum_StepInput(m, "StepInput", py::arithmetic(),
-                                 "Which step the identification experiment applies at t = 0.");
-  enum_StepInput
-      .value("velocity", swayless::StepInput::velocity, "commanded velocity jumps to V (matrix B, eq. 21)")
+                                                "Which step the identification experiment applies at t = 0.");
+  enum_StepInput.value("velocity", swayless::StepInput::velocity, "commanded velocity jumps to V (matrix B, eq. 21)")
       .value("position", swayless::StepInput::position, "commanded position jumps to K (matrix A, eqs. 13-14)");
   int_comparable(enum_StepInput);
 
-  py::enum_<swayless::EstimateStatus> enum_EstimateStatus(m, "EstimateStatus", py::arithmetic(),
-                                      "What an estimate is worth. The int codes are those of AlgebraicEstimator.run().status.");
-  enum_EstimateStatus
-      .value("not_yet_valid", swayless::EstimateStatus::not_yet_valid, "fewer than 4 samples, or t <= 0")
+  py::enum_<swayless::EstimateStatus> enum_EstimateStatus(
+      m, "EstimateStatus", py::arithmetic(),
+      "What an estimate is worth. The int codes are those of AlgebraicEstimator.run().status.");
+  enum_EstimateStatus.value("not_yet_valid", swayless::EstimateStatus::not_yet_valid, "fewer than 4 samples, or t <= 0")
       .value("valid", swayless::EstimateStatus::valid, "wn > 0 and 0 <= zeta < 1")
       .value("singular", swayless::EstimateStatus::singular, "the matrix is singular to working precision")
       .value("nonpositive_stiffness", swayless::EstimateStatus::nonpositive_stiffness, "the solve gave wn^2 <= 0")
@@ -114,16 +113,16 @@ void bind_core(py::module_& m) {
              "the sample was not finite, negative-time or not later than the last; ignored");
   int_comparable(enum_EstimateStatus);
 
-  py::enum_<swayless::SampleStatus> enum_SampleStatus(m, "SampleStatus", py::arithmetic(), "Result of feeding one sample to an integrator.");
-  enum_SampleStatus
-      .value("accepted", swayless::SampleStatus::accepted, "sample used")
+  py::enum_<swayless::SampleStatus> enum_SampleStatus(m, "SampleStatus", py::arithmetic(),
+                                                      "Result of feeding one sample to an integrator.");
+  enum_SampleStatus.value("accepted", swayless::SampleStatus::accepted, "sample used")
       .value("rejected_time", swayless::SampleStatus::rejected_time, "t not finite or not after the previous sample")
       .value("rejected_value", swayless::SampleStatus::rejected_value, "x not finite");
   int_comparable(enum_SampleStatus);
 
-  py::enum_<swayless::DesignStatus> enum_DesignStatus(m, "DesignStatus", py::arithmetic(), "Why try_design_tdf() refused a design.");
-  enum_DesignStatus
-      .value("ok", swayless::DesignStatus::ok)
+  py::enum_<swayless::DesignStatus> enum_DesignStatus(m, "DesignStatus", py::arithmetic(),
+                                                      "Why try_design_tdf() refused a design.");
+  enum_DesignStatus.value("ok", swayless::DesignStatus::ok)
       .value("natural_frequency_not_positive", swayless::DesignStatus::natural_frequency_not_positive)
       .value("damping_out_of_range", swayless::DesignStatus::damping_out_of_range)
       .value("gain_out_of_range", swayless::DesignStatus::gain_out_of_range)
@@ -148,7 +147,8 @@ These are the integrals of the paper's eqs. 11-14 and 19-21.)doc");
                        "One estimate of the mode. wn and zeta are meaningful only when status is valid.")
       .def_readonly("wn", &Estimate::wn, "natural frequency, rad/s (NaN until a solve gave one)")
       .def_readonly("zeta", &Estimate::zeta, "damping ratio")
-      .def_readonly("cond", &Estimate::condition, "2-norm condition number of matrix A/B (paper Fig. 3); inf if singular")
+      .def_readonly("cond", &Estimate::condition,
+                    "2-norm condition number of matrix A/B (paper Fig. 3); inf if singular")
       .def_readonly("condition", &Estimate::condition, "alias of cond")
       .def_readonly("time", &Estimate::time, "time of the sample it was computed at, s")
       .def_readonly("status", &Estimate::status, "EstimateStatus")
@@ -289,8 +289,7 @@ m = extra_periods (0 for the paper's filter). Make one with design_tdf().)doc")
       .def_readonly("wn", &Tdf::wn, "natural frequency it was designed for, rad/s")
       .def_readonly("zeta", &Tdf::zeta, "damping ratio it was designed for")
       .def_property_readonly(
-          "amplitudes", [](const Tdf& f) { return to_numpy<double>(f.amplitudes()); },
-          "numpy array [K, A1, A2]")
+          "amplitudes", [](const Tdf& f) { return to_numpy<double>(f.amplitudes()); }, "numpy array [K, A1, A2]")
       .def_property_readonly(
           "delays", [](const Tdf& f) { return to_numpy<double>(f.delays()); }, "numpy array [0, T1, T2], s")
       .def_property_readonly("duration", &Tdf::duration, "T2, the time the filter adds to a move, s")

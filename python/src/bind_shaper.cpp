@@ -51,26 +51,26 @@ swayless::ShaperConfig<double> shaper_config(double K, double v_max, double dist
 }
 
 void bind_shaper(py::module_& m) {
-  py::enum_<swayless::LateLockPolicy> enum_LateLockPolicy(m, "LateLockPolicy", py::arithmetic(),
-                                      "What the shaper does when the identified first switch is already past at lock.");
+  py::enum_<swayless::LateLockPolicy> enum_LateLockPolicy(
+      m, "LateLockPolicy", py::arithmetic(),
+      "What the shaper does when the identified first switch is already past at lock.");
   enum_LateLockPolicy
       .value("postpone", swayless::LateLockPolicy::postpone,
              "postpone the delays by whole damped periods (still cancels the mode)")
       .value("stop", swayless::LateLockPolicy::stop, "fault and stop");
   int_comparable(enum_LateLockPolicy);
 
-  py::enum_<swayless::ShaperPhase> enum_ShaperPhase(m, "ShaperPhase", py::arithmetic(),
-                                   "State of the shaper. The int codes are those of Shaper.run()'s phase array.");
-  enum_ShaperPhase
-      .value("identifying", swayless::ShaperPhase::identifying, "commanding K v_max, estimating")
+  py::enum_<swayless::ShaperPhase> enum_ShaperPhase(
+      m, "ShaperPhase", py::arithmetic(),
+      "State of the shaper. The int codes are those of Shaper.run()'s phase array.");
+  enum_ShaperPhase.value("identifying", swayless::ShaperPhase::identifying, "commanding K v_max, estimating")
       .value("shaping", swayless::ShaperPhase::shaping, "locked; following the scheduled staircase")
       .value("finished", swayless::ShaperPhase::finished, "after the last switch; commanding 0")
       .value("faulted", swayless::ShaperPhase::faulted, "stopped (velocity 0), see Shaper.fault");
   int_comparable(enum_ShaperPhase);
 
   py::enum_<swayless::ShaperFault> enum_ShaperFault(m, "ShaperFault", py::arithmetic(), "Why the shaper faulted.");
-  enum_ShaperFault
-      .value("none", swayless::ShaperFault::none)
+  enum_ShaperFault.value("none", swayless::ShaperFault::none)
       .value("no_valid_estimate", swayless::ShaperFault::no_valid_estimate, "no valid estimate inside the window")
       .value("late_first_switch", swayless::ShaperFault::late_first_switch,
              "T1 <= t_lock and postponing was not allowed or too long")
@@ -85,7 +85,8 @@ void bind_shaper(py::module_& m) {
       .def_property_readonly(
           "filter",
           [](const Lock& l) -> py::object {
-            if (!l.locked || (l.fault != swayless::ShaperFault::none && l.fault != swayless::ShaperFault::move_too_short))
+            if (!l.locked ||
+                (l.fault != swayless::ShaperFault::none && l.fault != swayless::ShaperFault::move_too_short))
               return py::none();
             return py::cast(l.filter);
           },
@@ -180,8 +181,7 @@ simulate_maneuver() or call update() inside your own loop.)doc")
           [](const Shaper& s, const ArrayLike& t) {
             return map_unary<double>(t.obj, "t", [&s](double v) { return s.velocity_at(v); });
           },
-          py::arg("t"),
-          "The command for time(s) t under the current state, no side effects (float or array).")
+          py::arg("t"), "The command for time(s) t under the current state, no side effects (float or array).")
       .def("reset", &Shaper::reset, "Start a new move (the step is again at t = 0).")
       .def_property_readonly("phase", &Shaper::phase, "ShaperPhase")
       .def_property_readonly("fault", &Shaper::fault, "ShaperFault (none unless faulted)")
@@ -194,8 +194,7 @@ simulate_maneuver() or call update() inside your own loop.)doc")
           "candidate", [](const Shaper& s) { return s.candidate(); },
           "latest valid ModeEstimate inside the window so far (what a lock would use)")
       .def_property_readonly(
-          "estimate", [](const Shaper& s) { return s.estimator().estimate(); },
-          "the estimator's latest ModeEstimate")
+          "estimate", [](const Shaper& s) { return s.estimator().estimate(); }, "the estimator's latest ModeEstimate")
       .def_property_readonly("rejected_samples", &Shaper::rejected_samples, "number of ignored samples")
       .def_property_readonly(
           "switch_times", [](const Shaper& s) { return to_numpy<double>(s.switch_times()); },

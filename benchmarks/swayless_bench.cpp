@@ -1,0 +1,328 @@
+/// @file swayless_bench.cpp
+/// Google Benchmark suite of swayless (issue 4). Every benchmark reads
+/// precomputed data (bench_data.hpp); nothing is simulated inside a timed loop
+/// except in maneuver_sim, whose point is the simulation. Per-sample benchmarks
+/// time one sample per iteration. See docs/benchmarks.md.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstddef>
+#include <map>
+#include <utility>
+#include <vector>
+
+#include "baselines.hpp"
+#include "bench_data.hpp"
+#include "rls_arx.hpp"
+#include "swayless/swayless.hpp"
+
+namespace {
+
+using namespace swayless_bench;
+
+double max_of(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
+double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+
+/// Every benchmark reports, with --benchmark_repetitions, median and max (the
+/// worst repetition) besides Google Benchmark's mean / stddev / cv.
+void common(benchmark::internal::Benchmark* b) {
+  b->ComputeStatistics("max", max_of)->ComputeStatistics("min", min_of);
+}
+
+/// One 0.6 s identification run (kWindow samples), in double and in float.
+template <typename Scalar>
+struct IdData {
+  std::vector<Scalar> t, x, trolley;
+  static const IdData& get() {
+    static const IdData d = [] {
+      const StepResponse r = step_response(kWindow);
+      IdData out;
+      out.t.assign(r.t.begin(), r.t.end());
+      out.x.assign(r.x.begin(), r.x.end());
+      out.trolley.assign(r.trolley.begin(), r.trolley.end());
+      return out;
+    }();
+    return d;
+  }
+};
+
+template <typename Scalar>
+swayless::EstimatorOptions<Scalar> step_options() {
+  swayless::EstimatorOptions<Scalar> o;
+  o.input = swayless::StepInput::velocity;
+  o.magnitude = Scalar(kStepVelocity);
+  return o;
+}
+
+/// Final estimate of the last completed run, as counters (shows the work is real).
+template <typename Scalar>
+void report_estimate(benchmark::State& state, const swayless::ModeEstimate<Scalar>& e) {
+  state.counters["wn"] = static_cast<double>(e.wn);
+  state.counters["zeta"] = static_cast<double>(e.zeta);
+}
+
+// ---- the library -------------------------------------------------------------
+
+/// One sample into AlgebraicEstimator: O(1) integral update, eq. 21 2×2 solve,
+/// condition number. The data wraps every kWindow = 180 samples; the reset at
+/// the wrap (a few stores) is inside the timing, amortised over 180 samples.
+template <typename Scalar>
+void estimator_update(benchmark::State& state) {
+  const auto& d = IdData<Scalar>::get();
+  swayless::AlgebraicEstimator<Scalar> est(step_options<Scalar>());
+  swayless::ModeEstimate<Scalar> last;
+  std::size_t i = 0;
+  const std::size_t n = d.t.size();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(est.update(d.t[i], d.x[i]));
+    benchmark::DoNotOptimize(est.estimate());
+    if (++i == n) {
+      last = est.estimate();
+      est.reset();
+      i = 0;
+    }
+  }
+  report_estimate(state, last);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK_TEMPLATE(estimator_update, double)->Apply(common);
+BENCHMARK_TEMPLATE(estimator_update, float)->Apply(common);
+
+/// Growth check: the cost of one update after `fed` samples already fed (no
+/// reset in between), which must not depend on `fed`. The state after `fed`
+/// samples is prepared untimed; the timed loop feeds the following samples and
+/// restores that state every kBlock samples (a ~200-byte copy, amortised).
+void estimator_update_growth(benchmark::State& state) {
+  constexpr std::size_t kBlock = 256;
+  const auto fed = static_cast<std::size_t>(state.range(0));
+  // Prepared once per `fed` (Google Benchmark calls this function several times).
+  struct Prepared {
+    StepResponse r;
+    swayless::AlgebraicEstimator<double> saved{step_options<double>()};
+  };
+  static std::map<std::size_t, Prepared> cache;
+  auto it = cache.find(fed);
+  if (it == cache.end()) {
+    Prepared p;
+    p.r = step_response(fed + kBlock);
+    for (std::size_t k = 0; k < fed; ++k) p.saved.update(p.r.t[k], p.r.x[k]);
+    it = cache.emplace(fed, std::move(p)).first;
+  }
+  const StepResponse& r = it->second.r;
+  const auto& saved = it->second.saved;
+  auto est = saved;
+  std::size_t i = fed;
+  std::size_t valid = 0, total = 0;
+  for (auto _ : state) {
+    const auto s = est.update(r.t[i], r.x[i]);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(est.estimate());
+    if (++i == fed + kBlock) {
+      valid += s == swayless::EstimateStatus::valid;
+      ++total;
+      est = saved;
+      i = fed;
+    }
+  }
+  state.counters["last_valid_frac"] = total ? static_cast<double>(valid) / static_cast<double>(total) : 0.0;
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(estimator_update_growth)->ArgName("fed")->Arg(10)->Arg(1000)->Arg(100000)->Arg(1000000)->Apply(common);
+
+/// One sample through RealTimeShaper, replaying whole recorded 600 mm maneuvers
+/// (identification, the lock with its TDF design, the staircase, finished). The
+/// reset between maneuvers is inside the timing, amortised over the maneuver.
+void shaper_update(benchmark::State& state) {
+  static const ManeuverSamples m = maneuver_samples();
+  swayless::RealTimeShaper<double> shaper(paper_shaper_config());
+  std::size_t i = 0;
+  const std::size_t n = m.t.size();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(shaper.update(m.t[i], m.x[i]));
+    if (++i == n) {
+      shaper.reset();
+      i = 0;
+    }
+  }
+  state.counters["samples_per_maneuver"] = static_cast<double>(n);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(shaper_update)->Apply(common);
+
+/// The identification phase alone: samples 0 … lock (inclusive) of the same
+/// maneuver, then reset — the per-sample cost while the estimator is running
+/// (estimator + window bookkeeping, and the lock once per 136 samples).
+void shaper_update_identifying(benchmark::State& state) {
+  static const ManeuverSamples m = maneuver_samples();
+  swayless::RealTimeShaper<double> shaper(paper_shaper_config());
+  std::size_t i = 0;
+  const std::size_t n = m.lock_index + 1;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(shaper.update(m.t[i], m.x[i]));
+    if (++i == n) {
+      shaper.reset();
+      i = 0;
+    }
+  }
+  state.counters["samples_per_cycle"] = static_cast<double>(n);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(shaper_update_identifying)->Apply(common);
+
+/// Eqs. 6 and 8 (throwing variant on valid input), over a sweep of modes.
+void design_tdf(benchmark::State& state) {
+  std::vector<double> wn, zeta;
+  for (int k = 0; k < 64; ++k) {
+    wn.push_back(2.0 + 0.1 * k);
+    zeta.push_back(0.002 * k);
+  }
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(swayless::design_tdf(wn[i], zeta[i], 0.25));
+    i = (i + 1) & 63;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(design_tdf)->Apply(common);
+
+/// staircase(): the Profile of TDF ⊗ pulse (validation + two std::vector allocations).
+void staircase(benchmark::State& state) {
+  const auto f = swayless::design_tdf(kWn, kZeta, kK);
+  double distance = kDistance;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(distance);
+    benchmark::DoNotOptimize(swayless::staircase(f, distance, kVmax));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(staircase)->Apply(common);
+
+/// staircase_switches(): the noexcept, allocation-free core the shaper uses at lock.
+void staircase_switches(benchmark::State& state) {
+  const auto f = swayless::design_tdf(kWn, kZeta, kK);
+  double tf = kDistance / kVmax;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(tf);
+    benchmark::DoNotOptimize(swayless::staircase_switches(f, tf, kVmax));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(staircase_switches)->Apply(common);
+
+/// One Profile::velocity(t) query on the paper's staircase, t swept over the move.
+void profile_velocity(benchmark::State& state) {
+  const auto p = swayless::staircase(swayless::design_tdf(kWn, kZeta, kK), kDistance, kVmax);
+  std::vector<double> ts(1024);
+  for (std::size_t k = 0; k < ts.size(); ++k)
+    ts[k] = p.duration() * 1.1 * static_cast<double>(k) / static_cast<double>(ts.size());
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(p.velocity(ts[i]));
+    i = (i + 1) & 1023;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(profile_velocity)->Apply(common);
+
+/// A whole simulated 600 mm maneuver at 300 Hz: LinearModePlant + RealTimeShaper
+/// via simulate_maneuver (no traces). Arg 0: default options, which include the
+/// residual-swing observation after the move (two periods at 0.5 ms steps);
+/// Arg 1: observation cut to 1 ms, i.e. the closed loop alone.
+void maneuver_sim(benchmark::State& state) {
+  swayless::ManeuverOptions<double> o;
+  o.rate = kRate;
+  o.noise = kNoise;
+  if (state.range(0) == 1) o.observe = 1e-3;
+  const auto cfg = paper_shaper_config();
+  double residual = 0, end = 0;
+  for (auto _ : state) {
+    auto r = swayless::simulate_maneuver(swayless::LinearModePlant<double>(kWn, kZeta), cfg, o);
+    benchmark::DoNotOptimize(r);
+    residual = r.residual_amplitude;
+    end = r.end_time;
+  }
+  state.counters["residual_mm"] = residual;
+  state.counters["samples"] = end * kRate + 1;
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(maneuver_sim)->ArgName("closed_loop_only")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->Apply(common);
+
+// ---- baselines ---------------------------------------------------------------
+
+/// TrapezoidCascade (O(h²), the paper's accuracy) + the same checks and 2×2 solve.
+void trapezoid_cascade_update(benchmark::State& state) {
+  const auto& d = IdData<double>::get();
+  TrapezoidEstimator<double> est(kStepVelocity);
+  swayless::ModeEstimate<double> last;
+  std::size_t i = 0;
+  const std::size_t n = d.t.size();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(est.update(d.t[i], d.x[i]));
+    benchmark::DoNotOptimize(est.estimate());
+    if (++i == n) {
+      last = est.estimate();
+      est.reset();
+      i = 0;
+    }
+  }
+  report_estimate(state, last);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(trapezoid_cascade_update)->Apply(common);
+
+/// Direct port of Alg. 1: re-integrate the whole record at every sample.
+/// batch_recompute/window:180 — the cost at the last sample of the 180-sample
+/// window (the worst cycle, every sample re-integrates 180 samples);
+/// batch_recompute_mean/window:180 — samples 1..180 in turn (the average cycle over a run).
+void batch_recompute(benchmark::State& state) {
+  const auto& d = IdData<double>::get();
+  BatchRecompute<double, kWindow> est(kStepVelocity);
+  for (std::size_t k = 0; k < kWindow; ++k) est.update(d.t[k], d.x[k]);
+  for (auto _ : state) {
+    benchmark::ClobberMemory();
+    benchmark::DoNotOptimize(est.recompute());
+  }
+  report_estimate(state, est.recompute());
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(batch_recompute)->ArgName("window")->Arg(static_cast<int>(kWindow))->Apply(common);
+
+void batch_recompute_mean(benchmark::State& state) {
+  const auto& d = IdData<double>::get();
+  BatchRecompute<double, kWindow> est(kStepVelocity);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(est.update(d.t[i], d.x[i]));
+    if (++i == kWindow) {
+      est.reset();
+      i = 0;
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(batch_recompute_mean)->ArgName("window")->Arg(static_cast<int>(kWindow))->Apply(common);
+
+/// RLS (λ = 0.995) on ARX(2) with 5 parameters + ωn, ζ from the discrete poles.
+void rls_arx_update(benchmark::State& state) {
+  const auto& d = IdData<double>::get();
+  RlsArx2<double> est(1.0 / kRate);
+  swayless::ModeEstimate<double> last;
+  std::size_t i = 0;
+  const std::size_t n = d.t.size();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(est.update(d.x[i], d.trolley[i]));
+    benchmark::DoNotOptimize(est.estimate());
+    if (++i == n) {
+      last = est.estimate();
+      est.reset();
+      i = 0;
+    }
+  }
+  report_estimate(state, last);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(rls_arx_update)->Apply(common);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,304 @@
+// aruco_replay — the whole measurement chain offline: camera frames → MarkerTracker
+// (pixels → mm relative to the trolley) → + trolley position → absolute x(t) →
+// RealTimeShaper.update(t, x), until the shaper locks; then the identified mode and
+// the schedule (also as stepper segments).
+//
+//   aruco_replay                          # synthetic sequence, the paper's rig, 300 Hz
+//   aruco_replay --save DIR               # ... and write it (frame_NNNNN.png + sequence.csv)
+//   aruco_replay --load DIR               # replay a saved or recorded sequence
+//   aruco_replay --expect-wn 4.273 --tolerance 0.03   # exit 1 if |ω̂n/ωn − 1| > 3 %
+//
+// The synthetic sequence renders the marker where swayless::LinearModePlant puts the
+// payload (relative to the trolley) under the shaper's first step K·v_max, with the
+// tracker's real pixel quantization: anti-aliased 8-bit frames, PSF blur, Gaussian
+// pixel noise. sequence.csv columns: frame,t_s,trolley_mm[,truth_relative_mm].
+// Exit codes: 0 ok, 1 identification outside the tolerance (or no lock), 2 bad input.
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <swayless/swayless.hpp>
+#include <vector>
+
+#include "aruco/marker_tracker.hpp"
+#include "aruco/pinhole.hpp"
+#include "aruco/synthetic_frames.hpp"
+
+namespace {
+
+using namespace swayless;
+using namespace swayless::aruco;
+
+struct Options {
+  double wn = 4.273;  // rad/s, the rig (L = 0.53 m)
+  double zeta = 0.0;
+  std::optional<double> assume_zeta = 0.0;  // the paper's experiment fixes ζ = 0
+  bool estimate_zeta = false;
+  double K = 0.25, v_max = 240, distance = 600, rate = 300;
+  std::vector<double> window{0.35, 0.6};
+  double noise = 2.0;  // grey levels
+  double blur = 0.5;   // px
+  double side_mm = 50;
+  double depth_mm = 533, rest_offset_mm = -55;
+  unsigned seed = 1;
+  std::string save_dir, load_dir;
+  std::optional<double> expect_wn;
+  double tolerance = 0.03;
+};
+
+[[noreturn]] void fail(const std::string& message) {
+  std::cerr << "aruco_replay: error: " << message << "\n";
+  std::exit(2);
+}
+
+struct Frame {
+  double t = 0, trolley = 0;
+  std::optional<double> truth;  // relative position, mm (synthetic only)
+  cv::Mat image;
+};
+
+/// Source of frames: the synthetic plant (generated sample by sample, driven by
+/// the shaper's command) or a directory.
+class Sequence {
+ public:
+  virtual ~Sequence() = default;
+  /// Next frame, given the velocity commanded since the previous one; nullopt at the end.
+  virtual std::optional<Frame> next(double commanded_velocity) = 0;
+};
+
+class SyntheticSequence : public Sequence {
+ public:
+  SyntheticSequence(const Options& o, const TrackerConfig& tc)
+      : o_(o), tc_(tc), plant_(o.wn, o.zeta), renderer_(scene(o, tc), o.seed) {}
+  std::optional<Frame> next(double v) override {
+    if (k_ > 0) plant_.advance(Scalar(k_) / o_.rate - plant_.time(), v);
+    Frame f;
+    f.t = static_cast<double>(k_) / o_.rate;
+    f.trolley = plant_.trolley_position();
+    f.truth = plant_.relative_position();
+    f.image = renderer_.render(column_of_relative_mm(*f.truth, tc_.camera, tc_.plane), tc_.camera.cy);
+    ++k_;
+    return f;
+  }
+
+ private:
+  using Scalar = double;
+  static SyntheticScene scene(const Options& o, const TrackerConfig& tc) {
+    SyntheticScene s;
+    s.camera = tc.camera;
+    s.dictionary = tc.dictionary;
+    s.marker_id = 7;
+    s.side_px = pixels_of_mm(o.side_mm, tc.camera, tc.plane);
+    s.noise_sigma = o.noise;
+    s.blur_sigma = o.blur;
+    return s;
+  }
+  Options o_;
+  TrackerConfig tc_;
+  LinearModePlant<double> plant_;
+  SyntheticMarkerRenderer renderer_;
+  long k_ = 0;
+};
+
+class DirectorySequence : public Sequence {
+ public:
+  explicit DirectorySequence(const std::string& dir) : dir_(dir) {
+    std::ifstream in(dir + "/sequence.csv");
+    if (!in) fail("cannot read '" + dir + "/sequence.csv'");
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      std::istringstream s(line);
+      Row r;
+      char comma = 0;
+      if (!(s >> r.frame >> comma >> r.t >> comma >> r.trolley)) fail("bad line in sequence.csv: '" + line + "'");
+      double truth = 0;
+      if (s >> comma >> truth) r.truth = truth;
+      rows_.push_back(r);
+    }
+    if (rows_.empty()) fail("'" + dir + "/sequence.csv' has no frames");
+  }
+  std::optional<Frame> next(double) override {
+    if (i_ >= rows_.size()) return std::nullopt;
+    const Row& r = rows_[i_++];
+    Frame f;
+    f.t = r.t;
+    f.trolley = r.trolley;
+    f.truth = r.truth;
+    const std::string path = dir_ + "/" + frame_name(r.frame);
+    f.image = cv::imread(path, cv::IMREAD_UNCHANGED);
+    if (f.image.empty()) fail("cannot read frame '" + path + "'");
+    return f;
+  }
+  static std::string frame_name(long k) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "frame_%05ld.png", k);
+    return buf;
+  }
+
+ private:
+  struct Row {
+    long frame = 0;
+    double t = 0, trolley = 0;
+    std::optional<double> truth;
+  };
+  std::string dir_;
+  std::vector<Row> rows_;
+  std::size_t i_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{"Replay camera frames through MarkerTracker and RealTimeShaper (the paper's Algorithm 1, offline)"};
+  app.add_option("--wn", o.wn, "synthetic: true natural frequency, rad/s");
+  app.add_option("--zeta", o.zeta, "synthetic: true damping ratio");
+  app.add_flag("--estimate-zeta", o.estimate_zeta,
+               "estimate zeta too (default: assume zeta = 0, the paper's experiment)");
+  app.add_option("--K", o.K, "first-step gain");
+  app.add_option("--v-max", o.v_max, "mm/s");
+  app.add_option("--distance", o.distance, "mm");
+  app.add_option("--rate", o.rate, "synthetic: frame rate, Hz");
+  app.add_option("--window", o.window, "identification window start end, s")->expected(2);
+  app.add_option("--noise", o.noise, "synthetic: pixel noise, grey levels (std)");
+  app.add_option("--blur", o.blur, "synthetic: PSF sigma, px");
+  app.add_option("--side-mm", o.side_mm, "synthetic: marker side, mm");
+  app.add_option("--depth-mm", o.depth_mm, "marker plane depth, mm");
+  app.add_option("--rest-offset-mm", o.rest_offset_mm, "camera-frame x of the marker at rest, mm");
+  app.add_option("--seed", o.seed, "synthetic: noise seed");
+  app.add_option("--save", o.save_dir, "write the frames and sequence.csv to this (existing) directory");
+  app.add_option("--load", o.load_dir, "replay frames from this directory instead of synthesizing");
+  app.add_option("--expect-wn", o.expect_wn, "exit 1 unless the identified wn is within --tolerance of this");
+  app.add_option("--tolerance", o.tolerance, "relative tolerance for --expect-wn");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (o.estimate_zeta) o.assume_zeta.reset();
+  if (!o.load_dir.empty() && !o.save_dir.empty()) fail("--save and --load exclude each other");
+
+  TrackerConfig tc;
+  tc.plane.depth_mm = o.depth_mm;
+  tc.plane.rest_offset_mm = o.rest_offset_mm;
+  tc.marker_side_mm = o.side_mm;
+  ShaperConfig<double> sc;
+  sc.K = o.K;
+  sc.v_max = o.v_max;
+  sc.distance = o.distance;
+  sc.window_start = o.window[0];
+  sc.window_end = o.window[1];
+  sc.known_damping = o.assume_zeta;
+
+  std::optional<MarkerTracker> tracker;
+  std::optional<RealTimeShaper<double>> shaper;
+  std::unique_ptr<Sequence> seq;
+  try {
+    tracker.emplace(tc);
+    shaper.emplace(sc);
+    if (o.load_dir.empty()) {
+      if (!std::isfinite(o.rate) || !(o.rate > 0)) fail("--rate must be positive, got " + std::to_string(o.rate));
+      seq = std::make_unique<SyntheticSequence>(o, tc);
+    } else {
+      seq = std::make_unique<DirectorySequence>(o.load_dir);
+    }
+  } catch (const std::invalid_argument& e) {
+    fail(e.what());
+  }
+  std::ofstream csv;
+  if (!o.save_dir.empty()) {
+    csv.open(o.save_dir + "/sequence.csv");
+    if (!csv) fail("cannot write '" + o.save_dir + "/sequence.csv' (does the directory exist?)");
+    csv << "frame,t_s,trolley_mm,truth_relative_mm\n";
+    csv.precision(12);
+  }
+
+  // --- the loop of Algorithm 1 ---------------------------------------------------
+  std::optional<double> rest;  // tracker reading at rest (first detected frame)
+  double command = shaper->first_step_velocity();
+  long frames = 0, missed = 0;
+  double err2 = 0, err_max = 0;
+  long err_n = 0;
+  const double t_limit = sc.window_end + 1.0;
+  while (shaper->phase() == ShaperPhase::identifying) {
+    std::optional<Frame> f = seq->next(command);
+    if (!f || f->t > t_limit) break;
+    if (!o.save_dir.empty()) {
+      const std::string name = DirectorySequence::frame_name(frames);
+      if (!cv::imwrite(o.save_dir + "/" + name, f->image)) fail("cannot write '" + o.save_dir + "/" + name + "'");
+      csv << frames << ',' << f->t << ',' << f->trolley << ',' << f->truth.value_or(0.0) << '\n';
+    }
+    ++frames;
+    const MarkerObservation obs = tracker->track(f->image);
+    if (!obs.detected()) {
+      ++missed;
+      if (obs.status != TrackStatus::not_detected)
+        fail("frame " + std::to_string(frames - 1) + ": " + describe_image_problem(f->image, tc.camera));
+      continue;
+    }
+    if (!rest) rest = obs.relative_mm;
+    if (f->truth) {
+      const double e = (obs.relative_mm - *rest) - *f->truth;  // truth is 0 at rest
+      err2 += e * e;
+      err_max = std::max(err_max, std::abs(e));
+      ++err_n;
+    }
+    const double x = absolute_payload_position(obs.relative_mm, f->trolley, *rest);
+    command = shaper->update(f->t, x).velocity;
+  }
+
+  std::cout.setf(std::ios::fixed);
+  std::cout.precision(4);
+  std::cout << "frames " << frames << " (" << missed << " without a detected marker)";
+  if (err_n > 0)
+    std::cout << ", tracker error vs truth: rms " << std::sqrt(err2 / err_n) << " mm, max " << err_max << " mm";
+  std::cout << "\n";
+  const LockInfo<double>& lock = shaper->lock_info();
+  if (!lock.locked) {
+    std::cout << "no lock: the sequence ended before the identification window did\n";
+    return 1;
+  }
+  std::cout << "locked at t = " << lock.time << " s: wn = " << lock.estimate.wn
+            << " rad/s, zeta = " << lock.estimate.zeta << (o.assume_zeta ? " (assumed)" : "") << ", condition "
+            << lock.estimate.condition << "\n";
+  if (shaper->fault() != ShaperFault::none) {
+    std::cout << "shaper fault: " << to_string(shaper->fault()) << "\n";
+    return 1;
+  }
+  const Profile<double> profile = shaper->schedule();
+  std::cout << "switch times [s]:";
+  for (double t : profile.switch_times()) std::cout << ' ' << t;
+  std::cout << "\nvelocities [mm/s]:";
+  for (double v : profile.velocities()) std::cout << ' ' << v;
+  std::cout << "\n";
+  long long steps = 0;
+  for (const StepSegment& s : to_step_segments(profile)) steps += s.steps;
+  std::cout << "stepper: " << steps << " steps in " << profile.switch_times().size()
+            << " segments (400 steps/rev, 40 mm/rev)\n";
+  int code = 0;
+  if (o.load_dir.empty()) {
+    const double rel = lock.estimate.wn / o.wn - 1;
+    const double res = residual_amplitude(LinearModePlant<double>(o.wn, o.zeta), profile);
+    const double res_pulse = residual_amplitude(LinearModePlant<double>(o.wn, o.zeta), pulse(o.distance, o.v_max));
+    std::cout << "truth wn = " << o.wn << " rad/s: error " << 100 * rel << " %; residual swing " << res
+              << " mm (unshaped pulse: " << res_pulse << " mm)\n";
+  }
+  if (o.expect_wn) {
+    const double rel = lock.estimate.wn / *o.expect_wn - 1;
+    const bool ok = std::abs(rel) <= o.tolerance;
+    std::cout << (ok ? "PASS" : "FAIL") << ": identified wn within " << 100 * o.tolerance << " % of " << *o.expect_wn
+              << " (" << 100 * rel << " %)\n";
+    if (!ok) code = 1;
+  }
+  return code;
+}

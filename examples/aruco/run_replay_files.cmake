@@ -1,0 +1,11 @@
+# ctest driver: aruco_replay --save DIR, then aruco_replay --load DIR; both must pass.
+file(REMOVE_RECURSE ${DIR})
+file(MAKE_DIRECTORY ${DIR})
+execute_process(COMMAND ${REPLAY} --save ${DIR} --seed 5 RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "aruco_replay --save failed (${rc})")
+endif()
+execute_process(COMMAND ${REPLAY} --load ${DIR} --expect-wn 4.273 --tolerance 0.02 RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "aruco_replay --load failed (${rc})")
+endif()
