@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <map>
+#include <random>
 #include <utility>
 #include <vector>
 
@@ -324,5 +325,42 @@ void rls_arx_update(benchmark::State& state) {
 BENCHMARK(rls_arx_update)->Apply(common);
 
 }  // namespace
+
+// ---- the lock-time refinement (refined_estimator.hpp) ---------------------------
+
+/// refine(): the least-squares fit of a 0.6 s window at 300 Hz (181 samples) of
+/// scenario S1 (ωn = 4.273 rad/s, ζ = 0.01, V = 60 mm/s, σ = 1 mm). The estimator is
+/// filled once outside the timing; each iteration is one complete refine().
+/// Arg: 0 = S1 (ζ fitted), 1 = S2 (ζ = 0 known), 2 = S1 with an unknown offset,
+/// 3 = S1 with 1 % of ±20 mm outliers.
+void refine(benchmark::State& state) {
+  const int variant = static_cast<int>(state.range(0));
+  swayless::RefinedOptions<double> o;
+  o.magnitude = 60;
+  if (variant == 1) o.known_damping = 0.0;
+  if (variant == 2) o.offset_known = false;
+  swayless::RefinedEstimator<double> est(o);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> gauss(0, 1);
+  std::uniform_real_distribution<double> u(0, 1);
+  const double zeta = variant == 1 ? 0.0 : 0.01;
+  for (int k = 0; k <= 180; ++k) {
+    const double t = k / 300.0;
+    double y = swayless::velocity_step_response(t, 4.273, zeta, 60.0).x + gauss(rng);
+    if (variant == 2) y += 55;
+    if (variant == 3 && (k % 100 == 50)) y += (k % 200 == 50) ? 20 : -20;
+    est.update(t, y);
+  }
+  swayless::RefinedEstimate<double> e;
+  for (auto _ : state) {
+    e = est.refine();
+    benchmark::DoNotOptimize(e);
+  }
+  state.counters["wn"] = e.wn;
+  state.counters["wn_std"] = e.wn_std;
+  state.counters["iterations"] = e.iterations;
+  state.counters["outliers"] = static_cast<double>(e.outliers);
+}
+BENCHMARK(refine)->ArgName("S1_S2_offset_outliers")->DenseRange(0, 3)->Unit(benchmark::kMicrosecond)->Apply(common);
 
 BENCHMARK_MAIN();

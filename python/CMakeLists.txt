@@ -28,6 +28,7 @@ set(SWAYLESS_PYTHON_PACKAGE_DIR "${CMAKE_CURRENT_BINARY_DIR}/swayless")
 pybind11_add_module(_swayless
   src/module.cpp
   src/bind_core.cpp
+  src/bind_refined.cpp
   src/bind_shaper.cpp
   src/bind_analysis.cpp)
 target_link_libraries(_swayless PRIVATE swayless::swayless swayless_warnings)
@@ -72,3 +73,9 @@ add_test(NAME python_example_paper_simulation
           --outdir "${CMAKE_CURRENT_BINARY_DIR}/example_figures"
   WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 set_tests_properties(python_example_paper_simulation PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 600)
+
+add_test(NAME python_example_refined_estimator
+  COMMAND "${Python_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/examples/python/refined_estimator.py"
+          --outdir "${CMAKE_CURRENT_BINARY_DIR}/example_figures"
+  WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+set_tests_properties(python_example_refined_estimator PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 600)

@@ -9,8 +9,11 @@ The include directory is looked up, in order, in:
   2. ./include next to this file (present in an sdist: `sdist` vendors it),
   3. ../include relative to this file's *real* location (a checkout; symlinks
      resolved, so a copied or linked python/ still finds it).
-The core uses only the standard library; Eigen is added to the include path
-when found ($EIGEN3_INCLUDE_DIR or the usual system places) in case it is needed.
+The core needs Eigen 3 (header-only; the refined estimator's least-squares fit
+and the Cramér–Rao bound, refined_estimator.hpp / step_response.hpp): it is
+looked up in $EIGEN3_INCLUDE_DIR, $CONDA_PREFIX/include/eigen3 and the usual
+system places (Debian: libeigen3-dev), and the build stops with a clear message
+if it is missing.
 """
 
 import os
@@ -62,6 +65,26 @@ def find_eigen():
     return []
 
 
+EIGEN_PLACES_HELP = (
+    "$EIGEN3_INCLUDE_DIR, $CONDA_PREFIX/include/eigen3, /usr/include/eigen3, "
+    "/usr/local/include/eigen3, /opt/homebrew/include/eigen3"
+)
+
+
+class checked_build_ext(build_ext):
+    """build_ext that stops with a clear message when Eigen is missing (an sdist
+    does not need it, so the check is here and not at import)."""
+
+    def run(self):
+        if not EIGEN:
+            sys.exit(
+                "swayless setup.py: cannot find Eigen 3 (Eigen/Core), which the C++ core includes; looked in "
+                + EIGEN_PLACES_HELP
+                + ".\nInstall it (Debian: apt-get install libeigen3-dev) or set EIGEN3_INCLUDE_DIR."
+            )
+        super().run()
+
+
 def read_version(include: Path) -> str:
     text = (include / "swayless" / "version.hpp").read_text()
     parts = [re.search(rf"SWAYLESS_VERSION_{k}\s+(\d+)", text).group(1) for k in ("MAJOR", "MINOR", "PATCH")]
@@ -83,11 +106,12 @@ class vendoring_sdist(sdist):
 
 
 INCLUDE = find_include_dir()
+EIGEN = find_eigen()
 
 ext = Pybind11Extension(
     "swayless._swayless",
     sorted(str(p.relative_to(HERE)) for p in (HERE / "src").glob("*.cpp")),
-    include_dirs=[str(INCLUDE), str(HERE / "src")] + find_eigen(),
+    include_dirs=[str(INCLUDE), str(HERE / "src")] + EIGEN,
     cxx_std=17,
 )
 ext.depends = sorted(str(p) for p in (HERE / "src").glob("*.hpp")) + sorted(
@@ -97,6 +121,6 @@ ext.depends = sorted(str(p) for p in (HERE / "src").glob("*.hpp")) + sorted(
 setup(
     version=read_version(INCLUDE),
     ext_modules=[ext],
-    cmdclass={"build_ext": build_ext, "sdist": vendoring_sdist},
+    cmdclass={"build_ext": checked_build_ext, "sdist": vendoring_sdist},
     zip_safe=False,
 )

@@ -196,3 +196,19 @@ TEST_CASE("seeded random plants, uniform and +-30% jittered sampling", "[estimat
   }
   WARN("random plants: worst relative wn error " << worst_w << ", worst absolute zeta error " << worst_z);
 }
+
+TEST_CASE("noise-free zeta = 0 data is valid, not 'damping out of range'", "[estimator]") {
+  // round-off can put the solved ζ at −1e-15; it is snapped to 0
+  for (double rate : {48.0, 100.0, 300.0}) {
+    const auto e = run_velocity<double>(4.273, 0.0, 60, uniform_times(rate, 0.6), 0.6);
+    INFO("rate " << rate);
+    REQUIRE(e.valid());
+    CHECK(e.zeta >= 0.0);
+    CHECK(e.zeta < 1e-6);
+  }
+  double z = -1e-3;
+  CHECK_FALSE(accept_damping(z));  // a genuinely negative estimate stays flagged
+  z = -1e-12;
+  CHECK(accept_damping(z));
+  CHECK(z == 0.0);
+}

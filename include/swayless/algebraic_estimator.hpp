@@ -21,6 +21,7 @@
 /// Construction validates and throws std::invalid_argument; update() is noexcept,
 /// allocation-free, and reports expected numerical failures as a status.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -83,6 +84,19 @@ struct EstimatorOptions {
   /// If set, ζ is known and only ωn is estimated (paper section III uses ζ = 0).
   std::optional<Scalar> known_damping;
 };
+
+/// True if ζ is a usable damping ratio, 0 ≤ ζ < 1, after snapping a slightly
+/// negative ζ (−max(1e-4, √ε) ≤ ζ < 0) to 0. Noise-free ζ = 0 data gives such
+/// values: −1e-15 from round-off, about −7e-6 from the integration error of
+/// eq. 21 at 48 Hz. A damping ratio below 1e-4 is zero for every purpose here
+/// (at K = 1/4 it changes T by 5e-9 and A1 by 1.2e-8); larger negative values stay flagged.
+template <typename Scalar>
+bool accept_damping(Scalar& zeta) noexcept {
+  using std::sqrt;
+  const Scalar tolerance = std::max(Scalar(1e-4), sqrt(std::numeric_limits<Scalar>::epsilon()));
+  if (zeta < Scalar(0) && zeta >= -tolerance) zeta = Scalar(0);
+  return zeta >= Scalar(0) && zeta < Scalar(1);
+}
 
 /// 2-norm condition number of [[a, b], [c, d]] from its singular values
 /// (σ²max,min = (s ± √(s² − 4 det²))/2, s = Frobenius norm²). ∞ if singular.
@@ -206,8 +220,7 @@ class AlgebraicEstimator {
       }
       e.wn = sqrt(wn_squared);
       e.zeta = two_zeta_wn / (Scalar(2) * e.wn);
-      e.status =
-          (e.zeta >= Scalar(0) && e.zeta < Scalar(1)) ? EstimateStatus::valid : EstimateStatus::damping_out_of_range;
+      e.status = accept_damping(e.zeta) ? EstimateStatus::valid : EstimateStatus::damping_out_of_range;
     }
     estimate_ = e;
   }

@@ -27,22 +27,13 @@ Scalar free_vibration_amplitude(Scalar r, Scalar r_dot, Scalar wn, Scalar zeta) 
   return sqrt(r * r + q * q);
 }
 
-/// Swing left after a move: runs a copy of `plant` (from rest) through `profile`
-/// with exact switch times, then, with the trolley stopped, samples the payload
-/// position relative to the trolley every `dt` for `observe` seconds and returns
-/// max |x − x_i| (the residual amplitude, in the profile's length unit).
-/// observe ≤ 0 selects two small-angle periods, 4π/ωn.
-/// @throws std::invalid_argument if dt ≤ 0.
+/// With the trolley stopped, the largest payload swing |x − x_i| seen while
+/// `plant` runs free for `observe` seconds (≤ 0: two small-angle periods,
+/// 4π/ωn), sampled every `dt`. Advances `plant`.
 template <typename Plant, typename Scalar>
-Scalar residual_amplitude(Plant plant, const Profile<Scalar>& profile, Scalar observe = Scalar(0),
-                          Scalar dt = Scalar(5e-4)) {
+Scalar observe_residual(Plant& plant, Scalar observe, Scalar dt) noexcept {
   using std::abs;
-  using std::isfinite;
-  if (!isfinite(dt) || !(dt > Scalar(0)))
-    throw std::invalid_argument("residual_amplitude: dt must be positive, got " +
-                                std::to_string(static_cast<double>(dt)));
   if (!(observe > Scalar(0))) observe = Scalar(4) * Scalar(3.14159265358979323846) / plant.natural_frequency();
-  advance_along(plant, profile.duration(), profile.switch_times(), [&](Scalar t) { return profile.velocity(t); });
   Scalar peak = abs(plant.relative_position());
   const auto n = static_cast<std::size_t>(std::ceil(observe / dt));
   for (std::size_t i = 0; i < n; ++i) {
@@ -50,6 +41,22 @@ Scalar residual_amplitude(Plant plant, const Profile<Scalar>& profile, Scalar ob
     peak = std::max(peak, abs(plant.relative_position()));
   }
   return peak;
+}
+
+/// Swing left after a move: runs a copy of `plant` (from rest) through `profile`
+/// with exact switch times, then returns observe_residual() — max |x − x_i| over
+/// `observe` seconds sampled every `dt` (the residual amplitude, in the
+/// profile's length unit).
+/// @throws std::invalid_argument if dt ≤ 0.
+template <typename Plant, typename Scalar>
+Scalar residual_amplitude(Plant plant, const Profile<Scalar>& profile, Scalar observe = Scalar(0),
+                          Scalar dt = Scalar(5e-4)) {
+  using std::isfinite;
+  if (!isfinite(dt) || !(dt > Scalar(0)))
+    throw std::invalid_argument("residual_amplitude: dt must be positive, got " +
+                                std::to_string(static_cast<double>(dt)));
+  advance_along(plant, profile.duration(), profile.switch_times(), [&](Scalar t) { return profile.velocity(t); });
+  return observe_residual(plant, observe, dt);
 }
 
 /// A single-sided amplitude spectrum.

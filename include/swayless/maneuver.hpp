@@ -147,16 +147,7 @@ ManeuverResult<Scalar> simulate_maneuver(Plant plant, const ShaperConfig<Scalar>
   r.final_trolley_position = plant.trolley_position();
   r.final_payload_position = plant.payload_position();
   // Residual swing with the trolley at rest.
-  Scalar observe = options.observe > Scalar(0) ? options.observe
-                                               : Scalar(4) * Scalar(3.14159265358979323846) / plant.natural_frequency();
-  const Scalar dt = Scalar(5e-4);
-  Scalar peak = abs(plant.relative_position());
-  for (Scalar s = 0; s < observe; s += dt) {
-    plant.advance(dt, Scalar(0));
-    const Scalar a = abs(plant.relative_position());
-    if (a > peak) peak = a;
-  }
-  r.residual_amplitude = peak;
+  r.residual_amplitude = observe_residual(plant, options.observe, Scalar(5e-4));
   return r;
 }
 

@@ -219,7 +219,7 @@ class RefinedEstimator {
       e.status = EstimateStatus::singular;
     else if (!(e.wn > Scalar(0)))
       e.status = EstimateStatus::nonpositive_stiffness;
-    else if (e.zeta < Scalar(0) || !(e.zeta < Scalar(1)))
+    else if (!accept_damping(e.zeta))
       e.status = EstimateStatus::damping_out_of_range;
     else
       e.status = EstimateStatus::valid;
@@ -402,8 +402,12 @@ class RefinedEstimator {
       if (isfinite(trial_cost) && trial_cost <= cost) {
         // Converged when the step in ωn is far below any statistical resolution
         // (std(ω̂)/ωn is ≥ 1e-5 for any realistic data) or the cost stalls.
-        const bool converged =
-            abs(step(0)) <= Scalar(1e-9) * abs(theta(0)) || (cost - trial_cost) <= Scalar(1e-12) * cost;
+        // Converged when every parameter's step is far below any statistical
+        // resolution (std(ω̂)/ωn ≥ 1e-5, std(ζ̂) ≥ 1e-5 for realistic data), or
+        // the cost stalls.
+        bool small = abs(step(0)) <= Scalar(1e-9) * abs(theta(0));
+        for (int i = 1; i < p; ++i) small = small && abs(step(i)) <= Scalar(1e-9) * (Scalar(1) + abs(theta(i)));
+        const bool converged = small || (cost - trial_cost) <= Scalar(1e-12) * cost;
         theta = trial;
         normal = trial_normal;
         gradient = trial_gradient;

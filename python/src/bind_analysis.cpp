@@ -226,8 +226,19 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
       [](const py::object& plant, std::optional<double> wn, std::optional<double> zeta, double K, double v_max,
          double distance, std::pair<double, double> window, double rate, double noise, double jitter,
          std::uint64_t seed, std::optional<double> zeta_known, bool record, const py::object& late_lock,
-         int max_extra_periods, double observe) {
-        const auto config = shaper_config(K, v_max, distance, window, zeta_known, late_lock, max_extra_periods);
+         int max_extra_periods, double observe, double offset, std::optional<bool> offset_known,
+         double outlier_fraction, double outlier_magnitude, const py::object& estimator, long long max_samples,
+         double outlier_threshold) {
+        // Like the crane driver's --offset: an offset the caller adds must be declared
+        // known or unknown to the estimator; guessing either way silently is wrong.
+        if (!offset_known && std::isfinite(offset) && offset != 0.0)
+          throw py::value_error("simulate_maneuver: offset = " + fmt(offset) +
+                                " is added to the measurements; say whether the estimator knows it: pass "
+                                "offset_known=False to have it estimated (what the crane driver's --offset does), "
+                                "or offset_known=True to leave it unmodelled");
+        const auto config =
+            shaper_config(ShaperKwargs{K, v_max, distance, window, zeta_known, late_lock, max_extra_periods, estimator,
+                                       offset_known.value_or(true), max_samples, outlier_threshold});
         swayless::ManeuverOptions<double> o;
         o.rate = rate;
         o.noise = noise;
@@ -235,6 +246,9 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
         o.seed = seed;
         o.record = record;
         o.observe = observe;
+        o.offset = offset;
+        o.outlier_fraction = outlier_fraction;
+        o.outlier_magnitude = outlier_magnitude;
         if (py::isinstance<py::str>(plant)) {
           const std::string name = plant.cast<std::string>();
           if (name != "linear" && name != "pendulum")
@@ -255,18 +269,30 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
       py::arg("K") = 0.25, py::arg("v_max") = 240.0, py::arg("distance") = 600.0,
       py::arg("window") = std::make_pair(0.35, 0.45), py::arg("rate") = 300.0, py::arg("noise") = 0.0,
       py::arg("jitter") = 0.0, py::arg("seed") = 1, py::arg("zeta_known") = py::none(), py::arg("record") = true,
-      py::arg("late_lock") = "postpone", py::arg("max_extra_periods") = 4, py::arg("observe") = 0.0, R"doc(
+      py::arg("late_lock") = "postpone", py::arg("max_extra_periods") = 4, py::arg("observe") = 0.0,
+      py::arg("offset") = 0.0, py::arg("offset_known") = py::none(), py::arg("outlier_fraction") = 0.0,
+      py::arg("outlier_magnitude") = 20.0, py::arg("estimator") = "refined", py::arg("max_samples") = 4096,
+      py::arg("outlier_threshold") = 4.5, R"doc(
 Run a whole rest-to-rest maneuver in closed loop on a simulated crane: the plant
 is sampled at `rate` Hz (optional Gaussian noise of std `noise`, timing jitter:
-each interval (1 + jitter u)/rate, u ~ U[-1, 1]), the samples drive a Shaper
-(paper Algorithm 1) whose commands drive the plant. After the lock the drive
-executes the scheduled switches at their exact times.
+each interval (1 + jitter u)/rate, u ~ U[-1, 1]; a constant `offset`; glitches),
+the samples drive a Shaper (paper Algorithm 1) whose commands drive the plant.
+After the lock the drive executes the scheduled switches at their exact times.
 
 plant : "linear" (LinearModePlant(wn, zeta), eqs. 15-16), "pendulum"
     (PendulumPlant(wn, zeta)), or a plant object (copied; then omit wn, zeta).
 K, v_max, distance, window, zeta_known (= Shaper's zeta), late_lock,
-max_extra_periods : the Shaper configuration.
-seed : seeds noise and jitter.  record : keep per-sample traces.
+max_extra_periods, estimator ("refined" | "pointwise"), max_samples,
+outlier_threshold : the Shaper configuration.
+offset : constant added to every measurement (a camera-to-marker mounting
+    offset, length units), default 0.
+offset_known : bool, optional. Whether the estimator knows the offset (False:
+    the refined fit estimates it, lock.refined.offset). Default: True when
+    offset == 0; with a non-zero offset it must be given, else ValueError
+    (the crane driver's --offset always means offset_known=False).
+outlier_fraction : fraction of samples, in [0, 1], hit by a glitch of
+    +-outlier_magnitude (random sign; default 20).
+seed : seeds noise, jitter and glitches.  record : keep per-sample traces.
 observe : residual observation time after the move (<= 0: two periods).
 
 Returns a ManeuverResult (lock, phase, switch_times, velocities, end_time,
@@ -275,7 +301,9 @@ released. Raises ValueError on invalid arguments.
 
 Example (paper section II-B):
 >>> r = swayless.simulate_maneuver("linear", 2*math.pi, 0.1, rate=100)
->>> r.lock.estimate.wn, r.lock.filter.T      # ~6.28319, ~0.50252)doc");
+>>> r.lock.estimate.wn, r.lock.filter.T      # ~6.28319, ~0.50252
+>>> r = swayless.simulate_maneuver("linear", 4.273, 0.0, noise=1.0, offset=55.0, offset_known=False)
+>>> r.lock.used, r.lock.refined.offset, r.lock.refined.wn_std     # 'refined', ~55, ...)doc");
 
   m.def(
       "residual_amplitude",

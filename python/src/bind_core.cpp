@@ -23,12 +23,6 @@ std::string fmt(double v) {
   return s.str();
 }
 
-/// Per-sample results of AlgebraicEstimator.run().
-struct EstimatorRun {
-  py::array_t<double> wn, zeta, cond, time;
-  py::array_t<std::int8_t> status;
-};
-
 const char* step_name(swayless::StepInput s) { return s == swayless::StepInput::velocity ? "velocity" : "position"; }
 
 /// Feeds samples [0, n) to `integrals` and writes the 4 values after each one.
@@ -155,7 +149,8 @@ These are the integrals of the paper's eqs. 11-14 and 19-21.)doc");
       .def_property_readonly("valid", &Estimate::valid, "status == EstimateStatus.valid")
       .def("__repr__", &estimate_repr);
 
-  py::class_<EstimatorRun>(m, "EstimatorRun", "Per-sample results of AlgebraicEstimator.run() (numpy arrays).")
+  py::class_<EstimatorRun>(m, "EstimatorRun",
+                           "Per-sample results of AlgebraicEstimator.run() and RefinedEstimator.run() (numpy arrays).")
       .def_readonly("wn", &EstimatorRun::wn, "float64 array: estimate.wn after each sample")
       .def_readonly("zeta", &EstimatorRun::zeta, "float64 array: estimate.zeta after each sample")
       .def_readonly("cond", &EstimatorRun::cond, "float64 array: condition number after each sample")

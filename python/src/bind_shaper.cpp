@@ -35,18 +35,36 @@ swayless::LateLockPolicy parse_late_lock(const py::handle& h) {
                        py::str(py::type::of(h)).cast<std::string>());
 }
 
-swayless::ShaperConfig<double> shaper_config(double K, double v_max, double distance,
-                                             const std::pair<double, double>& window, std::optional<double> zeta,
-                                             const py::object& late_lock, int max_extra_periods) {
+swayless::EstimatorKind parse_estimator(const py::handle& h) {
+  if (py::isinstance<py::str>(h)) {
+    const std::string s = h.cast<std::string>();
+    if (s == "refined") return swayless::EstimatorKind::refined;
+    if (s == "pointwise") return swayless::EstimatorKind::pointwise;
+    throw py::value_error("estimator must be 'refined' or 'pointwise', got '" + s + "'");
+  }
+  throw py::type_error("estimator must be the string 'refined' or 'pointwise', got " +
+                       py::str(py::type::of(h)).cast<std::string>());
+}
+
+std::size_t count_arg(long long value, long long minimum, const std::string& what) {
+  if (value < minimum) throw py::value_error(what + ", got " + std::to_string(value));
+  return static_cast<std::size_t>(value);
+}
+
+swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
   swayless::ShaperConfig<double> c;
-  c.K = K;
-  c.v_max = v_max;
-  c.distance = distance;
-  c.window_start = window.first;
-  c.window_end = window.second;
-  c.known_damping = zeta;
-  c.late_lock = parse_late_lock(late_lock);
-  c.max_extra_periods = max_extra_periods;
+  c.K = k.K;
+  c.v_max = k.v_max;
+  c.distance = k.distance;
+  c.window_start = k.window.first;
+  c.window_end = k.window.second;
+  c.known_damping = k.zeta;
+  c.late_lock = parse_late_lock(k.late_lock);
+  c.max_extra_periods = k.max_extra_periods;
+  c.estimator = parse_estimator(k.estimator);
+  c.offset_known = k.offset_known;
+  c.max_samples = count_arg(k.max_samples, 8, "RealTimeShaper: max_samples must be >= 8");
+  c.outlier_threshold = k.outlier_threshold;
   return c;
 }
 
@@ -81,7 +99,20 @@ void bind_shaper(py::module_& m) {
   py::class_<Lock>(m, "LockInfo", "What happened when the shaper locked its estimate (at the end of the window).")
       .def_readonly("locked", &Lock::locked, "whether the lock has happened")
       .def_readonly("time", &Lock::time, "t of the sample that triggered the lock, s")
-      .def_readonly("estimate", &Lock::estimate, "the ModeEstimate the filter was designed from")
+      .def_readonly("estimate", &Lock::estimate,
+                    "the ModeEstimate the filter was designed from (wn, zeta of the refined fit when used == "
+                    "'refined'; its cond is the pointwise estimator's at the lock)")
+      .def_readonly("refined", &Lock::refined,
+                    "the RefinedEstimate of the lock-time fit (with wn_std, zeta_std, noise_std); status "
+                    "not_yet_valid when estimator='pointwise'. After damping_clamped, the refit with zeta = 0")
+      .def_property_readonly(
+          "used", [](const Lock& l) { return std::string(swayless::to_string(l.used)); },
+          "where `estimate` came from: 'refined' (the least-squares fit) or 'pointwise' (eq. 21, the latest "
+          "valid one in the window; also before the lock)")
+      .def_readonly("damping_clamped", &Lock::damping_clamped,
+                    "the fit gave zeta < 0 (noise, zeta ~ 0); `refined` is the refit with zeta held at 0")
+      .def_readonly("used_fallback", &Lock::used_fallback,
+                    "estimator='refined' was asked for but the fit failed; the pointwise estimate was used")
       .def_property_readonly(
           "filter",
           [](const Lock& l) -> py::object {
@@ -98,8 +129,11 @@ void bind_shaper(py::module_& m) {
           "fault_message", [](const Lock& l) { return std::string(swayless::to_string(l.fault)); },
           "human-readable fault")
       .def("__repr__", [](const Lock& l) {
-        return "LockInfo(locked=" + std::string(l.locked ? "True" : "False") + ", time=" + fmt(l.time) +
+        return "LockInfo(locked=" + std::string(l.locked ? "True" : "False") + ", time=" + fmt(l.time) + ", used='" +
+               swayless::to_string(l.used) + "'" + (l.used_fallback ? " (fallback)" : "") +
                ", wn=" + fmt(l.estimate.wn) + ", zeta=" + fmt(l.estimate.zeta) +
+               (l.used == swayless::EstimatorKind::refined ? ", wn_std=" + fmt(l.refined.wn_std) : std::string()) +
+               (l.damping_clamped ? ", damping_clamped=True" : "") +
                ", extra_periods=" + std::to_string(l.extra_periods) + ", fault='" +
                (l.fault == swayless::ShaperFault::none ? std::string("none") : swayless::to_string(l.fault)) + "')";
       });
@@ -111,9 +145,16 @@ The real-time identify-then-shape state machine of the paper's Algorithm 1
 1. From t = 0 command the first step K v_max.
 2. Feed every measured payload position (t, x) to the algebraic estimator
    (eq. 21, or eq. 20 alone when zeta is given); inside window = (lo, hi) keep
-   the latest valid estimate.
-3. At the first sample with t >= hi, design the TDF (eqs. 6, 8) and schedule
-   the staircase: switches T1, T2, t_f, t_f+T1, t_f+T2 (t_f = |distance|/v_max).
+   the latest valid estimate. Every sample is also stored (up to max_samples).
+3. At the first sample with t >= hi ("lock") take the estimate:
+   estimator="refined" (default): the least-squares fit of all samples since
+   the step (RefinedEstimator; reaches the Cramer-Rao bound, reports wn_std);
+   estimator="pointwise": the paper's eq. 21 solve, the latest valid one in
+   the window. Design the TDF from it (eqs. 6, 8) and schedule the staircase:
+   switches T1, T2, t_f, t_f+T1, t_f+T2 (t_f = |distance|/v_max).
+   A refined zeta < 0 (noise, zeta ~ 0) is projected onto zeta = 0 by a refit
+   with zeta held at 0 (lock_info.damping_clamped); if the fit fails, the
+   pointwise estimate is used (lock_info.used_fallback).
 4. Then command the scheduled staircase; 0 after the last switch.
 
 If the identified first switch is already past at lock (the paper's failure
@@ -121,8 +162,17 @@ case), late_lock="postpone" postpones both delays by the fewest whole damped
 periods m <= max_extra_periods (lock_info.extra_periods = m); "stop" faults.
 A fault commands velocity 0 from then on; .fault names the reason.
 
+estimator : "refined" (default) or "pointwise"
+offset_known : bool, default True. False: the measurements carry an unknown
+    constant offset (camera-to-marker mounting), fitted by the refined estimator
+    (and removed from the pointwise one by subtracting the first sample).
+max_samples : int, default 4096. Samples stored for the fit (allocated here);
+    should cover window_end * rate. >= 8.
+outlier_threshold : float, default 4.5. Outlier rejection of the fit, in robust
+    standard deviations (<= 0: off).
+
 All arguments are keyword-only. Raises ValueError on an invalid configuration
-(the C++ message names the value).
+(the C++ message names the value); TypeError if estimator is not a string.
 
 Example
 -------
@@ -130,13 +180,17 @@ Example
 >>> v, phase = sh.update(t, x)     # per sample, in the control loop
 >>> v_arr, phase_arr = sh.run(t_arr, x_arr)   # or whole arrays (offline)
 )doc")
-      .def(py::init([](double K, double v_max, double distance, std::pair<double, double> window,
-                       std::optional<double> zeta, const py::object& late_lock, int max_extra_periods) {
-             return Shaper(shaper_config(K, v_max, distance, window, zeta, late_lock, max_extra_periods));
-           }),
-           py::kw_only(), py::arg("K") = 0.25, py::arg("v_max") = 240.0, py::arg("distance") = 600.0,
-           py::arg("window") = std::make_pair(0.35, 0.45), py::arg("zeta") = py::none(),
-           py::arg("late_lock") = "postpone", py::arg("max_extra_periods") = 4)
+      .def(
+          py::init([](double K, double v_max, double distance, std::pair<double, double> window,
+                      std::optional<double> zeta, const py::object& late_lock, int max_extra_periods,
+                      const py::object& estimator, bool offset_known, long long max_samples, double outlier_threshold) {
+            return Shaper(shaper_config(ShaperKwargs{K, v_max, distance, window, zeta, late_lock, max_extra_periods,
+                                                     estimator, offset_known, max_samples, outlier_threshold}));
+          }),
+          py::kw_only(), py::arg("K") = 0.25, py::arg("v_max") = 240.0, py::arg("distance") = 600.0,
+          py::arg("window") = std::make_pair(0.35, 0.45), py::arg("zeta") = py::none(),
+          py::arg("late_lock") = "postpone", py::arg("max_extra_periods") = 4, py::arg("estimator") = "refined",
+          py::arg("offset_known") = true, py::arg("max_samples") = 4096, py::arg("outlier_threshold") = 4.5)
       .def(
           "update",
           [](Shaper& s, double t, double x) {
@@ -194,7 +248,12 @@ simulate_maneuver() or call update() inside your own loop.)doc")
           "candidate", [](const Shaper& s) { return s.candidate(); },
           "latest valid ModeEstimate inside the window so far (what a lock would use)")
       .def_property_readonly(
-          "estimate", [](const Shaper& s) { return s.estimator().estimate(); }, "the estimator's latest ModeEstimate")
+          "estimate", [](const Shaper& s) { return s.estimator().estimate(); },
+          "the pointwise (eq. 21) estimator's latest ModeEstimate")
+      .def_property_readonly(
+          "refined_estimator", [](const Shaper& s) { return s.refined_estimator(); },
+          "a copy of the shaper's RefinedEstimator (its stored samples; .refine() on the copy leaves the shaper "
+          "untouched)")
       .def_property_readonly("rejected_samples", &Shaper::rejected_samples, "number of ignored samples")
       .def_property_readonly(
           "switch_times", [](const Shaper& s) { return to_numpy<double>(s.switch_times()); },
@@ -221,11 +280,24 @@ simulate_maneuver() or call update() inside your own loop.)doc")
       .def_property_readonly(
           "max_extra_periods", [](const Shaper& s) { return s.config().max_extra_periods; },
           "longest postponement allowed, damped periods")
+      .def_property_readonly(
+          "estimator", [](const Shaper& s) { return std::string(swayless::to_string(s.config().estimator)); },
+          "'refined' or 'pointwise': which estimate the lock takes")
+      .def_property_readonly(
+          "offset_known", [](const Shaper& s) { return s.config().offset_known; },
+          "False: an unknown constant measurement offset is estimated")
+      .def_property_readonly(
+          "max_samples", [](const Shaper& s) { return s.config().max_samples; }, "samples stored for the fit")
+      .def_property_readonly(
+          "outlier_threshold", [](const Shaper& s) { return s.config().outlier_threshold; },
+          "outlier threshold of the fit, robust standard deviations (<= 0: off)")
       .def("__repr__", [](const Shaper& s) {
         const auto& c = s.config();
         std::string r = "Shaper(K=" + fmt(c.K) + ", v_max=" + fmt(c.v_max) + ", distance=" + fmt(c.distance) +
                         ", window=(" + fmt(c.window_start) + ", " + fmt(c.window_end) + ")";
         if (c.known_damping) r += ", zeta=" + fmt(*c.known_damping);
+        r += ", estimator='" + std::string(swayless::to_string(c.estimator)) + "'";
+        if (!c.offset_known) r += ", offset_known=False";
         return r + ", phase='" + swayless::to_string(s.phase()) + "')";
       });
 }

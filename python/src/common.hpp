@@ -129,6 +129,12 @@ py::object map_binary(const py::handle& ao, const char* an, const py::handle& bo
   return std::move(out);
 }
 
+/// Per-sample (pointwise, eq. 21) estimates of AlgebraicEstimator.run() and RefinedEstimator.run().
+struct EstimatorRun {
+  py::array_t<double> wn, zeta, cond, time;
+  py::array_t<std::int8_t> status;
+};
+
 // ---- enums ----------------------------------------------------------------------
 
 /// Makes a bound enum compare equal to its integer code (Python int or numpy
@@ -158,13 +164,30 @@ void int_comparable(py::enum_<E>& e) {
 
 swayless::StepInput parse_step(const py::handle& h);
 swayless::LateLockPolicy parse_late_lock(const py::handle& h);
-swayless::ShaperConfig<double> shaper_config(double K, double v_max, double distance,
-                                             const std::pair<double, double>& window, std::optional<double> zeta,
-                                             const py::object& late_lock, int max_extra_periods);
+/// "refined" or "pointwise" (strings only). @throws TypeError / ValueError
+swayless::EstimatorKind parse_estimator(const py::handle& h);
+/// A count argument that must be >= minimum (before it becomes a size_t: a
+/// negative Python int would otherwise wrap or raise an opaque TypeError).
+std::size_t count_arg(long long value, long long minimum, const std::string& what);
+
+/// The Shaper's keyword arguments (shared by Shaper() and simulate_maneuver()).
+struct ShaperKwargs {
+  double K = 0.25, v_max = 240.0, distance = 600.0;
+  std::pair<double, double> window{0.35, 0.45};
+  std::optional<double> zeta;
+  py::object late_lock;
+  int max_extra_periods = 4;
+  py::object estimator;
+  bool offset_known = true;
+  long long max_samples = 4096;
+  double outlier_threshold = 4.5;
+};
+swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k);
 
 // ---- registration, one per source file -------------------------------------------
 
 void bind_core(py::module_& m);      // enums, estimator, integrals, tdf, profile
+void bind_refined(py::module_& m);   // RefinedEstimator, step response, CRLB
 void bind_shaper(py::module_& m);    // RealTimeShaper
 void bind_analysis(py::module_& m);  // plants, maneuver, analysis
 

@@ -9,6 +9,7 @@ C++ core (header-only) bound with pybind11; numpy in and out. Equation numbers
 refer to the paper "real-time time-delay filtering ... ArUco" (docs/).)doc";
   m.attr("__version__") = swayless::version;
   swayless_py::bind_core(m);
+  swayless_py::bind_refined(m);  // before the shaper: LockInfo.refined is a RefinedEstimate
   swayless_py::bind_shaper(m);
   swayless_py::bind_analysis(m);
 }

@@ -12,12 +12,18 @@ Quick start::
     prof = swayless.staircase(tdf, distance=600, v_max=240)   # TDF * pulse
     r = swayless.simulate_maneuver("linear", 2 * math.pi, 0.1, rate=100)
     r.lock.estimate.wn, r.residual_amplitude
+    r.lock.used, r.lock.refined.wn_std                       # lock-time fit at the CRLB
+
+    est = swayless.RefinedEstimator(magnitude=60.0)          # refined_estimator.hpp
+    est.feed(t, x)                                           # whole arrays, one C++ call
+    e = est.refine()                                         # e.wn, e.wn_std, e.zeta, ...
 
 See docs/python.md for the full tour.
 """
 
 from ._swayless import (  # noqa: F401  (re-exported API)
     AlgebraicEstimator,
+    CramerRaoBound,
     DesignStatus,
     EstimateStatus,
     EstimatorRun,
@@ -30,6 +36,8 @@ from ._swayless import (  # noqa: F401  (re-exported API)
     ModeEstimate,
     PendulumPlant,
     Profile,
+    RefinedEstimate,
+    RefinedEstimator,
     SampleStatus,
     Shaper,
     ShaperFault,
@@ -41,6 +49,7 @@ from ._swayless import (  # noqa: F401  (re-exported API)
     TrapezoidCascade,
     __version__,
     amplitude_spectrum,
+    cramer_rao_bound,
     design_tdf,
     max_first_step_gain,
     pulse,
@@ -50,10 +59,12 @@ from ._swayless import (  # noqa: F401  (re-exported API)
     staircase,
     to_step_segments,
     try_design_tdf,
+    velocity_step_response,
 )
 
 __all__ = [
     "AlgebraicEstimator",
+    "CramerRaoBound",
     "DesignStatus",
     "EstimateStatus",
     "EstimatorRun",
@@ -66,6 +77,8 @@ __all__ = [
     "ModeEstimate",
     "PendulumPlant",
     "Profile",
+    "RefinedEstimate",
+    "RefinedEstimator",
     "SampleStatus",
     "Shaper",
     "ShaperFault",
@@ -77,6 +90,7 @@ __all__ = [
     "TrapezoidCascade",
     "__version__",
     "amplitude_spectrum",
+    "cramer_rao_bound",
     "design_tdf",
     "max_first_step_gain",
     "pulse",
@@ -86,4 +100,5 @@ __all__ = [
     "staircase",
     "to_step_segments",
     "try_design_tdf",
+    "velocity_step_response",
 ]

@@ -1,0 +1,392 @@
+// Bindings: the refined lock-time estimator (refined_estimator.hpp), the analytic
+// velocity-step response and the Cramér–Rao bound (step_response.hpp).
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common.hpp"
+
+namespace swayless_py {
+namespace {
+
+using Refined = swayless::RefinedEstimator<double>;
+using RefinedEst = swayless::RefinedEstimate<double>;
+using Estimate = swayless::ModeEstimate<double>;
+using Crlb = swayless::CramerRaoBound;
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+void check_mode(const char* fn, double wn, double zeta, double V) {
+  if (!std::isfinite(wn) || !(wn > 0))
+    throw py::value_error(std::string(fn) + ": wn must be finite and > 0, got " + fmt(wn));
+  if (!std::isfinite(zeta) || !(std::abs(zeta) < 1))
+    throw py::value_error(std::string(fn) + ": zeta must be finite with |zeta| < 1, got " + fmt(zeta));
+  if (!std::isfinite(V)) throw py::value_error(std::string(fn) + ": V must be finite, got " + fmt(V));
+}
+
+/// Times must be finite and >= 0 (the response is that of a step at t = 0 from rest).
+void check_times(const char* fn, const double* t, py::ssize_t n, const char* name) {
+  for (py::ssize_t i = 0; i < n; ++i)
+    if (!std::isfinite(t[i]) || t[i] < 0)
+      throw py::value_error(std::string(fn) + ": " + name + "[" + std::to_string(i) + "] = " + fmt(t[i]) +
+                            " must be finite and >= 0 (s from the step)");
+}
+
+std::string refined_repr(const RefinedEst& e) {
+  std::string s =
+      "RefinedEstimate(wn=" + fmt(e.wn) + " +- " + fmt(e.wn_std) + ", zeta=" + fmt(e.zeta) + " +- " + fmt(e.zeta_std);
+  if (e.offset != 0 || e.offset_std != 0) s += ", offset=" + fmt(e.offset) + " +- " + fmt(e.offset_std);
+  return s + ", noise_std=" + fmt(e.noise_std) + ", samples=" + std::to_string(e.samples) +
+         ", outliers=" + std::to_string(e.outliers) + ", status='" + swayless::to_string(e.status) + "')";
+}
+
+py::dict crlb_dict(const Crlb& b) {
+  py::dict d;
+  d["wn_std"] = b.wn_std;
+  d["zeta_std"] = b.zeta_std;
+  d["offset_std"] = b.offset_std;
+  return d;
+}
+
+}  // namespace
+
+void bind_refined(py::module_& m) {
+  // ---- RefinedEstimate ------------------------------------------------------------
+  py::class_<RefinedEst>(m, "RefinedEstimate", R"doc(
+A lock-time estimate of (wn, zeta) from RefinedEstimator.refine(): the
+Levenberg-Marquardt least-squares fit of the analytic velocity-step response
+(eqs. 15-16 solved in closed form, step_response.hpp)
+
+    y_k = x(t_k; wn, zeta) [+ offset] + n_k
+
+to every stored sample, with its standard deviations from the covariance
+s^2 (J^T J)^-1 at the solution, s^2 = sum r^2 / (n - p) over the samples kept.
+For white Gaussian noise this is the maximum-likelihood estimate, which reaches
+the Cramer-Rao bound (cramer_rao_bound()).
+
+status: valid; damping_out_of_range (zeta < 0 or >= 1: the values are the
+unconstrained fit); not_yet_valid (too few samples); nonpositive_stiffness /
+singular (no usable starting point or a degenerate fit). The numbers are
+meaningful only when valid.)doc")
+      .def_readonly("wn", &RefinedEst::wn, "natural frequency, rad/s (NaN if no fit)")
+      .def_readonly("zeta", &RefinedEst::zeta, "damping ratio (the fixed value when damping_fixed)")
+      .def_readonly("wn_std", &RefinedEst::wn_std, "standard deviation of wn from the fit's covariance, rad/s")
+      .def_readonly("zeta_std", &RefinedEst::zeta_std, "standard deviation of zeta (0 when zeta was not fitted)")
+      .def_readonly("offset", &RefinedEst::offset, "estimated constant measurement offset (0 if declared known)")
+      .def_readonly("offset_std", &RefinedEst::offset_std, "its standard deviation (0 if known)")
+      .def_readonly("noise_std", &RefinedEst::noise_std, "s: the measurement noise std estimated from the residuals")
+      .def_readonly("time", &RefinedEst::time, "time of the newest sample used, s")
+      .def_readonly("samples", &RefinedEst::samples, "samples in the fit (after outlier rejection)")
+      .def_readonly("outliers", &RefinedEst::outliers, "samples rejected as outliers")
+      .def_readonly("iterations", &RefinedEst::iterations, "Levenberg-Marquardt iterations, all rounds")
+      .def_readonly("damping_fixed", &RefinedEst::damping_fixed,
+                    "zeta was not fitted (known at construction, or refine(fixed_damping=...))")
+      .def_readonly("status", &RefinedEst::status, "EstimateStatus")
+      .def_property_readonly("valid", &RefinedEst::valid, "status == EstimateStatus.valid")
+      .def("__repr__", &refined_repr);
+
+  // ---- RefinedEstimator -----------------------------------------------------------
+  py::class_<Refined>(m, "RefinedEstimator", R"doc(
+Lock-time estimation of (wn, zeta) at the statistical limit, with its
+uncertainty (C++ RefinedEstimator<double>, refined_estimator.hpp).
+
+The algebraic estimate of eq. 21 is exact for noise-free data but uses the data
+of one instant, so noise at that instant goes straight into it. This estimator
+keeps the algebraic O(1) estimator running (the "pointwise" estimate, also the
+fit's starting point) and stores every sample (up to `capacity`). refine()
+then fits the analytic velocity-step response of eqs. 15-16
+
+    x(t) = V t + A + e^{-zeta wn t} (B cos wd t + C sin wd t),
+    A = -2 zeta V / wn,  B = -A,  C = (-V - zeta wn A) / wd
+
+(+ an unknown constant offset if offset_known=False) to all stored samples by
+Levenberg-Marquardt: maximum likelihood for white Gaussian noise, which reaches
+the Cramer-Rao bound (cramer_rao_bound()). Samples whose residual exceeds
+outlier_threshold robust standard deviations (1.4826 median|r|) are dropped
+and the fit repeated (at most three rounds).
+
+Parameters
+----------
+magnitude : float
+    Velocity step V (length/s), signed, finite, non-zero (the shaper's K v_max).
+zeta : float, optional
+    Known damping ratio in [0, 1): fit wn (and the offset) only.
+offset_known : bool, default True
+    False: the measurements carry an unknown constant offset (camera-to-marker
+    mounting), fitted as a third parameter; the pointwise estimator then sees
+    y - y(first sample). A known (zero) offset is not estimated: that would
+    only cost accuracy.
+capacity : int, default 4096
+    Most samples stored (allocated here); later samples still feed the
+    pointwise estimator but are not stored (dropped_samples). >= 8.
+outlier_threshold : float, default 4.5
+    In robust standard deviations; <= 0 disables rejection.
+max_iterations : int, default 50
+    Levenberg-Marquardt iterations per round, >= 1.
+
+Raises ValueError (the C++ message names the value) on a zero or non-finite
+magnitude, zeta outside [0, 1), capacity < 8, max_iterations < 1 or a
+non-finite outlier_threshold.
+
+Example (scenario S1 of the core's tests)
+-----------------------------------------
+>>> est = swayless.RefinedEstimator(magnitude=60.0)
+>>> est.feed(t, x)                 # whole arrays, one C++ call, GIL released
+>>> e = est.refine()               # RefinedEstimate
+>>> e.wn, e.wn_std, e.zeta, e.noise_std
+>>> est.pointwise.wn               # the eq. 21 estimate at the newest sample
+)doc")
+      .def(py::init([](double magnitude, std::optional<double> zeta, bool offset_known, long long capacity,
+                       double outlier_threshold, int max_iterations) {
+             swayless::RefinedOptions<double> o;
+             o.magnitude = magnitude;
+             o.known_damping = zeta;
+             o.offset_known = offset_known;
+             o.capacity = count_arg(capacity, 8, "RefinedEstimator: capacity must be at least 8 samples");
+             o.outlier_threshold = outlier_threshold;
+             o.max_iterations = max_iterations;
+             return Refined(o);
+           }),
+           py::arg("magnitude"), py::arg("zeta") = py::none(), py::kw_only(), py::arg("offset_known") = true,
+           py::arg("capacity") = 4096, py::arg("outlier_threshold") = 4.5, py::arg("max_iterations") = 50)
+      .def("update", &Refined::update, py::arg("t"), py::arg("x"), R"doc(
+Feed the measurement x at time t (s from the step). O(1), no allocation.
+Returns the EstimateStatus of the pointwise (eq. 21) estimate now held, or
+rejected_sample if the sample was ignored (not finite, t < 0, or not later
+than the previous one; such samples are neither stored nor counted as dropped).)doc")
+      .def(
+          "feed",
+          [](Refined& e, const ArrayLike& t_obj, const ArrayLike& x_obj) {
+            DoubleArray t = vector_arg(t_obj.obj, "t"), x = vector_arg(x_obj.obj, "x");
+            require_same_length(t, "t", x, "x");
+            const py::ssize_t n = t.shape(0);
+            py::array_t<std::int8_t> status(n);
+            const double* pt = t.data();
+            const double* px = x.data();
+            std::int8_t* ps = status.mutable_data();
+            {
+              py::gil_scoped_release release;
+              for (py::ssize_t i = 0; i < n; ++i) ps[i] = static_cast<std::int8_t>(e.update(pt[i], px[i]));
+            }
+            return status;
+          },
+          py::arg("t"), py::arg("x"), R"doc(
+Feed whole 1-D arrays t and x (same length) in one C++ call, the GIL released.
+Exactly equivalent to update(t[i], x[i]) for i = 0, 1, ... in order; continues
+from the current state (a log can be fed in chunks). Returns the int8 array of
+what update() returned (EstimateStatus codes). Use run() to also get the
+per-sample pointwise estimates.
+
+Raises TypeError for non-numeric input, ValueError for arrays that are not
+1-D or have different lengths.)doc")
+      .def(
+          "run",
+          [](Refined& e, const ArrayLike& t_obj, const ArrayLike& x_obj) {
+            DoubleArray t = vector_arg(t_obj.obj, "t"), x = vector_arg(x_obj.obj, "x");
+            require_same_length(t, "t", x, "x");
+            const py::ssize_t n = t.shape(0);
+            EstimatorRun r{py::array_t<double>(n), py::array_t<double>(n), py::array_t<double>(n),
+                           py::array_t<double>(n), py::array_t<std::int8_t>(n)};
+            const double* pt = t.data();
+            const double* px = x.data();
+            double* wn = r.wn.mutable_data();
+            double* zeta = r.zeta.mutable_data();
+            double* cond = r.cond.mutable_data();
+            double* time = r.time.mutable_data();
+            std::int8_t* st = r.status.mutable_data();
+            {
+              py::gil_scoped_release release;
+              for (py::ssize_t i = 0; i < n; ++i) {
+                e.update(pt[i], px[i]);
+                const Estimate& s = e.pointwise();
+                wn[i] = s.wn;
+                zeta[i] = s.zeta;
+                cond[i] = s.condition;
+                time[i] = s.time;
+                st[i] = static_cast<std::int8_t>(s.status);
+              }
+            }
+            return r;
+          },
+          py::arg("t"), py::arg("x"), R"doc(
+Like feed() (one C++ call, the GIL released, exactly a loop of update()), but
+returns an EstimatorRun with the per-sample pointwise (eq. 21) estimates:
+arrays wn, zeta, cond, time and status (int8 EstimateStatus codes of the
+estimate held after each sample), as AlgebraicEstimator.run() gives.)doc")
+      .def(
+          "refine",
+          [](Refined& e, std::optional<double> fixed_damping) {
+            if (fixed_damping && (!std::isfinite(*fixed_damping) || *fixed_damping < 0 || !(*fixed_damping < 1)))
+              throw py::value_error("RefinedEstimator.refine: fixed_damping must be in [0, 1), got " +
+                                    fmt(*fixed_damping));
+            py::gil_scoped_release release;
+            return e.refine(fixed_damping);
+          },
+          py::arg("fixed_damping") = py::none(), R"doc(
+Fit all stored samples (see the class docstring) and return a RefinedEstimate.
+O(n) per iteration, GIL released; the stored samples are kept (refine() can be
+called again, e.g. after more samples).
+
+fixed_damping : float in [0, 1), optional
+    Hold zeta at this value (overrides the fit of zeta and a known zeta). The
+    shaper uses fixed_damping=0 to project a fitted zeta < 0 (possible with
+    noise when zeta ~ 0) onto the bound zeta = 0.
+
+Fewer than p + 4 stored samples (p = fitted parameters) give status
+not_yet_valid. Raises ValueError on fixed_damping outside [0, 1).)doc")
+      .def("reset", &Refined::reset, "Forget all samples (a new experiment; the step is again at t = 0).")
+      .def_property_readonly(
+          "pointwise", [](const Refined& e) { return e.pointwise(); },
+          "The algebraic (eq. 21) ModeEstimate after the latest sample.")
+      .def_property_readonly("stored_samples", &Refined::stored_samples, "samples stored for the fit")
+      .def_property_readonly(
+          "dropped_samples", &Refined::dropped_samples,
+          "accepted samples not stored because the buffer was full (they fed the pointwise estimate)")
+      .def_property_readonly(
+          "integrals", [](const Refined& e) { return to_numpy<double>(e.algebraic().integrals().values()); },
+          "numpy array [x, I1, I2, I3] of the pointwise estimator at the newest sample")
+      .def_property_readonly(
+          "magnitude", [](const Refined& e) { return e.options().magnitude; }, "velocity step V")
+      .def_property_readonly(
+          "known_damping", [](const Refined& e) { return e.options().known_damping; },
+          "the known damping ratio, or None")
+      .def_property_readonly(
+          "offset_known", [](const Refined& e) { return e.options().offset_known; },
+          "False: a constant offset is fitted")
+      .def_property_readonly(
+          "capacity", [](const Refined& e) { return e.options().capacity; }, "most samples stored")
+      .def_property_readonly(
+          "outlier_threshold", [](const Refined& e) { return e.options().outlier_threshold; },
+          "outlier threshold, robust standard deviations (<= 0: off)")
+      .def_property_readonly(
+          "max_iterations", [](const Refined& e) { return e.options().max_iterations; },
+          "Levenberg-Marquardt iterations per round")
+      .def("__repr__", [](const Refined& e) {
+        const auto& o = e.options();
+        std::string s = "RefinedEstimator(magnitude=" + fmt(o.magnitude);
+        if (o.known_damping) s += ", zeta=" + fmt(*o.known_damping);
+        return s + ", offset_known=" + (o.offset_known ? "True" : "False") +
+               ", capacity=" + std::to_string(o.capacity) + ", stored_samples=" + std::to_string(e.stored_samples()) +
+               ")";
+      });
+
+  // ---- analytic response and CRLB ---------------------------------------------------
+  m.def(
+      "velocity_step_response",
+      [](const ArrayLike& t_obj, double wn, double zeta, double V) -> py::tuple {
+        check_mode("velocity_step_response", wn, zeta, V);
+        const bool scalar_in = !py::isinstance<py::array>(t_obj.obj) && !py::isinstance<py::sequence>(t_obj.obj);
+        DoubleArray t = numeric_array(t_obj.obj, "t");
+        const py::ssize_t n = t.size();
+        check_times("velocity_step_response", t.data(), n, "t");
+        const swayless::VelocityStepModel<double> model(wn, zeta, V);
+        if (scalar_in && t.ndim() == 0) {
+          const auto p = model(*t.data());
+          return py::make_tuple(p.x, p.d_wn, p.d_zeta);
+        }
+        const std::vector<py::ssize_t> shape(t.shape(), t.shape() + t.ndim());
+        py::array_t<double> x(shape), dw(shape), dz(shape);
+        const double* pt = t.data();
+        double *px = x.mutable_data(), *pw = dw.mutable_data(), *pz = dz.mutable_data();
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t i = 0; i < n; ++i) {
+            const auto p = model(pt[i]);
+            px[i] = p.x;
+            pw[i] = p.d_wn;
+            pz[i] = p.d_zeta;
+          }
+        }
+        return py::make_tuple(x, dw, dz);
+      },
+      py::arg("t"), py::arg("wn"), py::arg("zeta"), py::arg("V"), R"doc(
+The analytic response of the mode (eqs. 15-16) to a velocity step V at t = 0
+from rest, and its exact partial derivatives (step_response.hpp). With
+alpha = zeta wn and beta = wd = wn sqrt(1 - zeta^2):
+
+    x(t) = V t + A + e^{-alpha t} (B cos(beta t) + C sin(beta t)),
+    A = -2 zeta V / wn,  B = -A,  C = (-V - alpha A) / beta     (x(0) = x'(0) = 0)
+
+t : float or array of times, s from the step (any shape; finite, >= 0)
+wn : float > 0;  zeta : float, |zeta| < 1 (slightly negative is allowed: the
+    formula is smooth through zeta = 0);  V : float, the velocity step.
+
+Returns (x, dx/dwn, dx/dzeta): three floats for a scalar t, else three float64
+arrays of t's shape (vectorized in one C++ call, identical to per-sample calls).
+Raises ValueError on wn <= 0, |zeta| >= 1, non-finite V, or a negative or
+non-finite t.)doc");
+
+  py::class_<Crlb>(m, "CramerRaoBound", R"doc(
+Standard deviations the Cramer-Rao lower bound allows an unbiased estimator
+(cramer_rao_bound()). A parameter that was not estimated is NaN.)doc")
+      .def_readonly("wn_std", &Crlb::wn_std, "lower bound on std(wn_hat), rad/s")
+      .def_readonly("zeta_std", &Crlb::zeta_std, "lower bound on std(zeta_hat); NaN when zeta is known")
+      .def_readonly("offset_std", &Crlb::offset_std, "lower bound on std(offset_hat); NaN when the offset is known")
+      .def("as_dict", &crlb_dict, "{'wn_std': ..., 'zeta_std': ..., 'offset_std': ...}")
+      .def("__repr__", [](const Crlb& b) {
+        return "CramerRaoBound(wn_std=" + fmt(b.wn_std) + ", zeta_std=" + fmt(b.zeta_std) +
+               ", offset_std=" + fmt(b.offset_std) + ")";
+      });
+
+  m.def(
+      "cramer_rao_bound",
+      [](const ArrayLike& times_obj, double wn, double zeta, double V, double sigma, bool damping, bool offset) {
+        check_mode("cramer_rao_bound", wn, zeta, V);
+        if (V == 0) throw py::value_error("cramer_rao_bound: V must be non-zero (no step, no information)");
+        if (!std::isfinite(sigma) || !(sigma > 0))
+          throw py::value_error("cramer_rao_bound: sigma must be finite and > 0, got " + fmt(sigma));
+        DoubleArray t = vector_arg(times_obj.obj, "times");
+        const py::ssize_t n = t.shape(0);
+        check_times("cramer_rao_bound", t.data(), n, "times");
+        const int p = 1 + (damping ? 1 : 0) + (offset ? 1 : 0);
+        if (n < p)
+          throw py::value_error("cramer_rao_bound: " + std::to_string(p) + " parameters need at least " +
+                                std::to_string(p) + " sample times, got " + std::to_string(n));
+        std::vector<double> ts(t.data(), t.data() + n);
+        Crlb b;
+        {
+          py::gil_scoped_release release;
+          b = swayless::cramer_rao_bound(ts, wn, zeta, V, sigma, swayless::FitParameters{damping, offset});
+        }
+        const bool ok = std::isfinite(b.wn_std) && b.wn_std > 0 &&
+                        (!damping || (std::isfinite(b.zeta_std) && b.zeta_std > 0)) &&
+                        (!offset || (std::isfinite(b.offset_std) && b.offset_std > 0));
+        if (!ok)
+          throw py::value_error(
+              "cramer_rao_bound: the Fisher information is singular for these sample times (the parameters "
+              "cannot be told apart, e.g. all samples at t = 0)");
+        return b;
+      },
+      py::arg("times"), py::arg("wn"), py::arg("zeta"), py::arg("V"), py::arg("sigma"), py::arg("damping") = true,
+      py::arg("offset") = false, R"doc(
+Cramer-Rao lower bound (CRLB) of (wn[, zeta][, offset]) from samples
+y_k = x(t_k) [+ offset] + n_k, n_k ~ N(0, sigma^2) white, x the analytic
+velocity-step response (velocity_step_response(), eqs. 15-16): the inverse
+of the Fisher information J^T J / sigma^2, J the Jacobian at the truth
+(step_response.hpp).
+
+times : 1-D array of sample times, s from the step (finite, >= 0)
+wn, zeta, V : the true mode and velocity step (wn > 0, |zeta| < 1, V != 0)
+sigma : noise standard deviation (> 0, units of x)
+damping : bool, default True   zeta estimated (False: known)
+offset : bool, default False   a constant offset estimated (offset_known=False)
+
+Returns a CramerRaoBound (wn_std, zeta_std, offset_std; NaN where the
+parameter is not estimated; .as_dict() for a dict). Raises ValueError on
+invalid arguments or a singular Fisher information.
+
+Example (S1: 300 Hz, sigma = 1 mm, lock 0.6 s):
+>>> t = np.arange(181) / 300.0
+>>> swayless.cramer_rao_bound(t, 4.273, 0.01, 60.0, 1.0).wn_std     # ~0.0935 rad/s)doc");
+}
+
+}  // namespace swayless_py
