@@ -52,3 +52,19 @@ def test_stub_declares_every_public_name_and_parses():
     missing = set(public_names()) | {"__version__"}
     assert missing - declared == set()
     assert (STUB.parent / "py.typed").exists()
+
+
+README = pathlib.Path(__file__).resolve().parents[2] / "README.md"
+
+
+def test_readme_python_example_runs(capsys):
+    """The README's 20-line Python example runs as printed, with the values it shows."""
+    text = README.read_text()
+    start = text.index("```python") + len("```python")
+    code = text[start:text.index("```", start)]
+    exec(compile(code, str(README), "exec"), {})
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "[0.73521944 1.47043887 2.5        3.23521944 3.97043887] [ 60. 180. 240. 180.  60.]"
+    pointwise, refined, std = (float(v) for v in out[1].split())
+    assert abs(refined - 4.273) < 3 * std  # the refined estimate is within its own error bar
+    assert 0.05 < std < 0.15
