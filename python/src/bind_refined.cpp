@@ -190,32 +190,9 @@ Raises TypeError for non-numeric input, ValueError for arrays that are not
 1-D or have different lengths.)doc")
       .def(
           "run",
-          [](Refined& e, const ArrayLike& t_obj, const ArrayLike& x_obj) {
-            DoubleArray t = vector_arg(t_obj.obj, "t"), x = vector_arg(x_obj.obj, "x");
-            require_same_length(t, "t", x, "x");
-            const py::ssize_t n = t.shape(0);
-            EstimatorRun r{py::array_t<double>(n), py::array_t<double>(n), py::array_t<double>(n),
-                           py::array_t<double>(n), py::array_t<std::int8_t>(n)};
-            const double* pt = t.data();
-            const double* px = x.data();
-            double* wn = r.wn.mutable_data();
-            double* zeta = r.zeta.mutable_data();
-            double* cond = r.cond.mutable_data();
-            double* time = r.time.mutable_data();
-            std::int8_t* st = r.status.mutable_data();
-            {
-              py::gil_scoped_release release;
-              for (py::ssize_t i = 0; i < n; ++i) {
-                e.update(pt[i], px[i]);
-                const Estimate& s = e.pointwise();
-                wn[i] = s.wn;
-                zeta[i] = s.zeta;
-                cond[i] = s.condition;
-                time[i] = s.time;
-                st[i] = static_cast<std::int8_t>(s.status);
-              }
-            }
-            return r;
+          [](Refined& e, const ArrayLike& t, const ArrayLike& x) {
+            return run_estimator(
+                e, t, x, [](const Refined& est) -> const auto& { return est.pointwise(); });
           },
           py::arg("t"), py::arg("x"), R"doc(
 Like feed() (one C++ call, the GIL released, exactly a loop of update()), but

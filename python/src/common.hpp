@@ -135,6 +135,37 @@ struct EstimatorRun {
   py::array_t<std::int8_t> status;
 };
 
+/// Feeds whole arrays to an estimator in one C++ call (GIL released), exactly a
+/// loop of e.update(t[i], x[i]), and records estimate_of(e) after every sample.
+template <typename Estimator, typename EstimateOf>
+EstimatorRun run_estimator(Estimator& e, const ArrayLike& t_obj, const ArrayLike& x_obj, EstimateOf estimate_of) {
+  DoubleArray t = vector_arg(t_obj.obj, "t"), x = vector_arg(x_obj.obj, "x");
+  require_same_length(t, "t", x, "x");
+  const py::ssize_t n = t.shape(0);
+  EstimatorRun r{py::array_t<double>(n), py::array_t<double>(n), py::array_t<double>(n), py::array_t<double>(n),
+                 py::array_t<std::int8_t>(n)};
+  const double* pt = t.data();
+  const double* px = x.data();
+  double* wn = r.wn.mutable_data();
+  double* zeta = r.zeta.mutable_data();
+  double* cond = r.cond.mutable_data();
+  double* time = r.time.mutable_data();
+  std::int8_t* st = r.status.mutable_data();
+  {
+    py::gil_scoped_release release;
+    for (py::ssize_t i = 0; i < n; ++i) {
+      e.update(pt[i], px[i]);
+      const auto& s = estimate_of(e);
+      wn[i] = s.wn;
+      zeta[i] = s.zeta;
+      cond[i] = s.condition;
+      time[i] = s.time;
+      st[i] = static_cast<std::int8_t>(s.status);
+    }
+  }
+  return r;
+}
+
 // ---- enums ----------------------------------------------------------------------
 
 /// Makes a bound enum compare equal to its integer code (Python int or numpy
