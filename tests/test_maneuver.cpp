@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
@@ -83,4 +84,28 @@ TEST_CASE("recorded traces are consistent", "[maneuver]") {
   CHECK(tr.t.size() == tr.command.size());
   CHECK(tr.command.front() == 60);
   CHECK(tr.t[60] == Approx(0.6));
+}
+
+TEST_CASE("1 mm camera noise over 100 seeds: median reduction >= 99.5 %, 5th percentile >= 98 %", "[maneuver][noise]") {
+  // The crane driver's default run with --noise 1 --seed 1..100 (the paper's experiment: 92.81 %).
+  ShaperConfig<double> c;
+  c.window_start = 0.35;
+  c.window_end = 0.6;
+  const double pulse_res = residual_amplitude(LinearModePlant<double>(4.273, 0.01), pulse(600.0, 240.0));
+  std::vector<double> reduction;
+  for (std::uint64_t seed = 1; seed <= 100; ++seed) {
+    ManeuverOptions<double> o;
+    o.noise = 1.0;
+    o.seed = seed;
+    const auto r = simulate_maneuver(LinearModePlant<double>(4.273, 0.01), c, o);
+    REQUIRE(r.phase == ShaperPhase::finished);
+    CHECK(std::abs(r.final_trolley_position - 600) < 1e-9);
+    reduction.push_back(100 * (1 - r.residual_amplitude / pulse_res));
+  }
+  std::sort(reduction.begin(), reduction.end());
+  const double median = 0.5 * (reduction[49] + reduction[50]), p5 = reduction[4];
+  WARN("noise 1 mm, 100 seeds: median reduction " << median << " %, 5th percentile " << p5 << " %, worst "
+                                                  << reduction.front() << " %");
+  CHECK(median >= 99.5);
+  CHECK(p5 >= 98.0);
 }
