@@ -119,6 +119,13 @@ nlohmann::json run(const Plant& plant, const Options& o) {
   return j;
 }
 
+// Three significant digits, scientific when tiny (noise-free runs give std ~1e-15).
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
 void print_human(const nlohmann::json& j) {
   std::ostringstream s;
   s.setf(std::ios::fixed);
@@ -135,8 +142,9 @@ void print_human(const nlohmann::json& j) {
       << (e["damping_assumed"].get<bool>() ? " (assumed)" : "") << ", cond(B) = " << e["cond"].get<double>() << " ["
       << e["estimator"].get<std::string>() << "]\n";
   if (!e["wn_std"].is_null())
-    s << "  uncertainty: std(wn) = " << e["wn_std"].get<double>()
-      << " rad/s, std(zeta) = " << e["zeta_std"].get<double>() << ", noise = " << e["noise_std"].get<double>()
+    s << "  uncertainty: std(wn) = " << short_number(e["wn_std"].get<double>())
+      << " rad/s, std(zeta) = " << short_number(e["zeta_std"].get<double>())
+      << ", noise = " << short_number(e["noise_std"].get<double>())
       << " mm, outliers rejected: " << e["outliers_rejected"].get<int>()
       << (e["damping_clamped"].get<bool>() ? ", fitted zeta < 0 projected to 0" : "") << "\n";
   const auto& sh = j["shaper"];
