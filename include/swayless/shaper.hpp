@@ -106,7 +106,11 @@ struct ShaperConfig {
   Scalar K = Scalar(0.25);             ///< first-step gain, (0, 1]
   Scalar v_max = Scalar(240);          ///< maximum trolley speed (> 0)
   Scalar distance = Scalar(600);       ///< signed move length (≠ 0)
-  Scalar window_start = Scalar(0.35);  ///< identification window [start, end], s from the step
+  /// Identification window [start, end], s from the step. The lock happens at the
+  /// first sample with t ≥ window_end. The refined fit uses every sample from the
+  /// step to the lock; window_start only gates the pointwise (eq. 21) candidate,
+  /// which is the estimate with EstimatorKind::pointwise and the fallback otherwise.
+  Scalar window_start = Scalar(0.35);
   Scalar window_end = Scalar(0.45);
   std::optional<Scalar> known_damping;  ///< set to estimate ωn alone
   LateLockPolicy late_lock = LateLockPolicy::postpone;
