@@ -133,11 +133,10 @@ BENCHMARK(estimator_update_growth)->ArgName("fed")->Arg(10)->Arg(1000)->Arg(1000
 /// One sample through RealTimeShaper, replaying whole recorded 600 mm maneuvers
 /// (identification, the lock with its TDF design, the staircase, finished). The
 /// reset between maneuvers is inside the timing, amortised over the maneuver.
-void shaper_update(benchmark::State& state) {
-  static const ManeuverSamples m = maneuver_samples();
+/// Feeds samples [0, n) of the maneuver to one shaper, reset after sample n − 1.
+void run_shaper_cycle(benchmark::State& state, const ManeuverSamples& m, std::size_t n, const char* counter) {
   swayless::RealTimeShaper<double> shaper(paper_shaper_config());
   std::size_t i = 0;
-  const std::size_t n = m.t.size();
   for (auto _ : state) {
     benchmark::DoNotOptimize(shaper.update(m.t[i], m.x[i]));
     if (++i == n) {
@@ -145,8 +144,13 @@ void shaper_update(benchmark::State& state) {
       i = 0;
     }
   }
-  state.counters["samples_per_maneuver"] = static_cast<double>(n);
+  state.counters[counter] = static_cast<double>(n);
   state.SetItemsProcessed(state.iterations());
+}
+
+void shaper_update(benchmark::State& state) {
+  static const ManeuverSamples m = maneuver_samples();
+  run_shaper_cycle(state, m, m.t.size(), "samples_per_maneuver");
 }
 BENCHMARK(shaper_update)->Apply(common);
 
@@ -155,18 +159,7 @@ BENCHMARK(shaper_update)->Apply(common);
 /// (estimator + window bookkeeping, and the lock once per 136 samples).
 void shaper_update_identifying(benchmark::State& state) {
   static const ManeuverSamples m = maneuver_samples();
-  swayless::RealTimeShaper<double> shaper(paper_shaper_config());
-  std::size_t i = 0;
-  const std::size_t n = m.lock_index + 1;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(shaper.update(m.t[i], m.x[i]));
-    if (++i == n) {
-      shaper.reset();
-      i = 0;
-    }
-  }
-  state.counters["samples_per_cycle"] = static_cast<double>(n);
-  state.SetItemsProcessed(state.iterations());
+  run_shaper_cycle(state, m, m.lock_index + 1, "samples_per_cycle");
 }
 BENCHMARK(shaper_update_identifying)->Apply(common);
 

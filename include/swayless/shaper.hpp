@@ -103,9 +103,9 @@ inline const char* to_string(ShaperFault f) noexcept {
 
 template <typename Scalar>
 struct ShaperConfig {
-  Scalar K = Scalar(0.25);             ///< first-step gain, (0, 1]
-  Scalar v_max = Scalar(240);          ///< maximum trolley speed (> 0)
-  Scalar distance = Scalar(600);       ///< signed move length (≠ 0)
+  Scalar K = Scalar(0.25);        ///< first-step gain, (0, 1]
+  Scalar v_max = Scalar(240);     ///< maximum trolley speed (> 0)
+  Scalar distance = Scalar(600);  ///< signed move length (≠ 0)
   /// Identification window [start, end], s from the step. The lock happens at the
   /// first sample with t ≥ window_end. The refined fit uses every sample from the
   /// step to the lock; window_start only gates the pointwise (eq. 21) candidate,

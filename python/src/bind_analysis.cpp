@@ -18,13 +18,6 @@ using Linear = swayless::LinearModePlant<double>;
 using Pendulum = swayless::PendulumPlant<double>;
 using Profile = swayless::Profile<double>;
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
 /// Sampled states of a plant along a profile (Plant.follow()).
 struct Trajectory {
   py::object t, payload, payload_velocity, trolley, relative, angle, angular_velocity;

@@ -16,13 +16,6 @@ using Estimate = swayless::ModeEstimate<double>;
 using Tdf = swayless::TimeDelayFilter<double>;
 using Profile = swayless::Profile<double>;
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
 const char* step_name(swayless::StepInput s) { return s == swayless::StepInput::velocity ? "velocity" : "position"; }
 
 /// Feeds samples [0, n) to `integrals` and writes the 4 values after each one.

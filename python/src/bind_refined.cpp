@@ -18,13 +18,6 @@ using RefinedEst = swayless::RefinedEstimate<double>;
 using Estimate = swayless::ModeEstimate<double>;
 using Crlb = swayless::CramerRaoBound;
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
 void check_mode(const char* fn, double wn, double zeta, double V) {
   if (!std::isfinite(wn) || !(wn > 0))
     throw py::value_error(std::string(fn) + ": wn must be finite and > 0, got " + fmt(wn));

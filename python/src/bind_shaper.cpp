@@ -14,13 +14,6 @@ namespace {
 using Shaper = swayless::RealTimeShaper<double>;
 using Lock = swayless::LockInfo<double>;
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
 }  // namespace
 
 swayless::LateLockPolicy parse_late_lock(const py::handle& h) {

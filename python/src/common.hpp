@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -30,6 +31,14 @@ struct ArrayLike {
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 /// Shape of an array as "(3, 2)".
+/// A number for an error message (10 significant digits).
+inline std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
 inline std::string shape_string(const py::array& a) {
   std::string s = "(";
   for (py::ssize_t i = 0; i < a.ndim(); ++i) {
