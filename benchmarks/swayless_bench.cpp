@@ -62,20 +62,15 @@ void report_estimate(benchmark::State& state, const swayless::ModeEstimate<Scala
   state.counters["zeta"] = static_cast<double>(e.zeta);
 }
 
-// ---- the library -------------------------------------------------------------
-
-/// One sample into AlgebraicEstimator: O(1) integral update, eq. 21 2×2 solve,
-/// condition number. The data wraps every kWindow = 180 samples; the reset at
-/// the wrap (a few stores) is inside the timing, amortised over 180 samples.
-template <typename Scalar>
-void estimator_update(benchmark::State& state) {
-  const auto& d = IdData<Scalar>::get();
-  swayless::AlgebraicEstimator<Scalar> est(step_options<Scalar>());
-  swayless::ModeEstimate<Scalar> last;
+/// The per-sample loop shared by the estimator benchmarks: feed(est, i) puts
+/// sample i in, the estimate is read after every sample, and the estimator is
+/// reset when the n samples wrap (inside the timing, amortised over n).
+template <typename Estimator, typename Feed>
+void run_estimator_cycle(benchmark::State& state, Estimator& est, std::size_t n, Feed feed) {
+  auto last = est.estimate();  // a copy of the estimate type
   std::size_t i = 0;
-  const std::size_t n = d.t.size();
   for (auto _ : state) {
-    benchmark::DoNotOptimize(est.update(d.t[i], d.x[i]));
+    benchmark::DoNotOptimize(feed(est, i));
     benchmark::DoNotOptimize(est.estimate());
     if (++i == n) {
       last = est.estimate();
@@ -85,6 +80,18 @@ void estimator_update(benchmark::State& state) {
   }
   report_estimate(state, last);
   state.SetItemsProcessed(state.iterations());
+}
+
+// ---- the library -------------------------------------------------------------
+
+/// One sample into AlgebraicEstimator: O(1) integral update, eq. 21 2×2 solve,
+/// condition number. The data wraps every kWindow = 180 samples; the reset at
+/// the wrap (a few stores) is inside the timing, amortised over 180 samples.
+template <typename Scalar>
+void estimator_update(benchmark::State& state) {
+  const auto& d = IdData<Scalar>::get();
+  swayless::AlgebraicEstimator<Scalar> est(step_options<Scalar>());
+  run_estimator_cycle(state, est, d.t.size(), [&](auto& e, std::size_t i) { return e.update(d.t[i], d.x[i]); });
 }
 BENCHMARK_TEMPLATE(estimator_update, double)->Apply(common);
 BENCHMARK_TEMPLATE(estimator_update, float)->Apply(common);
@@ -247,20 +254,7 @@ BENCHMARK(maneuver_sim)->ArgName("closed_loop_only")->Arg(0)->Arg(1)->Unit(bench
 void trapezoid_cascade_update(benchmark::State& state) {
   const auto& d = IdData<double>::get();
   TrapezoidEstimator<double> est(kStepVelocity);
-  swayless::ModeEstimate<double> last;
-  std::size_t i = 0;
-  const std::size_t n = d.t.size();
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(est.update(d.t[i], d.x[i]));
-    benchmark::DoNotOptimize(est.estimate());
-    if (++i == n) {
-      last = est.estimate();
-      est.reset();
-      i = 0;
-    }
-  }
-  report_estimate(state, last);
-  state.SetItemsProcessed(state.iterations());
+  run_estimator_cycle(state, est, d.t.size(), [&](auto& e, std::size_t i) { return e.update(d.t[i], d.x[i]); });
 }
 BENCHMARK(trapezoid_cascade_update)->Apply(common);
 
@@ -300,20 +294,7 @@ BENCHMARK(batch_recompute_mean)->ArgName("window")->Arg(static_cast<int>(kWindow
 void rls_arx_update(benchmark::State& state) {
   const auto& d = IdData<double>::get();
   RlsArx2<double> est(1.0 / kRate);
-  swayless::ModeEstimate<double> last;
-  std::size_t i = 0;
-  const std::size_t n = d.t.size();
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(est.update(d.x[i], d.trolley[i]));
-    benchmark::DoNotOptimize(est.estimate());
-    if (++i == n) {
-      last = est.estimate();
-      est.reset();
-      i = 0;
-    }
-  }
-  report_estimate(state, last);
-  state.SetItemsProcessed(state.iterations());
+  run_estimator_cycle(state, est, d.t.size(), [&](auto& e, std::size_t i) { return e.update(d.x[i], d.trolley[i]); });
 }
 BENCHMARK(rls_arx_update)->Apply(common);
 
