@@ -109,7 +109,8 @@ TEST_CASE("shaper faults instead of moving wrongly", "[shaper]") {
     RealTimeShaper<double> s(c);
     feed_until_lock(s, 2 * M_PI, 0.1, 100);
     CHECK(s.fault() == ShaperFault::move_too_short);
-    CHECK(std::string(to_string(s.fault())).find("t_f") != std::string::npos);
+    CHECK(std::string(describe(s.fault())).find("t_f") != std::string::npos);
+    CHECK(std::string(to_string(s.fault())) == "move_too_short");
   }
   SECTION("K too large for the identified damping") {
     auto c = paper_config();

@@ -47,6 +47,7 @@ enum class EstimateStatus {
   nonpositive_stiffness,  ///< the solve gave ωn² ≤ 0 (no oscillatory mode)
   damping_out_of_range,   ///< the solve gave ζ < 0 or ζ ≥ 1
   rejected_sample,        ///< the sample was not finite or not later than the last; ignored
+  too_uncertain,          ///< refined fit only: std(ωn)/ωn above the accepted limit (the data cannot tell ωn)
 };
 
 /// Human-readable name of a status ("valid", "singular", …).
@@ -58,6 +59,7 @@ inline const char* to_string(EstimateStatus s) noexcept {
     case EstimateStatus::nonpositive_stiffness: return "nonpositive_stiffness";
     case EstimateStatus::damping_out_of_range: return "damping_out_of_range";
     case EstimateStatus::rejected_sample: return "rejected_sample";
+    case EstimateStatus::too_uncertain: return "too_uncertain";
   }
   return "unknown";
 }

@@ -36,6 +36,10 @@ struct ManeuverOptions {
   Scalar outlier_magnitude = Scalar(20);  ///< a glitch adds ±outlier_magnitude (random sign)
   bool record = false;                    ///< keep per-sample traces
   Scalar observe = Scalar(0);             ///< residual observation time after the move; ≤ 0: two periods
+  /// Most samples one run may simulate (bounds time and, with record, memory):
+  /// a request that needs more is refused before it starts, and a schedule that
+  /// would run past it is refused at the lock.
+  std::size_t max_samples = 1000000;
 };
 
 template <typename Scalar>
@@ -82,17 +86,33 @@ ManeuverResult<Scalar> simulate_maneuver(Plant plant, const ShaperConfig<Scalar>
     throw std::invalid_argument("simulate_maneuver: jitter must be in [0, 1), got " +
                                 std::to_string(static_cast<double>(options.jitter)));
   RealTimeShaper<Scalar> shaper(config);
+  const double longest_interval = (1.0 + static_cast<double>(options.jitter)) / static_cast<double>(options.rate);
+  if (!(longest_interval < static_cast<double>(shaper.config().sample_timeout)))
+    throw std::invalid_argument(
+        "simulate_maneuver: the sample interval (1 + jitter) / rate = " + std::to_string(longest_interval) +
+        " s is not shorter than the shaper's sample_timeout " +
+        std::to_string(static_cast<double>(shaper.config().sample_timeout)) +
+        " s: every sample would time out (raise the rate)");
+  // The move lasts at least t_f (plus the filter, unknown until the lock).
+  const double t_f_d = std::abs(static_cast<double>(config.distance)) / static_cast<double>(config.v_max);
+  const double samples_needed = t_f_d * static_cast<double>(options.rate);
+  if (!(samples_needed < static_cast<double>(options.max_samples)))
+    throw std::invalid_argument("simulate_maneuver: the move (t_f = " + std::to_string(t_f_d) + " s at " +
+                                std::to_string(static_cast<double>(options.rate)) + " Hz) needs at least " +
+                                std::to_string(samples_needed) +
+                                " samples, more than max_samples = " + std::to_string(options.max_samples));
+
   std::mt19937_64 rng(options.seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   ManeuverResult<Scalar> r;
   const Scalar h = Scalar(1) / options.rate;
-  const Scalar t_f = abs(config.distance) / config.v_max;
-  // A safe upper bound on the move: t_f + the longest possible filter, plus margin.
-  const Scalar t_limit = t_f + config.window_end * Scalar(4) + Scalar(60);
+  bool schedule_checked = false;
 
   Scalar t = 0, command = 0;
   for (std::size_t k = 0;; ++k) {
+    if (k >= options.max_samples)  // cannot happen: the checks above and at the lock bound the run
+      throw std::logic_error("simulate_maneuver: ran past max_samples = " + std::to_string(options.max_samples));
     if (k > 0) {
       const Scalar step = options.jitter > Scalar(0) ? h * (Scalar(1) + options.jitter * Scalar(uniform(rng))) : h;
       const Scalar t_next = options.jitter > Scalar(0) ? t + step : Scalar(k) * h;
@@ -109,6 +129,15 @@ ManeuverResult<Scalar> simulate_maneuver(Plant plant, const ShaperConfig<Scalar>
     const Scalar measured = plant.payload_position() + error;
     const ShaperCommand<Scalar> c = shaper.update(t, measured);
     command = c.velocity;
+    if (c.phase == ShaperPhase::shaping && !schedule_checked) {
+      schedule_checked = true;
+      const double end = static_cast<double>(shaper.switch_times().back());
+      if (!(end * static_cast<double>(options.rate) < static_cast<double>(options.max_samples)))
+        throw std::invalid_argument(
+            "simulate_maneuver: the scheduled move lasts " + std::to_string(end) + " s, " +
+            std::to_string(end * static_cast<double>(options.rate)) +
+            " samples at this rate, more than max_samples = " + std::to_string(options.max_samples));
+    }
     if (options.record) {
       auto& tr = r.trace;
       const auto& e = shaper.estimator().estimate();
@@ -131,10 +160,6 @@ ManeuverResult<Scalar> simulate_maneuver(Plant plant, const ShaperConfig<Scalar>
       advance_along(plant, shaper.switch_times().back(), shaper.switch_times(),
                     [&](Scalar s) { return shaper.velocity_at(s); });
       r.end_time = shaper.switch_times().back();
-      break;
-    }
-    if (t > t_limit) {  // cannot happen with a valid shaper; guard against an endless loop
-      r.end_time = t;
       break;
     }
   }

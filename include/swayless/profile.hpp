@@ -114,15 +114,35 @@ struct StaircaseSwitches {
   std::array<Scalar, 5> velocities{};
 };
 
+/// Levels are clamped to [0, 1] · v_max, so that rounding (in `float` above all)
+/// can never command more than v_max or reverse the last level's sign; the level
+/// after t_f + T1 is v_max · A2 (not 1 − K − A1 recomputed).
 /// @param tf            pulse duration t_f
 /// @param signed_v_max  v_max with the sign of the move
 template <typename Scalar>
 StaircaseSwitches<Scalar> staircase_switches(const TimeDelayFilter<Scalar>& filter, Scalar tf,
                                              Scalar signed_v_max) noexcept {
   const auto d = filter.delays();
-  const Scalar s = signed_v_max, k = filter.K, a1 = filter.A1;
-  return {{d[1], d[2], tf, tf + d[1], tf + d[2]},
-          {s * k, s * (k + a1), s, s * (Scalar(1) - k), s * (Scalar(1) - k - a1)}};
+  const Scalar s = signed_v_max;
+  auto level = [](Scalar fraction) {  // NaN maps to 0
+    return fraction > Scalar(1) ? Scalar(1) : (fraction > Scalar(0) ? fraction : Scalar(0));
+  };
+  return {
+      {d[1], d[2], tf, tf + d[1], tf + d[2]},
+      {s * level(filter.K), s * level(filter.K + filter.A1), s, s * level(Scalar(1) - filter.K), s * level(filter.A2)}};
+}
+
+/// True if the five switch times are finite and strictly increasing (false when
+/// t_f is so large that t_f + T1 rounds to t_f).
+template <typename Scalar>
+bool switches_increasing(const StaircaseSwitches<Scalar>& sw) noexcept {
+  using std::isfinite;
+  Scalar previous = 0;
+  for (const Scalar t : sw.switch_times) {
+    if (!isfinite(t) || !(t > previous)) return false;
+    previous = t;
+  }
+  return true;
 }
 
 /// The staircase TDF ⊗ pulse. @throws std::invalid_argument if t_f ≤ T2 (the
@@ -139,6 +159,13 @@ Profile<Scalar> staircase(const TimeDelayFilter<Scalar>& filter, Scalar distance
     throw std::invalid_argument(msg.str());
   }
   const auto sw = staircase_switches(filter, tf, distance > 0 ? v_max : -v_max);
+  if (!switches_increasing(sw)) {
+    std::ostringstream msg;
+    msg.precision(10);
+    msg << "staircase: the switch times t_f + T1 and t_f + T2 cannot be told apart from t_f = " << tf
+        << " s in this floating-point type (T = " << filter.T << " s); the move is too long for its filter";
+    throw std::invalid_argument(msg.str());
+  }
   return Profile<Scalar>({sw.switch_times.begin(), sw.switch_times.end()},
                          {sw.velocities.begin(), sw.velocities.end()});
 }
@@ -171,6 +198,15 @@ std::vector<StepSegment> to_step_segments(const Profile<Scalar>& profile, const 
                                 std::to_string(geometry.steps_per_rev) + " and " +
                                 std::to_string(geometry.distance_per_rev));
   const double per_unit = geometry.steps_per_unit();
+  // Every cumulative step count must fit an int64 with room to spare (no UB in
+  // llround or in the differences below).
+  constexpr double max_steps = 4.0e18;
+  for (std::size_t i = 0; i < profile.switch_times().size(); ++i) {
+    const double steps = static_cast<double>(profile.position(profile.switch_times()[i])) * per_unit;
+    if (!isfinite(steps) || std::abs(steps) > max_steps)
+      throw std::invalid_argument("to_step_segments: the profile reaches " + std::to_string(steps) +
+                                  " steps at switch " + std::to_string(i) + ", beyond the +-4e18 a step counter holds");
+  }
   std::vector<StepSegment> out;
   out.reserve(profile.switch_times().size());
   double start = 0;

@@ -53,13 +53,22 @@ struct RefinedOptions {
   /// Most samples stored for the fit; later samples still feed the algebraic
   /// estimator but are not stored (dropped_samples() counts them).
   std::size_t capacity = 4096;
+  /// The fit is reported valid only if std(ωn) ≤ max_relative_std · ωn; above it
+  /// the data cannot tell ωn (noise far above the swing, too short a window) and
+  /// the status is too_uncertain. In (0, ∞]; +∞ disables the gate.
+  Scalar max_relative_std = Scalar(0.25);
   /// Outlier threshold in robust standard deviations; ≤ 0 disables rejection.
   Scalar outlier_threshold = Scalar(4.5);
   int max_iterations = 50;
 };
 
+/// Largest capacity a RefinedEstimator accepts: 2^20 samples (33 MiB of buffers
+/// in double; 0.6 s of data at 1.7 MHz).
+inline constexpr std::size_t max_refined_capacity = std::size_t(1) << 20;
+
 /// A refined estimate. status: valid; damping_out_of_range (ζ̂ < 0 or ≥ 1, the
-/// values are the unconstrained fit); not_yet_valid (too few samples);
+/// values are the unconstrained fit); too_uncertain (std(ωn) > max_relative_std ·
+/// ωn; the values are the fit's); not_yet_valid (too few samples);
 /// nonpositive_stiffness / singular (no usable start or a degenerate fit).
 template <typename Scalar>
 struct RefinedEstimate {
@@ -86,7 +95,8 @@ class RefinedEstimator {
   using Estimate = RefinedEstimate<Scalar>;
 
   /// @throws std::invalid_argument on a zero/non-finite magnitude, a known damping
-  ///         outside [0, 1), capacity < 8 or max_iterations < 1.
+  ///         outside [0, 1), a capacity outside [8, max_refined_capacity],
+  ///         max_relative_std ≤ 0 or max_iterations < 1.
   explicit RefinedEstimator(const Options& options)
       : options_(validated(options)), pointwise_(algebraic_options(options_)) {
     t_.resize(options_.capacity);
@@ -221,6 +231,8 @@ class RefinedEstimator {
       e.status = EstimateStatus::nonpositive_stiffness;
     else if (!accept_damping(e.zeta))
       e.status = EstimateStatus::damping_out_of_range;
+    else if (!(e.wn_std <= options_.max_relative_std * e.wn))
+      e.status = EstimateStatus::too_uncertain;
     else
       e.status = EstimateStatus::valid;
     return e;
@@ -239,9 +251,12 @@ class RefinedEstimator {
         (!isfinite(*o.known_damping) || *o.known_damping < Scalar(0) || *o.known_damping >= Scalar(1)))
       throw std::invalid_argument("RefinedEstimator: known damping ratio must be in [0, 1), got " +
                                   std::to_string(static_cast<double>(*o.known_damping)));
-    if (o.capacity < 8)
-      throw std::invalid_argument("RefinedEstimator: capacity must be at least 8 samples, got " +
-                                  std::to_string(o.capacity));
+    if (o.capacity < 8 || o.capacity > max_refined_capacity)
+      throw std::invalid_argument("RefinedEstimator: capacity must be in [8, " + std::to_string(max_refined_capacity) +
+                                  "] samples, got " + std::to_string(o.capacity));
+    if (!(o.max_relative_std > Scalar(0)))
+      throw std::invalid_argument("RefinedEstimator: max_relative_std must be > 0 (inf disables the gate), got " +
+                                  std::to_string(static_cast<double>(o.max_relative_std)));
     if (o.max_iterations < 1)
       throw std::invalid_argument("RefinedEstimator: max_iterations must be >= 1, got " +
                                   std::to_string(o.max_iterations));

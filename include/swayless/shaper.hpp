@@ -30,6 +30,21 @@
 /// the trolley stops where it is rather than run a profile designed on a wrong
 /// or missing estimate; fault() names the reason.
 ///
+/// Safety contract (docs/reliability.md), checked on every command at one place
+/// in update(): the command is finite, has the sign of the move (or is 0), and
+/// |v| ≤ v_max exactly (also in float); once faulted it is exactly 0 until
+/// reset(). A command that would break it faults the shaper (contract_violation)
+/// and 0 is commanded instead. While identifying, the sample stream is watched:
+/// no accepted sample for more than `sample_timeout` s (pass x = NaN for a lost
+/// frame: its time still counts), more than `max_consecutive_rejected` samples in
+/// a row without a usable time, or the first step travelling
+/// `identification_travel_limit` of the move before the lock, each fault and stop.
+/// A refined estimate whose std(ωn)/ωn exceeds `max_relative_std` is not used
+/// (estimate_too_uncertain). After the lock the schedule depends on time alone:
+/// lost measurements no longer matter, a lost clock (non-finite or backwards
+/// times) still faults. The caller must keep calling update(); if it cannot (a
+/// dead host), the drive's own watchdog has to stop the motor.
+///
 /// Commands are evaluated at sample times by update(t, x). A drive that can time
 /// its own switches (a stepper controller with a timer) should execute the exact
 /// schedule (switch_times(), velocities(), or schedule()) after the lock instead
@@ -74,10 +89,16 @@ enum class ShaperPhase {
 
 enum class ShaperFault {
   none,
-  no_valid_estimate,  ///< no valid estimate inside the window
-  late_first_switch,  ///< T̂1 ≤ t_lock and postponing was not allowed or too long
-  design_failed,      ///< the TDF could not be designed from the estimate (e.g. K > M/(1+M))
-  move_too_short,     ///< t_f ≤ T̂2: the move ends before the filter does
+  no_valid_estimate,           ///< no valid estimate inside the window
+  late_first_switch,           ///< T̂1 ≤ t_lock and postponing was not allowed or too long
+  design_failed,               ///< the TDF could not be designed from the estimate (e.g. K > M/(1+M))
+  move_too_short,              ///< t_f ≤ T̂2: the move ends before the filter does
+  estimate_too_uncertain,      ///< the refined fit's std(ωn)/ωn exceeds max_relative_std
+  sample_timeout,              ///< no accepted sample for more than sample_timeout while identifying
+  sample_stream_lost,          ///< more than max_consecutive_rejected samples in a row without a usable time
+  identification_overrun,      ///< the first step travelled identification_travel_limit of the move before the lock
+  schedule_not_representable,  ///< the switch times are not strictly increasing in this Scalar (t_f ≫ T̂)
+  contract_violation,          ///< a command broke the safety contract (a defect; 0 was commanded instead)
 };
 
 inline const char* to_string(ShaperPhase p) noexcept {
@@ -90,13 +111,42 @@ inline const char* to_string(ShaperPhase p) noexcept {
   return "unknown";
 }
 
+/// The fault's identifier ("none", "sample_timeout", …), for logs and JSON.
 inline const char* to_string(ShaperFault f) noexcept {
   switch (f) {
     case ShaperFault::none: return "none";
+    case ShaperFault::no_valid_estimate: return "no_valid_estimate";
+    case ShaperFault::late_first_switch: return "late_first_switch";
+    case ShaperFault::design_failed: return "design_failed";
+    case ShaperFault::move_too_short: return "move_too_short";
+    case ShaperFault::estimate_too_uncertain: return "estimate_too_uncertain";
+    case ShaperFault::sample_timeout: return "sample_timeout";
+    case ShaperFault::sample_stream_lost: return "sample_stream_lost";
+    case ShaperFault::identification_overrun: return "identification_overrun";
+    case ShaperFault::schedule_not_representable: return "schedule_not_representable";
+    case ShaperFault::contract_violation: return "contract_violation";
+  }
+  return "unknown";
+}
+
+/// One sentence saying what the fault means, for people.
+inline const char* describe(ShaperFault f) noexcept {
+  switch (f) {
+    case ShaperFault::none: return "no fault";
     case ShaperFault::no_valid_estimate: return "no valid estimate inside the identification window";
     case ShaperFault::late_first_switch: return "the identified first switch time is already in the past at lock";
     case ShaperFault::design_failed: return "the time-delay filter cannot be designed from the estimate";
     case ShaperFault::move_too_short: return "the move is shorter than the identified filter (t_f <= T2)";
+    case ShaperFault::estimate_too_uncertain:
+      return "the identified natural frequency is too uncertain to shape on (std(wn)/wn above max_relative_std)";
+    case ShaperFault::sample_timeout:
+      return "no usable measurement for longer than the sample timeout while identifying";
+    case ShaperFault::sample_stream_lost: return "too many samples in a row without a usable time stamp";
+    case ShaperFault::identification_overrun:
+      return "the first step travelled the allowed fraction of the move before the identification ended";
+    case ShaperFault::schedule_not_representable:
+      return "the switch times cannot be told apart in this floating-point type (the move is too long for its filter)";
+    case ShaperFault::contract_violation: return "a command broke the safety contract (a defect: report it)";
   }
   return "unknown";
 }
@@ -124,6 +174,19 @@ struct ShaperConfig {
   std::size_t max_samples = 4096;
   /// Outlier rejection threshold of the refined fit, robust standard deviations (≤ 0: off).
   Scalar outlier_threshold = Scalar(4.5);
+  /// The refined estimate is used only if std(ωn) ≤ max_relative_std · ωn (else
+  /// fault estimate_too_uncertain). > 0; +∞ disables the gate.
+  Scalar max_relative_std = Scalar(0.25);
+  /// While identifying: longest time, s, without an accepted sample before the
+  /// shaper faults (sample_timeout). > 0; must exceed the sample interval.
+  Scalar sample_timeout = Scalar(0.2);
+  /// Samples in a row whose time is unusable (non-finite, negative, backwards)
+  /// before the shaper faults (sample_stream_lost), in any phase before finished.
+  std::size_t max_consecutive_rejected = 32;
+  /// Fraction of |distance| in (0, 1] the first step may travel before the lock;
+  /// reaching it while identifying faults (identification_overrun). The window
+  /// must end before it: window_end · K · v_max < limit · |distance|.
+  Scalar identification_travel_limit = Scalar(0.5);
 };
 
 template <typename Scalar>
@@ -165,41 +228,41 @@ class RealTimeShaper {
     lock_ = LockInfo<Scalar>{};
     phase_ = ShaperPhase::identifying;
     rejected_ = 0;
+    rejected_in_a_row_ = 0;
+    last_time_ = Scalar(0);
+    last_sample_time_ = Scalar(0);
     switch_times_.fill(Scalar(0));
     velocities_.fill(Scalar(0));
     last_velocity_ = first_step_velocity();
   }
 
   /// Feed the payload position x measured at time t (from the step, x from rest)
-  /// and get the velocity to command now. Non-finite or out-of-order samples are
-  /// ignored (counted in rejected_samples()) and the previous command is repeated.
+  /// and get the velocity to command now. A sample with a non-finite x (pass NaN
+  /// for a lost frame) or one the estimator rejects is counted in
+  /// rejected_samples(); its time still drives the schedule and the timeouts. A
+  /// time that is not finite, negative, or before the previous one is unusable:
+  /// the previous command is repeated, and too many in a row fault the shaper.
+  /// Every command returned satisfies the safety contract (file comment).
   ShaperCommand<Scalar> update(Scalar t, Scalar x) noexcept {
     using std::isfinite;
-    if (!isfinite(t) || !isfinite(x) || t < Scalar(0)) {
+    if (!isfinite(t) || t < Scalar(0) || t < last_time_) {
       ++rejected_;
-      return {last_velocity_, phase_};
+      if (++rejected_in_a_row_ > config_.max_consecutive_rejected &&
+          (phase_ == ShaperPhase::identifying || phase_ == ShaperPhase::shaping))
+        fail(ShaperFault::sample_stream_lost);
+      return checked(last_velocity_);
     }
+    rejected_in_a_row_ = 0;
+    last_time_ = t;
     switch (phase_) {
-      case ShaperPhase::identifying: {
-        const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon() *
-                           (config_.window_end > Scalar(1) ? config_.window_end : Scalar(1));
-        if (estimator_.update(t, x) == EstimateStatus::rejected_sample) {
-          ++rejected_;
-          return {last_velocity_, phase_};
-        }
-        const auto& e = estimator_.pointwise();
-        if (e.valid() && t >= config_.window_start - tol && t <= config_.window_end + tol) candidate_ = e;
-        if (t >= config_.window_end - tol) lock(t);
-        break;
-      }
+      case ShaperPhase::identifying: identify(t, x); break;
       case ShaperPhase::shaping:
         if (t >= switch_times_[switch_count - 1]) phase_ = ShaperPhase::finished;
         break;
       case ShaperPhase::finished:
       case ShaperPhase::faulted: break;
     }
-    last_velocity_ = velocity_at(t);
-    return {last_velocity_, phase_};
+    return checked(velocity_at(t));
   }
 
   /// The command for time t under the current state (no side effects): K·v_max
@@ -228,6 +291,12 @@ class RealTimeShaper {
   const RefinedEstimator<Scalar>& refined_estimator() const noexcept { return estimator_; }
   const Config& config() const noexcept { return config_; }
   std::size_t rejected_samples() const noexcept { return rejected_; }
+  /// Time from the step at which identification gives up (identification_overrun):
+  /// identification_travel_limit · |distance| / (K · v_max).
+  Scalar identification_deadline() const noexcept {
+    using std::abs;
+    return config_.identification_travel_limit * abs(config_.distance) / (config_.K * config_.v_max);
+  }
   /// Scheduled switches (valid after a successful lock), the paper's convention.
   const std::array<Scalar, switch_count>& switch_times() const noexcept { return switch_times_; }
   const std::array<Scalar, switch_count>& velocities() const noexcept { return velocities_; }
@@ -236,7 +305,7 @@ class RealTimeShaper {
   Profile<Scalar> schedule() const {
     if (!lock_.locked || lock_.fault != ShaperFault::none)
       throw std::logic_error("RealTimeShaper::schedule: no schedule (phase " + std::string(to_string(phase_)) +
-                             ", fault: " + to_string(lock_.fault) + ")");
+                             ", fault: " + describe(lock_.fault) + ")");
     return Profile<Scalar>({switch_times_.begin(), switch_times_.end()}, {velocities_.begin(), velocities_.end()});
   }
   Scalar first_step_velocity() const noexcept { return config_.K * signed_v_max(); }
@@ -262,14 +331,33 @@ class RealTimeShaper {
     if (c.known_damping &&
         (!isfinite(*c.known_damping) || *c.known_damping < Scalar(0) || *c.known_damping >= Scalar(1)))
       bad("known damping ratio must be in [0, 1)", static_cast<double>(*c.known_damping));
-    if (c.max_extra_periods < 0) bad("max_extra_periods must be >= 0", c.max_extra_periods);
-    if (c.max_samples < 8) bad("max_samples must be >= 8", static_cast<double>(c.max_samples));
+    if (c.max_extra_periods < 0 || c.max_extra_periods > max_extra_periods_limit)
+      bad("max_extra_periods must be in [0, " + std::to_string(max_extra_periods_limit) + "]", c.max_extra_periods);
+    if (c.max_samples < 8 || c.max_samples > max_refined_capacity)
+      bad("max_samples must be in [8, " + std::to_string(max_refined_capacity) + "]",
+          static_cast<double>(c.max_samples));
     if (!isfinite(c.outlier_threshold))
       bad("outlier_threshold must be finite", static_cast<double>(c.outlier_threshold));
+    if (!(c.max_relative_std > Scalar(0)))
+      bad("max_relative_std must be > 0 (inf disables the gate)", static_cast<double>(c.max_relative_std));
+    if (!isfinite(c.sample_timeout) || !(c.sample_timeout > Scalar(0)))
+      bad("sample_timeout must be positive and finite, s", static_cast<double>(c.sample_timeout));
+    if (c.max_consecutive_rejected < 1)
+      bad("max_consecutive_rejected must be >= 1", static_cast<double>(c.max_consecutive_rejected));
+    if (!isfinite(c.identification_travel_limit) || !(c.identification_travel_limit > Scalar(0)) ||
+        c.identification_travel_limit > Scalar(1))
+      bad("identification_travel_limit must be in (0, 1]", static_cast<double>(c.identification_travel_limit));
     const Scalar tf = c.distance > 0 ? c.distance / c.v_max : -c.distance / c.v_max;
     if (!(tf > c.window_end))
       bad("the move (t_f = |distance| / v_max = " + std::to_string(static_cast<double>(tf)) +
               " s) must last longer than the identification window; window_end",
+          static_cast<double>(c.window_end));
+    const Scalar travel = c.window_end * c.K * c.v_max, allowed = c.identification_travel_limit * tf * c.v_max;
+    if (!(travel < allowed))
+      bad("the first step travels " + std::to_string(static_cast<double>(travel)) +
+              " by window_end, beyond identification_travel_limit * |distance| = " +
+              std::to_string(static_cast<double>(allowed)) +
+              "; shorten the window, lower K, or raise the limit; window_end",
           static_cast<double>(c.window_end));
     return c;
   }
@@ -281,12 +369,49 @@ class RealTimeShaper {
     o.offset_known = c.offset_known;
     o.capacity = c.max_samples;
     o.outlier_threshold = c.outlier_threshold;
+    o.max_relative_std = c.max_relative_std;
     return o;
   }
 
   void fail(ShaperFault f) noexcept {
     lock_.fault = f;
     phase_ = ShaperPhase::faulted;
+  }
+
+  /// True if v may be commanded: finite, the sign of the move or 0, |v| ≤ v_max.
+  bool within_contract(Scalar v) const noexcept {
+    using std::isfinite;
+    if (!isfinite(v)) return false;
+    return config_.distance > Scalar(0) ? (v >= Scalar(0) && v <= config_.v_max)
+                                        : (v <= Scalar(0) && v >= -config_.v_max);
+  }
+
+  /// The one place every command passes: enforces the safety contract.
+  ShaperCommand<Scalar> checked(Scalar v) noexcept {
+    if (phase_ == ShaperPhase::faulted) {
+      v = Scalar(0);
+    } else if (!within_contract(v)) {
+      fail(ShaperFault::contract_violation);
+      v = Scalar(0);
+    }
+    last_velocity_ = v;
+    return {v, phase_};
+  }
+
+  void identify(Scalar t, Scalar x) noexcept {
+    using std::isfinite;
+    const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon() *
+                       (config_.window_end > Scalar(1) ? config_.window_end : Scalar(1));
+    if (t - last_sample_time_ > config_.sample_timeout) return fail(ShaperFault::sample_timeout);
+    if (t >= identification_deadline()) return fail(ShaperFault::identification_overrun);
+    if (isfinite(x) && estimator_.update(t, x) != EstimateStatus::rejected_sample) {
+      last_sample_time_ = t;
+      const auto& e = estimator_.pointwise();
+      if (e.valid() && t >= config_.window_start - tol && t <= config_.window_end + tol) candidate_ = e;
+      if (t >= config_.window_end - tol) return lock(t);
+    } else {
+      ++rejected_;
+    }
   }
 
   void lock(Scalar t) noexcept {
@@ -301,11 +426,13 @@ class RealTimeShaper {
       if (r.status == EstimateStatus::damping_out_of_range && r.zeta < Scalar(0)) {
         // ζ̂ < 0: the constrained fit (ζ held at its bound 0) is the estimate
         const RefinedEstimate<Scalar> clamped = estimator_.refine(Scalar(0));
-        if (clamped.valid()) {
+        if (clamped.valid() || clamped.status == EstimateStatus::too_uncertain) {
           lock_.refined = clamped;
           lock_.damping_clamped = true;
         }
       }
+      // The data say ωn cannot be told: no fallback to the (noisier) pointwise one.
+      if (r.status == EstimateStatus::too_uncertain) return fail(ShaperFault::estimate_too_uncertain);
       if (r.valid()) {
         lock_.estimate.wn = r.wn;
         lock_.estimate.zeta = r.zeta;
@@ -325,8 +452,11 @@ class RealTimeShaper {
     if (!(d.filter.delays()[1] > t)) {  // the paper's failure case: T̂ already past
       if (config_.late_lock == LateLockPolicy::stop) return fail(ShaperFault::late_first_switch);
       const Scalar T = d.filter.T;
-      m = static_cast<int>(ceil((t - T) / (Scalar(2) * T)));
-      if (!((Scalar(1 + 2 * m)) * T > t)) ++m;
+      // fewest m with (1 + 2m) T > t, compared in Scalar before any cast to int
+      const Scalar need = ceil((t - T) / (Scalar(2) * T));
+      if (!(need <= Scalar(config_.max_extra_periods))) return fail(ShaperFault::late_first_switch);
+      m = static_cast<int>(need);
+      if (!((Scalar(1) + Scalar(2) * Scalar(m)) * T > t)) ++m;
       if (m > config_.max_extra_periods) return fail(ShaperFault::late_first_switch);
       d = try_design_tdf(est.wn, est.zeta, config_.K, m);
       if (!d.ok()) return fail(ShaperFault::design_failed);
@@ -337,6 +467,9 @@ class RealTimeShaper {
     const Scalar tf = (config_.distance > 0 ? config_.distance : -config_.distance) / config_.v_max;
     if (!(tf > delays[2])) return fail(ShaperFault::move_too_short);
     const auto sw = staircase_switches(d.filter, tf, signed_v_max());
+    if (!switches_increasing(sw)) return fail(ShaperFault::schedule_not_representable);
+    for (const Scalar v : sw.velocities)
+      if (!within_contract(v)) return fail(ShaperFault::contract_violation);
     switch_times_ = sw.switch_times;
     velocities_ = sw.velocities;
     phase_ = ShaperPhase::shaping;
@@ -348,6 +481,9 @@ class RealTimeShaper {
   LockInfo<Scalar> lock_;
   ShaperPhase phase_ = ShaperPhase::identifying;
   std::size_t rejected_ = 0;
+  std::size_t rejected_in_a_row_ = 0;
+  Scalar last_time_ = 0;         ///< latest usable time seen
+  Scalar last_sample_time_ = 0;  ///< latest accepted sample (0: the step)
   std::array<Scalar, switch_count> switch_times_{};
   std::array<Scalar, switch_count> velocities_{};
   Scalar last_velocity_ = 0;

@@ -45,7 +45,8 @@ struct TimeDelayFilter {
 
   std::array<Scalar, 3> amplitudes() const noexcept { return {K, A1, A2}; }
   std::array<Scalar, 3> delays() const noexcept {
-    return {Scalar(0), T * Scalar(1 + 2 * extra_periods), T * Scalar(2 + 2 * extra_periods)};
+    const Scalar m = Scalar(extra_periods);  // in Scalar: 2 + 2m must not overflow an int
+    return {Scalar(0), T * (Scalar(1) + Scalar(2) * m), T * (Scalar(2) + Scalar(2) * m)};
   }
   /// Delay of the last impulse (the filter's added move time), T2.
   Scalar duration() const noexcept { return delays()[2]; }
@@ -91,8 +92,13 @@ enum class DesignStatus {
   damping_out_of_range,            ///< ζ ∉ [0, 1)
   gain_out_of_range,               ///< K ∉ [0, 1]
   negative_amplitude,              ///< A2 < 0: the staircase would exceed v_max (K > M/(1+M))
-  extra_periods_out_of_range,      ///< m < 0
+  extra_periods_out_of_range,      ///< m < 0 or m > max_extra_periods_limit
+  not_representable,               ///< T or T2 overflows the Scalar type (ωn far too small)
 };
+
+/// Largest number of postponed periods a design accepts (beyond it the move is
+/// absurdly long and the delays lose their resolution).
+inline constexpr int max_extra_periods_limit = 1000;
 
 inline const char* to_string(DesignStatus s) noexcept {
   switch (s) {
@@ -102,6 +108,7 @@ inline const char* to_string(DesignStatus s) noexcept {
     case DesignStatus::gain_out_of_range: return "gain_out_of_range";
     case DesignStatus::negative_amplitude: return "negative_amplitude";
     case DesignStatus::extra_periods_out_of_range: return "extra_periods_out_of_range";
+    case DesignStatus::not_representable: return "not_representable";
   }
   return "unknown";
 }
@@ -113,15 +120,24 @@ struct TdfDesign {
   bool ok() const noexcept { return status == DesignStatus::ok; }
 };
 
-/// Largest K for which all amplitudes are ≥ 0: A2 ≥ 0 ⇔ K ≤ M/(1+M) (½ at ζ = 0).
+/// Largest K for which all amplitudes are ≥ 0: A2 ≥ 0 ⇔ K ≤ M^{1+2m}/(1+M^{1+2m})
+/// (½ at ζ = 0), evaluated as 1/(1 + M^{−(1+2m)}) so that it never overflows.
+/// @throws std::invalid_argument if ζ ∉ [0, 1) or m ∉ [0, max_extra_periods_limit].
 template <typename Scalar>
-Scalar max_first_step_gain(Scalar zeta, int extra_periods = 0) noexcept {
+Scalar max_first_step_gain(Scalar zeta, int extra_periods = 0) {
   using std::exp;
+  using std::isfinite;
   using std::sqrt;
-  const Scalar m = exp(Scalar(3.14159265358979323846) * zeta / sqrt(Scalar(1) - zeta * zeta));
-  using std::pow;
-  const Scalar m1 = pow(m, Scalar(1 + 2 * extra_periods));
-  return m1 / (Scalar(1) + m1);
+  if (!isfinite(zeta) || zeta < Scalar(0) || !(zeta < Scalar(1)))
+    throw std::invalid_argument("max_first_step_gain: damping ratio zeta must be in [0, 1), got " +
+                                std::to_string(static_cast<double>(zeta)));
+  if (extra_periods < 0 || extra_periods > max_extra_periods_limit)
+    throw std::invalid_argument("max_first_step_gain: extra_periods must be in [0, " +
+                                std::to_string(max_extra_periods_limit) + "], got " + std::to_string(extra_periods));
+  const Scalar pi = Scalar(3.14159265358979323846);
+  // M^{−(1+2m)} = exp(−(1+2m) πζ/√(1−ζ²)) underflows gracefully to 0
+  const Scalar inv = exp(-(Scalar(1) + Scalar(2) * Scalar(extra_periods)) * pi * zeta / sqrt(Scalar(1) - zeta * zeta));
+  return Scalar(1) / (Scalar(1) + inv);
 }
 
 /// Eqs. 6 and 8 without throwing. `extra_periods` = m (see file comment).
@@ -129,7 +145,6 @@ template <typename Scalar>
 TdfDesign<Scalar> try_design_tdf(Scalar wn, Scalar zeta, Scalar K, int extra_periods = 0) noexcept {
   using std::exp;
   using std::isfinite;
-  using std::pow;
   using std::sqrt;
   TdfDesign<Scalar> d;
   if (!isfinite(wn) || !(wn > Scalar(0)))
@@ -138,27 +153,36 @@ TdfDesign<Scalar> try_design_tdf(Scalar wn, Scalar zeta, Scalar K, int extra_per
     d.status = DesignStatus::damping_out_of_range;
   else if (!isfinite(K) || K < Scalar(0) || K > Scalar(1))
     d.status = DesignStatus::gain_out_of_range;
-  else if (extra_periods < 0)
+  else if (extra_periods < 0 || extra_periods > max_extra_periods_limit)
     d.status = DesignStatus::extra_periods_out_of_range;
   if (!d.ok()) return d;
   const Scalar pi = Scalar(3.14159265358979323846);
   const Scalar root = sqrt(Scalar(1) - zeta * zeta);
+  const Scalar m = Scalar(extra_periods);
   auto& f = d.filter;
   f.K = K;
   f.wn = wn;
   f.zeta = zeta;
   f.extra_periods = extra_periods;
-  f.T = pi / (wn * root);                  // eq. 6
-  const Scalar m = exp(pi * zeta / root);  // M = e^{ζωn T}
-  const Scalar m1 = pow(m, Scalar(1 + 2 * extra_periods));
-  const Scalar m2 = m1 * m;
-  f.A1 = (K + (Scalar(1) - K) * m2) / (m1 + m2);  // eq. 8 (m = 0)
+  f.T = pi / (wn * root);  // eq. 6
+  if (!isfinite(f.T) || !isfinite(f.duration())) {
+    d.status = DesignStatus::not_representable;
+    return d;
+  }
+  // Eq. 8 (m = 0) divided through by M^{2+2m}, so that nothing overflows when
+  // M^{2+2m} does (ζ → 1, large m):
+  //   A1 = (K M^{−(2+2m)} + 1 − K) / (M^{−1} + 1),  M^{−1} = e^{−πζ/√(1−ζ²)} ∈ (0, 1].
+  const Scalar log_m = pi * zeta / root;  // ln M = ζ ωn T
+  const Scalar inv_m = exp(-log_m);
+  const Scalar inv_m2 = exp(-(Scalar(2) + Scalar(2) * m) * log_m);
+  f.A1 = (K * inv_m2 + (Scalar(1) - K)) / (inv_m + Scalar(1));
   f.A2 = Scalar(1) - K - f.A1;
-  // A1 > 0 always (K ≥ 0, M ≥ 1). A2 may be slightly negative by rounding at K = K_max.
+  // A1 > 0 always (K ≤ 1, M ≥ 1). A2 may be slightly negative by rounding at K = K_max.
   if (f.A2 < -Scalar(16) * std::numeric_limits<Scalar>::epsilon())
     d.status = DesignStatus::negative_amplitude;
   else if (f.A2 < Scalar(0))
     f.A2 = Scalar(0);
+  if (d.ok() && !(isfinite(f.A1) && isfinite(f.A2))) d.status = DesignStatus::not_representable;
   return d;
 }
 
@@ -180,7 +204,13 @@ TimeDelayFilter<Scalar> design_tdf(Scalar wn, Scalar zeta, Scalar K, int extra_p
       msg << "amplitude A2 = 1 - K - A1 = " << d.filter.A2 << " < 0 for K = " << K << " (zeta = " << zeta
           << "): the staircase would exceed v_max; K must be <= " << max_first_step_gain(zeta, extra_periods);
       break;
-    case DesignStatus::extra_periods_out_of_range: msg << "extra_periods must be >= 0, got " << extra_periods; break;
+    case DesignStatus::extra_periods_out_of_range:
+      msg << "extra_periods must be in [0, " << max_extra_periods_limit << "], got " << extra_periods;
+      break;
+    case DesignStatus::not_representable:
+      msg << "the filter delays overflow for wn = " << wn << " (zeta = " << zeta
+          << ", extra_periods = " << extra_periods << "): T = pi / (wn sqrt(1 - zeta^2)) is not a finite number";
+      break;
     case DesignStatus::ok: break;
   }
   throw std::invalid_argument(msg.str());
