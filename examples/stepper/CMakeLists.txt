@@ -20,7 +20,7 @@ if(NOT TARGET swayless_example_catch_main)
   target_link_libraries(swayless_example_catch_main PUBLIC Catch2::Catch2)
 endif()
 
-add_executable(example_stepper_protocol_tests test_protocol.cpp)
+add_executable(example_stepper_protocol_tests test_protocol.cpp test_protocol_hardening.cpp)
 target_link_libraries(example_stepper_protocol_tests PRIVATE swayless_stepper swayless_warnings
                       swayless_example_catch_main)
 add_test(NAME example_stepper_protocol COMMAND example_stepper_protocol_tests)

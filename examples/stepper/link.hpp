@@ -9,10 +9,14 @@
 ///     link.send_schedule(shaper.schedule());     // the whole staircase (S ... E)
 ///
 /// Every command waits for its ack (A <seq>); a refusal (N) or a timeout is retried
-/// up to `retries` times with the same seq (the device re-acks a repeated seq without
-/// re-executing it), then throws std::runtime_error naming the command and the reply.
-/// Validation (rates above max_step_rate, a bad geometry) throws std::invalid_argument
-/// before anything is sent.
+/// up to `retries` times with the same line (the device re-acks a byte-identical retry
+/// of the line it executed last without executing it again), then throws
+/// std::runtime_error naming the command and the reply. Sequence numbers start at 1
+/// and increase; the device refuses V, S and E whose seq is not newer than the last it
+/// executed (N <seq> SEQ), so a session (a new StepperLink) must begin with zero(): Z is
+/// accepted with any seq and restarts the device's numbering. Validation (rates above
+/// max_step_rate, a bad geometry or limit) throws std::invalid_argument before anything
+/// is sent.
 ///
 /// Latency budget on the rig: the schedule is 7 lines of ≤ 30 bytes; at 115200 baud
 /// with per-line acks that is a few ms, well inside T̂1 − t_lock (≈ 0.14 s).
@@ -45,9 +49,7 @@ class StepperLink {
         !(g.distance_per_rev > 0))
       throw std::invalid_argument("StepperLink: steps_per_rev and distance_per_rev must be positive, got " +
                                   std::to_string(g.steps_per_rev) + " and " + std::to_string(g.distance_per_rev));
-    if (!std::isfinite(config_.limits.max_step_rate) || !(config_.limits.max_step_rate > 0))
-      throw std::invalid_argument("StepperLink: max_step_rate must be positive, got " +
-                                  std::to_string(config_.limits.max_step_rate));
+    validate(config_.limits, "StepperLink");
     if (config_.retries < 0 || config_.retries > 10)
       throw std::invalid_argument("StepperLink: retries must be in [0, 10], got " + std::to_string(config_.retries));
     if (config_.ack_timeout.count() <= 0)
@@ -55,8 +57,11 @@ class StepperLink {
                                   std::to_string(config_.ack_timeout.count()) + " ms");
   }
 
-  /// Z: stop, clear, position 0.
-  void zero() { transact(encode_zero(next_seq())); }
+  /// Z: stop, clear, position 0. Also restarts the numbering at 1 once every seq is used.
+  void zero() {
+    if (seq_ == UINT32_MAX) seq_ = 0;  // the device accepts Z with any seq and takes it as its new base
+    transact(encode_zero(next_seq()));
+  }
   /// V at `velocity` (length unit/s): the identification step; starts the device clock.
   void start(double velocity) {
     transact(encode_velocity(next_seq(), millisteps_per_s(velocity, config_.geometry, config_.limits)));
@@ -64,10 +69,15 @@ class StepperLink {
   /// X: stop now.
   void stop() { transact(encode_stop(next_seq())); }
 
-  /// The lines send_schedule would send (no I/O; for logs and tests).
-  /// @throws std::invalid_argument on a rate above max_step_rate.
+  /// The lines send_schedule would send (no I/O; for logs and tests), numbered from first_seq.
+  /// @throws std::invalid_argument on a rate above max_step_rate, or if first_seq is 0 or
+  ///         the lines' seqs would pass 4294967295.
   std::vector<std::string> schedule_lines(const Profile<double>& profile, std::uint32_t first_seq) const {
     const std::vector<WireSegment> wire = to_wire_segments(to_step_segments(profile, config_.geometry), config_.limits);
+    if (first_seq == 0 || UINT32_MAX - first_seq < wire.size())
+      throw std::invalid_argument("StepperLink: " + std::to_string(wire.size() + 1) +
+                                  " schedule lines cannot be numbered from seq " + std::to_string(first_seq) +
+                                  " (1 … 4294967295); call zero() to restart the numbering");
     std::vector<std::string> lines;
     std::int64_t total = 0;
     std::uint32_t seq = first_seq;
@@ -82,6 +92,7 @@ class StepperLink {
   /// S … E: the whole schedule (switch times from the step at t = 0).
   /// @return the total step count sent.
   std::int64_t send_schedule(const Profile<double>& profile) {
+    if (seq_ == UINT32_MAX) throw_exhausted();
     const std::vector<std::string> lines = schedule_lines(profile, seq_ + 1);
     seq_ += static_cast<std::uint32_t>(lines.size());
     for (const std::string& l : lines) transact(l);
@@ -99,7 +110,13 @@ class StepperLink {
   std::size_t retries_used() const noexcept { return retries_used_; }
 
  private:
-  std::uint32_t next_seq() noexcept { return ++seq_; }
+  std::uint32_t next_seq() {
+    if (seq_ == UINT32_MAX) throw_exhausted();
+    return ++seq_;
+  }
+  [[noreturn]] static void throw_exhausted() {
+    throw std::runtime_error("StepperLink: sequence numbers exhausted at 4294967295; call zero() to restart them");
+  }
 
   Message transact(const std::string& line, char expect = 'A') {
     const std::uint32_t seq = parse_line(line).message.seq;

@@ -1,4 +1,4 @@
-// The SWL1 line protocol without hardware: framing, parsing, schedule conversion,
+// The SWL1 line protocol (CRC-16 framing) without hardware: framing, parsing, schedule conversion,
 // the reference receiver, and StepperLink's ack/retry logic over an in-memory wire.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -16,12 +16,14 @@ using stepper_test::ModelTransport;
 using stepper_test::rig_profile;
 
 TEST_CASE("protocol: framing and checksum", "[stepper][protocol]") {
-  // 'Z'^' '^'1' = 0x5A^0x20^0x31 = 0x4B
-  CHECK(frame_line("Z 1") == "Z 1*4B\n");
-  CHECK(encode_zero(1) == "Z 1*4B\n");
-  CHECK(checksum("") == 0);
+  // CRC-16/CCITT-FALSE: the standard check value, and the empty body (the init value)
+  CHECK(checksum("123456789") == 0x29B1);
+  CHECK(checksum("") == 0xFFFF);
+  CHECK(frame_line("Z 1") == "Z 1*7507\n");
+  CHECK(encode_zero(1) == "Z 1*7507\n");
   const std::string s = encode_segment(7, 2, 2500000, -1234);
   CHECK(s.rfind("S 7 2 2500000 -1234*", 0) == 0);
+  CHECK(s.size() == std::string("S 7 2 2500000 -1234*CCCC\n").size());
   const ParseResult p = parse_line(s);
   REQUIRE(p.ok());
   CHECK(p.message.command == 'S');
@@ -30,24 +32,35 @@ TEST_CASE("protocol: framing and checksum", "[stepper][protocol]") {
   CHECK(p.message.args[0] == 2);
   CHECK(p.message.args[1] == 2500000);
   CHECK(p.message.args[2] == -1234);
-  // CRLF and lower-case hex are accepted
-  CHECK(parse_line("Z 1*4b\r\n").ok());
+  CHECK(encode(p.message) == s);
+  // CRLF is accepted; lower-case hex is not (the spec says upper-case)
+  CHECK(parse_line("Z 1*7507\r\n").ok());
+  CHECK(parse_line("V 2 600000*0073").ok());
+  CHECK(parse_line("V 2 600000*0073\n").ok());
+  CHECK(parse_line("A 1*C695").ok());
+  CHECK(parse_line("A 1*c695").error == ParseError::no_checksum);
   const ParseResult n = parse_line(encode_nack(9, "COUNT"));
   REQUIRE(n.ok());
   CHECK(n.message.command == 'N');
   CHECK(n.message.reason == "COUNT");
+  CHECK(n.message.args.empty());
+  CHECK(encode(n.message) == encode_nack(9, "COUNT"));
 }
 
 TEST_CASE("protocol: malformed lines", "[stepper][protocol]") {
-  CHECK(parse_line("Z 1*4C").error == ParseError::bad_checksum);
+  CHECK(parse_line("Z 1*7508").error == ParseError::bad_checksum);
   CHECK(parse_line("Z 1").error == ParseError::no_checksum);
-  CHECK(parse_line("Z 1*G0").error == ParseError::no_checksum);
+  CHECK(parse_line("Z 1*75").error == ParseError::no_checksum);  // the old two-digit field
+  CHECK(parse_line("Z 1*G507").error == ParseError::no_checksum);
+  CHECK(parse_line("Z 1*07507").error == ParseError::no_checksum);  // five digits
   CHECK(parse_line(frame_line("Z  1")).error == ParseError::syntax);
-  CHECK(parse_line(frame_line("z 1")).error == ParseError::syntax);
-  CHECK(parse_line(frame_line("V 1 12x")).error == ParseError::syntax);
+  CHECK(parse_line(frame_line("Z")).error == ParseError::syntax);
+  CHECK(parse_line(frame_line("ZZ 1")).error == ParseError::syntax);
+  CHECK(parse_line(frame_line("V 1 12X")).error == ParseError::syntax);
   CHECK(parse_line(frame_line("V")).error == ParseError::syntax);
   CHECK(parse_line(frame_line("V -1 5")).error == ParseError::syntax);
   CHECK(parse_line(frame_line("V 1 5 ")).error == ParseError::syntax);
+  CHECK(parse_line(frame_line(" V 1 5")).error == ParseError::syntax);
   CHECK(parse_line(std::string(100, 'A')).error == ParseError::too_long);
 }
 
@@ -110,7 +123,8 @@ TEST_CASE("device model: states, checks and retries", "[stepper][device]") {
   CHECK(d.reference(1471000) == Approx(1764));
   CHECK(d.reference(9000000) == Approx(1764));
   CHECK(d.handle("garbage") == encode_nack(0, "SYNTAX"));
-  CHECK(d.handle("Z 9*00") == encode_nack(0, "CHECKSUM"));
+  CHECK(d.handle("Z 9*0000") == encode_nack(0, "CHECKSUM"));
+  CHECK(d.handle("Z 9*00") == encode_nack(0, "SYNTAX"));
   const ParseResult q = parse_line(d.handle(encode_query(6), 735000));
   REQUIRE(q.ok());
   CHECK(q.message.command == 'P');
@@ -172,7 +186,7 @@ TEST_CASE("StepperLink: corrupted lines are retried, a silent device is an error
   c.ack_timeout = std::chrono::milliseconds(5);
   c.retries = 1;
   StepperLink silent(dead, c);
-  CHECK_THROWS_WITH(silent.zero(), Contains("Z 1*4B") && Contains("2 attempts"));
+  CHECK_THROWS_WITH(silent.zero(), Contains("Z 1*7507") && Contains("2 attempts"));
   CHECK(dead.lines_sent == 2);
 }
 

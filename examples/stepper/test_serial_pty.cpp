@@ -155,15 +155,17 @@ TEST_CASE("pty: read_line times out, keeps partial lines, strips CRLF", "[steppe
   const auto waited = std::chrono::steady_clock::now() - t0;
   CHECK(waited >= 45ms);
   CHECK(waited < 1000ms);
-  pty.write("A 1*");
+  pty.write("A 1*C6");
   CHECK_FALSE(port.read_line(30ms).has_value());
-  pty.write("50\r\nA 2*53\n");
+  pty.write("95\r\nA 2*F6F6\n");
   const auto a = port.read_line(500ms);
   REQUIRE(a.has_value());
-  CHECK(*a == "A 1*50");
+  CHECK(*a == "A 1*C695");
+  CHECK(parse_line(*a).ok());
   const auto b = port.read_line(500ms);
   REQUIRE(b.has_value());
-  CHECK(*b == "A 2*53");
+  CHECK(*b == "A 2*F6F6");
+  CHECK(parse_line(*b).ok());
 }
 
 TEST_CASE("serial port: bad setup is a clear error naming the value", "[stepper][pty]") {
