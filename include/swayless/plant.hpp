@@ -116,9 +116,12 @@ class PendulumPlant {
       omega_ -= (v - v_) * cos(theta_) / length_;
       v_ = v;
     }
-    const int n = static_cast<int>(ceil(dt / max_step_));
+    // sub-steps counted in Scalar first: a huge dt must not overflow the count (UB);
+    // beyond max_substeps the sub-step grows instead (the run stays bounded)
+    const Scalar wanted = ceil(dt / max_step_);
+    const long n = wanted < Scalar(max_substeps) ? static_cast<long>(wanted) : max_substeps;
     const Scalar h = dt / Scalar(n);
-    for (int i = 0; i < n; ++i) rk4(h);
+    for (long i = 0; i < n; ++i) rk4(h);
     xi_ += v * dt;
     t_ += dt;
   }
@@ -159,6 +162,7 @@ class PendulumPlant {
     omega_ += h / Scalar(6) * (k1o + Scalar(2) * k2o + Scalar(2) * k3o + k4o);
   }
 
+  static constexpr long max_substeps = 100000000;  ///< per advance() call
   Scalar wn_, zeta_, g_, max_step_, length_;
   Scalar t_ = 0, theta_ = 0, omega_ = 0, xi_ = 0, v_ = 0;
 };
