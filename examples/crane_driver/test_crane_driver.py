@@ -2,7 +2,9 @@
 
 Usage: test_crane_driver.py PATH_TO_crane_driver
 Checks the issue's targets on the default run, the JSON schema, the pendulum
-plant, and that bad input exits 2 with a one-line error naming the value.
+plant, that bad input exits 2 with a one-line error naming the value (also for
+requests that would run without bound or that the simulation cannot
+represent), and that a shaper fault exits 3 and says why.
 """
 import json
 import subprocess
@@ -13,8 +15,8 @@ failures = []
 passed = 0
 
 
-def run(*args):
-    return subprocess.run([DRIVER, *args], capture_output=True, text=True, timeout=120)
+def run(*args, timeout=120):
+    return subprocess.run([DRIVER, *args], capture_output=True, text=True, timeout=timeout)
 
 
 def check(cond, what):
@@ -74,7 +76,8 @@ check(abs(late["final_position"] - 1200) <= 0.1, "late lock reaches the target")
 short = run("--json", "--window", "0.35,0.9")
 check(short.returncode == 3, f"postponed filter too long: exit {short.returncode} (want 3)")
 sj = json.loads(short.stdout)
-check(sj["shaper"]["phase"] == "faulted" and "t_f" in sj["shaper"]["fault"], "fault reported")
+check(sj["shaper"]["phase"] == "faulted" and sj["shaper"]["fault"] == "move_too_short"
+      and "t_f" in sj["shaper"].get("fault_message", ""), f"fault reported: {sj['shaper']}")
 check(sj["profile"] is None and sj["final_position"] < 600, "no profile executed, trolley stopped short")
 
 # Human-readable output.
@@ -91,6 +94,71 @@ for args, needle in [(("--K", "1.5"), "1.5"), (("--K", "0"), "0"), (("--distance
     check(r.returncode == 2, f"{args}: exit {r.returncode} (want 2)")
     check(len(lines) == 1 and needle in lines[0], f"{args}: one-line error naming {needle!r}: {r.stderr!r}")
     check(r.stdout == "", f"{args}: nothing on stdout")
+
+
+
+def bad_input(args, needle, timeout=120):
+    """Exit 2, nothing on stdout, one line on stderr containing needle."""
+    try:
+        r = run(*args, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        check(False, f"{args}: still running after {timeout} s (want exit 2)")
+        return
+    lines = r.stderr.strip().splitlines()
+    check(r.returncode == 2, f"{args}: exit {r.returncode} (want 2)")
+    check(len(lines) == 1 and needle in lines[0], f"{args}: one-line error naming {needle!r}: {r.stderr!r}")
+    check(r.stdout == "", f"{args}: nothing on stdout")
+
+
+# A negative speed is named as such (not "t_f = -600 s").
+bad_input(("--v-max", "-1"), "--v-max must be positive, got -1")
+# Empty values are not read as 0, for every numeric flag.
+for flag in ("--wn", "--zeta", "--K", "--v-max", "--distance", "--rate", "--noise", "--seed", "--offset",
+             "--outliers", "--assume-zeta", "--window"):
+    bad_input((flag, ""), flag)
+    bad_input((flag + "=",), flag)
+# Seeds are non-negative 64-bit integers (-1 used to wrap to 2^64 - 1).
+bad_input(("--seed", "-1"), "--seed")
+bad_input(("--seed", "18446744073709551616"), "--seed")
+bad_input(("--seed", "1.5"), "--seed")
+# The window is exactly two numbers.
+for w in ("0.35,0.6,", "0.35", "0.35,0.6,0.7", ",0.6", "0.35,,0.6", "0.35,x"):
+    bad_input(("--window", w), "--window needs exactly two numbers")
+# A swing the simulated camera cannot sample (used to end in "Profile: need as many velocities").
+bad_input(("--wn", "1e300"), "--wn 1e+300 is too fast for --rate 300")
+bad_input(("--plant", "pendulum", "--wn", "1e6"), "--wn 1e+06 is too fast")
+bad_input(("--wn", "2000", "--zeta", "0.99997"), "at least 8 are needed")
+# Requests that used to run without bound are refused at once.
+for args in (("--v-max", "1e-9"), ("--distance", "1e9"), ("--rate", "1e9"), ("--plant", "pendulum", "--v-max", "1e-9")):
+    bad_input(args, "samples", timeout=20)
+bad_input(("--rate", "1e7"), "capacity")
+
+# The refined fit gets every sample up to the lock at a high rate (it used to
+# keep the first 4096 only: wn 0.39 here).
+hi = json_run("--rate", "1e5", "--noise", "0.5")
+check(hi["estimate"]["samples_used"] >= 0.6 * 1e5 - 1, f"high rate: {hi['estimate']['samples_used']} samples fitted")
+check(abs(hi["estimate"]["wn"] - 4.273) < min(0.05, 6 * hi["estimate"]["wn_std"]),
+      f"high rate: wn {hi['estimate']['wn']} +- {hi['estimate']['wn_std']}")
+check(hi["reduction_percent"] > 99, f"high rate: reduction {hi['reduction_percent']}")
+
+# Noise far above the swing: the shaper refuses the estimate (exit 3) and says why.
+g = run("--json", "--noise", "1e6")
+check(g.returncode == 3, f"--noise 1e6: exit {g.returncode} (want 3)")
+gj = json.loads(g.stdout)
+check(gj["shaper"]["fault"] == "estimate_too_uncertain", f"--noise 1e6: fault {gj['shaper']['fault']!r}")
+check("too uncertain" in gj["shaper"].get("fault_message", ""), "--noise 1e6: fault message")
+check((gj["estimate"].get("refined_fit") or {}).get("status") == "too_uncertain",
+      "--noise 1e6: the fit's status is reported")
+check(gj["profile"] is None and gj["filter"] is None, "--noise 1e6: no profile run")
+gh = run("--noise", "1e6")
+check(gh.returncode == 3 and "SHAPER FAULT" in gh.stdout and "too uncertain" in gh.stdout
+      and "estimate_too_uncertain" in gh.stdout, f"--noise 1e6 report: {gh.stdout!r}")
+
+# Near-critical damping: the closed-form filter is finite (it was A1 = NaN -> null).
+c = run("--json", "--wn", "2000", "--zeta", "0.99997", "--rate", "20000")
+check(c.returncode in (0, 3), f"--wn 2000 --zeta 0.99997: exit {c.returncode}")
+cf = json.loads(c.stdout)["closed_form_filter"]
+check(cf is not None and cf["A1"] is not None and cf["T"] is not None, f"closed_form_filter {cf}")
 
 print(f"{passed} passed, {len(failures)} failed")
 sys.exit(1 if failures else 0)
