@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 
+#include "data/local_minimum_case.hpp"
 #include "swayless/maneuver.hpp"
 #include "swayless/profile.hpp"
 #include "swayless/refined_estimator.hpp"
@@ -306,4 +307,17 @@ TEST_CASE("simulate_maneuver refuses unbounded runs and never runs away", "[reli
     CHECK(std::abs(r.final_trolley_position) <= 600);
     CHECK(r.final_trolley_position <= 60 * (0.2 + 2.0 / 300));
   }
+}
+
+TEST_CASE("a data gap and noise do not send the refined fit to a wrong, confident minimum", "[reliability][refined]") {
+  RefinedOptions<double> o;
+  o.magnitude = -60;
+  RefinedEstimator<double> e(o);
+  for (const auto& s : swayless_test::local_minimum_case)
+    if (std::isfinite(s[1])) e.update(s[0], s[1]);
+  const auto r = e.refine();
+  REQUIRE(r.valid());
+  // truth 8.4768 rad/s; the fit's own std is 0.05 rad/s
+  CHECK(std::abs(r.wn - swayless_test::local_minimum_case_wn) < 3 * r.wn_std);
+  CHECK(r.noise_std < 1.0);  // the true noise is 0.84 mm; the wrong minimum left 5 mm
 }

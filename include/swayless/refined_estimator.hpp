@@ -342,15 +342,37 @@ class RefinedEstimator {
     if (with_offset) from_ls(n_offset, r_offset, 5);
     const auto& pe = pointwise_.estimate();
     consider(pe.wn, pe.zeta);
+    // 4. The best point of a coarse log-spaced grid of ωn over what the data can
+    //    tell (grid_min_periods to grid_max_periods periods in the window), costed
+    //    on every grid_stride-th sample. Noise or a gap can throw all the algebraic
+    //    starts out of the global minimum's basin, and LM then settles in a wrong
+    //    local minimum that looks confident (seen: ωn 8.48 fitted as 42 rad/s).
+    const Scalar span = t_end > Scalar(0) ? t_end : Scalar(1);
+    const Scalar w_lo = Scalar(2) * Scalar(3.14159265358979323846) * grid_min_periods / span;
+    const Scalar ratio = std::pow(grid_max_periods / grid_min_periods, Scalar(1) / Scalar(grid_points - 1));
+    const Scalar zeta_grid = zeta_fixed ? *zeta_fixed : Scalar(0.05);
+    Scalar grid_best = std::numeric_limits<Scalar>::infinity(), grid_wn = 0, w = w_lo;
+    for (int i = 0; i < grid_points; ++i, w *= ratio) {
+      Scalar unused = 0;
+      const Scalar c = start_cost(w, zeta_grid, unused, grid_stride);
+      if (c < grid_best) grid_best = c, grid_wn = w;
+    }
+    consider(grid_wn, zeta_grid);
     return isfinite(best_cost);
   }
 
+  static constexpr int grid_points = 16;
+  static constexpr std::size_t grid_stride = 4;
+  static constexpr Scalar grid_min_periods = Scalar(0.2), grid_max_periods = Scalar(20);
+
   // Least-squares cost of a start (ωn, ζ) on the kept samples, with the offset
   // (if unknown) at its optimum, the mean residual.
-  Scalar start_cost(Scalar wn, Scalar zeta, Scalar& offset) const noexcept {
+  // (stride > 1: every stride-th sample only, for a cheap comparison of starts).
+  Scalar start_cost(Scalar wn, Scalar zeta, Scalar& offset, std::size_t stride = 1) const noexcept {
     const VelocityStepModel<Scalar> model(wn, zeta, options_.magnitude);
     Scalar sum = 0, sum2 = 0;
-    for (std::size_t k = 0; k < n_; ++k) {
+    std::size_t used = 0;
+    for (std::size_t k = 0; k < n_; k += stride, ++used) {
       const Scalar r = y_[k] - model(t_[k]).x;
       sum += r;
       sum2 += r * r;
@@ -359,7 +381,7 @@ class RefinedEstimator {
       offset = 0;
       return sum2;
     }
-    offset = sum / Scalar(n_);
+    offset = sum / Scalar(used);
     return sum2 - sum * offset;
   }
 
