@@ -18,14 +18,6 @@ using RefinedEst = swayless::RefinedEstimate<double>;
 using Estimate = swayless::ModeEstimate<double>;
 using Crlb = swayless::CramerRaoBound;
 
-void check_mode(const char* fn, double wn, double zeta, double V) {
-  if (!std::isfinite(wn) || !(wn > 0))
-    throw py::value_error(std::string(fn) + ": wn must be finite and > 0, got " + fmt(wn));
-  if (!std::isfinite(zeta) || !(std::abs(zeta) < 1))
-    throw py::value_error(std::string(fn) + ": zeta must be finite with |zeta| < 1, got " + fmt(zeta));
-  if (!std::isfinite(V)) throw py::value_error(std::string(fn) + ": V must be finite, got " + fmt(V));
-}
-
 /// Times must be finite and >= 0 (the response is that of a step at t = 0 from rest).
 void check_times(const char* fn, const double* t, py::ssize_t n, const char* name) {
   for (py::ssize_t i = 0; i < n; ++i)
@@ -120,14 +112,15 @@ offset_known : bool, default True
     only cost accuracy.
 capacity : int, default 4096
     Most samples stored (allocated here); later samples still feed the
-    pointwise estimator but are not stored (dropped_samples). >= 8.
+    pointwise estimator but are not stored (dropped_samples). In
+    [8, 2**20] (larger raises ValueError before allocating).
 outlier_threshold : float, default 4.5
     In robust standard deviations; <= 0 disables rejection.
 max_iterations : int, default 50
     Levenberg-Marquardt iterations per round, >= 1.
 
 Raises ValueError (the C++ message names the value) on a zero or non-finite
-magnitude, zeta outside [0, 1), capacity < 8, max_iterations < 1 or a
+magnitude, zeta outside [0, 1), capacity outside [8, 2**20], max_iterations < 1 or a
 non-finite outlier_threshold.
 
 Example (scenario S1 of the core's tests)
@@ -253,7 +246,7 @@ not_yet_valid. Raises ValueError on fixed_damping outside [0, 1).)doc")
   m.def(
       "velocity_step_response",
       [](const ArrayLike& t_obj, double wn, double zeta, double V) -> py::tuple {
-        check_mode("velocity_step_response", wn, zeta, V);
+        swayless::require_velocity_step_model("velocity_step_response", wn, zeta, V);
         const bool scalar_in = !py::isinstance<py::array>(t_obj.obj) && !py::isinstance<py::sequence>(t_obj.obj);
         DoubleArray t = numeric_array(t_obj.obj, "t");
         const py::ssize_t n = t.size();
@@ -292,8 +285,10 @@ wn : float > 0;  zeta : float, |zeta| < 1 (slightly negative is allowed: the
 
 Returns (x, dx/dwn, dx/dzeta): three floats for a scalar t, else three float64
 arrays of t's shape (vectorized in one C++ call, identical to per-sample calls).
-Raises ValueError on wn <= 0, |zeta| >= 1, non-finite V, or a negative or
-non-finite t.)doc");
+For wn t < 0.25 the values are summed as a power series in wn t (the closed form
+cancels there), so they stay accurate for any wn. Raises ValueError on wn <= 0,
+|zeta| >= 1, non-finite V, parameters for which the closed form's coefficients
+overflow (e.g. wn = 1e-300: V/wn^2), or a negative or non-finite t.)doc");
 
   py::class_<Crlb>(m, "CramerRaoBound", R"doc(
 Standard deviations the Cramer-Rao lower bound allows an unbiased estimator
@@ -310,30 +305,11 @@ Standard deviations the Cramer-Rao lower bound allows an unbiased estimator
   m.def(
       "cramer_rao_bound",
       [](const ArrayLike& times_obj, double wn, double zeta, double V, double sigma, bool damping, bool offset) {
-        check_mode("cramer_rao_bound", wn, zeta, V);
-        if (V == 0) throw py::value_error("cramer_rao_bound: V must be non-zero (no step, no information)");
-        if (!std::isfinite(sigma) || !(sigma > 0))
-          throw py::value_error("cramer_rao_bound: sigma must be finite and > 0, got " + fmt(sigma));
         DoubleArray t = vector_arg(times_obj.obj, "times");
-        const py::ssize_t n = t.shape(0);
-        check_times("cramer_rao_bound", t.data(), n, "times");
-        const int p = 1 + (damping ? 1 : 0) + (offset ? 1 : 0);
-        if (n < p)
-          throw py::value_error("cramer_rao_bound: " + std::to_string(p) + " parameters need at least " +
-                                std::to_string(p) + " sample times, got " + std::to_string(n));
-        std::vector<double> ts(t.data(), t.data() + n);
-        Crlb b;
-        {
-          py::gil_scoped_release release;
-          b = swayless::cramer_rao_bound(ts, wn, zeta, V, sigma, swayless::FitParameters{damping, offset});
-        }
-        const bool ok = std::isfinite(b.wn_std) && b.wn_std > 0 &&
-                        (!damping || (std::isfinite(b.zeta_std) && b.zeta_std > 0)) &&
-                        (!offset || (std::isfinite(b.offset_std) && b.offset_std > 0));
-        if (!ok)
-          throw py::value_error(
-              "cramer_rao_bound: the Fisher information is singular for these sample times (the parameters "
-              "cannot be told apart, e.g. all samples at t = 0)");
+        std::vector<double> ts(t.data(), t.data() + t.shape(0));
+        py::gil_scoped_release release;
+        // validates everything (and the Fisher matrix's conditioning); std::invalid_argument -> ValueError
+        const Crlb b = swayless::cramer_rao_bound(ts, wn, zeta, V, sigma, swayless::FitParameters{damping, offset});
         return b;
       },
       py::arg("times"), py::arg("wn"), py::arg("zeta"), py::arg("V"), py::arg("sigma"), py::arg("damping") = true,
@@ -352,7 +328,10 @@ offset : bool, default False   a constant offset estimated (offset_known=False)
 
 Returns a CramerRaoBound (wn_std, zeta_std, offset_std; NaN where the
 parameter is not estimated; .as_dict() for a dict). Raises ValueError on
-invalid arguments or a singular Fisher information.
+invalid arguments, fewer times than parameters, or a singular or
+ill-conditioned Fisher information: a parameter no sample depends on (x and
+its derivatives vanish at t = 0), or a condition number of the column-scaled
+Jacobian above 1e8 (the parameters cannot be told apart on these times).
 
 Example (S1: 300 Hz, sigma = 1 mm, lock 0.6 s):
 >>> t = np.arange(181) / 300.0
