@@ -97,7 +97,9 @@ void bind_core(py::module_& m) {
       .value("nonpositive_stiffness", swayless::EstimateStatus::nonpositive_stiffness, "the solve gave wn^2 <= 0")
       .value("damping_out_of_range", swayless::EstimateStatus::damping_out_of_range, "the solve gave zeta < 0 or >= 1")
       .value("rejected_sample", swayless::EstimateStatus::rejected_sample,
-             "the sample was not finite, negative-time or not later than the last; ignored");
+             "the sample was not finite, negative-time or not later than the last; ignored")
+      .value("too_uncertain", swayless::EstimateStatus::too_uncertain,
+             "refined fit only: std(wn)/wn above the accepted limit (the data cannot tell wn)");
   int_comparable(enum_EstimateStatus);
 
   py::enum_<swayless::SampleStatus> enum_SampleStatus(m, "SampleStatus", py::arithmetic(),
@@ -114,7 +116,9 @@ void bind_core(py::module_& m) {
       .value("damping_out_of_range", swayless::DesignStatus::damping_out_of_range)
       .value("gain_out_of_range", swayless::DesignStatus::gain_out_of_range)
       .value("negative_amplitude", swayless::DesignStatus::negative_amplitude)
-      .value("extra_periods_out_of_range", swayless::DesignStatus::extra_periods_out_of_range);
+      .value("extra_periods_out_of_range", swayless::DesignStatus::extra_periods_out_of_range)
+      .value("not_representable", swayless::DesignStatus::not_representable,
+             "T or T2 overflows the floating-point type (wn far too small)");
   int_comparable(enum_DesignStatus);
 
   // ---- integrals ------------------------------------------------------------------

@@ -86,7 +86,19 @@ void bind_shaper(py::module_& m) {
       .value("late_first_switch", swayless::ShaperFault::late_first_switch,
              "T1 <= t_lock and postponing was not allowed or too long")
       .value("design_failed", swayless::ShaperFault::design_failed, "the TDF could not be designed from the estimate")
-      .value("move_too_short", swayless::ShaperFault::move_too_short, "t_f <= T2");
+      .value("move_too_short", swayless::ShaperFault::move_too_short, "t_f <= T2")
+      .value("estimate_too_uncertain", swayless::ShaperFault::estimate_too_uncertain,
+             "the refined fit's std(wn)/wn exceeds max_relative_std")
+      .value("sample_timeout", swayless::ShaperFault::sample_timeout,
+             "no accepted sample for longer than the sample timeout while identifying")
+      .value("sample_stream_lost", swayless::ShaperFault::sample_stream_lost,
+             "too many samples in a row without a usable time")
+      .value("identification_overrun", swayless::ShaperFault::identification_overrun,
+             "the first step travelled the allowed fraction of the move before the lock")
+      .value("schedule_not_representable", swayless::ShaperFault::schedule_not_representable,
+             "the switch times cannot be told apart in this floating-point type")
+      .value("contract_violation", swayless::ShaperFault::contract_violation,
+             "a command broke the safety contract (a defect; 0 was commanded instead)");
   int_comparable(enum_ShaperFault);
 
   py::class_<Lock>(m, "LockInfo", "What happened when the shaper locked its estimate (at the end of the window).")
@@ -119,7 +131,7 @@ void bind_shaper(py::module_& m) {
                     "m > 0: the paper's failure case (T1 <= t_lock) was handled by postponing m periods")
       .def_readonly("fault", &Lock::fault, "ShaperFault")
       .def_property_readonly(
-          "fault_message", [](const Lock& l) { return std::string(swayless::to_string(l.fault)); },
+          "fault_message", [](const Lock& l) { return std::string(swayless::describe(l.fault)); },
           "human-readable fault")
       .def("__repr__", [](const Lock& l) {
         return "LockInfo(locked=" + std::string(l.locked ? "True" : "False") + ", time=" + fmt(l.time) + ", used='" +
@@ -233,7 +245,7 @@ simulate_maneuver() or call update() inside your own loop.)doc")
       .def_property_readonly("phase", &Shaper::phase, "ShaperPhase")
       .def_property_readonly("fault", &Shaper::fault, "ShaperFault (none unless faulted)")
       .def_property_readonly(
-          "fault_message", [](const Shaper& s) { return std::string(swayless::to_string(s.fault())); },
+          "fault_message", [](const Shaper& s) { return std::string(swayless::describe(s.fault())); },
           "human-readable fault")
       .def_property_readonly(
           "lock_info", [](const Shaper& s) { return s.lock_info(); }, "LockInfo (a copy)")

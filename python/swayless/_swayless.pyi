@@ -36,6 +36,7 @@ class EstimateStatus(_IntEnum):
     nonpositive_stiffness: EstimateStatus
     damping_out_of_range: EstimateStatus
     rejected_sample: EstimateStatus
+    too_uncertain: EstimateStatus
 
 class SampleStatus(_IntEnum):
     accepted: SampleStatus
@@ -49,6 +50,7 @@ class DesignStatus(_IntEnum):
     gain_out_of_range: DesignStatus
     negative_amplitude: DesignStatus
     extra_periods_out_of_range: DesignStatus
+    not_representable: DesignStatus
 
 class LateLockPolicy(_IntEnum):
     postpone: LateLockPolicy
@@ -66,6 +68,12 @@ class ShaperFault(_IntEnum):
     late_first_switch: ShaperFault
     design_failed: ShaperFault
     move_too_short: ShaperFault
+    estimate_too_uncertain: ShaperFault
+    sample_timeout: ShaperFault
+    sample_stream_lost: ShaperFault
+    identification_overrun: ShaperFault
+    schedule_not_representable: ShaperFault
+    contract_violation: ShaperFault
 
 class IteratedIntegrals:
     def __init__(self) -> None: ...
@@ -506,6 +514,7 @@ def simulate_maneuver(
     estimator: _EstimatorName = "refined",
     max_samples: int = 4096,
     outlier_threshold: float = 4.5,
+    max_simulated_samples: int = 1000000,
 ) -> ManeuverResult: ...
 def residual_amplitude(
     plant: Union[LinearModePlant, PendulumPlant], profile: Profile, observe: float = 0.0, dt: float = 5e-4

@@ -132,7 +132,7 @@ def test_schedule_before_lock_raises():
         (dict(window=(0.5, 0.4)), ValueError, "window_end must be after window_start"),
         (dict(window=(-0.1, 0.4)), ValueError, "window_start must be >= 0"),
         (dict(zeta=1.2), ValueError, "known damping ratio must be in"),
-        (dict(max_extra_periods=-1), ValueError, "max_extra_periods must be >= 0"),
+        (dict(max_extra_periods=-1), ValueError, r"max_extra_periods must be in \[0, 1000\]"),
         (dict(distance=50.0), ValueError, "must last longer than the identification window"),
         (dict(late_lock="later"), ValueError, "late_lock must be 'postpone' or 'stop'"),
         (dict(late_lock=1), TypeError, "late_lock must be"),

@@ -134,7 +134,7 @@ def test_design_tdf_errors_carry_the_cpp_message(args, match):
 
 
 def test_design_tdf_bad_extra_periods_and_try_design():
-    with pytest.raises(ValueError, match="extra_periods must be >= 0"):
+    with pytest.raises(ValueError, match=r"extra_periods must be in \[0, 1000\], got -1"):
         swayless.design_tdf(1.0, 0.0, 0.25, -1)
     status, f = swayless.try_design_tdf(1.0, 0.0, 0.9)
     assert status == swayless.DesignStatus.negative_amplitude and f is None
