@@ -7,6 +7,7 @@
 #include <cmath>
 #include <complex>
 #include <cstddef>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -27,15 +28,52 @@ Scalar free_vibration_amplitude(Scalar r, Scalar r_dot, Scalar wn, Scalar zeta) 
   return sqrt(r * r + q * q);
 }
 
+/// Most steps one residual observation may take (observe / dt): bounds its time
+/// (and keeps a typo like observe = 1e9 from running for hours).
+inline constexpr double max_observe_steps = 1e7;
+
+/// The number of steps of `dt` that observe_residual() takes to watch a plant
+/// of natural frequency `wn` for `observe` seconds (0: the default, two
+/// small-angle periods 4π/ωn). Call it before a simulation to fail early.
+/// @throws std::invalid_argument naming the value if observe is negative or not
+///         finite, dt is not positive and finite, or the observation would take
+///         more than max_observe_steps steps.
+template <typename Scalar>
+std::size_t observe_steps(Scalar observe, Scalar dt, Scalar wn) {
+  using std::isfinite;
+  const auto num = [](double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  };
+  if (!isfinite(observe) || observe < Scalar(0))
+    throw std::invalid_argument("residual observation: observe must be finite and >= 0 s (0: two periods), got " +
+                                num(static_cast<double>(observe)));
+  if (!isfinite(dt) || !(dt > Scalar(0)))
+    throw std::invalid_argument("residual observation: the sampling step dt must be positive, got " +
+                                num(static_cast<double>(dt)));
+  const double span =
+      observe > Scalar(0) ? static_cast<double>(observe) : 4.0 * 3.14159265358979323846 / static_cast<double>(wn);
+  const double steps = std::ceil(span / static_cast<double>(dt));
+  if (!(steps <= max_observe_steps))
+    throw std::invalid_argument(
+        "residual observation: watching the swing for " + num(span) + " s every dt = " + num(static_cast<double>(dt)) +
+        " s takes " + num(steps) + " steps, more than " + num(max_observe_steps) +
+        (observe > Scalar(0) ? "" : " (two periods of wn = " + num(static_cast<double>(wn)) + " rad/s)") +
+        "; shorten observe or raise dt");
+  return static_cast<std::size_t>(steps);
+}
+
 /// With the trolley stopped, the largest payload swing |x − x_i| seen while
-/// `plant` runs free for `observe` seconds (≤ 0: two small-angle periods,
-/// 4π/ωn), sampled every `dt`. Advances `plant`.
+/// `plant` runs free for `observe` seconds (0: two small-angle periods, 4π/ωn),
+/// sampled every `dt`. Advances `plant`. The arguments are checked by
+/// observe_steps() before the plant moves.
+/// @throws std::invalid_argument as observe_steps().
 template <typename Plant, typename Scalar>
-Scalar observe_residual(Plant& plant, Scalar observe, Scalar dt) noexcept {
+Scalar observe_residual(Plant& plant, Scalar observe, Scalar dt) {
   using std::abs;
-  if (!(observe > Scalar(0))) observe = Scalar(4) * Scalar(3.14159265358979323846) / plant.natural_frequency();
+  const std::size_t n = observe_steps(observe, dt, static_cast<Scalar>(plant.natural_frequency()));
   Scalar peak = abs(plant.relative_position());
-  const auto n = static_cast<std::size_t>(std::ceil(observe / dt));
   for (std::size_t i = 0; i < n; ++i) {
     plant.advance(dt, Scalar(0));
     peak = std::max(peak, abs(plant.relative_position()));
@@ -45,16 +83,13 @@ Scalar observe_residual(Plant& plant, Scalar observe, Scalar dt) noexcept {
 
 /// Swing left after a move: runs a copy of `plant` (from rest) through `profile`
 /// with exact switch times, then returns observe_residual() — max |x − x_i| over
-/// `observe` seconds sampled every `dt` (the residual amplitude, in the
-/// profile's length unit).
-/// @throws std::invalid_argument if dt ≤ 0.
+/// `observe` seconds (0: two periods) sampled every `dt` (the residual
+/// amplitude, in the profile's length unit).
+/// @throws std::invalid_argument as observe_steps(), before the plant moves.
 template <typename Plant, typename Scalar>
 Scalar residual_amplitude(Plant plant, const Profile<Scalar>& profile, Scalar observe = Scalar(0),
                           Scalar dt = Scalar(5e-4)) {
-  using std::isfinite;
-  if (!isfinite(dt) || !(dt > Scalar(0)))
-    throw std::invalid_argument("residual_amplitude: dt must be positive, got " +
-                                std::to_string(static_cast<double>(dt)));
+  observe_steps(observe, dt, static_cast<Scalar>(plant.natural_frequency()));
   advance_along(plant, profile.duration(), profile.switch_times(), [&](Scalar t) { return profile.velocity(t); });
   return observe_residual(plant, observe, dt);
 }

@@ -42,6 +42,34 @@ constexpr bool is_pendulum() {
   return std::is_same<Plant, Pendulum>::value;
 }
 
+/// Runs Python's signal handlers from a loop that has released the GIL (Ctrl-C
+/// raises KeyboardInterrupt instead of being ignored until the loop ends).
+void check_signals() {
+  py::gil_scoped_acquire gil;
+  if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+}
+
+/// Simulated time a PendulumPlant advances between signal checks: 1e4 RK4
+/// sub-steps at the default max_step of 1 ms.
+constexpr double pendulum_chunk = 10.0;
+
+/// swayless::advance_along, interruptible (call with the GIL released). A
+/// LinearModePlant is integrated in closed form (O(1) per segment); a
+/// PendulumPlant's cost grows with the interval, so a long one is advanced in
+/// pendulum_chunk pieces with a signal check after each.
+template <typename Plant, typename Switches, typename Velocity>
+void advance_along_interruptibly(Plant& plant, double t_end, const Switches& switches, Velocity&& velocity) {
+  if constexpr (is_pendulum<Plant>()) {
+    const double start = plant.time();
+    const double chunks = std::ceil((t_end - start) / pendulum_chunk);
+    for (double i = 1; i < chunks; ++i) {
+      swayless::advance_along(plant, start + i * pendulum_chunk, switches, velocity);
+      check_signals();
+    }
+  }
+  swayless::advance_along(plant, t_end, switches, velocity);
+}
+
 template <typename Plant>
 Trajectory follow(Plant& plant, const Profile& profile, const ArrayLike& t_obj) {
   DoubleArray t = vector_arg(t_obj.obj, "t");
@@ -61,7 +89,7 @@ Trajectory follow(Plant& plant, const Profile& profile, const ArrayLike& t_obj) 
   {
     py::gil_scoped_release release;
     for (py::ssize_t i = 0; i < n; ++i) {
-      swayless::advance_along(plant, pt[i], profile.switch_times(), [&](double s) { return profile.velocity(s); });
+      advance_along_interruptibly(plant, pt[i], profile.switch_times(), [&](double s) { return profile.velocity(s); });
       pxp[i] = plant.payload_position();
       pvp[i] = plant.payload_velocity();
       pxt[i] = plant.trolley_position();
@@ -89,8 +117,27 @@ relative (= payload - trolley) and, for a PendulumPlant, angle and angular_veloc
 
 template <typename Plant, typename Class>
 void plant_common(Class& c) {
-  c.def("advance", &Plant::advance, py::arg("dt"), py::arg("v"),
-        "Hold the trolley velocity v for dt seconds (dt <= 0 does nothing).")
+  c.def(
+       "advance",
+       [](Plant& p, double dt, double v) {
+         if (std::isinf(dt)) throw py::value_error("advance: dt must be finite, got " + fmt(dt));
+         if constexpr (is_pendulum<Plant>()) {
+           // a long dt in pendulum_chunk pieces, with a signal check after each
+           py::gil_scoped_release release;
+           const double chunks = std::ceil(dt / pendulum_chunk);
+           for (double i = 1; i < chunks; ++i) {
+             p.advance(pendulum_chunk, v);
+             dt -= pendulum_chunk;
+             check_signals();
+           }
+           p.advance(dt, v);
+         } else {
+           p.advance(dt, v);
+         }
+       },
+       py::arg("dt"), py::arg("v"),
+       "Hold the trolley velocity v for dt seconds (dt <= 0 does nothing; ValueError if infinite). "
+       "A long dt can be interrupted (Ctrl-C).")
       .def("follow", &follow<Plant>, py::arg("profile"), py::arg("t"), follow_doc)
       .def_property_readonly("time", &Plant::time, "simulated time, s")
       .def_property_readonly("payload_position", &Plant::payload_position, "absolute payload position x")
@@ -108,6 +155,17 @@ void plant_common(Class& c) {
 }
 
 py::object numpy_or_empty(const std::vector<double>& v) { return to_numpy<double>(v); }
+
+/// swayless::residual_amplitude, interruptible along the profile (see
+/// advance_along_interruptibly); the same result.
+template <typename Plant>
+double residual_amplitude_of(Plant plant, const Profile& profile, double observe, double dt) {
+  swayless::observe_steps(observe, dt, plant.natural_frequency());  // throws before the plant moves
+  py::gil_scoped_release release;
+  advance_along_interruptibly(plant, profile.duration(), profile.switch_times(),
+                              [&](double t) { return profile.velocity(t); });
+  return swayless::observe_residual(plant, observe, dt);
+}
 
 template <typename Plant>
 Maneuver run_maneuver(const Plant& plant, const swayless::ShaperConfig<double>& config,
@@ -221,7 +279,7 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
          std::uint64_t seed, std::optional<double> zeta_known, bool record, const py::object& late_lock,
          int max_extra_periods, double observe, double offset, std::optional<bool> offset_known,
          double outlier_fraction, double outlier_magnitude, const py::object& estimator, long long max_samples,
-         double outlier_threshold) {
+         double outlier_threshold, long long max_simulated_samples) {
         // Like the crane driver's --offset: an offset the caller adds must be declared
         // known or unknown to the estimator; guessing either way silently is wrong.
         if (!offset_known && std::isfinite(offset) && offset != 0.0)
@@ -242,6 +300,7 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
         o.offset = offset;
         o.outlier_fraction = outlier_fraction;
         o.outlier_magnitude = outlier_magnitude;
+        o.max_samples = count_arg(max_simulated_samples, 1, "simulate_maneuver: max_simulated_samples must be >= 1");
         if (py::isinstance<py::str>(plant)) {
           const std::string name = plant.cast<std::string>();
           if (name != "linear" && name != "pendulum")
@@ -265,7 +324,8 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
       py::arg("late_lock") = "postpone", py::arg("max_extra_periods") = 4, py::arg("observe") = 0.0,
       py::arg("offset") = 0.0, py::arg("offset_known") = py::none(), py::arg("outlier_fraction") = 0.0,
       py::arg("outlier_magnitude") = 20.0, py::arg("estimator") = "refined", py::arg("max_samples") = 4096,
-      py::arg("outlier_threshold") = 4.5, R"doc(
+      py::arg("outlier_threshold") = 4.5,
+      py::arg("max_simulated_samples") = static_cast<long long>(swayless::ManeuverOptions<double>{}.max_samples), R"doc(
 Run a whole rest-to-rest maneuver in closed loop on a simulated crane: the plant
 is sampled at `rate` Hz (optional Gaussian noise of std `noise`, timing jitter:
 each interval (1 + jitter u)/rate, u ~ U[-1, 1]; a constant `offset`; glitches),
@@ -286,11 +346,18 @@ offset_known : bool, optional. Whether the estimator knows the offset (False:
 outlier_fraction : fraction of samples, in [0, 1], hit by a glitch of
     +-outlier_magnitude (random sign; default 20).
 seed : seeds noise, jitter and glitches.  record : keep per-sample traces.
-observe : residual observation time after the move (<= 0: two periods).
+observe : residual observation time after the move, s (0: two periods);
+    finite, >= 0, at most 1e7 steps of 0.5 ms (else ValueError).
+max_simulated_samples : int, default 1000000. Most samples the run may
+    simulate (bounds its time and, with record=True, its memory): a move that
+    needs more (t_f * rate, or the scheduled end * rate at the lock) raises
+    ValueError instead of running. Not the Shaper's max_samples (the fit's
+    buffer).
 
 Returns a ManeuverResult (lock, phase, switch_times, velocities, end_time,
 final positions, residual_amplitude, trace). The C++ loop runs with the GIL
-released. Raises ValueError on invalid arguments.
+released (bounded by max_simulated_samples; not interruptible). Raises
+ValueError on invalid arguments.
 
 Example (paper section II-B):
 >>> r = swayless.simulate_maneuver("linear", 2*math.pi, 0.1, rate=100)
@@ -301,19 +368,19 @@ Example (paper section II-B):
   m.def(
       "residual_amplitude",
       [](const py::object& plant, const Profile& profile, double observe, double dt) {
-        if (py::isinstance<Linear>(plant))
-          return swayless::residual_amplitude(plant.cast<const Linear&>(), profile, observe, dt);
-        if (py::isinstance<Pendulum>(plant))
-          return swayless::residual_amplitude(plant.cast<const Pendulum&>(), profile, observe, dt);
+        if (py::isinstance<Linear>(plant)) return residual_amplitude_of(plant.cast<Linear>(), profile, observe, dt);
+        if (py::isinstance<Pendulum>(plant)) return residual_amplitude_of(plant.cast<Pendulum>(), profile, observe, dt);
         throw py::type_error("plant must be a LinearModePlant or a PendulumPlant, got " +
                              py::str(py::type::of(plant)).cast<std::string>());
       },
       py::arg("plant"), py::arg("profile"), py::arg("observe") = 0.0, py::arg("dt") = 5e-4, R"doc(
 Swing left after a move: runs a copy of `plant` (its current state; normally at
 rest) through `profile` with exact switch times, then, with the trolley stopped,
-samples x - x_i every dt for `observe` seconds (<= 0: two periods, 4 pi / wn)
-and returns max |x - x_i|. The plant passed in is not modified.
-Raises ValueError if dt <= 0.)doc");
+samples x - x_i every dt for `observe` seconds (0: two periods, 4 pi / wn)
+and returns max |x - x_i|. The plant passed in is not modified. Runs with the
+GIL released; a long profile on a PendulumPlant can be interrupted (Ctrl-C).
+Raises ValueError, before simulating, if observe is negative or not finite,
+dt <= 0, or the observation would take more than 1e7 steps of dt.)doc");
 
   m.def(
       "amplitude_spectrum",
