@@ -119,6 +119,13 @@ TEST_CASE("integration starts at the first sample time", "[integrals]") {
   CHECK(in.start_time() == 2.0);
   CHECK(in.integral(1) == Approx(3.0).epsilon(1e-12));
   CHECK(in.integral(2) == Approx(1.5).epsilon(1e-12));
+  // after reset() the start is the next first sample, from that sample on
+  in.reset();
+  CHECK(in.start_time() == 0.0);
+  in.update(5.0, 1.0);
+  CHECK(in.start_time() == 5.0);
+  in.update(5.5, 1.0);
+  CHECK(in.start_time() == 5.0);
 }
 
 TEST_CASE("the unrolled N = 3 path agrees with the general one", "[integrals]") {

@@ -276,3 +276,19 @@ TEST_CASE("shaper: refined by default, reports std, projects a negative zeta ont
   CHECK(clamped > runs / 5);
   CHECK(clamped < runs);
 }
+
+TEST_CASE("the iteration count is the number of steps tried", "[refined]") {
+  // With max_iterations = 1 and one fit (ζ known: no ζ-held stage; no outlier
+  // rounds) exactly one step is tried, converged or not.
+  RefinedOptions<double> o;
+  o.magnitude = 60;
+  o.known_damping = 0.01;
+  o.outlier_threshold = 0;
+  o.max_iterations = 1;
+  RefinedEstimator<double> est(o);
+  for (int k = 0; k <= 180; ++k) {
+    const double t = k / 300.0;
+    est.update(t, swayless_test::velocity_step_response(t, 4.273, 0.01, 60) + 0.3 * std::sin(97.0 * k));
+  }
+  CHECK(est.refine().iterations == 1);
+}

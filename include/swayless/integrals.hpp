@@ -50,6 +50,7 @@ class IteratedIntegrals {
   /// Forget all samples.
   void reset() noexcept {
     count_ = 0;
+    t0_ = Scalar(0);
     values_.fill(Scalar(0));
     start_.fill(Scalar(0));
     times_.fill(Scalar(0));
@@ -75,6 +76,7 @@ class IteratedIntegrals {
     if (count_ == 1) {
       values_.fill(Scalar(0));
       values_[0] = x;
+      t0_ = t;
       return SampleStatus::accepted;
     }
     if (count_ == 4) {
@@ -106,7 +108,6 @@ class IteratedIntegrals {
   // Integrates the interpolant through the newest min(count_, 4) samples from
   // time a to time b (both sample times), starting from values_ at a.
   void advance(Scalar a, Scalar b) noexcept {
-    if (count_ == 2) t0_ = times_[1];
     if (count_ == 2) start_ = values_;  // values at t_0 (all zero but x)
     const Scalar h = b - a;
     // Newton divided differences on nodes expressed relative to a.

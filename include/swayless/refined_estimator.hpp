@@ -38,6 +38,8 @@
 
 #include "swayless/algebraic_estimator.hpp"
 #include "swayless/integrals.hpp"
+#include "swayless/levenberg_marquardt.hpp"
+#include "swayless/outlier_rejection.hpp"
 #include "swayless/step_response.hpp"
 
 namespace swayless {
@@ -157,8 +159,6 @@ class RefinedEstimator {
     e.damping_fixed = zeta_fixed.has_value();
     const int p = 1 + (zeta_fixed ? 0 : 1) + (options_.offset_known ? 0 : 1);
     if (n_ < static_cast<std::size_t>(p) + 4) return e;  // not_yet_valid
-
-    // Starting point.
     Vec theta = Vec::Zero(p);
     if (!initial_guess(theta, zeta_fixed)) {
       e.status = EstimateStatus::nonpositive_stiffness;
@@ -166,26 +166,13 @@ class RefinedEstimator {
     }
     for (std::size_t i = 0; i < n_; ++i) keep_[i] = 1;
     std::size_t kept = n_, rejected = 0;
-    int iterations = 0;
     Mat normal(p, p);
     Vec gradient(p);
     Scalar cost = 0;
-    if (!zeta_fixed) {
-      // Stage 1: ζ held at its starting value. With less than a period of data ζ
-      // is weakly determined and a joint start far from the optimum can wander;
-      // ωn (and the offset) first, then everything from there.
-      Vec reduced(p - 1);
-      reduced(0) = theta(0);
-      if (p == 3) reduced(1) = theta(2);
-      Mat n1(p - 1, p - 1);
-      Vec g1(p - 1);
-      iterations += fit(reduced, std::optional<Scalar>(theta(1)), n1, g1, cost);
-      theta(0) = reduced(0);
-      if (p == 3) theta(2) = reduced(1);
-    }
-    for (int round = 0; round < 4; ++round) {
+    int iterations = zeta_fixed ? 0 : fit_with_damping_held(theta);
+    for (int round = 0; round < max_fit_rounds; ++round) {
       iterations += fit(theta, zeta_fixed, normal, gradient, cost);
-      if (!(options_.outlier_threshold > Scalar(0)) || round == 3) break;
+      if (!(options_.outlier_threshold > Scalar(0)) || round == max_fit_rounds - 1) break;
       const std::size_t newly = reject_outliers(kept);
       if (newly == 0) break;
       rejected += newly;
@@ -195,46 +182,10 @@ class RefinedEstimator {
         return e;
       }
     }
-    // Final normal equations at the solution (fit() leaves them there).
-    const Scalar dof = Scalar(kept) - Scalar(p);
-    const Scalar s2 = cost / dof;
-    Eigen::LDLT<Mat> ldlt(normal);
-    if (ldlt.info() != Eigen::Success || !(ldlt.isPositive())) {
-      e.status = EstimateStatus::singular;
-      return e;
-    }
-    const Mat cov = ldlt.solve(Mat::Identity(p, p)) * s2;
-    int i = 0;
-    e.wn = theta(i);
-    e.wn_std = std::sqrt(std::max(cov(i, i), Scalar(0)));
-    ++i;
-    if (zeta_fixed) {
-      e.zeta = *zeta_fixed;
-      e.zeta_std = Scalar(0);
-    } else {
-      e.zeta = theta(i);
-      e.zeta_std = std::sqrt(std::max(cov(i, i), Scalar(0)));
-      ++i;
-    }
-    if (!options_.offset_known) {
-      e.offset = theta(i);
-      e.offset_std = std::sqrt(std::max(cov(i, i), Scalar(0)));
-    }
-    e.noise_std = std::sqrt(std::max(s2, Scalar(0)));
     e.samples = kept;
     e.outliers = rejected;
     e.iterations = iterations;
-    using std::isfinite;
-    if (!isfinite(e.wn) || !isfinite(e.zeta) || !isfinite(e.wn_std))
-      e.status = EstimateStatus::singular;
-    else if (!(e.wn > Scalar(0)))
-      e.status = EstimateStatus::nonpositive_stiffness;
-    else if (!accept_damping(e.zeta))
-      e.status = EstimateStatus::damping_out_of_range;
-    else if (!(e.wn_std <= options_.max_relative_std * e.wn))
-      e.status = EstimateStatus::too_uncertain;
-    else
-      e.status = EstimateStatus::valid;
+    fill_from_solution(e, theta, zeta_fixed, normal, cost);
     return e;
   }
 
@@ -300,14 +251,14 @@ class RefinedEstimator {
     for (std::size_t k = 0; k < n_; ++k) {
       const Scalar t = t_[k], t4 = V * t * t * t * t / Scalar(24);
       plain.update(t, y_[k] - y0);
-      if (t >= Scalar(0.5) * t_end && plain.count() >= 4) {
+      if (t >= plain_start_fraction * t_end && plain.count() >= 4) {
         phi.head(2) << plain.integral(2), plain.integral(3) - t4;
         n_plain.topLeftCorner(2, 2).noalias() += phi.head(2) * phi.head(2).transpose();
         r_plain.head(2).noalias() -= phi.head(2) * plain.integral(1);
       }
       if (!with_offset) continue;
       raw.update(t, y_[k]);
-      if (t >= Scalar(0.25) * t_end && raw.count() >= 4) {
+      if (t >= offset_start_fraction * t_end && raw.count() >= 4) {
         phi << raw.integral(2), raw.integral(3) - t4, -t, -t * t / Scalar(2), -t * t * t / Scalar(6);
         n_offset.noalias() += phi * phi.transpose();
         r_offset.noalias() -= phi * raw.integral(1);
@@ -318,7 +269,7 @@ class RefinedEstimator {
       if (!(isfinite(wn) && wn > Scalar(0))) return;
       if (zeta_fixed) zeta = *zeta_fixed;
       if (!isfinite(zeta)) zeta = Scalar(0);
-      zeta = std::min(std::max(zeta, Scalar(0)), Scalar(0.5));
+      zeta = std::min(std::max(zeta, Scalar(0)), max_start_damping);
       Scalar offset = 0;
       const Scalar c = start_cost(wn, zeta, offset);
       if (!(c < best_cost)) return;
@@ -413,80 +364,102 @@ class RefinedEstimator {
     return cost;
   }
 
-  // Levenberg–Marquardt from theta; leaves normal/gradient/cost at the solution.
+  // Levenberg–Marquardt from theta (levenberg_marquardt.hpp); leaves normal,
+  // gradient, cost and the residuals r_ at the solution.
   int fit(Vec& theta, const std::optional<Scalar>& zeta_fixed, Mat& normal, Vec& gradient, Scalar& cost) noexcept {
-    using std::abs;
     using std::isfinite;
-    const int p = static_cast<int>(theta.size());
-    cost = pass(theta, zeta_fixed, normal, gradient);
-    bool residuals_current = true;
-    Scalar lambda = Scalar(1e-4);
-    Mat trial_normal(p, p);
-    Vec trial_gradient(p);
-    int it = 0;
-    for (; it < options_.max_iterations; ++it) {
-      Mat damped = normal;
-      for (int i = 0; i < p; ++i) damped(i, i) *= (Scalar(1) + lambda);
-      const Vec step = damped.ldlt().solve(gradient);
-      Vec trial = theta + step;
-      const bool in_domain = isfinite(trial(0)) && trial(0) > Scalar(0) &&
-                             (zeta_fixed || (trial(1) > Scalar(-0.9) && trial(1) < Scalar(0.99)));
-      Scalar trial_cost = std::numeric_limits<Scalar>::infinity();
-      if (in_domain) {
-        trial_cost = pass(trial, zeta_fixed, trial_normal, trial_gradient);
-        residuals_current = false;
-      }
-      if (isfinite(trial_cost) && trial_cost <= cost) {
-        // Converged when the step in ωn is far below any statistical resolution
-        // (std(ω̂)/ωn is ≥ 1e-5 for any realistic data) or the cost stalls.
-        // Converged when every parameter's step is far below any statistical
-        // resolution (std(ω̂)/ωn ≥ 1e-5, std(ζ̂) ≥ 1e-5 for realistic data), or
-        // the cost stalls.
-        bool small = abs(step(0)) <= Scalar(1e-9) * abs(theta(0));
-        for (int i = 1; i < p; ++i) small = small && abs(step(i)) <= Scalar(1e-9) * (Scalar(1) + abs(theta(i)));
-        const bool converged = small || (cost - trial_cost) <= Scalar(1e-12) * cost;
-        theta = trial;
-        normal = trial_normal;
-        gradient = trial_gradient;
-        cost = trial_cost;
-        residuals_current = true;
-        lambda = std::max(lambda / Scalar(10), Scalar(1e-12));
-        if (converged) break;
-      } else {
-        lambda *= Scalar(10);
-        if (lambda > Scalar(1e12)) break;
-      }
-    }
-    // r_ must hold the residuals at theta: redo the pass if a rejected trial overwrote them.
-    if (!residuals_current) cost = pass(theta, zeta_fixed, normal, gradient);
-    return it + 1;
+    LevenbergMarquardtSettings<Scalar> settings;
+    settings.max_iterations = options_.max_iterations;
+    const auto evaluate = [&](const Vec& th, Mat& n, Vec& g) { return pass(th, zeta_fixed, n, g); };
+    const auto in_domain = [&](const Vec& th) {
+      return isfinite(th(0)) && th(0) > Scalar(0) &&
+             (zeta_fixed || (th(1) > fit_damping_min && th(1) < fit_damping_max));
+    };
+    return levenberg_marquardt(theta, normal, gradient, cost, evaluate, in_domain, settings);
   }
 
-  // Marks samples with |r| > threshold · 1.4826 · median|r| (kept samples only).
+  // Stage 1 of a fit with ζ free: ζ held at its starting value. With less than a
+  // period of data ζ is weakly determined and a joint start far from the
+  // optimum can wander; ωn (and the offset) first, then everything from there.
+  int fit_with_damping_held(Vec& theta) noexcept {
+    const int p = static_cast<int>(theta.size());
+    Vec reduced(p - 1);
+    reduced(0) = theta(0);
+    if (p == 3) reduced(1) = theta(2);
+    Mat normal(p - 1, p - 1);
+    Vec gradient(p - 1);
+    Scalar cost = 0;
+    const int iterations = fit(reduced, std::optional<Scalar>(theta(1)), normal, gradient, cost);
+    theta(0) = reduced(0);
+    if (p == 3) theta(2) = reduced(1);
+    return iterations;
+  }
+
+  // The estimate at the solution: covariance s² (JᵀJ)⁻¹ with s² = cost / (n − p)
+  // over the kept samples, and the status (validity, damping, uncertainty gate).
+  void fill_from_solution(Estimate& e, const Vec& theta, const std::optional<Scalar>& zeta_fixed, const Mat& normal,
+                          Scalar cost) const noexcept {
+    using std::isfinite;
+    using std::sqrt;
+    const int p = static_cast<int>(theta.size());
+    const Scalar s2 = cost / (Scalar(e.samples) - Scalar(p));
+    Eigen::LDLT<Mat> ldlt(normal);
+    if (ldlt.info() != Eigen::Success || !(ldlt.isPositive())) {
+      e.status = EstimateStatus::singular;
+      return;
+    }
+    const Mat cov = ldlt.solve(Mat::Identity(p, p)) * s2;
+    const auto std_of = [&](int i) { return sqrt(std::max(cov(i, i), Scalar(0))); };
+    int i = 0;
+    e.wn = theta(i);
+    e.wn_std = std_of(i++);
+    if (zeta_fixed) {
+      e.zeta = *zeta_fixed;
+      e.zeta_std = Scalar(0);
+    } else {
+      e.zeta = theta(i);
+      e.zeta_std = std_of(i++);
+    }
+    if (!options_.offset_known) {
+      e.offset = theta(i);
+      e.offset_std = std_of(i);
+    }
+    e.noise_std = sqrt(std::max(s2, Scalar(0)));
+    if (!isfinite(e.wn) || !isfinite(e.zeta) || !isfinite(e.wn_std))
+      e.status = EstimateStatus::singular;
+    else if (!(e.wn > Scalar(0)))
+      e.status = EstimateStatus::nonpositive_stiffness;
+    else if (!accept_damping(e.zeta))
+      e.status = EstimateStatus::damping_out_of_range;
+    else if (!(e.wn_std <= options_.max_relative_std * e.wn))
+      e.status = EstimateStatus::too_uncertain;
+    else
+      e.status = EstimateStatus::valid;
+  }
+
+  // Outlier marking (outlier_rejection.hpp) on the residuals at the current fit.
   std::size_t reject_outliers(std::size_t kept) noexcept {
     using std::abs;
-    std::size_t m = 0;
     Scalar largest = 0;
     for (std::size_t k = 0; k < n_; ++k)
-      if (keep_[k]) {
-        scratch_[m++] = abs(r_[k]);
-        largest = std::max(largest, abs(y_[k]));
-      }
-    if (m == 0 || m != kept) return 0;
-    auto mid = scratch_.begin() + static_cast<std::ptrdiff_t>(m / 2);
-    std::nth_element(scratch_.begin(), mid, scratch_.begin() + static_cast<std::ptrdiff_t>(m));
-    const Scalar robust_std = Scalar(1.4826) * *mid;
-    // Floor: never call round-off an outlier (noise-free data).
-    const Scalar floor = Scalar(1e3) * std::numeric_limits<Scalar>::epsilon() * (largest + Scalar(1));
-    const Scalar limit = std::max(options_.outlier_threshold * robust_std, floor);
-    std::size_t newly = 0;
-    for (std::size_t k = 0; k < n_; ++k)
-      if (keep_[k] && abs(r_[k]) > limit) {
-        keep_[k] = 0;
-        ++newly;
-      }
-    return newly;
+      if (keep_[k]) largest = std::max(largest, abs(y_[k]));
+    // never call round-off an outlier (noise-free data)
+    const Scalar floor = roundoff_floor * std::numeric_limits<Scalar>::epsilon() * (largest + Scalar(1));
+    return swayless::reject_outliers(r_, keep_, scratch_, n_, kept, options_.outlier_threshold, floor);
   }
+
+  /// ζ range a trial step may reach during the fit (a negative ζ̂ is reported
+  /// and projected by the caller; ζ ≥ 1 has no oscillation to fit).
+  static constexpr Scalar fit_damping_min = Scalar(-0.9), fit_damping_max = Scalar(0.99);
+  /// Fit → reject outliers → refit, at most this many fits.
+  static constexpr int max_fit_rounds = 4;
+  /// Outliers are never smaller than roundoff_floor · ε · (max |y| + 1).
+  static constexpr Scalar roundoff_floor = Scalar(1e3);
+  /// The algebraic starts use the last (1 − fraction) of the window: eq. 20
+  /// without an offset over its second half, with an offset over the last three quarters.
+  static constexpr Scalar plain_start_fraction = Scalar(0.5), offset_start_fraction = Scalar(0.25);
+  /// Starts are clamped to ζ ∈ [0, max_start_damping].
+  static constexpr Scalar max_start_damping = Scalar(0.5);
 
   Options options_;
   AlgebraicEstimator<Scalar> pointwise_;
