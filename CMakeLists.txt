@@ -16,6 +16,8 @@ option(SWAYLESS_BUILD_BENCHMARKS "Build the Google Benchmark benchmarks" ${_sway
 option(SWAYLESS_BUILD_EXAMPLES "Build the examples (crane driver, adapters)" ${_swayless_top})
 option(SWAYLESS_BUILD_PYTHON "Build the pybind11 Python module" ${_swayless_top})
 option(SWAYLESS_WERROR "Treat warnings as errors in swayless's own targets" OFF)
+option(SWAYLESS_SANITIZE "Build swayless's own targets with AddressSanitizer + UBSan" OFF)
+option(SWAYLESS_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 include(GNUInstallDirs)
@@ -31,6 +33,8 @@ target_link_libraries(swayless INTERFACE Eigen3::Eigen)
 # Warning flags for the project's own executables (not forced on consumers).
 add_library(swayless_warnings INTERFACE)
 target_compile_options(swayless_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${SWAYLESS_WERROR}>:-Werror>)
+include(cmake/SwaylessSanitize.cmake)
+include(cmake/SwaylessFuzz.cmake)  # swayless_add_fuzzer()
 
 # ---- install + package config ------------------------------------------------
 include(CMakePackageConfigHelpers)
@@ -63,3 +67,4 @@ endif()
 if(SWAYLESS_BUILD_PYTHON AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
   add_subdirectory(python)
 endif()
+include(cmake/SwaylessValgrind.cmake)  # valgrind_crane_driver test

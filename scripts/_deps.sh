@@ -1,18 +1,25 @@
 #!/usr/bin/env bash
-# Shared by scripts/demo and scripts/test: installs the Debian packages swayless
+# Shared by scripts/demo, scripts/test and scripts/fuzz: installs the Debian packages swayless
 # needs (when run as root) or names exactly what is missing (otherwise).
-# Usage: source scripts/_deps.sh; swayless_ensure_deps [core|all]
+# Usage: source scripts/_deps.sh; swayless_ensure_deps [core|fuzz|all]
 set -euo pipefail
 
 SWAYLESS_CORE_PACKAGES=(build-essential cmake libeigen3-dev libcli11-dev nlohmann-json3-dev)
+# clang + its runtime libraries (libFuzzer, ASan, UBSan) for scripts/fuzz
+SWAYLESS_FUZZ_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" catch2 clang libclang-rt-14-dev)
 SWAYLESS_ALL_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" catch2 libbenchmark-dev
   pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-matplotlib
-  python3-setuptools python3-venv python3-pip python3-dev libopencv-contrib-dev)
+  python3-setuptools python3-venv python3-pip python3-dev libopencv-contrib-dev
+  valgrind clang libclang-rt-14-dev)
 
 swayless_ensure_deps() {
   local which=${1:-all} missing=() p
   local -a want
-  if [ "$which" = core ]; then want=("${SWAYLESS_CORE_PACKAGES[@]}"); else want=("${SWAYLESS_ALL_PACKAGES[@]}"); fi
+  case "$which" in
+    core) want=("${SWAYLESS_CORE_PACKAGES[@]}") ;;
+    fuzz) want=("${SWAYLESS_FUZZ_PACKAGES[@]}") ;;
+    *) want=("${SWAYLESS_ALL_PACKAGES[@]}") ;;
+  esac
   for p in "${want[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
@@ -21,7 +28,8 @@ swayless_ensure_deps() {
     echo "swayless: installing missing Debian packages: ${missing[*]}" >&2
     export DEBIAN_FRONTEND=noninteractive
     apt-get update -qq
-    apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+    # wait for another installer holding the dpkg lock instead of failing
+    apt-get install -y -qq --no-install-recommends -o DPkg::Lock::Timeout=600 "${missing[@]}" >/dev/null
   else
     echo "swayless: missing Debian packages; install them with:" >&2
     echo "  sudo apt-get install ${missing[*]}" >&2
