@@ -261,6 +261,24 @@ TEST_CASE("garbage data is not called a valid estimate and is not shaped on", "[
   CHECK_THROWS_WITH(RefinedEstimator<double>(o), Catch::Contains("capacity"));
 }
 
+TEST_CASE("fit_samples_for sizes the refined fit for the rate, within its capacity", "[reliability][shaper]") {
+  CHECK(fit_samples_for(0.6, 300.0) == 4096);  // the default covers it
+  CHECK(fit_samples_for(0.6, 1e5) == 60616);   // ceil(0.6 * 1e5 * 1.01) + 16
+  CHECK_THROWS_WITH(fit_samples_for(0.6, 1e7), Catch::Contains("capacity"));
+  CHECK_THROWS_WITH(fit_samples_for(0.6, -1.0), Catch::Contains("-1"));
+  CHECK_THROWS_AS(fit_samples_for(std::nan(""), 300.0), std::invalid_argument);
+  // sized that way, the fit sees the whole window at 100 kHz
+  auto cfg = rig_config<double>();
+  cfg.max_samples = fit_samples_for(cfg.window_end, 1e5);
+  RealTimeShaper<double> s(cfg);
+  for (int k = 0; s.phase() == ShaperPhase::identifying; ++k) {
+    const double t = k / 1e5;
+    s.update(t, swayless_test::velocity_step_response(t, 4.273, 0.01, 60.0));
+  }
+  CHECK(s.refined_estimator().dropped_samples() == 0);
+  CHECK(s.lock_info().refined.samples == 60001);
+}
+
 TEST_CASE("a move too long for the Scalar faults instead of scheduling equal switch times", "[reliability][shaper]") {
   auto cfg = rig_config<float>();
   cfg.distance = 4e10f;  // t_f = 1.7e8 s: t_f + T rounds to t_f in float
@@ -291,10 +309,11 @@ TEST_CASE("the postponement count is computed without integer overflow", "[relia
 TEST_CASE("simulate_maneuver refuses unbounded runs and never runs away", "[reliability][maneuver]") {
   auto cfg = rig_config<double>();
   ManeuverOptions<double> o;
-  SECTION("a move that needs more samples than max_samples") {
+  SECTION("a move that needs more samples than max_simulated_samples") {
     cfg.v_max = 1e-9;
     cfg.window_end = 0.6;
-    CHECK_THROWS_WITH(simulate_maneuver(LinearModePlant<double>(4.273, 0.01), cfg, o), Catch::Contains("max_samples"));
+    CHECK_THROWS_WITH(simulate_maneuver(LinearModePlant<double>(4.273, 0.01), cfg, o),
+                      Catch::Contains("max_simulated_samples"));
   }
   SECTION("a sample interval beyond the timeout") {
     o.rate = 1e-9;

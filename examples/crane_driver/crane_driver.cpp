@@ -145,13 +145,12 @@ void check_simulable(const Options& o) {
 /// a margin), within the estimator's capacity.
 std::size_t fit_buffer(const Options& o) {
   if (o.estimator == "pointwise") return 8;  // the fit is not used
-  const double needed = std::ceil(o.window[1] * o.rate * 1.01) + 16;
-  const std::size_t capacity = swayless::max_refined_capacity;
-  if (!(needed <= static_cast<double>(capacity)))
-    fail("--rate " + show(o.rate) + " with --window ending at " + show(o.window[1]) + " s puts " +
-         show(std::ceil(o.window[1] * o.rate)) + " samples in the refined fit, more than its capacity of " +
-         std::to_string(capacity) + " (lower --rate, end --window earlier, or use --estimator pointwise)");
-  return static_cast<std::size_t>(needed);
+  try {
+    return swayless::fit_samples_for(o.window[1], o.rate);
+  } catch (const std::invalid_argument& e) {
+    fail("--rate " + show(o.rate) + " with --window ending at " + show(o.window[1]) + " s: " + e.what() +
+         " (or use --estimator pointwise)");
+  }
 }
 
 template <typename Plant>

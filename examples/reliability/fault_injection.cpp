@@ -10,8 +10,8 @@
 // wn 2-10 rad/s, zeta 0-0.1), a move (800-2000 mm, either direction), the
 // shaper's Scalar (float or double) and its faults: white noise (0-1 mm),
 // glitches (0-2 % of the samples, +-20 mm), 5 % dropped frames, marker-loss
-// bursts (up to 100 ms, 0.5 per second), timestamp jitter (+-30 % of the frame
-// interval) and, in a third of the runs, total sensor loss from a random time on.
+// bursts (up to 100 ms, 0.5 per second), timestamp jitter (a spread of 30 % of the frame
+// interval, i.e. ±15 %) and, in a third of the runs, total sensor loss from a random time on.
 // The controller ticks at the frame rate and passes NaN for a frame it did not
 // get; the drive follows the schedule's exact switch times once it is known (a
 // stepper with its own timer) and holds the command between ticks before that.

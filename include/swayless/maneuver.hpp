@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -35,11 +36,11 @@ struct ManeuverOptions {
   Scalar outlier_fraction = Scalar(0);    ///< fraction of samples hit by a glitch
   Scalar outlier_magnitude = Scalar(20);  ///< a glitch adds ±outlier_magnitude (random sign)
   bool record = false;                    ///< keep per-sample traces
-  Scalar observe = Scalar(0);             ///< residual observation time after the move; ≤ 0: two periods
+  Scalar observe = Scalar(0);             ///< residual observation time after the move, ≥ 0; 0: two periods
   /// Most samples one run may simulate (bounds time and, with record, memory):
   /// a request that needs more is refused before it starts, and a schedule that
   /// would run past it is refused at the lock.
-  std::size_t max_samples = 1000000;
+  std::size_t max_simulated_samples = 1000000;
 };
 
 template <typename Scalar>
@@ -60,6 +61,16 @@ struct ManeuverResult {
   ManeuverTrace<Scalar> trace;
 };
 
+namespace detail {
+/// A number as a person would write it (std::to_string prints 1e-9 as 0.000000).
+inline std::string show_number(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+}  // namespace detail
+
 /// Runs the maneuver. @throws std::invalid_argument on bad options (and the
 /// shaper's own validation errors).
 template <typename Plant, typename Scalar>
@@ -69,38 +80,39 @@ ManeuverResult<Scalar> simulate_maneuver(Plant plant, const ShaperConfig<Scalar>
   using std::isfinite;
   if (!isfinite(options.rate) || !(options.rate > Scalar(0)))
     throw std::invalid_argument("simulate_maneuver: rate must be positive, got " +
-                                std::to_string(static_cast<double>(options.rate)));
+                                detail::show_number(static_cast<double>(options.rate)));
   if (!isfinite(options.noise) || options.noise < Scalar(0))
     throw std::invalid_argument("simulate_maneuver: noise must be >= 0, got " +
-                                std::to_string(static_cast<double>(options.noise)));
+                                detail::show_number(static_cast<double>(options.noise)));
   if (!isfinite(options.offset))
     throw std::invalid_argument("simulate_maneuver: offset must be finite, got " +
-                                std::to_string(static_cast<double>(options.offset)));
+                                detail::show_number(static_cast<double>(options.offset)));
   if (!isfinite(options.outlier_fraction) || options.outlier_fraction < Scalar(0) ||
       options.outlier_fraction > Scalar(1))
     throw std::invalid_argument("simulate_maneuver: outlier fraction must be in [0, 1], got " +
-                                std::to_string(static_cast<double>(options.outlier_fraction)));
+                                detail::show_number(static_cast<double>(options.outlier_fraction)));
   if (!isfinite(options.outlier_magnitude))
     throw std::invalid_argument("simulate_maneuver: outlier magnitude must be finite");
   if (!isfinite(options.jitter) || options.jitter < Scalar(0) || !(options.jitter < Scalar(1)))
     throw std::invalid_argument("simulate_maneuver: jitter must be in [0, 1), got " +
-                                std::to_string(static_cast<double>(options.jitter)));
+                                detail::show_number(static_cast<double>(options.jitter)));
   RealTimeShaper<Scalar> shaper(config);
+  observe_steps(options.observe, Scalar(5e-4), static_cast<Scalar>(plant.natural_frequency()));  // fail before the run
   const double longest_interval = (1.0 + static_cast<double>(options.jitter)) / static_cast<double>(options.rate);
   if (!(longest_interval < static_cast<double>(shaper.config().sample_timeout)))
     throw std::invalid_argument(
-        "simulate_maneuver: the sample interval (1 + jitter) / rate = " + std::to_string(longest_interval) +
+        "simulate_maneuver: the sample interval (1 + jitter) / rate = " + detail::show_number(longest_interval) +
         " s is not shorter than the shaper's sample_timeout " +
-        std::to_string(static_cast<double>(shaper.config().sample_timeout)) +
+        detail::show_number(static_cast<double>(shaper.config().sample_timeout)) +
         " s: every sample would time out (raise the rate)");
   // The move lasts at least t_f (plus the filter, unknown until the lock).
   const double t_f_d = std::abs(static_cast<double>(config.distance)) / static_cast<double>(config.v_max);
   const double samples_needed = t_f_d * static_cast<double>(options.rate);
-  if (!(samples_needed < static_cast<double>(options.max_samples)))
-    throw std::invalid_argument("simulate_maneuver: the move (t_f = " + std::to_string(t_f_d) + " s at " +
-                                std::to_string(static_cast<double>(options.rate)) + " Hz) needs at least " +
-                                std::to_string(samples_needed) +
-                                " samples, more than max_samples = " + std::to_string(options.max_samples));
+  if (!(samples_needed < static_cast<double>(options.max_simulated_samples)))
+    throw std::invalid_argument("simulate_maneuver: the move (t_f = " + detail::show_number(t_f_d) + " s at " +
+                                detail::show_number(static_cast<double>(options.rate)) + " Hz) needs at least " +
+                                detail::show_number(samples_needed) + " samples, more than max_simulated_samples = " +
+                                std::to_string(options.max_simulated_samples));
 
   std::mt19937_64 rng(options.seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
@@ -111,8 +123,9 @@ ManeuverResult<Scalar> simulate_maneuver(Plant plant, const ShaperConfig<Scalar>
 
   Scalar t = 0, command = 0;
   for (std::size_t k = 0;; ++k) {
-    if (k >= options.max_samples)  // cannot happen: the checks above and at the lock bound the run
-      throw std::logic_error("simulate_maneuver: ran past max_samples = " + std::to_string(options.max_samples));
+    if (k >= options.max_simulated_samples)  // cannot happen: the checks above and at the lock bound the run
+      throw std::logic_error("simulate_maneuver: ran past max_simulated_samples = " +
+                             std::to_string(options.max_simulated_samples));
     if (k > 0) {
       const Scalar step = options.jitter > Scalar(0) ? h * (Scalar(1) + options.jitter * Scalar(uniform(rng))) : h;
       const Scalar t_next = options.jitter > Scalar(0) ? t + step : Scalar(k) * h;
@@ -132,11 +145,11 @@ ManeuverResult<Scalar> simulate_maneuver(Plant plant, const ShaperConfig<Scalar>
     if (c.phase == ShaperPhase::shaping && !schedule_checked) {
       schedule_checked = true;
       const double end = static_cast<double>(shaper.switch_times().back());
-      if (!(end * static_cast<double>(options.rate) < static_cast<double>(options.max_samples)))
-        throw std::invalid_argument(
-            "simulate_maneuver: the scheduled move lasts " + std::to_string(end) + " s, " +
-            std::to_string(end * static_cast<double>(options.rate)) +
-            " samples at this rate, more than max_samples = " + std::to_string(options.max_samples));
+      if (!(end * static_cast<double>(options.rate) < static_cast<double>(options.max_simulated_samples)))
+        throw std::invalid_argument("simulate_maneuver: the scheduled move lasts " + detail::show_number(end) + " s, " +
+                                    detail::show_number(end * static_cast<double>(options.rate)) +
+                                    " samples at this rate, more than max_simulated_samples = " +
+                                    std::to_string(options.max_simulated_samples));
     }
     if (options.record) {
       auto& tr = r.trace;

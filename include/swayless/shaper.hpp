@@ -57,6 +57,7 @@
 #include <cstddef>
 #include <limits>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -188,6 +189,35 @@ struct ShaperConfig {
   /// must end before it: window_end · K · v_max < limit · |distance|.
   Scalar identification_travel_limit = Scalar(0.5);
 };
+
+/// The refined fit's buffer (ShaperConfig::max_samples) that holds every sample
+/// from the step to the lock at `rate` Hz: window_end · rate, 1 % for jitter, 16
+/// more; never below the default 4096.
+/// @throws std::invalid_argument if rate or window_end is not positive and
+///         finite, or the window needs more than max_refined_capacity samples.
+template <typename Scalar>
+std::size_t fit_samples_for(Scalar window_end, Scalar rate) {
+  using std::ceil;
+  using std::isfinite;
+  const auto show = [](double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  };
+  if (!isfinite(rate) || !(rate > Scalar(0)))
+    throw std::invalid_argument("fit_samples_for: the sample rate must be positive and finite, got " +
+                                show(static_cast<double>(rate)));
+  if (!isfinite(window_end) || !(window_end > Scalar(0)))
+    throw std::invalid_argument("fit_samples_for: window_end must be positive and finite, got " +
+                                show(static_cast<double>(window_end)));
+  const double needed = ceil(static_cast<double>(window_end) * static_cast<double>(rate) * 1.01) + 16.0;
+  if (!(needed <= static_cast<double>(max_refined_capacity)))
+    throw std::invalid_argument("fit_samples_for: a window ending at " + show(static_cast<double>(window_end)) +
+                                " s at " + show(static_cast<double>(rate)) + " Hz puts " + show(needed) +
+                                " samples in the refined fit, more than its capacity of " +
+                                std::to_string(max_refined_capacity) + " (lower the rate or end the window earlier)");
+  return needed < 4096.0 ? std::size_t(4096) : static_cast<std::size_t>(needed);
+}
 
 template <typename Scalar>
 struct ShaperCommand {

@@ -278,8 +278,13 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
          double distance, std::pair<double, double> window, double rate, double noise, double jitter,
          std::uint64_t seed, std::optional<double> zeta_known, bool record, const py::object& late_lock,
          int max_extra_periods, double observe, double offset, std::optional<bool> offset_known,
-         double outlier_fraction, double outlier_magnitude, const py::object& estimator, long long max_samples,
-         double outlier_threshold, long long max_simulated_samples) {
+         double outlier_fraction, double outlier_magnitude, const py::object& estimator,
+         std::optional<long long> max_samples, double outlier_threshold, long long max_simulated_samples,
+         double max_relative_std, double sample_timeout, long long max_consecutive_rejected,
+         double identification_travel_limit) {
+        // The fit's buffer holds the whole window at this rate unless told otherwise.
+        const long long fit_samples =
+            max_samples ? *max_samples : static_cast<long long>(swayless::fit_samples_for(window.second, rate));
         // Like the crane driver's --offset: an offset the caller adds must be declared
         // known or unknown to the estimator; guessing either way silently is wrong.
         if (!offset_known && std::isfinite(offset) && offset != 0.0)
@@ -289,7 +294,8 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
                                 "or offset_known=True to leave it unmodelled");
         const auto config =
             shaper_config(ShaperKwargs{K, v_max, distance, window, zeta_known, late_lock, max_extra_periods, estimator,
-                                       offset_known.value_or(true), max_samples, outlier_threshold});
+                                       offset_known.value_or(true), fit_samples, outlier_threshold, max_relative_std,
+                                       sample_timeout, max_consecutive_rejected, identification_travel_limit});
         swayless::ManeuverOptions<double> o;
         o.rate = rate;
         o.noise = noise;
@@ -300,7 +306,8 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
         o.offset = offset;
         o.outlier_fraction = outlier_fraction;
         o.outlier_magnitude = outlier_magnitude;
-        o.max_samples = count_arg(max_simulated_samples, 1, "simulate_maneuver: max_simulated_samples must be >= 1");
+        o.max_simulated_samples =
+            count_arg(max_simulated_samples, 1, "simulate_maneuver: max_simulated_samples must be >= 1");
         if (py::isinstance<py::str>(plant)) {
           const std::string name = plant.cast<std::string>();
           if (name != "linear" && name != "pendulum")
@@ -323,9 +330,12 @@ Raises ValueError on wn <= 0, zeta outside [0, 1), gravity <= 0 or max_step <= 0
       py::arg("jitter") = 0.0, py::arg("seed") = 1, py::arg("zeta_known") = py::none(), py::arg("record") = true,
       py::arg("late_lock") = "postpone", py::arg("max_extra_periods") = 4, py::arg("observe") = 0.0,
       py::arg("offset") = 0.0, py::arg("offset_known") = py::none(), py::arg("outlier_fraction") = 0.0,
-      py::arg("outlier_magnitude") = 20.0, py::arg("estimator") = "refined", py::arg("max_samples") = 4096,
+      py::arg("outlier_magnitude") = 20.0, py::arg("estimator") = "refined", py::arg("max_samples") = py::none(),
       py::arg("outlier_threshold") = 4.5,
-      py::arg("max_simulated_samples") = static_cast<long long>(swayless::ManeuverOptions<double>{}.max_samples), R"doc(
+      py::arg("max_simulated_samples") =
+          static_cast<long long>(swayless::ManeuverOptions<double>{}.max_simulated_samples),
+      py::arg("max_relative_std") = 0.25, py::arg("sample_timeout") = 0.2, py::arg("max_consecutive_rejected") = 32,
+      py::arg("identification_travel_limit") = 0.5, R"doc(
 Run a whole rest-to-rest maneuver in closed loop on a simulated crane: the plant
 is sampled at `rate` Hz (optional Gaussian noise of std `noise`, timing jitter:
 each interval (1 + jitter u)/rate, u ~ U[-1, 1]; a constant `offset`; glitches),
@@ -335,8 +345,11 @@ After the lock the drive executes the scheduled switches at their exact times.
 plant : "linear" (LinearModePlant(wn, zeta), eqs. 15-16), "pendulum"
     (PendulumPlant(wn, zeta)), or a plant object (copied; then omit wn, zeta).
 K, v_max, distance, window, zeta_known (= Shaper's zeta), late_lock,
-max_extra_periods, estimator ("refined" | "pointwise"), max_samples,
-outlier_threshold : the Shaper configuration.
+max_extra_periods, estimator ("refined" | "pointwise"), outlier_threshold,
+max_relative_std, sample_timeout, max_consecutive_rejected,
+identification_travel_limit : the Shaper configuration.
+max_samples : int or None (default): the fit's buffer; None sizes it for the
+    window at this rate (fit_samples_for: ValueError beyond 2**20 samples).
 offset : constant added to every measurement (a camera-to-marker mounting
     offset, length units), default 0.
 offset_known : bool, optional. Whether the estimator knows the offset (False:

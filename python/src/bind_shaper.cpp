@@ -58,6 +58,11 @@ swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
   c.offset_known = k.offset_known;
   c.max_samples = count_arg(k.max_samples, 8, "RealTimeShaper: max_samples must be >= 8");
   c.outlier_threshold = k.outlier_threshold;
+  c.max_relative_std = k.max_relative_std;
+  c.sample_timeout = k.sample_timeout;
+  c.max_consecutive_rejected =
+      count_arg(k.max_consecutive_rejected, 1, "RealTimeShaper: max_consecutive_rejected must be >= 1");
+  c.identification_travel_limit = k.identification_travel_limit;
   return c;
 }
 
@@ -175,6 +180,16 @@ max_samples : int, default 4096. Samples stored for the fit (allocated here);
     should cover window_end * rate. >= 8.
 outlier_threshold : float, default 4.5. Outlier rejection of the fit, in robust
     standard deviations (<= 0: off).
+max_relative_std : float, default 0.25. The refined estimate is used only if
+    wn_std <= max_relative_std * wn; else the shaper faults
+    (ShaperFault.estimate_too_uncertain) and commands 0. inf disables the gate.
+sample_timeout : float, default 0.2 s. While identifying, no accepted sample for
+    longer than this faults the shaper (sample_timeout). Pass x = nan for a lost
+    frame: its time still counts.
+max_consecutive_rejected : int, default 32. Samples in a row with an unusable
+    time (nan, negative, backwards) before the shaper faults (sample_stream_lost).
+identification_travel_limit : float in (0, 1], default 0.5. Fraction of the move
+    the first step may travel before the lock (identification_overrun).
 
 All arguments are keyword-only. Raises ValueError on an invalid configuration
 (the C++ message names the value); TypeError if estimator is not a string.
@@ -185,17 +200,22 @@ Example
 >>> v, phase = sh.update(t, x)     # per sample, in the control loop
 >>> v_arr, phase_arr = sh.run(t_arr, x_arr)   # or whole arrays (offline)
 )doc")
-      .def(
-          py::init([](double K, double v_max, double distance, std::pair<double, double> window,
-                      std::optional<double> zeta, const py::object& late_lock, int max_extra_periods,
-                      const py::object& estimator, bool offset_known, long long max_samples, double outlier_threshold) {
-            return Shaper(shaper_config(ShaperKwargs{K, v_max, distance, window, zeta, late_lock, max_extra_periods,
-                                                     estimator, offset_known, max_samples, outlier_threshold}));
-          }),
-          py::kw_only(), py::arg("K") = 0.25, py::arg("v_max") = 240.0, py::arg("distance") = 600.0,
-          py::arg("window") = std::make_pair(0.35, 0.45), py::arg("zeta") = py::none(),
-          py::arg("late_lock") = "postpone", py::arg("max_extra_periods") = 4, py::arg("estimator") = "refined",
-          py::arg("offset_known") = true, py::arg("max_samples") = 4096, py::arg("outlier_threshold") = 4.5)
+      .def(py::init([](double K, double v_max, double distance, std::pair<double, double> window,
+                       std::optional<double> zeta, const py::object& late_lock, int max_extra_periods,
+                       const py::object& estimator, bool offset_known, long long max_samples, double outlier_threshold,
+                       double max_relative_std, double sample_timeout, long long max_consecutive_rejected,
+                       double identification_travel_limit) {
+             return Shaper(
+                 shaper_config(ShaperKwargs{K, v_max, distance, window, zeta, late_lock, max_extra_periods, estimator,
+                                            offset_known, max_samples, outlier_threshold, max_relative_std,
+                                            sample_timeout, max_consecutive_rejected, identification_travel_limit}));
+           }),
+           py::kw_only(), py::arg("K") = 0.25, py::arg("v_max") = 240.0, py::arg("distance") = 600.0,
+           py::arg("window") = std::make_pair(0.35, 0.45), py::arg("zeta") = py::none(),
+           py::arg("late_lock") = "postpone", py::arg("max_extra_periods") = 4, py::arg("estimator") = "refined",
+           py::arg("offset_known") = true, py::arg("max_samples") = 4096, py::arg("outlier_threshold") = 4.5,
+           py::arg("max_relative_std") = 0.25, py::arg("sample_timeout") = 0.2,
+           py::arg("max_consecutive_rejected") = 32, py::arg("identification_travel_limit") = 0.5)
       .def(
           "update",
           [](Shaper& s, double t, double x) {
@@ -293,6 +313,21 @@ simulate_maneuver() or call update() inside your own loop.)doc")
           "False: an unknown constant measurement offset is estimated")
       .def_property_readonly(
           "max_samples", [](const Shaper& s) { return s.config().max_samples; }, "samples stored for the fit")
+      .def_property_readonly(
+          "max_relative_std", [](const Shaper& s) { return s.config().max_relative_std; },
+          "largest wn_std / wn the shaper shapes on")
+      .def_property_readonly(
+          "sample_timeout", [](const Shaper& s) { return s.config().sample_timeout; },
+          "longest time without an accepted sample while identifying, s")
+      .def_property_readonly(
+          "max_consecutive_rejected", [](const Shaper& s) { return s.config().max_consecutive_rejected; },
+          "samples in a row with an unusable time before the shaper faults")
+      .def_property_readonly(
+          "identification_travel_limit", [](const Shaper& s) { return s.config().identification_travel_limit; },
+          "fraction of the move the first step may travel before the lock")
+      .def_property_readonly(
+          "identification_deadline", [](const Shaper& s) { return s.identification_deadline(); },
+          "time from the step at which identification gives up, s")
       .def_property_readonly(
           "outlier_threshold", [](const Shaper& s) { return s.config().outlier_threshold; },
           "outlier threshold of the fit, robust standard deviations (<= 0: off)")

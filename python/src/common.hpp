@@ -221,6 +221,11 @@ struct ShaperKwargs {
   bool offset_known = true;
   long long max_samples = 4096;
   double outlier_threshold = 4.5;
+  // the safety settings (docs/reliability.md)
+  double max_relative_std = 0.25;
+  double sample_timeout = 0.2;
+  long long max_consecutive_rejected = 32;
+  double identification_travel_limit = 0.5;
 };
 swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k);
 

@@ -340,6 +340,10 @@ class Shaper:
         offset_known: bool = True,
         max_samples: int = 4096,
         outlier_threshold: float = 4.5,
+        max_relative_std: float = 0.25,
+        sample_timeout: float = 0.2,
+        max_consecutive_rejected: int = 32,
+        identification_travel_limit: float = 0.5,
     ) -> None: ...
     def update(self, t: float, x: float) -> Tuple[float, ShaperPhase]: ...
     def run(self, t: npt.ArrayLike, x: npt.ArrayLike) -> Tuple[_F64, _I8]: ...
@@ -393,6 +397,16 @@ class Shaper:
     def max_samples(self) -> int: ...
     @property
     def outlier_threshold(self) -> float: ...
+    @property
+    def max_relative_std(self) -> float: ...
+    @property
+    def sample_timeout(self) -> float: ...
+    @property
+    def max_consecutive_rejected(self) -> int: ...
+    @property
+    def identification_travel_limit(self) -> float: ...
+    @property
+    def identification_deadline(self) -> float: ...
 
 class Trajectory:
     @property
@@ -512,9 +526,13 @@ def simulate_maneuver(
     outlier_fraction: float = 0.0,
     outlier_magnitude: float = 20.0,
     estimator: _EstimatorName = "refined",
-    max_samples: int = 4096,
+    max_samples: Optional[int] = None,
     outlier_threshold: float = 4.5,
     max_simulated_samples: int = 1000000,
+    max_relative_std: float = 0.25,
+    sample_timeout: float = 0.2,
+    max_consecutive_rejected: int = 32,
+    identification_travel_limit: float = 0.5,
 ) -> ManeuverResult: ...
 def residual_amplitude(
     plant: Union[LinearModePlant, PendulumPlant], profile: Profile, observe: float = 0.0, dt: float = 5e-4

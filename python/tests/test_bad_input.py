@@ -182,7 +182,7 @@ def test_simulate_maneuver_refuses_a_run_without_bound(kwargs):
 
 def test_simulate_maneuver_max_simulated_samples():
     # t_f = 2.5 s at 300 Hz: 750 samples up front, ~1200 for the scheduled move
-    with pytest.raises(ValueError, match="max_samples = 500"):
+    with pytest.raises(ValueError, match="max_simulated_samples = 500"):
         swayless.simulate_maneuver("linear", 4.273, 0.01, max_simulated_samples=500)
     with pytest.raises(ValueError, match="scheduled move"):
         swayless.simulate_maneuver("linear", 4.273, 0.01, max_simulated_samples=800)

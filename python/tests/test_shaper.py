@@ -161,3 +161,51 @@ def test_shaper_run_bad_arrays():
         sh.run(["x"], [1.0])
     with pytest.raises(TypeError):
         sh.update("0.1", 0.0)
+
+
+def test_safety_settings_are_keywords_and_properties():
+    sh = swayless.Shaper(sample_timeout=0.5, max_relative_std=0.1, max_consecutive_rejected=5,
+                         identification_travel_limit=0.4)
+    assert sh.sample_timeout == 0.5
+    assert sh.max_relative_std == 0.1
+    assert sh.max_consecutive_rejected == 5
+    assert sh.identification_travel_limit == 0.4
+    assert sh.identification_deadline == pytest.approx(0.4 * 600 / 60)
+    with pytest.raises(ValueError, match="sample_timeout"):
+        swayless.Shaper(sample_timeout=0.0)
+    with pytest.raises(ValueError, match="max_consecutive_rejected"):
+        swayless.Shaper(max_consecutive_rejected=0)
+    with pytest.raises(ValueError, match="identification_travel_limit"):
+        swayless.Shaper(identification_travel_limit=1.5)
+
+
+def test_lost_samples_stop_the_move():
+    sh = swayless.Shaper()
+    t = np.arange(0, 20, 1 / 300.0)
+    x = np.full(t.size, np.nan)
+    x[0] = 0.0
+    v, phase = sh.run(t, x)
+    assert np.all(np.isfinite(v))
+    assert sh.phase == swayless.ShaperPhase.faulted
+    assert sh.fault == swayless.ShaperFault.sample_timeout
+    stopped = np.flatnonzero(phase == int(swayless.ShaperPhase.faulted))[0]
+    assert t[stopped] <= 0.2 + 1 / 300.0 + 1e-9
+    assert np.all(v[stopped:] == 0.0)
+
+
+def test_garbage_is_not_shaped_on():
+    sh = swayless.Shaper(window=(0.35, 0.6))
+    t = np.arange(0, 0.7, 1 / 300.0)
+    x = np.random.default_rng(3).normal(0.0, 1e6, t.size)
+    v, _ = sh.run(t, x)
+    assert sh.fault == swayless.ShaperFault.estimate_too_uncertain
+    assert sh.fault_message.startswith("the identified natural frequency is too uncertain")
+    assert v[-1] == 0.0
+
+
+def test_simulate_maneuver_sizes_the_fit_for_the_rate():
+    r = swayless.simulate_maneuver("linear", 4.273, 0.01, rate=20000.0, window=(0.35, 0.6), record=False)
+    assert r.lock.refined.samples >= 12000  # the whole window, not the first 4096
+    assert r.lock.estimate.wn == pytest.approx(4.273, rel=1e-6)
+    with pytest.raises(ValueError, match="capacity"):
+        swayless.simulate_maneuver("linear", 4.273, 0.01, rate=1e7, window=(0.35, 0.6), record=False)
