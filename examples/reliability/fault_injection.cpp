@@ -236,9 +236,12 @@ int main(int argc, char** argv) {
   }
 
   Tally tally;
-  std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> unit(0, 1);
   for (long i = 0; i < o.runs; ++i) {
+    // one generator per maneuver: a maneuver's draws do not depend on how long the
+    // ones before it ran (so a change to the shaper changes only the runs it affects)
+    std::seed_seq seq{o.seed, static_cast<std::uint64_t>(i)};
+    std::mt19937_64 rng(seq);
     const double wn = 2 + 8 * unit(rng), zeta = 0.1 * unit(rng);
     const double distance = (unit(rng) < 0.5 ? -1 : 1) * (800 + 1200 * unit(rng));
     Faults f;
@@ -292,6 +295,7 @@ int main(int argc, char** argv) {
   j["worst_stop_latency_s"] = tally.worst_stop_latency;
   j["reduction_percent"] = {{"median", percentile(tally.reductions, 0.5)},
                             {"p10", percentile(tally.reductions, 0.1)},
+                            {"p1", percentile(tally.reductions, 0.01)},
                             {"worst", percentile(tally.reductions, 0.0)}};
   j["worst_reduction_case"] = tally.worst_case;
   if (o.json) {
@@ -311,8 +315,9 @@ int main(int argc, char** argv) {
     std::cout << "  worst target error " << tally.worst_target_error << " mm; worst stop latency past the bound "
               << tally.worst_stop_latency << " s\n";
     std::cout << "  residual reduction vs the unshaped pulse (completed shaped): median "
-              << percentile(tally.reductions, 0.5) << " %, p10 " << percentile(tally.reductions, 0.1) << " %, worst "
-              << percentile(tally.reductions, 0.0) << " %\n  worst case: " << tally.worst_case.dump() << "\n";
+              << percentile(tally.reductions, 0.5) << " %, p10 " << percentile(tally.reductions, 0.1) << " %, p1 "
+              << percentile(tally.reductions, 0.01) << " %, worst " << percentile(tally.reductions, 0.0)
+              << " %\n  worst case: " << tally.worst_case.dump() << "\n";
   }
   return tally.violations() == 0 ? 0 : 1;
 }
