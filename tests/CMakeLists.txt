@@ -13,3 +13,7 @@ add_test(NAME cpp_install_consumer
     -DBUILD_DIR=${PROJECT_BINARY_DIR}
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_install_test.cmake)
+
+# Fuzz targets: their committed corpora are replayed as ctests with any compiler
+# (libFuzzer binaries with SWAYLESS_FUZZERS=ON; see cmake/SwaylessFuzz.cmake, scripts/fuzz).
+add_subdirectory(fuzz)
