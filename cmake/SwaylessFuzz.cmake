@@ -1,7 +1,7 @@
 # Fuzz targets: libFuzzer binaries (SWAYLESS_FUZZERS=ON, clang only) and, with any
 # compiler, a replay of each committed corpus as a ctest.
 #
-#   swayless_add_fuzzer(<name> [SOURCES] <source>... [LIBS <lib>...] CORPUS <dir>)
+#   swayless_add_fuzzer(<name> [SOURCES] <source>... [LIBS <lib>...] [INCLUDES <dir>...] CORPUS <dir>)
 #
 # <source>... defines extern "C" int LLVMFuzzerTestOneInput(const uint8_t*, size_t).
 # Always: an executable <name>_replay (the sources + tests/fuzz/replay_main.cpp)
@@ -10,9 +10,9 @@
 # With SWAYLESS_FUZZERS=ON also the libFuzzer binary <name>, built with
 # SWAYLESS_FUZZ_FLAGS into <build>/fuzzers/ and listed in
 # <build>/fuzzers/fuzzers.txt (name TAB corpus; scripts/fuzz reads it).
-# Both link swayless::swayless, swayless_warnings and <lib>...; code in LIBS is
-# not coverage-instrumented for libFuzzer (put the code to explore in SOURCES or
-# in headers).
+# Both link swayless::swayless, swayless_warnings and <lib>... and get the
+# include directories <dir>...; code in LIBS is not coverage-instrumented for
+# libFuzzer (put the code to explore in SOURCES or in headers).
 
 set(SWAYLESS_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 set(SWAYLESS_FUZZ_LIST ${CMAKE_BINARY_DIR}/fuzzers/fuzzers.txt)
@@ -45,7 +45,7 @@ function(swayless_add_fuzzer name)
   if(name STREQUAL "NAME")  # also accept swayless_add_fuzzer(NAME <name> ...)
     list(POP_FRONT args name)
   endif()
-  cmake_parse_arguments(ARG "" "CORPUS" "SOURCES;LIBS" ${args})
+  cmake_parse_arguments(ARG "" "CORPUS" "SOURCES;LIBS;INCLUDES" ${args})
   set(sources ${ARG_SOURCES} ${ARG_UNPARSED_ARGUMENTS})
   if(NOT sources)
     message(FATAL_ERROR "swayless_add_fuzzer(${name}): no sources")
@@ -66,11 +66,13 @@ function(swayless_add_fuzzer name)
   add_executable(${name}_replay ${sources})
   target_link_libraries(${name}_replay PRIVATE swayless_fuzz_replay_main swayless::swayless swayless_warnings
                                                ${ARG_LIBS})
+  target_include_directories(${name}_replay PRIVATE ${ARG_INCLUDES})
   add_test(NAME fuzz_regressions_${name} COMMAND ${name}_replay "${corpus}")
 
   if(SWAYLESS_FUZZERS)
     add_executable(${name} ${sources})
     target_link_libraries(${name} PRIVATE swayless::swayless swayless_warnings ${ARG_LIBS})
+    target_include_directories(${name} PRIVATE ${ARG_INCLUDES})
     target_compile_options(${name} PRIVATE ${SWAYLESS_FUZZ_FLAGS})
     target_link_options(${name} PRIVATE ${SWAYLESS_FUZZ_FLAGS})
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzzers)
