@@ -16,6 +16,7 @@
 
 set(SWAYLESS_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 set(SWAYLESS_FUZZ_LIST ${CMAKE_BINARY_DIR}/fuzzers/fuzzers.txt)
+set(_swayless_fuzz_replay_main ${CMAKE_CURRENT_LIST_DIR}/../tests/fuzz/replay_main.cpp)
 
 if(SWAYLESS_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -59,7 +60,7 @@ function(swayless_add_fuzzer name)
   endif()
 
   if(NOT TARGET swayless_fuzz_replay_main)
-    add_library(swayless_fuzz_replay_main OBJECT ${PROJECT_SOURCE_DIR}/tests/fuzz/replay_main.cpp)
+    add_library(swayless_fuzz_replay_main OBJECT ${_swayless_fuzz_replay_main})
     target_compile_features(swayless_fuzz_replay_main PRIVATE cxx_std_17)
     target_link_libraries(swayless_fuzz_replay_main PRIVATE swayless_warnings)
   endif()

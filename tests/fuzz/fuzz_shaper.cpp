@@ -370,6 +370,9 @@ void run(Input& in, int tail, int style) {
       dt = dt0 * in.log_uniform(0.1, 10);
     }
   }
+  if (verbose())
+    std::fprintf(stderr, "end: phase %s, fault %s, %zu rejected samples\n", to_string(shaper->phase()),
+                 to_string(shaper->fault()), shaper->rejected_samples());
 }
 
 }  // namespace
