@@ -214,6 +214,12 @@ class AlgebraicEstimator {
       e.condition = condition_number_2x2(b00, b01, b10, b11, det);
       const Scalar two_zeta_wn = (r0 * b11 - b01 * r1) * inv_det;
       const Scalar wn_squared = (b00 * r1 - b10 * r0) * inv_det;
+      using std::isfinite;
+      if (!isfinite(wn_squared) || !isfinite(two_zeta_wn)) {  // overflow: nothing is known
+        e.status = EstimateStatus::singular;
+        estimate_ = e;
+        return;
+      }
       if (!(wn_squared > Scalar(0))) {
         e.wn = std::numeric_limits<Scalar>::quiet_NaN();
         e.status = EstimateStatus::nonpositive_stiffness;

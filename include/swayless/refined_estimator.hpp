@@ -425,7 +425,8 @@ class RefinedEstimator {
       e.offset_std = std_of(i);
     }
     e.noise_std = sqrt(std::max(s2, Scalar(0)));
-    if (!isfinite(e.wn) || !isfinite(e.zeta) || !isfinite(e.wn_std))
+    if (!isfinite(e.wn) || !isfinite(e.zeta) || !isfinite(e.wn_std) || !isfinite(e.zeta_std) ||
+        !isfinite(e.noise_std) || !isfinite(e.offset) || !isfinite(e.offset_std))
       e.status = EstimateStatus::singular;
     else if (!(e.wn > Scalar(0)))
       e.status = EstimateStatus::nonpositive_stiffness;

@@ -21,7 +21,7 @@
 //    (each held until the next later one), never goes backwards and never passes
 //    |distance| by more than one sample's travel, v_max · Δt (Δt: the longest
 //    sample interval so far);
-//  - SWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT (off by default): while identifying, no
+//  - SWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT (on by default): while identifying, no
 //    accepted sample (finite x) for longer than ShaperConfig::sample_timeout faults.
 
 #include <algorithm>
@@ -38,11 +38,11 @@
 #include "swayless/plant.hpp"
 #include "swayless/shaper.hpp"
 
-// Off until ShaperConfig has a sample timeout. Turning it on: set the member name
-// below to the new ShaperConfig field (seconds without an accepted sample after
-// which the shaper faults) and build with -DSWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT=1.
+// On: ShaperConfig::sample_timeout is checked (build with -DSWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT=0 to skip). The member name
+// below is the ShaperConfig field (seconds without an accepted sample after
+// which the shaper faults).
 #ifndef SWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT
-#define SWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT 0
+#define SWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT 1
 #endif
 #ifndef SWAYLESS_FUZZ_SAMPLE_TIMEOUT_MEMBER
 #define SWAYLESS_FUZZ_SAMPLE_TIMEOUT_MEMBER sample_timeout
