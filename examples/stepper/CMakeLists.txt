@@ -13,39 +13,19 @@ target_link_libraries(swayless_stepper PUBLIC swayless::swayless PRIVATE swayles
 
 # ---- fuzzing: fuzz_swl1.cpp (parse_line + DeviceModel, invariants by abort()) ----------
 # Always: fuzz_swl1_replay runs every file in fuzz_corpus/ (seeds and the regression
-# inputs of fixed defects) through the target, with UBSan when the compiler has it.
-add_executable(fuzz_swl1_replay fuzz_swl1.cpp fuzz_replay_main.cpp)
-target_include_directories(fuzz_swl1_replay PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(fuzz_swl1_replay PRIVATE swayless::swayless swayless_warnings)
+# inputs of fixed defects) through the target (ctest fuzz_regressions_fuzz_swl1),
+# with UBSan when the compiler has it; SWAYLESS_FUZZERS=ON (clang): the libFuzzer
+# binary fuzz_swl1 (scripts/fuzz). See cmake/SwaylessFuzz.cmake.
+swayless_add_fuzzer(fuzz_swl1 fuzz_swl1.cpp INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/.. CORPUS fuzz_corpus)
 include(CheckCXXSourceCompiles)
 set(CMAKE_REQUIRED_FLAGS "-fsanitize=undefined -fno-sanitize-recover=undefined")
 set(CMAKE_REQUIRED_LINK_OPTIONS -fsanitize=undefined)
 check_cxx_source_compiles("int main() { return 0; }" SWAYLESS_STEPPER_HAVE_UBSAN)
 unset(CMAKE_REQUIRED_FLAGS)
 unset(CMAKE_REQUIRED_LINK_OPTIONS)
-if(SWAYLESS_STEPPER_HAVE_UBSAN)
+if(SWAYLESS_STEPPER_HAVE_UBSAN AND NOT SWAYLESS_FUZZERS)
   target_compile_options(fuzz_swl1_replay PRIVATE -fsanitize=undefined -fno-sanitize-recover=undefined)
   target_link_options(fuzz_swl1_replay PRIVATE -fsanitize=undefined)
-endif()
-add_test(NAME example_stepper_fuzz_regressions
-         COMMAND fuzz_swl1_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus)
-# SWAYLESS_FUZZERS=ON (clang): the libFuzzer binary fuzz_swl1, e.g.
-#   fuzz_swl1 -max_total_time=300 <scratch copy of fuzz_corpus>
-if(SWAYLESS_FUZZERS)
-  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    message(FATAL_ERROR "examples/stepper: SWAYLESS_FUZZERS=ON needs clang++ (libFuzzer), got "
-                        "${CMAKE_CXX_COMPILER_ID}")
-  endif()
-  set(_stepper_fuzz_flags -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_executable(fuzz_swl1 fuzz_swl1.cpp)
-  target_include_directories(fuzz_swl1 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-  target_link_libraries(fuzz_swl1 PRIVATE swayless::swayless swayless_warnings)
-  target_compile_options(fuzz_swl1 PRIVATE ${_stepper_fuzz_flags})
-  target_link_options(fuzz_swl1 PRIVATE ${_stepper_fuzz_flags})
-  if(DEFINED SWAYLESS_FUZZ_LIST)  # the top level's list of fuzzers (name TAB corpus)
-    set_target_properties(fuzz_swl1 PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzzers)
-    file(APPEND ${SWAYLESS_FUZZ_LIST} "fuzz_swl1\t${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus\n")
-  endif()
 endif()
 
 if(NOT TARGET Catch2::Catch2)
