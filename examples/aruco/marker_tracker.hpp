@@ -1,7 +1,7 @@
 #pragma once
 /// @file aruco/marker_tracker.hpp
 /// Camera frame → marker position in mm relative to the trolley (the first arrow
-/// of DESIGN.md's data flow). OpenCV 4.6 contrib cv::aruco (the pre-4.7 API:
+/// of the data flow camera → tracker → shaper → stepper). OpenCV 4.6 contrib cv::aruco (the pre-4.7 API:
 /// getPredefinedDictionary, detectMarkers, estimatePoseSingleMarkers).
 ///
 /// The marker centre is the intersection of the diagonals of its four sub-pixel
