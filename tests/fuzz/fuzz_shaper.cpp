@@ -38,9 +38,8 @@
 #include "swayless/plant.hpp"
 #include "swayless/shaper.hpp"
 
-// On: ShaperConfig::sample_timeout is checked (build with -DSWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT=0 to skip). The member name
-// below is the ShaperConfig field (seconds without an accepted sample after
-// which the shaper faults).
+// On: ShaperConfig::sample_timeout is checked (build with -DSWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT=0 to skip). The member
+// name below is the ShaperConfig field (seconds without an accepted sample after which the shaper faults).
 #ifndef SWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT
 #define SWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT 1
 #endif
