@@ -34,15 +34,8 @@ using namespace swayless;
 using swayless_fuzz::Input;
 using swayless_fuzz::to_scalar;
 
-// SWAYLESS_FUZZ_VERBOSE=1 in the environment: print the options and every sample
-// (to see what a crashing input does: fuzz_estimators_replay FILE).
-bool verbose() {
-  static const bool v = [] {
-    const char* e = std::getenv("SWAYLESS_FUZZ_VERBOSE");
-    return e && *e && *e != '0';
-  }();
-  return v;
-}
+// SWAYLESS_FUZZ_VERBOSE=1: print the options and every sample (fuzz_input.hpp).
+using swayless_fuzz::verbose;
 
 template <typename Scalar>
 constexpr double eps() {

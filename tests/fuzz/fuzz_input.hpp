@@ -14,6 +14,16 @@
 
 namespace swayless_fuzz {
 
+/// SWAYLESS_FUZZ_VERBOSE=1 in the environment: the targets print what an input
+/// does (run `<target>_replay FILE` to see a crashing input).
+inline bool verbose() {
+  static const bool v = [] {
+    const char* e = std::getenv("SWAYLESS_FUZZ_VERBOSE");
+    return e && *e && *e != '0';
+  }();
+  return v;
+}
+
 class Input {
  public:
   Input(const std::uint8_t* data, std::size_t size) noexcept : data_(data), size_(data ? size : 0) {}

@@ -56,15 +56,8 @@ using swayless_fuzz::to_scalar;
 constexpr int kMaxUpdates = 20000;  // per input
 constexpr int kAfterEnd = 64;       // updates still checked after finished / faulted
 
-// SWAYLESS_FUZZ_VERBOSE=1 in the environment: print the configuration and every
-// update (to see what a crashing input does: fuzz_shaper_replay FILE).
-bool verbose() {
-  static const bool v = [] {
-    const char* e = std::getenv("SWAYLESS_FUZZ_VERBOSE");
-    return e && *e && *e != '0';
-  }();
-  return v;
-}
+// SWAYLESS_FUZZ_VERBOSE=1: print the configuration and every update (fuzz_input.hpp).
+using swayless_fuzz::verbose;
 
 // style 0, 3: random geometry; 1: the paper's rig (K = 1/4, 240 mm/s, window
 // [0.35, 0.45] s), a longer move at times; 2: the same with ζ known and near 1.
