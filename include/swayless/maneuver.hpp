@@ -61,16 +61,6 @@ struct ManeuverResult {
   ManeuverTrace<Scalar> trace;
 };
 
-namespace detail {
-/// A number as a person would write it (std::to_string prints 1e-9 as 0.000000).
-inline std::string show_number(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-}  // namespace detail
-
 /// Runs the maneuver. @throws std::invalid_argument on bad options (and the
 /// shaper's own validation errors).
 template <typename Plant, typename Scalar>

@@ -85,6 +85,14 @@ class Profile {
 };
 
 namespace detail {
+/// A number as a person would write it (std::to_string prints 1e-9 as 0.000000).
+inline std::string show_number(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
 template <typename Scalar>
 Scalar pulse_time(const char* who, Scalar distance, Scalar v_max) {
   using std::abs;

@@ -197,23 +197,19 @@ struct ShaperConfig {
 ///         finite, or the window needs more than max_refined_capacity samples.
 template <typename Scalar>
 std::size_t fit_samples_for(Scalar window_end, Scalar rate) {
+  using detail::show_number;
   using std::ceil;
   using std::isfinite;
-  const auto show = [](double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-  };
   if (!isfinite(rate) || !(rate > Scalar(0)))
     throw std::invalid_argument("fit_samples_for: the sample rate must be positive and finite, got " +
-                                show(static_cast<double>(rate)));
+                                show_number(static_cast<double>(rate)));
   if (!isfinite(window_end) || !(window_end > Scalar(0)))
     throw std::invalid_argument("fit_samples_for: window_end must be positive and finite, got " +
-                                show(static_cast<double>(window_end)));
+                                show_number(static_cast<double>(window_end)));
   const double needed = ceil(static_cast<double>(window_end) * static_cast<double>(rate) * 1.01) + 16.0;
   if (!(needed <= static_cast<double>(max_refined_capacity)))
-    throw std::invalid_argument("fit_samples_for: a window ending at " + show(static_cast<double>(window_end)) +
-                                " s at " + show(static_cast<double>(rate)) + " Hz puts " + show(needed) +
+    throw std::invalid_argument("fit_samples_for: a window ending at " + show_number(static_cast<double>(window_end)) +
+                                " s at " + show_number(static_cast<double>(rate)) + " Hz puts " + show_number(needed) +
                                 " samples in the refined fit, more than its capacity of " +
                                 std::to_string(max_refined_capacity) + " (lower the rate or end the window earlier)");
   return needed < 4096.0 ? std::size_t(4096) : static_cast<std::size_t>(needed);
@@ -323,10 +319,7 @@ class RealTimeShaper {
   std::size_t rejected_samples() const noexcept { return rejected_; }
   /// Time from the step at which identification gives up (identification_overrun):
   /// identification_travel_limit · |distance| / (K · v_max).
-  Scalar identification_deadline() const noexcept {
-    using std::abs;
-    return config_.identification_travel_limit * abs(config_.distance) / (config_.K * config_.v_max);
-  }
+  Scalar identification_deadline() const noexcept { return deadline_; }
   /// Scheduled switches (valid after a successful lock), the paper's convention.
   const std::array<Scalar, switch_count>& switch_times() const noexcept { return switch_times_; }
   const std::array<Scalar, switch_count>& velocities() const noexcept { return velocities_; }
@@ -433,7 +426,7 @@ class RealTimeShaper {
     const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon() *
                        (config_.window_end > Scalar(1) ? config_.window_end : Scalar(1));
     if (t - last_sample_time_ > config_.sample_timeout) return fail(ShaperFault::sample_timeout);
-    if (t >= identification_deadline()) return fail(ShaperFault::identification_overrun);
+    if (t >= deadline_) return fail(ShaperFault::identification_overrun);
     if (isfinite(x) && estimator_.update(t, x) != EstimateStatus::rejected_sample) {
       last_sample_time_ = t;
       const auto& e = estimator_.pointwise();
@@ -514,6 +507,10 @@ class RealTimeShaper {
   std::size_t rejected_in_a_row_ = 0;
   Scalar last_time_ = 0;         ///< latest usable time seen
   Scalar last_sample_time_ = 0;  ///< latest accepted sample (0: the step)
+  /// identification_travel_limit · |distance| / (K · v_max), fixed by the config
+  Scalar deadline_ = config_.identification_travel_limit *
+                     (config_.distance > Scalar(0) ? config_.distance : -config_.distance) /
+                     (config_.K * config_.v_max);
   std::array<Scalar, switch_count> switch_times_{};
   std::array<Scalar, switch_count> velocities_{};
   Scalar last_velocity_ = 0;
