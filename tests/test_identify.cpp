@@ -5,12 +5,16 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <functional>
+#include <limits>
 #include <random>
 #include <sstream>
+#include <string>
 #include <vector>
 
+#include "alloc_counter.hpp"
 #include "swayless/identify.hpp"
 #include "swayless/sim/cramer_rao.hpp"
 #include "test_helpers.hpp"
@@ -230,20 +234,28 @@ TEST_CASE("identify: with 1 mm noise, efficient and honest on every input", "[id
       {"ideal step", ideal_step(60), -60}, {"ramp 2000 mm/s2", ramp(60, 2000), 0}, {"ramp 800 mm/s2", ramp(60, 800), 0},
       {"S-curve", s_curve(2000, 0.06), 0}, {"random motion", random_motion(5), 0},
   };
-  const int runs = swayless_test::plant_count(1000);
+  // At least 3000 runs: the expected coverage is up to 0.967 where the clamped
+  // runs are honest (measured with 20000 runs), so the 0.97 bound needs a standard
+  // error of 0.0034. And more runs until 400 have ζ̂ < 0 (clamped to ζ = 0, the
+  // subset the estimator treats differently): with 400 the standard error of
+  // the subset's coverage is 0.013 at 0.93, so the assertion ≥ 0.90 below fails
+  // with < 1 % probability for a true coverage of 0.93 (the lowest measured) and
+  // catches a true 0.86 with > 99 %.
+  const int runs = swayless_test::plant_count(3000), min_clamped = 400, max_runs = 12 * runs;
   const double sigma = 1.0;
   // A swinging payload is watched for 0.5 s before the step (a pre-roll): from
   // the post-step window alone its CRLB is 20-50 % of ωn (no estimator can help).
   const double pre_roll = 0.5;
-  std::mt19937_64 rng(2026);
   std::normal_distribution<double> gauss(0, 1);
   // ctest runs 6 of the 20 (input, damping, swing) combinations; all 20 with
-  // SWAYLESS_TEST_FULL=1 (about 75 s).
+  // SWAYLESS_TEST_FULL=1 (about 15 s).
   const bool full = std::getenv("SWAYLESS_TEST_FULL") != nullptr;
-  const auto in_short_run = [](std::size_t input, double beta_fraction, double swing) {
-    const int code = static_cast<int>(input) * 4 + (beta_fraction == 1 ? 0 : 2) + (swing != 0 ? 1 : 0);
+  const auto code_of = [](std::size_t input, double beta_fraction, double swing) {
+    return static_cast<int>(input) * 4 + (beta_fraction == 1 ? 0 : 2) + (swing != 0 ? 1 : 0);
+  };
+  const auto in_short_run = [&](std::size_t input, double beta_fraction, double swing) {
     for (const int c : {0, 2, 9, 14, 16, 19})
-      if (c == code) return true;
+      if (c == code_of(input, beta_fraction, swing)) return true;
     return false;
   };
   for (std::size_t input = 0; input < inputs.size(); ++input)
@@ -263,6 +275,8 @@ TEST_CASE("identify: with 1 mm noise, efficient and honest on every input", "[id
         else
           rig.v0 += in.v0_jump;
         const Log clean = simulate(rig, swing != 0 ? after_rest(in.motion) : in.motion, times);
+        // its own noise stream: the same runs with and without SWAYLESS_TEST_FULL
+        std::mt19937_64 rng(2026 + static_cast<std::uint64_t>(code_of(input, beta_fraction, swing)));
         IdentifyOptions<double> o;
         o.damping = mechanism(beta_fraction);
         o.initial_state = swing != 0 ? InitialState::estimate : InitialState::rest;
@@ -276,14 +290,16 @@ TEST_CASE("identify: with 1 mm noise, efficient and honest on every input", "[id
         truth.initial_velocity = rig.v0;
         const double crlb = cramer_rao_bound(clean.t, clean.trolley, o, truth, sigma).wn_std;
         double sum = 0, sum2 = 0;
-        int covered = 0, valid = 0, projected = 0, projected_covered = 0;
-        double projected_sum = 0;
-        for (int run = 0; run < runs; ++run) {
+        int covered = 0, valid = 0, done = 0, projected = 0, projected_covered = 0;
+        double projected_sum = 0, rho_sum = 0, zeta_std_sum = 0;
+        for (; done < runs || (projected < min_clamped && done < max_runs); ++done) {
           std::vector<double> y = clean.y;
           for (double& v : y) v += sigma * gauss(rng);
           const auto r = identify(clean.t, y, clean.trolley, o);
           if (!r.valid()) continue;
           ++valid;
+          rho_sum += r.wn_zeta_correlation;
+          zeta_std_sum += r.zeta_std;
           const double e = r.wn - rig.wn;
           sum += e;
           sum2 += e * e;
@@ -301,19 +317,21 @@ TEST_CASE("identify: with 1 mm noise, efficient and honest on every input", "[id
         std::ostringstream summary;
         summary << in.name << (beta_fraction == 1 ? ", absolute" : ", relative") << ", swing " << swing << ": CRLB "
                 << crlb << " rad/s, rmse " << rmse << " (" << rmse / crlb << " x), bias " << bias / crlb
-                << " x CRLB, coverage " << coverage << ", projected " << projected << " covered " << projected_coverage
-                << " bias " << (projected ? projected_sum / projected / crlb : 0.0) << " x CRLB, valid " << valid << "/"
-                << runs;
+                << " x CRLB, coverage " << coverage << "; clamped " << projected << " covered " << projected_coverage
+                << " bias " << (projected ? projected_sum / projected / crlb : 0.0) << " x CRLB; mean correlation "
+                << rho_sum / valid << ", zeta / zeta_std " << rig.zeta / (zeta_std_sum / valid) << "; valid " << valid
+                << "/" << done;
         INFO(summary.str());
         WARN(summary.str());
-        CHECK(valid == runs);
+        CHECK(valid == done);
         CHECK(rmse <= 1.1 * crlb);
         CHECK(std::abs(bias) <= 0.3 * crlb);
         CHECK(coverage >= 0.93);
         CHECK(coverage <= 0.97);
-        // Within the runs with ζ̂ < 0 (reported as ζ = 0, ω̂ and its std
-        // unchanged) the coverage is reported, not asserted: 0.69-0.96 measured,
-        // lowest where ω̂ and ζ̂ are most correlated (an open point).
+        // Within the runs with ζ̂ < 0 (ζ reported as 0, ω̂ the unconstrained fit's,
+        // its std widened by clamped_damping_wn_std()); margin above.
+        CHECK(projected >= min_clamped);
+        CHECK(projected_coverage >= 0.90);
       }
 }
 
@@ -338,4 +356,163 @@ TEST_CASE("identify: bad input names the argument and the value", "[identify][er
   // no motion at all: nothing tells ωn; the fit says so instead of inventing one
   const auto r = identify(t, y, std::vector<double>(8, 0.0), o);
   CHECK_FALSE(r.valid());
+}
+
+namespace {
+
+// A log of the rig with every nuisance parameter on (gain, offset, a swing
+// watched for 0.2 s before a ramp), σ = 0.5 mm, with jittered sample times.
+Log nuisance_log(std::uint64_t seed, double noise = 0.5) {
+  Rig rig;
+  rig.gain = 1.2;
+  rig.offset = 55;
+  rig.r0 = 6 * std::cos(1.0);
+  rig.v0 = 6 * rig.wn * std::sin(1.0);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> jitter(-0.3e-3, 0.3e-3);
+  std::vector<double> times;
+  for (int k = -60; k <= 180; ++k) times.push_back(k / 300.0 + (k == 0 || k == -60 ? 0.0 : jitter(rng)));
+  return simulate(rig, after_rest(ramp(60, 2000)), times, noise, seed);
+}
+
+IdentifyOptions<double> nuisance_options() {
+  IdentifyOptions<double> o;
+  o.damping = DampingMechanism::absolute;
+  o.initial_state = InitialState::estimate;
+  o.offset_known = false;
+  o.scale_known = false;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("ModeIdentifier: the fit of identify(), without allocating", "[identify][realtime]") {
+  const Log log = nuisance_log(5);
+  IdentifyOptions<double> o = nuisance_options();
+  ModeIdentifier<double> id(1000);
+  CHECK(id.capacity() == 1000);
+  for (std::size_t k = 0; k < log.t.size(); ++k) REQUIRE(id.push(log.t[k], log.y[k], log.trolley[k]));
+  CHECK(id.size() == log.t.size());
+  // rejected samples: not after the previous one, a non-finite time or trolley
+  CHECK_FALSE(id.push(log.t.back(), 0, 0));
+  CHECK_FALSE(id.push(std::numeric_limits<double>::infinity(), 0, 0));
+  CHECK_FALSE(id.push(log.t.back() + 1, 0, std::nan("")));
+  CHECK(id.size() == log.t.size());
+
+  swayless_test::arm_allocation_counter();
+  const auto r = id.fit(o);
+  const auto hinted = id.fit(o, 4.0);
+  o.outlier_threshold = 4.5;
+  const auto robust = id.fit(o);
+  const long allocations = swayless_test::disarm_allocation_counter();
+  CHECK(allocations == 0);
+
+  // identify() on the same log: the same fit, to the last bit
+  o.outlier_threshold = 0;
+  const auto offline = identify(log.t, log.y, log.trolley, o);
+  CHECK(r.valid());
+  CHECK(r.wn == offline.wn);
+  CHECK(r.wn_std == offline.wn_std);
+  CHECK(r.scale == offline.scale);
+  // the truth within its uncertainty; the hint changes nothing here
+  INFO("wn " << r.wn << " +- " << r.wn_std << ", hinted " << hinted.wn << ", robust " << robust.wn << " ("
+             << robust.outliers << " outliers)");
+  CHECK(std::abs(r.wn - 4.273) <= 4 * r.wn_std);
+  CHECK(std::abs(hinted.wn - r.wn) <= 1e-6 * r.wn);
+  CHECK(std::abs(robust.wn - r.wn) <= 0.5 * r.wn_std);  // Gaussian noise: few samples rejected
+  CHECK(robust.outliers <= 3);
+  CHECK(robust.samples + robust.outliers == log.t.size());
+
+  // a lost frame (non-finite relative) is stored for the trolley's input only
+  ModeIdentifier<double> lossy(1000);
+  std::size_t measured = 0;
+  for (std::size_t k = 0; k < log.t.size(); ++k) {
+    const bool lost = k % 10 == 3;
+    REQUIRE(lossy.push(log.t[k], lost ? std::nan("") : log.y[k], log.trolley[k]));
+    measured += !lost;
+  }
+  const auto dropped = lossy.fit(nuisance_options());
+  CHECK(lossy.size() == log.t.size());
+  CHECK(dropped.samples == measured);
+  CHECK(std::abs(dropped.wn - r.wn) <= 0.5 * r.wn_std);
+}
+
+TEST_CASE("ModeIdentifier: a window, a hint far off, too few samples", "[identify][realtime]") {
+  const Log log = nuisance_log(6, 0.0);
+  IdentifyOptions<double> o = nuisance_options();
+  ModeIdentifier<double> id(log.t.size());
+  for (std::size_t k = 0; k < log.t.size(); ++k) id.push(log.t[k], log.y[k], log.trolley[k]);
+  // the window's samples alone, as identify() of the cut log (noise-free: the truth)
+  o.window = std::make_pair(-0.1, 0.5);
+  const auto windowed = id.fit(o);
+  std::vector<double> t, y, xi;
+  for (std::size_t k = 0; k < log.t.size(); ++k)
+    if (log.t[k] >= -0.1 && log.t[k] <= 0.5) {
+      t.push_back(log.t[k]);
+      y.push_back(log.y[k]);
+      xi.push_back(log.trolley[k]);
+    }
+  IdentifyOptions<double> all = o;
+  all.window.reset();
+  const auto cut = identify(t, y, xi, all);
+  CHECK(windowed.samples == t.size());
+  CHECK(windowed.wn == cut.wn);
+  CHECK(swayless_test::rel_err(windowed.wn, 4.273) <= 1e-4);
+  // a hint three times too high does not pull the fit out of the global minimum
+  o.window.reset();
+  const auto far = id.fit(o, 3 * 4.273);
+  CHECK(far.valid());
+  CHECK(swayless_test::rel_err(far.wn, 4.273) <= 1e-4);
+  // an empty window, or fewer samples than p + 2: too_short, nothing thrown
+  o.window = std::make_pair(10.0, 11.0);
+  const auto empty = id.fit(o);
+  CHECK(empty.status == IdentifyStatus::too_short);
+  CHECK(empty.samples == 0);
+  o.window = std::make_pair(0.0, 6.5 / 300);  // 7 samples, p = 6
+  CHECK(id.fit(o).status == IdentifyStatus::too_short);
+  CHECK(std::string(to_string(IdentifyStatus::too_short)) == "too_short");
+  id.clear();
+  CHECK(id.size() == 0);
+  CHECK(id.fit(nuisance_options()).status == IdentifyStatus::too_short);
+  // capacity bounds
+  CHECK_THROWS_WITH(ModeIdentifier<double>(7), Catch::Contains("capacity") && Catch::Contains("got 7"));
+  CHECK_THROWS_AS(ModeIdentifier<double>(max_identifier_capacity + 1), std::invalid_argument);
+  ModeIdentifier<double> small(8);
+  for (int k = 0; k < 8; ++k) CHECK(small.push(k, 0, 0));
+  CHECK_FALSE(small.push(8, 0, 0));  // full
+}
+
+TEST_CASE("ModeIdentifier: outlier rejection drops the glitches and only them", "[identify][outliers]") {
+  // 1 mm noise and six ±25 mm glitches (a marker lost for a frame)
+  Log log = nuisance_log(7, 1.0);
+  const std::vector<std::size_t> glitches = {30, 71, 112, 150, 190, 230};
+  for (std::size_t i = 0; i < glitches.size(); ++i) log.y[glitches[i]] += i % 2 ? 25.0 : -25.0;
+  Log clean = nuisance_log(7, 1.0);
+  IdentifyOptions<double> o = nuisance_options();
+  o.damping = DampingMechanism::absolute;
+  const auto reference = identify(clean.t, clean.y, clean.trolley, o);
+  const auto plain = identify(log.t, log.y, log.trolley, o);
+  o.outlier_threshold = 4.5;
+  const auto robust = identify(log.t, log.y, log.trolley, o);
+  INFO("clean " << reference.wn << " +- " << reference.wn_std << ", with glitches " << plain.wn << " (noise "
+                << plain.noise_std << "), rejected " << robust.wn << " (" << robust.outliers << " outliers, noise "
+                << robust.noise_std << ")");
+  CHECK(plain.outliers == 0);
+  CHECK(robust.valid());
+  CHECK(robust.outliers == glitches.size());
+  CHECK(robust.samples == log.t.size() - glitches.size());
+  CHECK(std::abs(robust.wn - reference.wn) <= 0.2 * reference.wn_std);
+  CHECK(std::abs(robust.noise_std - reference.noise_std) <= 0.1 * reference.noise_std);
+  CHECK(plain.noise_std > 2 * reference.noise_std);
+}
+
+TEST_CASE("clamped_damping_wn_std: no correlation or no clamp leaves the std alone", "[identify]") {
+  CHECK(clamped_damping_wn_std(0.1, 0.02, 0.01, 0.9) == 0.1);  // ζ̂ ≥ 0: not clamped
+  // ρ = 0: ω̂ does not depend on ζ̂, the std is the fit's
+  CHECK(std::abs(clamped_damping_wn_std(0.1, -0.01, 0.01, 0.0) - 0.1) <= 1e-15);
+  // |ρ| → 1: the std covers the shift to every plausible ζ, |ρ| σω (ζup − ζ̂)/σζ / 1.96
+  const double x = 0.5, up = std::max(0.0, 3.255643619731046 - 1.661073185737670 * x);
+  CHECK(std::abs(clamped_damping_wn_std(0.1, -x * 0.01, 0.01, -1.0) - 0.1 * (x + up) / 1.959963984540054) <= 1e-12);
+  // far below zero (ζ̂ < −1.96 σζ): only ζ = 0 is plausible, the shift to it
+  CHECK(std::abs(clamped_damping_wn_std(0.1, -0.03, 0.01, 1.0) - 0.1 * 3 / 1.959963984540054) <= 1e-12);
 }

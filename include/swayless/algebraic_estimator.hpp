@@ -1,7 +1,7 @@
 #pragma once
 /// @file algebraic_estimator.hpp
 /// Algebraic identification of one vibration mode (ωn, ζ) from the response to a
-/// step command, updated at O(1) cost per sample.
+/// step command, or to any measured trolley motion, updated at O(1) cost per sample.
 ///
 /// Plant (paper eqs. 9 and 15-16): x'' + 2ζωn x' + ωn² x = ωn² u, with zero initial
 /// conditions and a step applied at t = 0:
@@ -18,6 +18,23 @@
 /// x and so less noise) and solves the quadratic
 ///   (I3 − c_q) ωn² + 2ζ I2 ωn + I1 = 0   for ωn > 0.
 ///
+/// Measured input, either damping mechanism. With the trolley position x_i and
+/// the damping acting partly on the payload's absolute velocity (driven_mode.hpp:
+/// r'' + 2αr' + ωn² r = −x_i'' − β x_i', α = ζωn, β = 2fα, f = 1 absolute (eq. 15),
+/// 0 relative, ½ midpoint), the absolute position x = x_i + r obeys
+///   x'' + 2αx' + ωn² x = ωn² x_i + 2α(1 − f) x_i'.
+/// Integrating twice and three times from rest (x(0) = x'(0) = 0, x_i(0) = 0)
+/// gives, with J_n the n-fold integrals of x_i and g = 1 − f,
+///
+///   [ I1 − g J1   I2 − J2 ] [2ζωn]   [ −x  ]
+///   [ I2 − g J2   I3 − J3 ] [ωn² ] = [ −I1 ]
+///
+/// (second row alone with ζ known). The ideal steps are the special cases
+/// J2 = c_p, J3 = c_q (velocity step: J1 = V t²/2; position step: J1 = K t), so
+/// with f = 1 this is eq. 13 / 21 exactly. update(t, x, trolley) integrates the
+/// measured x_i with the same piecewise-cubic rule as x (integrals.hpp), so the
+/// two truncation errors match; update(t, x) uses the ideal step's closed forms.
+///
 /// Construction validates and throws std::invalid_argument; update() is noexcept,
 /// allocation-free, and reports expected numerical failures as a status.
 
@@ -29,6 +46,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "swayless/driven_mode.hpp"
 #include "swayless/integrals.hpp"
 #include "swayless/validate.hpp"
 
@@ -47,7 +65,7 @@ enum class EstimateStatus {
   singular,               ///< the matrix is singular to working precision
   nonpositive_stiffness,  ///< the solve gave ωn² ≤ 0 (no oscillatory mode)
   damping_out_of_range,   ///< the solve gave ζ < 0 or ζ ≥ 1
-  rejected_sample,        ///< the sample was not finite or not later than the last; ignored
+  rejected_sample,        ///< not finite, not later than the last, or the other update() form than the run's; ignored
   too_uncertain,          ///< refined fit only: std(ωn)/ωn above the accepted limit (the data cannot tell ωn)
 };
 
@@ -86,6 +104,10 @@ struct AlgebraicOptions {
   Scalar magnitude = Scalar(1);
   /// If set, ζ is known and only ωn is estimated (paper section III uses ζ = 0).
   std::optional<Scalar> known_damping;
+  /// Where the damping acts (driven_mode.hpp): absolute is eq. 15, the paper's
+  /// plant; relative is β = 0 (rope, hook, pivot friction); midpoint β = ζωn.
+  /// Applies to both update() forms (the ideal step is x_i = V t or K).
+  DampingMechanism damping = DampingMechanism::absolute;
 };
 
 template <typename Scalar>
@@ -126,8 +148,13 @@ Scalar condition_number_2x2(Scalar a, Scalar b, Scalar c, Scalar d) noexcept {
 
 namespace detail {
 // Second row only (eq. 12 / 20): (I3 − c_q) ωn² + 2ζ I2 ωn + I1 = 0.
+// A measured input can give two positive roots (I1 and I3 − J3 of the same sign;
+// noise-free, an ideal step never does): then first_row = (b00, b01, r0) of the
+// first row, if given, picks the root that satisfies it best; without it there
+// is no answer (nonpositive_stiffness).
 template <typename Scalar>
-void solve_known_damping(ModeEstimate<Scalar>& e, Scalar zeta, Scalar i2, Scalar alpha, Scalar minus_i1) noexcept {
+void solve_known_damping(ModeEstimate<Scalar>& e, Scalar zeta, Scalar i2, Scalar alpha, Scalar minus_i1,
+                         const Scalar* first_row = nullptr) noexcept {
   using std::abs;
   using std::sqrt;
   const Scalar beta = Scalar(2) * zeta * i2, gamma = -minus_i1;
@@ -148,6 +175,14 @@ void solve_known_damping(ModeEstimate<Scalar>& e, Scalar zeta, Scalar i2, Scalar
   const Scalar w2 = q != Scalar(0) ? gamma / q : -std::numeric_limits<Scalar>::infinity();
   // Exactly one positive root when α and γ have opposite signs (the physical case).
   const bool p1 = w1 > Scalar(0) && std::isfinite(w1), p2 = w2 > Scalar(0) && std::isfinite(w2);
+  if (p1 && p2 && first_row) {
+    const auto residual = [&](Scalar w) {
+      return abs(first_row[0] * Scalar(2) * zeta * w + first_row[1] * w * w - first_row[2]);
+    };
+    e.wn = residual(w1) <= residual(w2) ? w1 : w2;
+    e.status = EstimateStatus::valid;
+    return;
+  }
   if (p1 == p2) {
     e.status = EstimateStatus::nonpositive_stiffness;
     return;
@@ -155,35 +190,28 @@ void solve_known_damping(ModeEstimate<Scalar>& e, Scalar zeta, Scalar i2, Scalar
   e.wn = p1 ? w1 : w2;
   e.status = EstimateStatus::valid;
 }
-}  // namespace detail
 
-/// The solve of eq. 13 / 21 (with known damping, the second row, eq. 12 / 20) at
-/// time t > 0 from the sample x and its integrals I1, I2, I3: what
-/// AlgebraicEstimator::update() runs after every sample, for any source of the
-/// integrals. noexcept; failures are reported as the status.
+// Both solves; resolve_two_roots: the known-damping form may pick one of two
+// positive roots by the first row (the measured input only: an ideal step keeps
+// eq. 20's behaviour bit for bit).
 template <typename Scalar>
-ModeEstimate<Scalar> solve_mode(const AlgebraicOptions<Scalar>& options, Scalar t, Scalar x, Scalar i1, Scalar i2,
-                                Scalar i3) noexcept {
+ModeEstimate<Scalar> solve_with_input(const AlgebraicOptions<Scalar>& options, Scalar t, Scalar x, Scalar i1, Scalar i2,
+                                      Scalar i3, Scalar j1, Scalar j2, Scalar j3, bool resolve_two_roots) noexcept {
   using std::abs;
   using std::isfinite;
   using std::sqrt;
   ModeEstimate<Scalar> e;
   e.time = t;
-  const Scalar m = options.magnitude;
-  // c_p = m t^p/p!, c_q = m t^{p+1}/(p+1)!, p = 3 (velocity step, eq. 19-20) or 2 (eq. 11-12)
-  Scalar cp, cq;
-  if (options.input == StepInput::velocity) {
-    cp = m * t * t * t / Scalar(6);
-    cq = cp * t / Scalar(4);
-  } else {
-    cp = m * t * t / Scalar(2);
-    cq = cp * t / Scalar(3);
-  }
-  const Scalar b00 = i1, b01 = i2 - cp, b10 = i2, b11 = i3 - cq;  // eq. 13 / 21b
-  const Scalar r0 = -x, r1 = -i1;                                 // eq. 13 / 21a
+  // g = 1 − f: the share of 2ζωn x_i' on the right-hand side. g = 0 (absolute,
+  // eq. 15) leaves I1 and I2 untouched, bit for bit.
+  const Scalar g = Scalar(1) - input_damping_fraction<Scalar>(options.damping);
+  const Scalar b00 = g != Scalar(0) ? i1 - g * j1 : i1, b01 = i2 - j2;  // eq. 13 / 21b with f = 1
+  const Scalar b10 = g != Scalar(0) ? i2 - g * j2 : i2, b11 = i3 - j3;
+  const Scalar r0 = -x, r1 = -i1;  // eq. 13 / 21a
   if (options.known_damping) {
     e.condition = condition_number_2x2(b00, b01, b10, b11);
-    detail::solve_known_damping(e, *options.known_damping, b10, b11, r1);
+    const Scalar first_row[3] = {b00, b01, r0};
+    solve_known_damping(e, *options.known_damping, b10, b11, r1, resolve_two_roots ? first_row : nullptr);
     return e;
   }
   const Scalar det = b00 * b11 - b01 * b10;
@@ -211,42 +239,127 @@ ModeEstimate<Scalar> solve_mode(const AlgebraicOptions<Scalar>& options, Scalar 
   e.status = accept_damping(e.zeta) ? EstimateStatus::valid : EstimateStatus::damping_out_of_range;
   return e;
 }
+}  // namespace detail
 
-/// The algebraic estimator of eqs. 13/21 (and the known-damping variant).
+/// The solve of the measured-input equations (file comment; with known damping,
+/// their second row) at time t > 0 from the sample x, its integrals I1, I2, I3
+/// and the integrals J1, J2, J3 of the input x_i (the trolley position, x_i(0) = 0).
+/// Uses options.known_damping and options.damping; options.input and
+/// options.magnitude play no part (the input is J). noexcept; failures are
+/// reported as the status. With known damping, two positive roots of the
+/// quadratic (possible for a general motion, never for an ideal step) are told
+/// apart by the first row.
+template <typename Scalar>
+ModeEstimate<Scalar> solve_mode_driven(const AlgebraicOptions<Scalar>& options, Scalar t, Scalar x, Scalar i1,
+                                       Scalar i2, Scalar i3, Scalar j1, Scalar j2, Scalar j3) noexcept {
+  return detail::solve_with_input(options, t, x, i1, i2, i3, j1, j2, j3, true);
+}
+
+/// The solve of eq. 13 / 21 (with known damping, the second row, eq. 12 / 20) at
+/// time t > 0 from the sample x and its integrals I1, I2, I3: what
+/// AlgebraicEstimator::update(t, x) runs after every sample, for any source of
+/// the integrals. The ideal step of options.input and options.magnitude is the
+/// input (its integrals in closed form); options.damping as in solve_mode_driven().
+/// noexcept; failures are reported as the status.
+template <typename Scalar>
+ModeEstimate<Scalar> solve_mode(const AlgebraicOptions<Scalar>& options, Scalar t, Scalar x, Scalar i1, Scalar i2,
+                                Scalar i3) noexcept {
+  const Scalar m = options.magnitude;
+  // c_p = m t^p/p!, c_q = m t^{p+1}/(p+1)!, p = 3 (velocity step, eq. 19-20) or 2 (eq. 11-12);
+  // J1 = m t^{p−1}/(p−1)! (needed only when the damping is not absolute)
+  Scalar j1, cp, cq;
+  if (options.input == StepInput::velocity) {
+    j1 = m * t * t / Scalar(2);
+    cp = m * t * t * t / Scalar(6);
+    cq = cp * t / Scalar(4);
+  } else {
+    j1 = m * t;
+    cp = m * t * t / Scalar(2);
+    cq = cp * t / Scalar(3);
+  }
+  return detail::solve_with_input(options, t, x, i1, i2, i3, j1, cp, cq, false);
+}
+
+/// A damping mechanism must be one of the listed enumerators (a value cast from
+/// an integer may not be). @throws std::invalid_argument naming the value.
+inline void validate_damping_mechanism(const char* who, DampingMechanism m) {
+  if (m != DampingMechanism::absolute && m != DampingMechanism::relative && m != DampingMechanism::midpoint)
+    validate::fail(who, "damping mechanism", "be absolute, relative or midpoint",
+                   static_cast<double>(static_cast<int>(m)));
+}
+
+/// The algebraic estimator of eqs. 13/21 (and the known-damping variant), for an
+/// ideal step (update(t, x)) or a measured trolley motion (update(t, x, trolley)).
+/// The first sample accepted after construction or reset() fixes the form for
+/// the run: a sample of the other form is rejected (rejected_sample, nothing
+/// changes), since the two describe the input differently.
 template <typename Scalar>
 class AlgebraicEstimator {
  public:
   using Options = AlgebraicOptions<Scalar>;
   using Estimate = ModeEstimate<Scalar>;
 
-  /// @throws std::invalid_argument if the magnitude is zero or not finite, or the
-  ///         known damping is outside [0, 1).
+  /// @throws std::invalid_argument if the magnitude is zero or not finite, the
+  ///         known damping is outside [0, 1), or the damping mechanism is not
+  ///         one of the enumerators.
   explicit AlgebraicEstimator(const Options& options) : options_(options) {
     validate::nonzero("AlgebraicEstimator", "step magnitude", options.magnitude);
     if (options.known_damping)
       validate::damping_ratio("AlgebraicEstimator", "known damping ratio", *options.known_damping);
+    validate_damping_mechanism("AlgebraicEstimator", options.damping);
     reset();
   }
 
   /// Forget all samples (start a new experiment; the step is again at t = 0).
   void reset() noexcept {
     integrals_.reset();
+    trolley_.reset();
+    form_ = Form::open;
     estimate_ = Estimate{};
   }
 
-  /// Feed the sample x(t), t measured from the step (t ≥ 0), x from rest (x(0) = 0).
-  /// If the first sample is later than t = 0, the known initial condition
-  /// x(0) = 0 is used as the integration start.
+  /// Feed the sample x(t) of the response to the ideal step of the options
+  /// (velocity V or position K), t measured from the step (t ≥ 0), x from rest
+  /// (x(0) = 0). If the first sample is later than t = 0, the known initial
+  /// condition x(0) = 0 is used as the integration start.
   /// @return the status of the estimate now held (rejected_sample leaves it unchanged
   ///         apart from the status and the state of the integrals untouched).
   EstimateStatus update(Scalar t, Scalar x) noexcept {
     using std::isfinite;
-    if (!isfinite(t) || !isfinite(x) || t < Scalar(0) || (integrals_.count() > 0 && !(t > integrals_.time()))) {
+    if (form_ == Form::measured || !isfinite(t) || !isfinite(x) || t < Scalar(0) ||
+        (integrals_.count() > 0 && !(t > integrals_.time()))) {
       estimate_.status = EstimateStatus::rejected_sample;
       return estimate_.status;
     }
+    form_ = Form::ideal_step;
     if (integrals_.count() == 0 && t > Scalar(0)) integrals_.update(Scalar(0), Scalar(0));
     integrals_.update(t, x);
+    solve();
+    return estimate_.status;
+  }
+
+  /// Feed the sample x(t) of the payload's absolute position with the trolley's
+  /// measured position x_i(t) = trolley at the same instant (encoder, step count,
+  /// or the command through a drive model), both from the start of the motion:
+  /// payload and trolley at rest at t = 0, x(0) = x_i(0) = 0. Any motion (ramps,
+  /// S-curves, a stop, an arbitrary move); options.input and options.magnitude
+  /// play no part. If the first sample is later than t = 0, x(0) = x_i(0) = 0 is
+  /// used as the integration start. O(1), noexcept, no allocation.
+  /// @return as update(t, x); a non-finite trolley position is rejected too.
+  EstimateStatus update(Scalar t, Scalar x, Scalar trolley) noexcept {
+    using std::isfinite;
+    if (form_ == Form::ideal_step || !isfinite(t) || !isfinite(x) || !isfinite(trolley) || t < Scalar(0) ||
+        (integrals_.count() > 0 && !(t > integrals_.time()))) {
+      estimate_.status = EstimateStatus::rejected_sample;
+      return estimate_.status;
+    }
+    form_ = Form::measured;
+    if (integrals_.count() == 0 && t > Scalar(0)) {
+      integrals_.update(Scalar(0), Scalar(0));
+      trolley_.update(Scalar(0), Scalar(0));
+    }
+    integrals_.update(t, x);
+    trolley_.update(t, trolley);
     solve();
     return estimate_.status;
   }
@@ -256,8 +369,15 @@ class AlgebraicEstimator {
   const Options& options() const noexcept { return options_; }
   /// The integrals I_1 … I_3 (for inspection and plots).
   const IteratedIntegrals<Scalar, 3>& integrals() const noexcept { return integrals_; }
+  /// The integrals J_1 … J_3 of the measured trolley position (all zero in an
+  /// ideal-step run).
+  const IteratedIntegrals<Scalar, 3>& trolley_integrals() const noexcept { return trolley_; }
+  /// True once the run's first sample came with a trolley position (update(t, x, trolley)).
+  bool measured_input() const noexcept { return form_ == Form::measured; }
 
  private:
+  enum class Form : unsigned char { open, ideal_step, measured };
+
   void solve() noexcept {
     const Scalar t = integrals_.time();
     if (integrals_.count() < 4 || !(t > Scalar(0))) {
@@ -266,12 +386,19 @@ class AlgebraicEstimator {
       estimate_.status = EstimateStatus::not_yet_valid;
       return;
     }
-    estimate_ = solve_mode(options_, t, integrals_.integral(0), integrals_.integral(1), integrals_.integral(2),
-                           integrals_.integral(3));
+    if (form_ == Form::measured)
+      estimate_ =
+          solve_mode_driven(options_, t, integrals_.integral(0), integrals_.integral(1), integrals_.integral(2),
+                            integrals_.integral(3), trolley_.integral(1), trolley_.integral(2), trolley_.integral(3));
+    else
+      estimate_ = solve_mode(options_, t, integrals_.integral(0), integrals_.integral(1), integrals_.integral(2),
+                             integrals_.integral(3));
   }
 
   Options options_;
   IteratedIntegrals<Scalar, 3> integrals_;
+  IteratedIntegrals<Scalar, 3> trolley_;
+  Form form_ = Form::open;
   Estimate estimate_;
 };
 

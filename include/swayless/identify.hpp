@@ -1,11 +1,16 @@
 #pragma once
 /// @file identify.hpp
-/// Offline identification of the swing mode from a log: the payload's measured
+/// Identification of the swing mode from a log: the payload's measured
 /// displacement relative to the trolley and the trolley's measured position, at
 /// the same (possibly non-uniform) times. Any trolley motion (ideal steps, drive
 /// ramps, S-curves, a stop, an arbitrary move), either damping mechanism
 /// (driven_mode.hpp), a payload that is already swinging when the log starts, an
 /// unknown offset and an unknown gain of the measurement.
+///
+/// Two entry points share one fit: ModeIdentifier, for the control loop (buffers
+/// sized at construction; push() per sample and fit() at the lock are noexcept
+/// and allocation-free), and identify(), the offline call on a whole log that
+/// validates and throws.
 ///
 /// Model: y_k = g · r(t_k) + o + n_k, n_k white, with r the driven mode of
 /// driven_mode.hpp and r(t_0), r'(t_0⁺) the initial state. The parameters are
@@ -15,23 +20,25 @@
 ///     linear parameters are solved by least squares and the residual is kept:
 ///     the grid is fine enough (steps of π/(4T) and 5 %, T the log's span) that
 ///     the true ωn lies in the basin of one of its local minima;
-///  2. from the three best local minima a Levenberg–Marquardt fit of all the
-///     parameters (exact Jacobian: the model is evaluated in dual numbers)
-///     converges to the least-squares estimate; the lowest cost wins;
-///  3. a ζ̂ < 0 (noise on a mode with ζ ≈ 0) is reported as ζ = 0
-///     (damping_clamped), with the unconstrained fit's ωn and standard
-///     deviations: ω̂ is then unbiased and ω̂ ± 1.96σ̂ covers the truth at the
-///     nominal rate. (Projecting onto ζ = 0 by refitting with ζ held lowers the
-///     variance of ω̂ but biases it by up to 0.37 CRLB and made the interval
-///     too narrow: it covered the truth in 32-87 % of the projected runs.)
-///     Within the runs with ζ̂ < 0 alone the coverage is lower where ω̂ and ζ̂
-///     are strongly correlated (tests/test_identify.cpp reports it);
-///  4. covariance s²(JᵀJ)⁻¹ at the estimate (s² = cost/(n − p)).
+///  2. from the three best local minima (and from a caller's hint) a
+///     Levenberg–Marquardt fit of all the parameters (exact Jacobian: the model
+///     is evaluated in dual numbers) converges to the least-squares estimate;
+///     the lowest cost wins;
+///  3. optionally, samples whose residual exceeds a threshold times the robust
+///     noise level are dropped and the fit repeated (outlier_rejection.hpp);
+///  4. covariance s²(JᵀJ)⁻¹ at the estimate (s² = cost/(n − p));
+///  5. a ζ̂ < 0 (noise on a mode with ζ ≈ 0) is reported as ζ = 0
+///     (damping_clamped), with the unconstrained ω̂n (unbiased) and its standard
+///     deviation widened for the constraint (clamped_damping_wn_std() below).
 /// Least squares on white Gaussian noise is the maximum-likelihood estimate, so
 /// the standard deviations approach the Cramér–Rao bound of the model fitted.
 ///
-/// Setup-type code: it validates, may throw std::invalid_argument, and
-/// allocates (O(n) memory, O(n · (grid + iterations)) time).
+/// Cost. Both the grid and the Levenberg–Marquardt passes accumulate their
+/// normal equations sample by sample (no n × p matrix); the mode's transition
+/// over an interval is computed once per distinct interval length (uniform
+/// sampling: once per pass) and, for jittered intervals, from the previous one
+/// by a series (no trigonometric call per sample). O(n · (grid + iterations))
+/// time, O(capacity) memory allocated at construction.
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -40,12 +47,15 @@
 #include <cstddef>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
 #include "swayless/driven_mode.hpp"
 #include "swayless/levenberg_marquardt.hpp"
+#include "swayless/outlier_rejection.hpp"
 #include "swayless/validate.hpp"
 
 namespace swayless {
@@ -69,6 +79,10 @@ struct IdentifyOptions {
   /// Only the samples with window.first ≤ t ≤ window.second are fitted.
   std::optional<std::pair<Scalar, Scalar>> window;
   int max_iterations = 100;
+  /// Outlier rejection in robust standard deviations (≤ 0: off): after a fit the
+  /// samples with |residual| > outlier_threshold · 1.4826 · median |residual| are
+  /// dropped and the fit repeated, at most three rounds (as refined_estimator.hpp).
+  Scalar outlier_threshold = Scalar(0);
 };
 
 enum class IdentifyStatus {
@@ -76,6 +90,7 @@ enum class IdentifyStatus {
   no_excitation,         ///< the Jacobian is rank-deficient: the log does not tell the parameters apart
   not_converged,         ///< no fit converged inside the domain (ωn > 0, |ζ| < 1)
   damping_out_of_range,  ///< ζ̂ ≥ 1 (no oscillatory mode)
+  too_short,             ///< fewer samples (inside the window, after outlier rejection) than p + 2
 };
 
 inline const char* to_string(IdentifyStatus s) noexcept {
@@ -84,6 +99,7 @@ inline const char* to_string(IdentifyStatus s) noexcept {
     case IdentifyStatus::no_excitation: return "no_excitation";
     case IdentifyStatus::not_converged: return "not_converged";
     case IdentifyStatus::damping_out_of_range: return "damping_out_of_range";
+    case IdentifyStatus::too_short: return "too_short";
   }
   return "unknown";
 }
@@ -91,277 +107,1009 @@ inline const char* to_string(IdentifyStatus s) noexcept {
 template <typename Scalar>
 struct IdentifyResult {
   static constexpr Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
-  Scalar wn = nan, zeta = nan;
-  Scalar wn_std = nan, zeta_std = nan;  ///< zeta_std 0 when ζ is known
-  Scalar wn_zeta_correlation = 0;       ///< of the fit's (ω̂n, ζ̂); 0 when ζ is known
-  Scalar offset = 0, offset_std = 0;    ///< 0 / 0 when the offset is known
-  Scalar scale = 1, scale_std = 0;      ///< 1 / 0 when the scale is known
-  Scalar initial_position = 0;          ///< r(t_0) (0 with InitialState::rest)
-  Scalar initial_velocity = 0;          ///< r'(t_0⁺)
-  Scalar noise_std = nan;               ///< s = √(cost / (n − p))
-  std::size_t samples = 0;              ///< samples fitted (inside the window)
-  int parameters = 0;                   ///< p
-  int iterations = 0;                   ///< Levenberg–Marquardt steps, all starts
-  bool damping_clamped = false;         ///< ζ̂ < 0 was projected onto ζ = 0
+  Scalar wn = nan, zeta = nan;  ///< zeta: 0 when damping_clamped
+  /// std of ω̂n; with damping_clamped widened by clamped_damping_wn_std(). zeta_std
+  /// is the fit's (0 when ζ is known).
+  Scalar wn_std = nan, zeta_std = nan;
+  Scalar wn_zeta_correlation = 0;  ///< of the fit's (ω̂n, ζ̂); 0 when ζ is known
+  /// The fit's ζ̂ and std of ω̂n before the clamp (equal to zeta, wn_std unless damping_clamped).
+  Scalar unclamped_zeta = nan, unclamped_wn_std = nan;
+  Scalar offset = 0, offset_std = 0;  ///< 0 / 0 when the offset is known
+  Scalar scale = 1, scale_std = 0;    ///< 1 / 0 when the scale is known
+  Scalar initial_position = 0;        ///< r(t_0) (0 with InitialState::rest)
+  Scalar initial_velocity = 0;        ///< r'(t_0⁺)
+  Scalar noise_std = nan;             ///< s = √(cost / (n − p))
+  std::size_t samples = 0;            ///< samples fitted (inside the window, outliers excluded)
+  std::size_t outliers = 0;           ///< samples rejected as outliers
+  int parameters = 0;                 ///< p
+  int iterations = 0;                 ///< Levenberg–Marquardt steps, all starts and rounds
+  bool damping_clamped = false;       ///< ζ̂ < 0 was projected onto ζ = 0
   IdentifyStatus status = IdentifyStatus::not_converged;
   bool valid() const noexcept { return status == IdentifyStatus::valid; }
 };
 
+/// Largest capacity of a ModeIdentifier: 2^20 samples (as max_refined_capacity
+/// of refined_estimator.hpp).
+inline constexpr std::size_t max_identifier_capacity = std::size_t(1) << 20;
+
+/// The standard deviation reported for ω̂n when the fit's ζ̂ < 0 is clamped to
+/// ζ = 0 (ω̂n itself stays the unconstrained least-squares estimate, unbiased).
+///
+/// The fit gives (ω̂, ζ̂) with standard deviations (σω, σζ) and correlation ρ:
+/// to first order a bivariate normal around the truth. Given the true ζ,
+/// ω̂ − ωn is normal with mean ρ σω/σζ · (ζ̂ − ζ) and standard deviation
+/// σc = σω √(1 − ρ²) (the ζ-known fit). Within the runs with ζ̂ < 0 the mean
+/// does not vanish: they are the runs whose ζ̂ fell below the truth, so with
+/// |ρ| near 1 the interval ω̂ ± 1.96 σω misses the truth far more often than 5 %
+/// (0.74 measured on a random trolley motion). The reported interval
+/// ω̂ ± 1.96 σ̂ instead holds every shift ρ σω (ζ − ζ̂)/σζ of a plausible ζ in
+/// [0, ζup] and the conditional noise, combined in quadrature:
+///   1.96 σ̂ = √((1.96 σc)² + (|ρ| σω (ζup − ζ̂)/σζ)²).
+/// Plausible is judged within the clamped runs, where x = −ζ̂/σζ > 0 follows the
+/// normal truncated to ζ̂ < 0 (a = ζ/σζ its shift): the exact bound at 95 %,
+/// Φ(−a − x) = 0.05 Φ(−a), is approximated by the line through its values at
+/// a = 0 (x = 1.96) and a = ½ (x = 1.66):
+///   ζup = max(0, κ ζ̂ + q σζ),  κ = 1.661, q = 3.256,
+/// which holds the truth in 95 % of the clamped runs for ζ ≤ σζ/2, in 94 % at
+/// ζ = σζ and 92 % at ζ = 1.5 σζ (with |ρ| → 1; fewer than 7 % of all runs are
+/// clamped beyond). tests/test_identify.cpp measures the coverage.
+/// (The midpoint of the union of the conditional intervals as the estimate,
+/// instead of ω̂, covers as well but biases ω̂ by up to 0.57 of its bound.)
+template <typename Scalar>
+Scalar clamped_damping_wn_std(Scalar wn_std, Scalar zeta, Scalar zeta_std, Scalar correlation) noexcept {
+  using std::abs;
+  using std::sqrt;
+  constexpr Scalar z95 = Scalar(1.959963984540054), slope = Scalar(1.661073185737670),
+                   intercept = Scalar(3.255643619731046);
+  if (!(zeta_std > Scalar(0)) || !(wn_std > Scalar(0)) || !(zeta < Scalar(0))) return wn_std;
+  const Scalar rho = std::min(abs(correlation), Scalar(1));
+  const Scalar x = -zeta / zeta_std;                                    // > 0
+  const Scalar reach = x + std::max(Scalar(0), intercept - slope * x);  // (ζup − ζ̂)/σζ
+  const Scalar conditional = z95 * sqrt(std::max(Scalar(0), Scalar(1) - rho * rho));
+  const Scalar shift = rho * reach;
+  return wn_std * sqrt(conditional * conditional + shift * shift) / z95;
+}
+
 namespace detail {
 
-/// The least-squares problem of identify() at fixed settings.
+/// The arithmetic of the fit: double for float samples (the normal equations
+/// square the condition number), Scalar otherwise.
 template <typename Scalar>
-class ModeFit {
- public:
-  using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
-  using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
-  using D = Dual<Scalar, 2>;
+using IdentifyReal = std::conditional_t<std::is_same<Scalar, float>::value, double, Scalar>;
 
-  ModeFit(const std::vector<Scalar>& t, const std::vector<Scalar>& y, const std::vector<Scalar>& trolley,
-          const IdentifyOptions<Scalar>& o, std::optional<Scalar> zeta_held)
-      : t_(t), y_(y), xi_(trolley), o_(o), zeta_held_(zeta_held) {
-    n_ = t_.size();
+inline constexpr int identify_max_parameters = 8;
+template <typename Real>
+using IdMat = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, 0, identify_max_parameters, identify_max_parameters>;
+template <typename Real>
+using IdVec = Eigen::Matrix<Real, Eigen::Dynamic, 1, 0, identify_max_parameters, 1>;
+
+/// Tag of the unchecked ModeIdentifier constructor.
+struct Unchecked {};
+inline constexpr Unchecked unchecked{};
+
+/// exp(λh), λ = −α + iωd (the free mode's eigenvalue), for a sequence of interval
+/// lengths h: reused while h changes by no more than `same` (the rounding of the
+/// sample times themselves); otherwise, while |λ(h − h_ref)| ≤ series_limit, the
+/// value at the reference length h_ref (the last one computed by exp/cos/sin)
+/// times the Taylor series of exp(λ(h − h_ref)), summed to rounding; else by
+/// exp/cos/sin, which becomes the new reference. Jittered sampling then costs no
+/// trigonometric call per sample.
+template <typename Real>
+class IntervalExponential {
+ public:
+  IntervalExponential(Real alpha, Real wd, Real wn, Real same) noexcept
+      : alpha_(alpha), wd_(wd), wn_(wn), same_(same) {}
+
+  /// Sets (re, im) = exp(λh); false if they are those of the previous call.
+  bool operator()(Real h, Real& re, Real& im) noexcept {
+    using std::abs;
+    if (abs(h - h_) <= same_) {
+      re = re_;
+      im = im_;
+      return false;
+    }
+    const Real d = h - h_ref_;
+    if (wn_ * abs(d) <= series_limit) {
+      const Real xr = -alpha_ * d, xi = wd_ * d;
+      Real sr = 1, si = 0, tr = 1, ti = 0;
+      for (int j = 1; j <= max_terms; ++j) {  // term *= x / j
+        const Real inv = Real(1) / Real(j);
+        const Real nr = (tr * xr - ti * xi) * inv;
+        ti = (tr * xi + ti * xr) * inv;
+        tr = nr;
+        sr += tr;
+        si += ti;
+        if (abs(tr) + abs(ti) <= std::numeric_limits<Real>::epsilon() * Real(0.25)) break;  // |sum| ≈ 1
+      }
+      re = re_ref_ * sr - im_ref_ * si;
+      im = re_ref_ * si + im_ref_ * sr;
+    } else {
+      using std::cos;
+      using std::exp;
+      using std::sin;
+      const Real e = exp(-alpha_ * h);
+      re = e * cos(wd_ * h);
+      im = e * sin(wd_ * h);
+      h_ref_ = h;
+      re_ref_ = re;
+      im_ref_ = im;
+    }
+    h_ = h;
+    re_ = re;
+    im_ = im;
+    return true;
+  }
+
+ private:
+  static constexpr Real series_limit = Real(0.25);
+  static constexpr int max_terms = 24;  ///< 0.25^24/24! < 1e-37
+  Real alpha_, wd_, wn_, same_;
+  Real h_ = std::numeric_limits<Real>::quiet_NaN(), re_ = 0, im_ = 0;
+  Real h_ref_ = std::numeric_limits<Real>::infinity(), re_ref_ = 0, im_ref_ = 0;
+};
+
+/// e^{−αh}(cos ωd h, sin ωd h) as numbers of type T: plain for Real; for a dual
+/// number with the derivatives d(re + i·im) = h (re + i·im) dλ, dλ = −dα + i dωd.
+template <typename Real>
+void exponential_as(Real, Real re, Real im, const Real&, const Real&, Real& ec, Real& es) noexcept {
+  ec = re;
+  es = im;
+}
+template <typename Real, int P>
+void exponential_as(Real h, Real re, Real im, const Dual<Real, P>& alpha, const Dual<Real, P>& wd, Dual<Real, P>& ec,
+                    Dual<Real, P>& es) noexcept {
+  ec.v = re;
+  es.v = im;
+  for (int j = 0; j < P; ++j) {
+    const Real lr = -alpha.d[j], li = wd.d[j];
+    ec.d[j] = h * (re * lr - im * li);
+    es.d[j] = h * (re * li + im * lr);
+  }
+}
+
+/// The driven mode's three responses (driven_mode_responses() of driven_mode.hpp)
+/// at samples 0 … m−1 of a window, handed to visit(k, forced, free_r, free_v)
+/// one sample at a time. h[k], velocity[k]: the length and the trolley's
+/// velocity of the interval (t_k, t_{k+1}); `same`: see IntervalExponential.
+/// The forced response follows the recursion of driven_mode.hpp; the free ones
+/// are the first row of the transition over τ = t_k − t_0, from
+/// z = e^{λτ} (z ← z · e^{λh} per interval): φr = Re z + (α/ωd) Im z,
+/// φv = Im z / ωd, and in dual numbers dz = τ z dλ.
+/// The interval exponentials e^{λh_k} of one sweep, kept for the next sweep at
+/// the same (ωn, ζ) (the dual-number pass that follows the plain one).
+template <typename Real>
+struct ExponentialCache {
+  Real* re = nullptr;
+  Real* im = nullptr;
+  Real wn = std::numeric_limits<Real>::quiet_NaN(), zeta = std::numeric_limits<Real>::quiet_NaN();
+};
+
+template <typename T, typename Real, typename Visit>
+void sweep_driven_mode(const Real* h, const Real* velocity, std::size_t m, const T& wn, const T& zeta,
+                       Real beta_fraction, Real initial_trolley_velocity, Real same, Visit&& visit,
+                       ExponentialCache<Real>* cache = nullptr) noexcept {
+  using std::sqrt;
+  const T alpha = zeta * wn;
+  const T wd = wn * sqrt(T(Real(1)) - zeta * zeta);
+  const T inv_wd = T(Real(1)) / wd;
+  const T alpha_wd = alpha * inv_wd, wn2_wd = wn * wn * inv_wd;
+  const T beta_wn2 = T(Real(2) * beta_fraction) * zeta / wn;  // β / ωn²
+  IntervalExponential<Real> exponential(value_of(alpha), value_of(wd), value_of(wn), same);
+  // read the cache if it holds this (ωn, ζ), else fill it
+  const bool cached = cache && cache->re && cache->wn == value_of(wn) && cache->zeta == value_of(zeta);
+  if (cache && cache->re && !cached) {
+    cache->wn = value_of(wn);
+    cache->zeta = value_of(zeta);
+  }
+  T r(Real(0)), v(Real(0));
+  T p11(Real(1)), p12(Real(0)), p21(Real(0)), p22(Real(1)), ec(Real(1)), es(Real(0)), zr_t, zi_t;
+  Real zr = 1, zi = 0, tau = 0;  // e^{λτ}
+  Real previous_velocity = initial_trolley_velocity;
+  visit(std::size_t(0), r, T(Real(1)), T(Real(0)));
+  for (std::size_t k = 0; k + 1 < m; ++k) {
+    const Real vk = velocity[k];
+    v -= T(vk - previous_velocity);  // the acceleration impulse at t_k
+    previous_velocity = vk;
+    Real re, im;
+    bool changed;
+    if (cached) {
+      re = cache->re[k];
+      im = cache->im[k];
+      changed = k == 0 || re != cache->re[k - 1] || im != cache->im[k - 1];
+    } else {
+      changed = exponential(h[k], re, im);
+      if (cache && cache->re) {
+        cache->re[k] = re;
+        cache->im[k] = im;
+      }
+    }
+    if (changed) {
+      exponential_as(h[k], re, im, alpha, wd, ec, es);
+      const T a_s = alpha_wd * es;
+      p11 = ec + a_s;
+      p12 = inv_wd * es;
+      p21 = -(wn2_wd * es);
+      p22 = ec - a_s;
+    }
+    const T particular = -(beta_wn2 * T(vk));
+    r -= particular;
+    const T r1 = p11 * r + p12 * v;
+    v = p21 * r + p22 * v;
+    r = r1 + particular;
+    const Real nr = zr * re - zi * im;
+    zi = zr * im + zi * re;
+    zr = nr;
+    tau += h[k];
+    exponential_as(tau, zr, zi, alpha, wd, zr_t, zi_t);
+    visit(k + 1, r, zr_t + alpha_wd * zi_t, inv_wd * zi_t);
+  }
+}
+
+/// The least-squares problem of the fit over one window of samples, on
+/// caller-owned buffers (no allocation). θ = (ωn, [ζ], [g], [g·r(t_0), g·r'(t_0⁺)], [o]):
+/// the non-linear part (ωn[, ζ]) is fitted by Levenberg–Marquardt on the cost
+/// with the linear part c at its least-squares optimum (variable projection,
+/// Kaufman's Gauss–Newton step: the Schur complement of the full normal
+/// matrix). A point costs two sweeps over the samples, each accumulating its
+/// part of the Gram matrix: one in plain numbers (the responses: c and the
+/// cost), one in dual numbers (the model's derivatives at that c).
+template <typename Scalar>
+class DrivenModeProblem {
+ public:
+  using Real = IdentifyReal<Scalar>;
+  using Mat = IdMat<Real>;
+  using Vec = IdVec<Real>;
+  using D = Dual<Real, 2>;
+  /// Gram matrix (upper triangle) over the kept samples of u = (f, φr, φv, 1, y)
+  /// and of the model's derivatives ∂m/∂ωn, ∂m/∂ζ.
+  using Gram = Eigen::Matrix<Real, 7, 7>;
+  using LinMat = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, 0, 4, 4>;
+  using LinVec = Eigen::Matrix<Real, Eigen::Dynamic, 1, 0, 4, 1>;
+
+  /// t, y, xi: the window's m samples; h, velocity: m − 1 elements, filled here;
+  /// keep (m, may be null: all kept) marks the samples fitted; cache_re,
+  /// cache_im (m − 1 elements, may be null) keep a sweep's interval exponentials.
+  DrivenModeProblem(const Scalar* t, const Scalar* y, const Scalar* xi, std::size_t m, Real* h, Real* velocity,
+                    const unsigned char* keep, const IdentifyOptions<Scalar>& o, Real* cache_re = nullptr,
+                    Real* cache_im = nullptr) noexcept
+      : y_(y), m_(m), h_(h), velocity_(velocity), keep_(keep) {
+    cache_.re = cache_re;
+    cache_.im = cache_im;
+    using std::abs;
     fit_scale_ = !o.scale_known;
     fit_state_ = o.initial_state == InitialState::estimate;
     fit_offset_ = !o.offset_known;
-    linear_ = (fit_scale_ ? 1 : 0) + (fit_state_ ? 2 : 0) + (fit_offset_ ? 1 : 0);
+    if (o.known_damping) zeta_held_ = Real(*o.known_damping);
     nonlinear_ = zeta_held_ ? 1 : 2;
-    f_.resize(n_);
-    fr_.resize(n_);
-    fv_.resize(n_);
-    beta_fraction_ = input_damping_fraction<Scalar>(o.damping);
+    beta_fraction_ = input_damping_fraction<Real>(o.damping);
+    initial_velocity_ = Real(o.initial_trolley_velocity);
+    q_ = 0;
+    if (fit_scale_) basis_[q_++] = F;
+    if (fit_state_) {
+      basis_[q_++] = R;
+      basis_[q_++] = V;
+    }
+    if (fit_offset_) basis_[q_++] = One;
+    for (std::size_t k = 0; k + 1 < m; ++k) {
+      h_[k] = Real(t[k + 1]) - Real(t[k]);
+      velocity_[k] = (Real(xi[k + 1]) - Real(xi[k])) / h_[k];
+    }
+    const Real largest_time = m > 0 ? std::max(abs(Real(t[0])), abs(Real(t[m - 1]))) : Real(0);
+    span_ = m > 0 ? Real(t[m - 1]) - Real(t[0]) : Real(0);
+    // Sample times are known to their rounding: intervals that differ by less are the same.
+    same_ = Real(4) * std::numeric_limits<Scalar>::epsilon() * largest_time;
   }
 
-  int parameters() const noexcept { return nonlinear_ + linear_; }
+  int parameters() const noexcept { return nonlinear_ + q_; }
   int nonlinear() const noexcept { return nonlinear_; }
-  std::size_t samples() const noexcept { return n_; }
-  Scalar zeta_of(const Vec& theta) const noexcept { return zeta_held_ ? *zeta_held_ : theta(1); }
+  bool damping_held() const noexcept { return zeta_held_.has_value(); }
+  Real held_damping() const noexcept { return zeta_held_ ? *zeta_held_ : Real(0); }
+  Real zeta_of(const Vec& theta) const noexcept { return zeta_held_ ? *zeta_held_ : theta(1); }
 
-  /// Variable projection at (ωn, ζ): solves the linear parameters, returns the
-  /// cost and the full parameter vector.
-  Scalar project(Scalar wn, Scalar zeta, Vec& theta) {
-    evaluate(D(wn), D(zeta));
-    Mat basis(static_cast<Eigen::Index>(n_), linear_);
-    Vec target(static_cast<Eigen::Index>(n_));
-    for (std::size_t k = 0; k < n_; ++k) {
-      const auto i = static_cast<Eigen::Index>(k);
-      int c = 0;
-      if (fit_scale_) basis(i, c++) = f_[k].v;
-      if (fit_state_) {
-        basis(i, c++) = fr_[k].v;
-        basis(i, c++) = fv_[k].v;
+  /// The responses' part of the Gram matrix (u × u) at (ωn, ζ), one sweep in plain numbers.
+  void responses(Real wn, Real zeta, Gram& g) const noexcept {
+    Real ff = 0, fa = 0, fb = 0, f1 = 0, fy = 0, aa = 0, ab = 0, a1 = 0, ay = 0, bb = 0, b1 = 0, by = 0, n1 = 0, y1 = 0,
+         yy = 0;
+    sweep_driven_mode(
+        h_, velocity_, m_, wn, zeta, beta_fraction_, initial_velocity_, same_,
+        [&](std::size_t k, Real f, Real a, Real b) {
+          if (keep_ && !keep_[k]) return;
+          const Real y = Real(y_[k]);
+          ff += f * f;
+          fa += f * a;
+          fb += f * b;
+          f1 += f;
+          fy += f * y;
+          aa += a * a;
+          ab += a * b;
+          a1 += a;
+          ay += a * y;
+          bb += b * b;
+          b1 += b;
+          by += b * y;
+          n1 += Real(1);
+          y1 += y;
+          yy += y * y;
+        },
+        &cache_);
+    g.setZero();
+    g.template topLeftCorner<5, 5>() << ff, fa, fb, f1, fy, 0, aa, ab, a1, ay, 0, 0, bb, b1, by, 0, 0, 0, n1, y1, 0, 0,
+        0, 0, yy;
+  }
+
+  /// Variable projection at (ωn, ζ) on plain numbers (the grid): the cost with
+  /// the linear parameters at their optimum.
+  Real project(Real wn, Real zeta) const noexcept {
+    Gram g;
+    responses(wn, zeta, g);
+    LinVec c;
+    return solve_linear(g, c);
+  }
+
+  /// project() at `count` frequencies, several per sweep (the same arithmetic
+  /// as responses(), interleaved so that the compiler can use vector registers).
+  void project(const Real* wn, std::size_t count, Real zeta, Real* cost) const noexcept {
+    const std::size_t whole = count - count % lanes;
+    for (std::size_t i = 0; i < whole; i += lanes) project_lanes(wn + i, zeta, cost + i);
+    for (std::size_t i = whole; i < count; ++i) cost[i] = project(wn[i], zeta);
+  }
+
+  /// The derivatives' part of the Gram matrix (∂m/∂θ × (u, ∂m/∂θ)) at the
+  /// non-linear parameters θ and the linear ones c, one sweep in dual numbers.
+  void derivatives(const Vec& theta, const LinVec& c, Gram& g) const noexcept {
+    const Real wn = theta(0), zeta = zeta_of(theta);
+    const Coefficients k = coefficients(c);
+    Real sums[13] = {};  // ∂ω·(f, φr, φv, 1, y, ∂ω, ∂ζ), ∂ζ·(f, φr, φv, 1, y, ∂ζ)
+    sweep_driven_mode(
+        h_, velocity_, m_, D::variable(wn, 0), zeta_held_ ? D(zeta) : D::variable(zeta, 1), beta_fraction_,
+        initial_velocity_, same_,
+        [&](std::size_t i, const D& f, const D& a, const D& b) {
+          if (keep_ && !keep_[i]) return;
+          const Real dw = k.f * f.d[0] + k.r * a.d[0] + k.v * b.d[0];
+          const Real dz = k.f * f.d[1] + k.r * a.d[1] + k.v * b.d[1];
+          const Real y = Real(y_[i]);
+          sums[0] += dw * f.v;
+          sums[1] += dw * a.v;
+          sums[2] += dw * b.v;
+          sums[3] += dw;
+          sums[4] += dw * y;
+          sums[5] += dw * dw;
+          sums[6] += dw * dz;
+          sums[7] += dz * f.v;
+          sums[8] += dz * a.v;
+          sums[9] += dz * b.v;
+          sums[10] += dz;
+          sums[11] += dz * y;
+          sums[12] += dz * dz;
+        },
+        &cache_);
+    for (int j = 0; j < 5; ++j) {
+      g(j, Dw) = sums[j];
+      g(j, Dz) = sums[7 + j];
+    }
+    g(Dw, Dw) = sums[5];
+    g(Dw, Dz) = sums[6];
+    g(Dz, Dz) = sums[12];
+  }
+
+  /// The linear parameters c at their least-squares optimum for the responses'
+  /// sums; returns the cost.
+  Real solve_linear(const Gram& g, LinVec& c) const noexcept {
+    using std::isfinite;
+    using std::sqrt;
+    const Real s = fit_scale_ ? Real(0) : Real(1);  // target τ = y − s·f
+    const Real tt = at(g, Y, Y) - Real(2) * s * at(g, F, Y) + s * s * at(g, F, F);
+    c.resize(q_);
+    if (q_ == 0) return isfinite(tt) ? std::max(tt, Real(0)) : std::numeric_limits<Real>::infinity();
+    LinMat a(q_, q_);
+    LinVec rhs(q_), scale(q_);
+    for (int i = 0; i < q_; ++i) {
+      const Real d = at(g, basis_[i], basis_[i]);
+      scale(i) = d > Real(0) ? Real(1) / sqrt(d) : Real(0);
+    }
+    for (int i = 0; i < q_; ++i) {
+      rhs(i) = scale(i) * (at(g, basis_[i], Y) - s * at(g, basis_[i], F));
+      for (int j = 0; j < q_; ++j) a(i, j) = scale(i) * scale(j) * at(g, basis_[i], basis_[j]);
+    }
+    const Eigen::LDLT<LinMat> ldlt(a);
+    const LinVec u = ldlt.solve(rhs);
+    c = scale.cwiseProduct(u);
+    const Real cost = tt - rhs.dot(u);
+    return isfinite(cost) && c.allFinite() ? std::max(cost, Real(0)) : std::numeric_limits<Real>::infinity();
+  }
+
+  /// The full normal matrix JᵀJ (p × p, θ's order) and Jᵀr from the sums at θ
+  /// and c (derivatives() at the same c); returns the cost Σ r² (from the sums).
+  Real full(const Gram& g, const LinVec& c, Mat& normal, Vec& gradient) const noexcept {
+    using std::isfinite;
+    const int p = parameters(), n = nonlinear_;
+    const Coefficients k = coefficients(c);
+    const Real weight[4] = {k.f, k.r, k.v, k.offset};  // the model Σ weight_j u_j, j < 4
+    const auto r_dot = [&](int column) {               // rᵀ(column), r = y − model
+      Real v = at(g, column, Y);
+      for (int j = 0; j < 4; ++j) v -= weight[j] * at(g, column, j);
+      return v;
+    };
+    Real cost = at(g, Y, Y);
+    for (int i = 0; i < 4; ++i) {
+      cost -= Real(2) * weight[i] * at(g, i, Y);
+      for (int j = 0; j < 4; ++j) cost += weight[i] * weight[j] * at(g, i, j);
+    }
+    normal.resize(p, p);
+    gradient.resize(p);
+    for (int j = 0; j < n; ++j) {
+      for (int l = j; l < n; ++l) normal(j, l) = normal(l, j) = at(g, Dw + j, Dw + l);
+      for (int i = 0; i < q_; ++i) normal(j, n + i) = normal(n + i, j) = at(g, Dw + j, basis_[i]);
+      gradient(j) = r_dot(Dw + j);
+    }
+    for (int i = 0; i < q_; ++i) {
+      for (int l = i; l < q_; ++l) normal(n + i, n + l) = normal(n + l, n + i) = at(g, basis_[i], basis_[l]);
+      gradient(n + i) = r_dot(basis_[i]);
+    }
+    return isfinite(cost) && normal.allFinite() && gradient.allFinite() ? std::max(cost, Real(0))
+                                                                        : std::numeric_limits<Real>::infinity();
+  }
+
+  /// One Levenberg–Marquardt pass on the non-linear parameters (variable
+  /// projection): the cost at the linear optimum, the reduced normal matrix (the
+  /// Schur complement of the full one) and gradient. Keeps the sums and c.
+  Real pass(const Vec& theta, Mat& normal, Vec& gradient) noexcept {
+    responses(theta(0), zeta_of(theta), last_gram_);
+    const Real cost = solve_linear(last_gram_, last_c_);
+    if (!(cost < std::numeric_limits<Real>::infinity())) return cost;
+    derivatives(theta, last_c_, last_gram_);
+    Mat n_full;
+    Vec g_full;
+    full(last_gram_, last_c_, n_full, g_full);
+    const int n = nonlinear_;
+    normal = n_full.topLeftCorner(n, n);
+    gradient = g_full.head(n);
+    if (q_ > 0) {
+      // Schur complement with the column-equilibrated linear block
+      LinMat b = n_full.bottomRightCorner(q_, q_);
+      LinVec scale(q_);
+      for (int i = 0; i < q_; ++i) scale(i) = b(i, i) > Real(0) ? Real(1) / std::sqrt(b(i, i)) : Real(0);
+      b = scale.asDiagonal() * b * scale.asDiagonal();
+      const Eigen::LDLT<LinMat> ldlt(b);
+      for (int j = 0; j < n; ++j) {
+        const LinVec cj = scale.cwiseProduct(n_full.block(n, j, q_, 1));
+        const LinVec sj = ldlt.solve(cj);
+        for (int l = 0; l < n; ++l) normal(j, l) -= scale.cwiseProduct(n_full.block(n, l, q_, 1)).dot(sj);
       }
-      if (fit_offset_) basis(i, c++) = Scalar(1);
-      target(i) = fit_scale_ ? y_[k] : y_[k] - f_[k].v;
     }
-    theta.resize(parameters());
-    theta(0) = wn;
-    if (nonlinear_ == 2) theta(1) = zeta;
-    Scalar cost;
-    if (linear_ > 0) {
-      const Eigen::ColPivHouseholderQR<Mat> qr(basis);
-      const Vec c = qr.solve(target);
-      theta.tail(linear_) = c;
-      cost = (target - basis * c).squaredNorm();
-    } else {
-      cost = target.squaredNorm();
-    }
-    return std::isfinite(cost) ? cost : std::numeric_limits<Scalar>::infinity();
+    using std::isfinite;
+    return normal.allFinite() && gradient.allFinite() ? cost : std::numeric_limits<Real>::infinity();
+  }
+  const Gram& last_gram() const noexcept { return last_gram_; }
+  const LinVec& last_linear() const noexcept { return last_c_; }
+
+  /// The full θ from the non-linear parameters and the linear ones.
+  Vec full_parameters(const Vec& theta, const LinVec& c) const noexcept {
+    Vec all(parameters());
+    all.head(nonlinear_) = theta.head(nonlinear_);
+    all.tail(q_) = c;
+    return all;
   }
 
-  /// One Levenberg–Marquardt pass: cost, JᵀJ and Jᵀr at θ; keeps the Jacobian.
-  Scalar pass(const Vec& theta, Mat& normal, Vec& gradient) {
-    const Scalar wn = theta(0), zeta = zeta_of(theta);
-    evaluate(D::variable(wn, 0), zeta_held_ ? D(zeta) : D::variable(zeta, 1));
-    const int p = parameters();
-    jacobian_.resize(static_cast<Eigen::Index>(n_), p);
-    Vec residual(static_cast<Eigen::Index>(n_));
-    int c = nonlinear_;
-    const Scalar g = fit_scale_ ? theta(c++) : Scalar(1);
-    Scalar cr = 0, cv = 0, off = 0;
+  /// The linear parameters c for given values of the nuisance parameters.
+  LinVec linear_for(Real scale, Real initial_position, Real initial_velocity, Real offset) const noexcept {
+    LinVec c(q_);
+    int i = 0;
+    if (fit_scale_) c(i++) = scale;
     if (fit_state_) {
-      cr = theta(c++);
-      cv = theta(c++);
+      c(i++) = scale * initial_position;
+      c(i++) = scale * initial_velocity;
     }
-    if (fit_offset_) off = theta(c++);
-    for (std::size_t k = 0; k < n_; ++k) {
-      const auto i = static_cast<Eigen::Index>(k);
-      const D model = D(g) * f_[k] + D(cr) * fr_[k] + D(cv) * fv_[k] + D(off);
-      residual(i) = y_[k] - model.v;
-      jacobian_(i, 0) = model.d[0];
-      if (nonlinear_ == 2) jacobian_(i, 1) = model.d[1];
-      int j = nonlinear_;
-      if (fit_scale_) jacobian_(i, j++) = f_[k].v;
-      if (fit_state_) {
-        jacobian_(i, j++) = fr_[k].v;
-        jacobian_(i, j++) = fv_[k].v;
-      }
-      if (fit_offset_) jacobian_(i, j++) = Scalar(1);
-    }
-    normal = jacobian_.transpose() * jacobian_;
-    gradient = jacobian_.transpose() * residual;
-    const Scalar cost = residual.squaredNorm();
-    return std::isfinite(cost) && normal.allFinite() ? cost : std::numeric_limits<Scalar>::infinity();
+    if (fit_offset_) c(i++) = offset;
+    return c;
   }
 
-  /// θ for given values of every parameter (the ones not fitted are ignored).
-  Vec parameters_for(Scalar wn, Scalar zeta, Scalar scale, Scalar initial_position, Scalar initial_velocity,
-                     Scalar offset) const {
-    Vec theta(parameters());
-    int c = 0;
-    theta(c++) = wn;
-    if (nonlinear_ == 2) theta(c++) = zeta;
-    if (fit_scale_) theta(c++) = scale;
-    if (fit_state_) {
-      theta(c++) = scale * initial_position;
-      theta(c++) = scale * initial_velocity;
-    }
-    if (fit_offset_) theta(c++) = offset;
-    return theta;
-  }
-
+  /// ωn > 0, −0.9 < ζ < 0.99, and a free response that grows (ζ < 0) by less than
+  /// e^max_growth over the window (beyond, the sums lose every digit to cancellation).
   bool in_domain(const Vec& theta) const noexcept {
-    const Scalar z = zeta_of(theta);
-    return theta(0) > Scalar(0) && std::isfinite(theta(0)) && z > Scalar(-0.9) && z < Scalar(0.99);
+    using std::isfinite;
+    const Real z = zeta_of(theta);
+    return theta(0) > Real(0) && isfinite(theta(0)) && z > Real(-0.9) && z < Real(0.99) &&
+           -z * theta(0) * span_ < max_growth;
   }
 
-  /// Fills the result from the solution θ (after pass(θ) was last called there).
-  void fill(IdentifyResult<Scalar>& r, const Vec& theta, const Mat& normal, Scalar cost) const {
+  /// Σ r² over the kept samples computed from the residuals themselves (the
+  /// sums' cost cancels digits when the fit is close); r stored in `out` if given.
+  Real residual_cost(const Vec& theta, const LinVec& c, Real* out = nullptr) const noexcept {
+    const Coefficients k = coefficients(c);
+    const Real coef0 = k.f, cr = k.r, cv = k.v, offset = k.offset;
+    Real cost = 0;
+    sweep_driven_mode(
+        h_, velocity_, m_, theta(0), zeta_of(theta), beta_fraction_, initial_velocity_, same_,
+        [&](std::size_t k, Real f, Real a, Real b) {
+          const Real r = Real(y_[k]) - (coef0 * f + cr * a + cv * b + offset);
+          if (out) out[k] = r;
+          if (!keep_ || keep_[k]) cost += r * r;
+        },
+        &cache_);
+    using std::isfinite;
+    return isfinite(cost) ? cost : std::numeric_limits<Real>::infinity();
+  }
+
+  /// Fills the result from the solution θ (all p parameters; normal = JᵀJ there);
+  /// `kept` samples fitted.
+  void fill(IdentifyResult<Scalar>& r, const Vec& theta, const Mat& normal, Real cost,
+            std::size_t kept) const noexcept {
     using std::sqrt;
     const int p = parameters();
-    r.samples = n_;
+    r.samples = kept;
     r.parameters = p;
-    r.wn = theta(0);
-    r.zeta = zeta_of(theta);
-    r.noise_std = sqrt(std::max(cost, Scalar(0)) / (Scalar(n_) - Scalar(p)));
-    const Scalar s2 = r.noise_std * r.noise_std;
+    const Real wn = theta(0), zeta = zeta_of(theta);
+    r.wn = Scalar(wn);
+    r.zeta = Scalar(zeta);
+    const Real noise = sqrt(std::max(cost, Real(0)) / (Real(kept) - Real(p)));
+    r.noise_std = Scalar(noise);
+    const Real s2 = noise * noise;
     // Covariance from the column-equilibrated normal matrix (the parameters have
     // different units): rank deficiency shows as a tiny pivot.
     Vec scale(p);
-    for (int i = 0; i < p; ++i) scale(i) = normal(i, i) > Scalar(0) ? Scalar(1) / sqrt(normal(i, i)) : Scalar(0);
+    for (int i = 0; i < p; ++i) scale(i) = normal(i, i) > Real(0) ? Real(1) / sqrt(normal(i, i)) : Real(0);
     const Mat scaled = scale.asDiagonal() * normal * scale.asDiagonal();
     const Eigen::SelfAdjointEigenSolver<Mat> eig(scaled);
-    const Scalar smallest = eig.eigenvalues().minCoeff(), largest = eig.eigenvalues().maxCoeff();
-    if (!(scale.minCoeff() > Scalar(0)) || !(smallest > Scalar(1e-14) * largest)) {
+    const Real smallest = eig.eigenvalues().minCoeff(), largest = eig.eigenvalues().maxCoeff();
+    if (eig.info() != Eigen::Success || !(scale.minCoeff() > Real(0)) || !(smallest > Real(1e-14) * largest)) {
       r.status = IdentifyStatus::no_excitation;
       return;
     }
     const Mat cov = scale.asDiagonal() * eig.eigenvectors() * eig.eigenvalues().cwiseInverse().asDiagonal() *
                     eig.eigenvectors().transpose() * scale.asDiagonal() * s2;
-    r.wn_std = sqrt(cov(0, 0));
-    r.zeta_std = nonlinear_ == 2 ? sqrt(cov(1, 1)) : Scalar(0);
-    if (nonlinear_ == 2) r.wn_zeta_correlation = cov(0, 1) / (r.wn_std * r.zeta_std);
+    const Real wn_std = sqrt(cov(0, 0));
+    r.wn_std = Scalar(wn_std);
+    r.zeta_std = Scalar(nonlinear_ == 2 ? sqrt(cov(1, 1)) : Real(0));
+    if (nonlinear_ == 2) r.wn_zeta_correlation = Scalar(cov(0, 1) / (wn_std * sqrt(cov(1, 1))));
     int c = nonlinear_;
+    Real g = 1;
     if (fit_scale_) {
-      r.scale = theta(c);
-      r.scale_std = sqrt(cov(c, c));
+      g = theta(c);
+      r.scale = Scalar(g);
+      r.scale_std = Scalar(sqrt(cov(c, c)));
       ++c;
     }
     if (fit_state_) {
-      r.initial_position = theta(c) / r.scale;
-      r.initial_velocity = theta(c + 1) / r.scale;
+      r.initial_position = Scalar(theta(c) / g);
+      r.initial_velocity = Scalar(theta(c + 1) / g);
       c += 2;
     }
     if (fit_offset_) {
-      r.offset = theta(c);
-      r.offset_std = sqrt(cov(c, c));
+      r.offset = Scalar(theta(c));
+      r.offset_std = Scalar(sqrt(cov(c, c)));
     }
-    if (!(r.wn > Scalar(0)) || !std::isfinite(r.wn_std))
+    r.unclamped_zeta = r.zeta;
+    r.unclamped_wn_std = r.wn_std;
+    using std::isfinite;
+    if (!(wn > Real(0)) || !isfinite(wn_std))
       r.status = IdentifyStatus::not_converged;
-    else if (!(r.zeta < Scalar(1)))
+    else if (!(zeta < Real(1)))
       r.status = IdentifyStatus::damping_out_of_range;
     else
       r.status = IdentifyStatus::valid;
   }
 
  private:
-  void evaluate(const D& wn, const D& zeta) {
-    driven_mode_responses(t_.data(), xi_.data(), n_, wn, zeta, beta_fraction_, o_.initial_trolley_velocity, f_.data(),
-                          fr_.data(), fv_.data());
+  /// Indices into Gram.
+  enum : int { F = 0, R = 1, V = 2, One = 3, Y = 4, Dw = 5, Dz = 6 };
+  static constexpr std::size_t lanes = 4;
+  /// The grid's interval exponentials: the series up to |λd| ≤ 0.25, truncated
+  /// below 1e-7 (an error that only moves a grid cost, never a basin).
+  static constexpr Real grid_series_limit = Real(0.25), grid_series_tolerance = Real(1e-7);
+
+  /// responses() and the projection at `lanes` frequencies in one sweep.
+  void project_lanes(const Real* wn, Real zeta, Real* cost) const noexcept {
+    using std::sqrt;
+    using L = std::array<Real, lanes>;
+    L alpha, wd, inv_wd, alpha_wd, wn2_wd, beta_wn2, r{}, v{}, zr, zi, p11, p12, p21, p22, re{}, im{};
+    L re_ref{}, im_ref{};  // e^{λ h_ref}, the last interval computed by exp/cos/sin (IntervalExponential)
+    Real h_ref = std::numeric_limits<Real>::infinity(), wn_max = 0;
+    const Real root = sqrt(Real(1) - zeta * zeta);
+    for (std::size_t l = 0; l < lanes; ++l) {
+      alpha[l] = zeta * wn[l];
+      wd[l] = wn[l] * root;
+      inv_wd[l] = Real(1) / wd[l];
+      alpha_wd[l] = alpha[l] * inv_wd[l];
+      wn2_wd[l] = wn[l] * wn[l] * inv_wd[l];
+      beta_wn2[l] = Real(2) * beta_fraction_ * zeta / wn[l];
+      wn_max = std::max(wn_max, wn[l]);
+      zr[l] = 1;
+      zi[l] = 0;
+      p11[l] = p22[l] = 1;
+      p12[l] = p21[l] = 0;
+    }
+    // sums of (f, φr, φv) × (f, φr, φv, 1, y), per lane; n, Σy, Σy² shared
+    L ff{}, fa{}, fb{}, f1{}, fy{}, aa{}, ab{}, a1{}, ay{}, bb{}, b1{}, by{};
+    Real n1 = 0, y1 = 0, yy = 0;
+    L f{}, a, b{};
+    a.fill(Real(1));
+    Real previous_velocity = initial_velocity_, h_last = std::numeric_limits<Real>::quiet_NaN();
+    for (std::size_t k = 0; k < m_; ++k) {
+      if (k > 0) {  // advance over (t_{k−1}, t_k)
+        const Real vk = velocity_[k - 1], jump = vk - previous_velocity, hk = h_[k - 1];
+        previous_velocity = vk;
+        using std::abs;
+        if (!(abs(hk - h_last) <= same_)) {  // a new interval length (all lanes)
+          h_last = hk;
+          const Real d = hk - h_ref;
+          if (wn_max * abs(d) <= grid_series_limit) {
+            // e^{λh} = e^{λh_ref} · e^{λd}, the series to grid_series_tolerance (the
+            // grid only needs the basins): terms while (ωmax |d|)^j / j! is above it
+            int terms = 0;
+            for (Real term = 1, x = wn_max * abs(d); term > grid_series_tolerance && terms < 24;)
+              term *= x / Real(++terms);
+            L sr, si, tr, ti;
+            sr.fill(Real(1));
+            tr.fill(Real(1));
+            si.fill(Real(0));
+            ti.fill(Real(0));
+            for (int j = 1; j <= terms; ++j) {
+              const Real inv = Real(1) / Real(j);
+              for (std::size_t l = 0; l < lanes; ++l) {
+                const Real xr = -alpha[l] * d, xi = wd[l] * d;
+                const Real nr = (tr[l] * xr - ti[l] * xi) * inv;
+                ti[l] = (tr[l] * xi + ti[l] * xr) * inv;
+                tr[l] = nr;
+                sr[l] += tr[l];
+                si[l] += ti[l];
+              }
+            }
+            for (std::size_t l = 0; l < lanes; ++l) {
+              re[l] = re_ref[l] * sr[l] - im_ref[l] * si[l];
+              im[l] = re_ref[l] * si[l] + im_ref[l] * sr[l];
+            }
+          } else {
+            using std::cos;
+            using std::exp;
+            using std::sin;
+            for (std::size_t l = 0; l < lanes; ++l) {
+              const Real e = exp(-alpha[l] * hk);
+              re_ref[l] = re[l] = e * cos(wd[l] * hk);
+              im_ref[l] = im[l] = e * sin(wd[l] * hk);
+            }
+            h_ref = hk;
+          }
+          for (std::size_t l = 0; l < lanes; ++l) {
+            const Real a_s = alpha_wd[l] * im[l];
+            p11[l] = re[l] + a_s;
+            p12[l] = inv_wd[l] * im[l];
+            p21[l] = -(wn2_wd[l] * im[l]);
+            p22[l] = re[l] - a_s;
+          }
+        }
+        for (std::size_t l = 0; l < lanes; ++l) {
+          v[l] -= jump;
+          const Real particular = -(beta_wn2[l] * vk);
+          const Real rp = r[l] - particular;
+          const Real r1 = p11[l] * rp + p12[l] * v[l];
+          v[l] = p21[l] * rp + p22[l] * v[l];
+          r[l] = r1 + particular;
+          const Real nr = zr[l] * re[l] - zi[l] * im[l];
+          zi[l] = zr[l] * im[l] + zi[l] * re[l];
+          zr[l] = nr;
+          f[l] = r[l];
+          a[l] = zr[l] + alpha_wd[l] * zi[l];
+          b[l] = inv_wd[l] * zi[l];
+        }
+      }
+      if (keep_ && !keep_[k]) continue;
+      const Real y = Real(y_[k]);
+      n1 += Real(1);
+      y1 += y;
+      yy += y * y;
+      for (std::size_t l = 0; l < lanes; ++l) {
+        ff[l] += f[l] * f[l];
+        fa[l] += f[l] * a[l];
+        fb[l] += f[l] * b[l];
+        f1[l] += f[l];
+        fy[l] += f[l] * y;
+        aa[l] += a[l] * a[l];
+        ab[l] += a[l] * b[l];
+        a1[l] += a[l];
+        ay[l] += a[l] * y;
+        bb[l] += b[l] * b[l];
+        b1[l] += b[l];
+        by[l] += b[l] * y;
+      }
+    }
+    for (std::size_t l = 0; l < lanes; ++l) {
+      Gram g = Gram::Zero();
+      g.template topLeftCorner<5, 5>() << ff[l], fa[l], fb[l], f1[l], fy[l], 0, aa[l], ab[l], a1[l], ay[l], 0, 0, bb[l],
+          b1[l], by[l], 0, 0, 0, n1, y1, 0, 0, 0, 0, yy;
+      LinVec c;
+      cost[l] = solve_linear(g, c);
+    }
   }
 
-  const std::vector<Scalar>& t_;
-  const std::vector<Scalar>& y_;
-  const std::vector<Scalar>& xi_;
-  const IdentifyOptions<Scalar>& o_;
-  std::optional<Scalar> zeta_held_;
-  std::size_t n_ = 0;
+  /// The model's coefficients of (f, φr, φv, 1) for the linear parameters c.
+  struct Coefficients {
+    Real f, r, v, offset;
+  };
+  Coefficients coefficients(const LinVec& c) const noexcept {
+    Coefficients k{fit_scale_ ? c(0) : Real(1), Real(0), Real(0), fit_offset_ ? c(q_ - 1) : Real(0)};
+    if (fit_state_) {
+      k.r = c(fit_scale_ ? 1 : 0);
+      k.v = c(fit_scale_ ? 2 : 1);
+    }
+    return k;
+  }
+
+  static Real at(const Gram& g, int i, int j) noexcept { return i <= j ? g(i, j) : g(j, i); }
+
+  const Scalar* y_;
+  std::size_t m_;
+  Real* h_;
+  Real* velocity_;
+  const unsigned char* keep_;
   bool fit_scale_ = false, fit_state_ = false, fit_offset_ = false;
-  int linear_ = 0, nonlinear_ = 0;
-  Scalar beta_fraction_ = 0;
-  std::vector<D> f_, fr_, fv_;
-  Mat jacobian_;
+  std::optional<Real> zeta_held_;
+  int nonlinear_ = 2, q_ = 0;
+  std::array<int, 4> basis_{};                   ///< the linear parameters' columns of u
+  static constexpr Real max_growth = Real(9.2);  ///< e^9.2 ≈ 1e4
+  Real beta_fraction_ = 0, initial_velocity_ = 0, same_ = 0, span_ = 0;
+  Gram last_gram_ = Gram::Zero();
+  mutable ExponentialCache<Real> cache_;
+  LinVec last_c_;
 };
-
-/// Grid of ωn for the start values (file comment): from 0.1 period over the
-/// span T to 25 periods or half the Nyquist rate of the mean sampling interval,
-/// steps of max(π/(4T), 5 %).
-template <typename Scalar>
-std::vector<Scalar> start_frequencies(Scalar span, std::size_t samples) {
-  const Scalar mean_h = span / Scalar(samples - 1);
-  const Scalar lo = Scalar(2) * pi<Scalar> * Scalar(0.1) / span;
-  const Scalar hi = std::min(Scalar(2) * pi<Scalar> * Scalar(25) / span, Scalar(0.5) * pi<Scalar> / mean_h);
-  std::vector<Scalar> grid;
-  for (Scalar w = lo; w <= hi; w += std::max(pi<Scalar> / (Scalar(4) * span), Scalar(0.05) * w)) grid.push_back(w);
-  if (grid.empty()) grid.push_back(lo);
-  return grid;
-}
-
-template <typename Scalar>
-IdentifyResult<Scalar> fit_mode(const std::vector<Scalar>& t, const std::vector<Scalar>& y,
-                                const std::vector<Scalar>& trolley, const IdentifyOptions<Scalar>& o,
-                                std::optional<Scalar> zeta_held) {
-  using Vec = typename ModeFit<Scalar>::Vec;
-  using Mat = typename ModeFit<Scalar>::Mat;
-  ModeFit<Scalar> fit(t, y, trolley, o, zeta_held);
-  const Scalar zeta_start = zeta_held ? *zeta_held : Scalar(0.02);
-  const std::vector<Scalar> grid = start_frequencies(t.back() - t.front(), t.size());
-  std::vector<Scalar> cost(grid.size());
-  Vec theta;
-  for (std::size_t i = 0; i < grid.size(); ++i) cost[i] = fit.project(grid[i], zeta_start, theta);
-  // the three lowest local minima of the grid cost
-  std::vector<std::size_t> minima;
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    const bool left = i == 0 || cost[i] <= cost[i - 1], right = i + 1 == grid.size() || cost[i] <= cost[i + 1];
-    if (left && right && std::isfinite(cost[i])) minima.push_back(i);
-  }
-  std::sort(minima.begin(), minima.end(), [&](std::size_t a, std::size_t b) { return cost[a] < cost[b]; });
-  if (minima.size() > 3) minima.resize(3);
-
-  IdentifyResult<Scalar> best;
-  Scalar best_cost = std::numeric_limits<Scalar>::infinity();
-  int iterations = 0;
-  LevenbergMarquardtSettings<Scalar> settings;
-  settings.max_iterations = o.max_iterations;
-  for (const std::size_t i : minima) {
-    fit.project(grid[i], zeta_start, theta);
-    const int p = fit.parameters();
-    Mat normal(p, p);
-    Vec gradient(p);
-    Scalar c = 0;
-    iterations += levenberg_marquardt(
-        theta, normal, gradient, c, [&](const Vec& th, Mat& nm, Vec& gr) { return fit.pass(th, nm, gr); },
-        [&](const Vec& th) { return fit.in_domain(th); }, settings);
-    if (!(c < best_cost)) continue;
-    IdentifyResult<Scalar> r;
-    fit.fill(r, theta, normal, c);
-    best = r;
-    best_cost = c;
-  }
-  best.iterations = iterations;
-  return best;
-}
 
 }  // namespace detail
 
+/// The fit of identify() on samples pushed one at a time, for the control loop:
+/// buffers for `capacity` samples allocated at construction; push() and fit()
+/// are noexcept and allocation-free.
+template <typename Scalar>
+class ModeIdentifier {
+ public:
+  using Real = detail::IdentifyReal<Scalar>;
+
+  /// Buffers for `capacity` samples, allocated here only.
+  /// @throws std::invalid_argument unless 8 ≤ capacity ≤ max_identifier_capacity.
+  explicit ModeIdentifier(std::size_t capacity) : ModeIdentifier(checked_capacity(capacity), detail::unchecked) {}
+  /// Any capacity ≥ 8, unchecked (identify() sizes one to its whole log).
+  ModeIdentifier(std::size_t capacity, detail::Unchecked)
+      : capacity_(std::max<std::size_t>(capacity, 8)),
+        t_(capacity_),
+        y_(capacity_),
+        xi_(capacity_),
+        h_(capacity_),
+        velocity_(capacity_),
+        residual_(capacity_),
+        scratch_(capacity_),
+        exp_re_(capacity_),
+        exp_im_(capacity_),
+        keep_(capacity_) {}
+
+  void clear() noexcept { n_ = 0; }
+
+  /// Stores one sample; false (not stored) if full, non-finite, or t not after the previous one.
+  /// A non-finite `relative` stores an input-only sample: the trolley's position
+  /// at t shapes the input (e.g. the instant a move starts between two frames, or
+  /// an encoder reading with the frame lost) but nothing is measured there.
+  bool push(Scalar t, Scalar relative, Scalar trolley) noexcept {
+    using std::isfinite;
+    if (n_ >= capacity_ || !isfinite(t) || !isfinite(trolley)) return false;
+    if (!isfinite(relative)) relative = std::numeric_limits<Scalar>::quiet_NaN();
+    if (n_ > 0 && !(t > t_[n_ - 1])) return false;
+    t_[n_] = t;
+    y_[n_] = relative;
+    xi_[n_] = trolley;
+    ++n_;
+    return true;
+  }
+
+  std::size_t size() const noexcept { return n_; }
+  std::size_t capacity() const noexcept { return capacity_; }
+
+  /// Fits the stored samples (those inside options.window if set); see the file
+  /// comment. noexcept, allocation-free. The options are assumed validated by
+  /// validate_identify_options() (the caller's job); too few samples for the
+  /// parameters gives IdentifyStatus::too_short.
+  /// @param wn_hint an extra Levenberg–Marquardt start (e.g. the pointwise eq. 21 estimate)
+  IdentifyResult<Scalar> fit(const IdentifyOptions<Scalar>& options,
+                             std::optional<Scalar> wn_hint = std::nullopt) noexcept {
+    using Problem = detail::DrivenModeProblem<Scalar>;
+    using Vec = typename Problem::Vec;
+    using Mat = typename Problem::Mat;
+    using LinVec = typename Problem::LinVec;
+    using std::isfinite;
+    IdentifyResult<Scalar> best;
+    // the window: a contiguous range of the stored samples
+    std::size_t first = 0, last = n_;
+    if (options.window) {
+      while (first < n_ && !(t_[first] >= options.window->first)) ++first;
+      last = first;
+      while (last < n_ && t_[last] <= options.window->second) ++last;
+    }
+    const std::size_t m = last - first;
+    std::size_t measured = 0;  // input-only samples (NaN relative) are never fitted
+    for (std::size_t k = 0; k < m; ++k) {
+      keep_[k] = std::isfinite(y_[first + k]) ? 1 : 0;
+      measured += keep_[k];
+    }
+    Problem problem(t_.data() + first, y_.data() + first, xi_.data() + first, m, h_.data(), velocity_.data(),
+                    keep_.data(), options, exp_re_.data(), exp_im_.data());
+    const int p = problem.parameters(), nl = problem.nonlinear();
+    best.parameters = p;
+    best.samples = measured;
+    if (measured < static_cast<std::size_t>(p) + 2) {
+      best.status = IdentifyStatus::too_short;
+      return best;
+    }
+    const Real zeta_start = problem.damping_held() ? problem.held_damping() : Real(0.02);
+
+    // 1. the grid of ωn, its three lowest local minima
+    const Real span = Real(t_[last - 1]) - Real(t_[first]);
+    const std::size_t grid_size = start_frequencies(span, m);
+    problem.project(grid_.data(), grid_size, zeta_start, grid_cost_.data());
+    std::array<std::size_t, max_starts> minima{};
+    std::size_t found = 0;
+    for (std::size_t i = 0; i < grid_size; ++i) {
+      const bool left = i == 0 || grid_cost_[i] <= grid_cost_[i - 1];
+      const bool right = i + 1 == grid_size || grid_cost_[i] <= grid_cost_[i + 1];
+      if (!(left && right && isfinite(grid_cost_[i]))) continue;
+      // insert into the sorted list of the best max_starts
+      std::size_t at = found;
+      while (at > 0 && grid_cost_[minima[at - 1]] > grid_cost_[i]) --at;
+      if (at >= max_starts) continue;
+      for (std::size_t j = std::min(found, max_starts - 1); j > at; --j) minima[j] = minima[j - 1];
+      minima[at] = i;
+      found = std::min(found + 1, max_starts);
+    }
+
+    // 2. Levenberg–Marquardt on (ωn[, ζ]) from each start (the hint first, then
+    //    the grid minima by cost); the lowest cost wins. A start within one grid
+    //    step of a solution already found is in its basin (skipped); a start
+    //    whose cost after probe_iterations is still above abandon_ratio times the
+    //    best is in a worse basin (abandoned).
+    LevenbergMarquardtSettings<Real> settings;
+    // converged well below any statistical resolution (std(ω̂)/ωn ≥ 1e-5)
+    settings.step_tolerance = Real(1e-8);
+    settings.cost_tolerance = Real(1e-10);
+    const int budget = std::max(options.max_iterations, 1);
+    const auto evaluate = [&](const Vec& th, Mat& nm, Vec& gr) { return problem.pass(th, nm, gr); };
+    const auto in_domain = [&](const Vec& th) { return problem.in_domain(th); };
+    Vec theta(nl), best_theta;
+    Mat normal(nl, nl);
+    Vec gradient(nl);
+    LinVec linear;
+    typename Problem::Gram gram;
+    Real best_cost = std::numeric_limits<Real>::infinity();
+    int iterations = 0;
+    const auto grid_step = [&](Real w) { return std::max(pi<Real> / (Real(4) * span), Real(0.05) * w); };
+    const auto run = [&](Real wn) {
+      if (isfinite(best_cost) && std::abs(wn - best_theta(0)) <= Real(1.5) * grid_step(best_theta(0))) return;
+      theta(0) = wn;
+      if (nl == 2) theta(1) = zeta_start;
+      Real c = 0;
+      settings.max_iterations = std::min(probe_iterations, budget);
+      int tried = levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
+      iterations += tried;
+      if (tried == settings.max_iterations && budget > tried) {
+        if (isfinite(best_cost) && !(c <= abandon_ratio * best_cost)) return;
+        settings.max_iterations = budget - tried;
+        tried = levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
+        iterations += tried;
+      }
+      if (!isfinite(c)) return;
+      const LinVec at_theta = problem.last_linear();
+      c = problem.residual_cost(theta, at_theta);
+      if (c < best_cost) {
+        best_cost = c;
+        best_theta = theta;
+        linear = at_theta;
+        gram = problem.last_gram();
+      }
+    };
+    if (wn_hint && isfinite(*wn_hint) && *wn_hint > Scalar(0)) run(Real(*wn_hint));
+    for (std::size_t j = 0; j < found; ++j) run(grid_[minima[j]]);
+    if (!isfinite(best_cost)) {
+      best.iterations = iterations;
+      return best;  // not_converged
+    }
+
+    // 3. outlier rejection: drop, refit from the solution, at most three rounds
+    std::size_t kept = measured, rejected = 0;
+    if (options.outlier_threshold > Scalar(0)) {
+      settings.max_iterations = budget;
+      for (int round = 0; round < max_rejection_rounds; ++round) {
+        problem.residual_cost(best_theta, linear, residual_.data());
+        const std::size_t newly = reject(first, m, kept, Real(options.outlier_threshold));
+        if (newly == 0) break;
+        rejected += newly;
+        kept -= newly;
+        if (kept < static_cast<std::size_t>(p) + 2) {
+          best.samples = kept;
+          best.outliers = rejected;
+          best.iterations = iterations;
+          best.status = IdentifyStatus::too_short;
+          return best;
+        }
+        theta = best_theta;
+        Real c = 0;
+        iterations += levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
+        best_theta = theta;
+        linear = problem.last_linear();
+        gram = problem.last_gram();
+        best_cost = problem.residual_cost(best_theta, linear);
+      }
+    }
+
+    // 4. covariance, status
+    Mat full_normal;
+    Vec full_gradient;
+    problem.full(gram, linear, full_normal, full_gradient);
+    problem.fill(best, problem.full_parameters(best_theta, linear), full_normal, best_cost, kept);
+    best.outliers = rejected;
+    best.iterations = iterations;
+    // 5. ζ̂ < 0: ζ = 0, the std of clamped_damping_wn_std()
+    if (!problem.damping_held() && best.valid() && best.zeta < Scalar(0)) {
+      best.wn_std = Scalar(clamped_damping_wn_std<Real>(Real(best.wn_std), Real(best.zeta), Real(best.zeta_std),
+                                                        Real(best.wn_zeta_correlation)));
+      best.zeta = Scalar(0);
+      best.damping_clamped = true;
+    }
+    return best;
+  }
+
+ private:
+  /// Grid of ωn for the start values (file comment): from 0.1 period over the
+  /// span T to 25 periods or half the Nyquist rate of the mean sampling interval,
+  /// steps of max(π/(4T), 5 %): at most max_grid points.
+  static constexpr std::size_t max_grid = 96;
+  static constexpr std::size_t max_starts = 3;
+  /// Levenberg–Marquardt steps before a start is compared with the best so far.
+  static constexpr int probe_iterations = 3;
+  static constexpr Real abandon_ratio = Real(2);
+  static constexpr int max_rejection_rounds = 3;
+  /// Outliers are never smaller than roundoff_floor · ε · (max |y| + 1).
+  static constexpr Real roundoff_floor = Real(1e3);
+
+  static std::size_t checked_capacity(std::size_t capacity) {
+    validate::count_in_range("ModeIdentifier", "capacity (samples)", static_cast<long long>(capacity), 8,
+                             static_cast<long long>(max_identifier_capacity));
+    return capacity;
+  }
+  std::size_t start_frequencies(Real span, std::size_t samples) noexcept {
+    const Real mean_h = span / Real(samples - 1);
+    const Real lo = Real(2) * pi<Real> * Real(0.1) / span;
+    const Real hi = std::min(Real(2) * pi<Real> * Real(25) / span, Real(0.5) * pi<Real> / mean_h);
+    std::size_t size = 0;
+    for (Real w = lo; w <= hi && size < max_grid; w += std::max(pi<Real> / (Real(4) * span), Real(0.05) * w))
+      grid_[size++] = w;
+    if (size == 0) grid_[size++] = lo;
+    return size;
+  }
+
+  /// Outlier marking (outlier_rejection.hpp) on the residuals of the window's m
+  /// samples from `first`.
+  std::size_t reject(std::size_t first, std::size_t m, std::size_t kept, Real threshold) noexcept {
+    using std::abs;
+    Real largest = 0;
+    for (std::size_t k = 0; k < m; ++k)
+      if (keep_[k]) largest = std::max(largest, Real(abs(y_[first + k])));
+    // never call round-off an outlier (noise-free data)
+    const Real floor = roundoff_floor * std::numeric_limits<Scalar>::epsilon() * (largest + Real(1));
+    return reject_outliers(residual_, keep_, scratch_, m, kept, threshold, floor);
+  }
+
+  std::size_t capacity_ = 0, n_ = 0;
+  std::vector<Scalar> t_, y_, xi_;
+  std::vector<Real> h_, velocity_, residual_, scratch_, exp_re_, exp_im_;
+  std::vector<unsigned char> keep_;
+  std::array<Real, max_grid> grid_{}, grid_cost_{};
+};
+
 /// Checks the options of identify() (and of its CRLB): known ζ in [0, 1), a finite
 /// initial trolley velocity, an iteration limit in [1, 100000], a window with finite
-/// ends in increasing order. @throws std::invalid_argument naming the value.
+/// ends in increasing order, a finite outlier threshold.
+/// @throws std::invalid_argument naming the value.
 template <typename Scalar>
 void validate_identify_options(const char* who, const IdentifyOptions<Scalar>& options) {
   if (options.known_damping) validate::damping_ratio(who, "known damping ratio", *options.known_damping);
   validate::finite(who, "initial_trolley_velocity", options.initial_trolley_velocity);
   validate::count_in_range(who, "max_iterations", options.max_iterations, 1, 100000);
+  validate::finite(who, "outlier_threshold", options.outlier_threshold);
   if (options.window) {
     validate::finite(who, "window start", options.window->first);
     validate::finite(who, "window end", options.window->second);
@@ -412,7 +1160,8 @@ ModeLog<Scalar> checked_log(const char* who, const std::vector<Scalar>& times, c
 
 }  // namespace detail
 
-/// Identifies (ωn, ζ) and the nuisance parameters from a log (file comment).
+/// Identifies (ωn, ζ) and the nuisance parameters from a log (file comment): a
+/// ModeIdentifier of the log's size, every sample pushed, one fit.
 /// @param times     s, finite, strictly increasing (any spacing; may start before the step)
 /// @param relative  measured payload displacement relative to the trolley (length
 ///                  unit, or any unit with scale_known = false)
@@ -429,22 +1178,18 @@ IdentifyResult<Scalar> identify(const std::vector<Scalar>& times, const std::vec
                                 std::to_string(times.size()) + " and " + std::to_string(relative.size()));
   validate_identify_options(who, options);
   const detail::ModeLog<Scalar> log = detail::checked_log(who, times, &relative, trolley, options);
-  const std::vector<Scalar>&t = log.t, &y = log.y, &xi = log.xi;
   const int p = (options.known_damping ? 1 : 2) + (options.scale_known ? 0 : 1) +
                 (options.initial_state == InitialState::estimate ? 2 : 0) + (options.offset_known ? 0 : 1);
   const std::size_t needed = static_cast<std::size_t>(p) + 2;
-  if (t.size() < needed)
+  if (log.t.size() < needed)
     throw std::invalid_argument(std::string(who) + ": " + std::to_string(p) + " parameters need at least " +
                                 std::to_string(needed) + " samples" + (options.window ? " inside the window" : "") +
-                                ", got " + std::to_string(t.size()));
-  IdentifyResult<Scalar> r = detail::fit_mode(t, y, xi, options, options.known_damping);
-  if (!options.known_damping && r.valid() && r.zeta < Scalar(0)) {
-    // ζ̂ < 0 (noise, with ζ ≈ 0): ζ is reported as 0; ωn and both stds stay
-    // those of the unconstrained fit (unbiased, at the CRLB of the model fitted).
-    r.zeta = Scalar(0);
-    r.damping_clamped = true;
-  }
-  return r;
+                                ", got " + std::to_string(log.t.size()));
+  ModeIdentifier<Scalar> identifier(log.t.size(), detail::unchecked);
+  for (std::size_t k = 0; k < log.t.size(); ++k) identifier.push(log.t[k], log.y[k], log.xi[k]);
+  IdentifyOptions<Scalar> all = options;
+  all.window.reset();  // the log holds the window's samples only
+  return identifier.fit(all);
 }
 
 }  // namespace swayless

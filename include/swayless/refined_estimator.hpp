@@ -63,6 +63,9 @@ struct RefinedOptions {
   /// Outlier threshold in robust standard deviations; ≤ 0 disables rejection.
   Scalar outlier_threshold = Scalar(4.5);
   int max_iterations = 50;
+  /// Where the damping acts (driven_mode.hpp), for the pointwise (algebraic)
+  /// estimate only; refine() fits the ideal velocity step of eq. 15 (absolute).
+  DampingMechanism damping = DampingMechanism::absolute;
 };
 
 /// Largest capacity a RefinedEstimator accepts: 2^20 samples (33 MiB of buffers
@@ -106,7 +109,8 @@ class RefinedEstimator {
 
   /// @throws std::invalid_argument on a zero/non-finite magnitude, a known damping
   ///         outside [0, 1), a capacity outside [8, max_refined_capacity],
-  ///         max_relative_std ≤ 0 or max_iterations < 1.
+  ///         max_relative_std ≤ 0, max_iterations < 1 or a damping mechanism
+  ///         that is not one of the enumerators.
   explicit RefinedEstimator(const Options& options)
       : options_(validated(options)), pointwise_(algebraic_options(options_)) {
     t_.resize(options_.capacity);
@@ -129,25 +133,14 @@ class RefinedEstimator {
   /// With an unknown offset, the algebraic (pointwise) estimator sees y − y(first
   /// sample): the payload is at rest at t = 0, so this removes the offset up to
   /// the noise of one sample; the fit estimates it properly.
-  EstimateStatus update(Scalar t, Scalar y) noexcept {
-    using std::isfinite;
-    if (!isfinite(t) || !isfinite(y) || t < Scalar(0) || (n_ + dropped_ > 0 && !(t > last_t_)))
-      return EstimateStatus::rejected_sample;
-    if (!have_first_) {
-      first_ = options_.offset_known ? Scalar(0) : y;
-      have_first_ = true;
-    }
-    const EstimateStatus s = pointwise_.update(t, y - first_);
-    last_t_ = t;
-    if (n_ < options_.capacity) {
-      t_[n_] = t;
-      y_[n_] = y;
-      ++n_;
-    } else {
-      ++dropped_;
-    }
-    return s;
-  }
+  EstimateStatus update(Scalar t, Scalar y) noexcept { return feed(t, y, nullptr); }
+
+  /// The same with the trolley's measured position at t (x_i(0) = 0), passed to
+  /// the pointwise estimator (AlgebraicEstimator::update(t, x, trolley): any
+  /// measured motion). The sample (t, y) is stored as by update(t, y); refine()
+  /// still fits the ideal velocity step of magnitude V. The run's first sample
+  /// fixes the form: a sample of the other form is rejected (not stored).
+  EstimateStatus update(Scalar t, Scalar y, Scalar trolley) noexcept { return feed(t, y, &trolley); }
 
   /// The algebraic (eq. 21) estimate after the latest sample.
   const ModeEstimate<Scalar>& pointwise() const noexcept { return pointwise_.estimate(); }
@@ -214,6 +207,7 @@ class RefinedEstimator {
     validate_relative_std_gate(who, o.max_relative_std);
     validate::count_in_range(who, "max_iterations", o.max_iterations, 1, 1000000);
     validate::finite(who, "outlier_threshold", o.outlier_threshold);
+    validate_damping_mechanism(who, o.damping);
     return o;
   }
   static AlgebraicOptions<Scalar> algebraic_options(const Options& o) {
@@ -221,7 +215,30 @@ class RefinedEstimator {
     a.input = StepInput::velocity;
     a.magnitude = o.magnitude;
     a.known_damping = o.known_damping;
+    a.damping = o.damping;
     return a;
+  }
+
+  // Both update() forms: checks, the pointwise estimator (which also rejects a
+  // non-finite trolley position and a sample of the other form), the store.
+  EstimateStatus feed(Scalar t, Scalar y, const Scalar* trolley) noexcept {
+    using std::isfinite;
+    if (!isfinite(t) || !isfinite(y) || t < Scalar(0) || (n_ + dropped_ > 0 && !(t > last_t_)))
+      return EstimateStatus::rejected_sample;
+    const Scalar first = have_first_ ? first_ : options_.offset_known ? Scalar(0) : y;
+    const EstimateStatus s = trolley ? pointwise_.update(t, y - first, *trolley) : pointwise_.update(t, y - first);
+    if (s == EstimateStatus::rejected_sample) return s;
+    first_ = first;
+    have_first_ = true;
+    last_t_ = t;
+    if (n_ < options_.capacity) {
+      t_[n_] = t;
+      y_[n_] = y;
+      ++n_;
+    } else {
+      ++dropped_;
+    }
+    return s;
   }
 
   // Starting point. Candidates from the algebraic equations over the stored

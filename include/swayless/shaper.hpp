@@ -18,6 +18,20 @@
 ///     fit fails, the pointwise estimate is used (LockInfo::used_fallback).
 ///  4. update() then returns the scheduled velocity; after the last switch, 0.
 ///
+/// Real rigs (ShaperConfig's last block; all off by default, which is exactly
+/// the paper's model above):
+///  - drive_acceleration: every velocity change is a ramp of one duration τ
+///    (the staircase convolved with a boxcar, which keeps the filter's zeros);
+///  - update(t, x, x_trolley): the measured trolley is the identification's input;
+///  - damping: where the damping acts (driven_mode.hpp);
+///  - pre_roll: the shaper watches (commanding 0) before it steps;
+///  - initial_state estimate / detect: the payload may already swing; the
+///    acceleration phase is then designed to cancel that swing as well
+///    (swing_cancellation.hpp; LockInfo::swing_estimated, swing_cancelled).
+/// With any of these the lock-time fit is the driven-mode one of identify.hpp
+/// (ModeIdentifier: exact for any sampled trolley motion; the pointwise eq. 21
+/// estimate, fed the trolley's motion, is its start value and fallback).
+///
 /// The paper's failure case, T̂ ≤ t_lock (the first switch is already in the past
 /// when the estimate is locked), is detected. With LateLockPolicy::postpone (the
 /// default) both remaining delays are postponed by the fewest whole damped
@@ -62,8 +76,11 @@
 #include <string>
 
 #include "swayless/algebraic_estimator.hpp"
+#include "swayless/driven_mode.hpp"
+#include "swayless/identify.hpp"
 #include "swayless/profile.hpp"
 #include "swayless/refined_estimator.hpp"
+#include "swayless/swing_cancellation.hpp"
 #include "swayless/tdf.hpp"
 
 namespace swayless {
@@ -80,6 +97,22 @@ enum class EstimatorKind {
 };
 
 inline const char* to_string(EstimatorKind k) noexcept { return k == EstimatorKind::refined ? "refined" : "pointwise"; }
+
+/// What the shaper assumes about the swing when it starts.
+enum class InitialStatePolicy {
+  rest,      ///< the payload hangs still at the start (the paper's assumption)
+  estimate,  ///< the payload may swing: its state is estimated (needs a pre-roll)
+  detect,    ///< fit both; estimate the swing only if the pre-roll shows one (χ² test, 0.1 %)
+};
+
+inline const char* to_string(InitialStatePolicy p) noexcept {
+  switch (p) {
+    case InitialStatePolicy::rest: return "rest";
+    case InitialStatePolicy::estimate: return "estimate";
+    case InitialStatePolicy::detect: return "detect";
+  }
+  return "unknown";
+}
 
 enum class ShaperPhase {
   identifying,  ///< commanding K·v_max, estimating
@@ -175,7 +208,8 @@ struct ShaperConfig {
   /// refined fit (and removed from the pointwise one by subtracting the first sample).
   bool offset_known = true;
   /// Samples stored for the refined fit (allocated at construction); enough for
-  /// window_end · rate samples.
+  /// (pre_roll + window_end) · rate samples (fit_samples_for(pre_roll + window_end, rate)):
+  /// with a pre-roll the fit keeps every sample from the shaper's start.
   std::size_t capacity = 4096;
   /// Outlier rejection threshold of the refined fit, robust standard deviations (≤ 0: off).
   Scalar outlier_threshold = Scalar(4.5);
@@ -192,6 +226,25 @@ struct ShaperConfig {
   /// reaching it while identifying faults (identification_overrun). The window
   /// must end before it: window_end · K · v_max < limit · |distance|.
   Scalar identification_travel_limit = Scalar(0.5);
+
+  // --- real rigs (all unset / default: the paper's ideal model) ---
+  /// The drive's acceleration limit (length unit/s², > 0). Set: every velocity
+  /// change is commanded as a ramp of one common duration
+  /// τ = v_max / drive_acceleration (so the drive never exceeds the limit, even
+  /// where changes come closer than τ), the staircase convolved with a boxcar of length τ: the
+  /// filter's zeros are kept, the displacement is unchanged, the move takes τ
+  /// longer (swing_cancellation.hpp). The identification uses the ramped input.
+  std::optional<Scalar> drive_acceleration;
+  /// Where the damping acts (driven_mode.hpp): absolute is eq. 15; relative
+  /// (rope, pivot) is β = 0; midpoint when not known.
+  DampingMechanism damping = DampingMechanism::absolute;
+  /// Seconds the shaper watches the payload before it steps (commanding 0);
+  /// update() times count from the shaper's start, the window from the step.
+  Scalar pre_roll = Scalar(0);
+  /// The payload's state at the start; anything but rest needs a pre-roll
+  /// (without one the swing is nearly collinear with ωn: the CRLB of ω̂ grows
+  /// about tenfold).
+  InitialStatePolicy initial_state = InitialStatePolicy::rest;
 };
 
 /// The refined fit's buffer (ShaperConfig::capacity) that holds every sample
@@ -241,6 +294,19 @@ struct LockInfo {
   TimeDelayFilter<Scalar> filter;
   int extra_periods = 0;  ///< m > 0: the paper's failure case was handled by postponing
   ShaperFault fault = ShaperFault::none;
+  /// The driven-mode fit (identify.hpp) the filter was designed from, when the
+  /// shaper used it (a measured trolley, a drive limit, a damping mechanism other
+  /// than absolute, a pre-roll or an initial state other than rest).
+  bool driven_model = false;
+  IdentifyResult<Scalar> identified;
+  /// The swing the payload had at the start (from the fit; 0 if assumed at rest).
+  bool swing_estimated = false;  ///< the fit estimated the initial state and the design used it
+  Scalar initial_swing = 0;      ///< amplitude of that swing (length unit)
+  /// With swing_estimated: true if the acceleration phase cancels it exactly;
+  /// false: the swing was too large for the remaining velocity change, the move
+  /// reduces it as much as it can and residual_swing says what is left.
+  bool swing_cancelled = true;
+  Scalar residual_swing = 0;  ///< predicted residual amplitude of the identified mode after the move
 };
 
 template <typename Scalar>
@@ -250,13 +316,17 @@ class RealTimeShaper {
   static constexpr std::size_t switch_count = 5;
 
   /// @throws std::invalid_argument naming the bad value.
-  explicit RealTimeShaper(const Config& config) : config_(validated(config)), refined_(refined_options(config_)) {
+  explicit RealTimeShaper(const Config& config)
+      : config_(validated(config)), refined_(refined_options(config_)), identifier_(config_.capacity) {
     reset();
   }
 
   /// Start a new move (the step is again at t = 0).
   void reset() noexcept {
     refined_.reset();
+    identifier_.clear();
+    trolley_measured_ = false;
+    first_fit_time_ = last_fit_time_ = Scalar(0);
     candidate_ = ModeEstimate<Scalar>{};
     lock_ = LockInfo<Scalar>{};
     phase_ = ShaperPhase::identifying;
@@ -266,7 +336,7 @@ class RealTimeShaper {
     last_sample_time_ = Scalar(0);
     switch_times_.fill(Scalar(0));
     velocities_.fill(Scalar(0));
-    last_velocity_ = first_step_velocity();
+    last_velocity_ = velocity_at(Scalar(0));
   }
 
   /// Feed the payload position x measured at time t (from the step, x from rest)
@@ -276,7 +346,20 @@ class RealTimeShaper {
   /// time that is not finite, negative, or before the previous one is unusable:
   /// the previous command is repeated, and too many in a row fault the shaper.
   /// Every command returned satisfies the safety contract (file comment).
-  ShaperCommand<Scalar> update(Scalar t, Scalar x) noexcept {
+  ShaperCommand<Scalar> update(Scalar t, Scalar x) noexcept { return update_sample(t, x, Scalar(0), false); }
+
+  /// The same with the trolley position measured at t (encoder, step count; the
+  /// length unit of x, from its position at the start): the identification then
+  /// uses it as the input of the driven mode (driven_mode.hpp) instead of the
+  /// commanded motion through the declared drive. x stays the payload's absolute
+  /// position (its displacement relative to the trolley is x − x_trolley). A
+  /// non-finite x_trolley makes the sample a lost one.
+  ShaperCommand<Scalar> update(Scalar t, Scalar x, Scalar x_trolley) noexcept {
+    return update_sample(t, x, x_trolley, true);
+  }
+
+ private:
+  ShaperCommand<Scalar> update_sample(Scalar t, Scalar x, Scalar x_trolley, bool trolley_given) noexcept {
     using std::isfinite;
     if (!isfinite(t) || t < Scalar(0) || t < last_time_) {
       ++rejected_;
@@ -288,9 +371,9 @@ class RealTimeShaper {
     rejected_in_a_row_ = 0;
     last_time_ = t;
     switch (phase_) {
-      case ShaperPhase::identifying: identify(t, x); break;
+      case ShaperPhase::identifying: identify(t, x, x_trolley, trolley_given); break;
       case ShaperPhase::shaping:
-        if (t >= switch_times_[switch_count - 1]) phase_ = ShaperPhase::finished;
+        if (t >= switch_times_[switch_count - 1] + ramp_time_) phase_ = ShaperPhase::finished;
         break;
       case ShaperPhase::finished:
       case ShaperPhase::faulted: break;
@@ -298,20 +381,35 @@ class RealTimeShaper {
     return checked(velocity_at(t));
   }
 
-  /// The command for time t under the current state (no side effects): K·v_max
-  /// while identifying, the scheduled staircase after the lock, 0 when faulted.
+ public:
+  /// The command for time t under the current state (no side effects): 0 during
+  /// the pre-roll, then K·v_max while identifying, the scheduled staircase after
+  /// the lock, 0 when faulted; with a declared drive_acceleration every velocity
+  /// change is a ramp of ramp_time().
   Scalar velocity_at(Scalar t) const noexcept {
     switch (phase_) {
-      case ShaperPhase::identifying: return first_step_velocity();
+      case ShaperPhase::identifying: return first_step_velocity() * ramp_fraction(t - config_.pre_roll);
       case ShaperPhase::faulted: return Scalar(0);
       case ShaperPhase::shaping:
-      case ShaperPhase::finished:
-        for (std::size_t i = 0; i < switch_count; ++i)
-          if (t < switch_times_[i]) return velocities_[i];
-        return Scalar(0);
+      case ShaperPhase::finished: return scheduled_velocity(t);
     }
     return Scalar(0);
   }
+
+  /// The trolley position the commands of velocity_at() give from the start
+  /// (while identifying: the first step, ramped if declared); the identification's
+  /// input when the trolley is not measured.
+  Scalar commanded_trolley_position(Scalar t) const noexcept {
+    const Scalar s = t - config_.pre_roll;
+    if (!(s > Scalar(0))) return Scalar(0);
+    if (!(ramp_time_ > Scalar(0))) return first_step_velocity() * s;
+    return first_step_velocity() * (s < ramp_time_ ? s * s / (Scalar(2) * ramp_time_) : s - ramp_time_ / Scalar(2));
+  }
+
+  /// τ of every velocity change (0 without a declared drive_acceleration).
+  Scalar ramp_time() const noexcept { return ramp_time_; }
+  /// Time from the shaper's start at which the move ends (last switch + ramp_time()); valid after a lock.
+  Scalar end_time() const noexcept { return switch_times_[switch_count - 1] + ramp_time_; }
 
   ShaperPhase phase() const noexcept { return phase_; }
   ShaperFault fault() const noexcept { return lock_.fault; }
@@ -329,19 +427,29 @@ class RealTimeShaper {
   }
   const Config& config() const noexcept { return config_; }
   std::size_t rejected_samples() const noexcept { return rejected_; }
-  /// Time from the step at which identification gives up (identification_overrun):
-  /// identification_travel_limit · |distance| / (K · v_max).
+  /// Time from the start at which identification gives up (identification_overrun):
+  /// pre_roll + identification_travel_limit · |distance| / (K · v_max).
   Scalar identification_deadline() const noexcept { return deadline_; }
   /// Scheduled switches (valid after a successful lock), the paper's convention.
   const std::array<Scalar, switch_count>& switch_times() const noexcept { return switch_times_; }
   const std::array<Scalar, switch_count>& velocities() const noexcept { return velocities_; }
-  /// The scheduled profile as a Profile (allocates; not for the real-time loop).
+  /// The scheduled staircase as a Profile from the start (allocates; not for the
+  /// real-time loop): with a pre-roll its first segment is the pre-roll at 0;
+  /// with a declared drive_acceleration the drive executes it with every change
+  /// ramped over ramp_time() (the move then ends at end_time()).
   /// @throws std::logic_error if the shaper has not locked successfully.
   Profile<Scalar> schedule() const {
     if (!lock_.locked || lock_.fault != ShaperFault::none)
       throw std::logic_error("RealTimeShaper::schedule: no schedule (phase " + std::string(to_string(phase_)) +
                              ", fault: " + describe(lock_.fault) + ")");
-    return Profile<Scalar>({switch_times_.begin(), switch_times_.end()}, {velocities_.begin(), velocities_.end()});
+    std::vector<Scalar> times, levels;
+    if (config_.pre_roll > Scalar(0)) {
+      times.push_back(config_.pre_roll);
+      levels.push_back(Scalar(0));
+    }
+    times.insert(times.end(), switch_times_.begin(), switch_times_.end());
+    levels.insert(levels.end(), velocities_.begin(), velocities_.end());
+    return Profile<Scalar>(std::move(times), std::move(levels));
   }
   Scalar first_step_velocity() const noexcept { return config_.K * signed_v_max(); }
 
@@ -378,6 +486,19 @@ class RealTimeShaper {
            "end before the move does (t_f = |distance| / v_max = " + show_number(static_cast<double>(tf)) +
                " s must last longer than the identification window)",
            c.window_end);
+    if (c.drive_acceleration) validate::positive(who, "drive_acceleration", *c.drive_acceleration);
+    if (c.damping != DampingMechanism::absolute && c.damping != DampingMechanism::relative &&
+        c.damping != DampingMechanism::midpoint)
+      fail("damping", "be absolute, relative or midpoint", Scalar(static_cast<int>(c.damping)));
+    validate::nonnegative(who, "pre_roll (s)", c.pre_roll);
+    if (c.initial_state != InitialStatePolicy::rest && c.initial_state != InitialStatePolicy::estimate &&
+        c.initial_state != InitialStatePolicy::detect)
+      fail("initial_state", "be rest, estimate or detect", Scalar(static_cast<int>(c.initial_state)));
+    if (c.initial_state != InitialStatePolicy::rest && !(c.pre_roll > Scalar(0)))
+      fail("pre_roll (s)",
+           std::string("be > 0 when initial_state is ") + to_string(c.initial_state) +
+               " (a swing estimated from the move alone is nearly collinear with the natural frequency)",
+           c.pre_roll);
     const Scalar travel = c.window_end * c.K * c.v_max, allowed = c.identification_travel_limit * tf * c.v_max;
     if (!(travel < allowed))
       fail("window_end",
@@ -404,6 +525,69 @@ class RealTimeShaper {
     phase_ = ShaperPhase::faulted;
   }
 
+  /// τ = v_max / a_max. The drive's acceleration on the ramped staircase is
+  /// (v(t) − v(t − τ))/τ with v the staircase, and every staircase the shaper
+  /// commands stays within [0, v_max]: so it never exceeds a_max, whatever the
+  /// identified filter (a τ from the largest single step alone would let two
+  /// changes closer than τ add up).
+  static Scalar ramp_time_for(const Config& c) noexcept {
+    if (!c.drive_acceleration) return Scalar(0);
+    return c.v_max / *c.drive_acceleration;
+  }
+
+  /// Share of a velocity change made s after it starts: 0 before, 1 after the
+  /// ramp (a step when ramp_time is 0: 1 from s = 0 on).
+  Scalar ramp_fraction(Scalar s) const noexcept {
+    if (s < Scalar(0)) return Scalar(0);
+    if (!(ramp_time_ > Scalar(0)) || s >= ramp_time_) return Scalar(1);
+    return s / ramp_time_;
+  }
+
+  /// The scheduled staircase (switch_times_, velocities_ after the first step at
+  /// pre_roll), each change ramped over ramp_time_.
+  Scalar scheduled_velocity(Scalar t) const noexcept {
+    if (t < config_.pre_roll) return Scalar(0);
+    if (!(ramp_time_ > Scalar(0))) {
+      for (std::size_t i = 0; i < switch_count; ++i)
+        if (t < switch_times_[i]) return velocities_[i];
+      return Scalar(0);
+    }
+    // the staircase convolved with the boxcar: a sum of ramped changes
+    Scalar v = first_step_velocity() * ramp_fraction(t - config_.pre_roll);
+    for (std::size_t i = 0; i < switch_count; ++i) {
+      const Scalar next = i + 1 < switch_count ? velocities_[i + 1] : Scalar(0);
+      v += (next - velocities_[i]) * ramp_fraction(t - switch_times_[i]);
+    }
+    // the exact value lies between 0 and ±v_max; clamp the rounding of the sum
+    const Scalar top = signed_v_max();
+    if (top > Scalar(0)) return v < Scalar(0) ? Scalar(0) : (v > top ? top : v);
+    return v > Scalar(0) ? Scalar(0) : (v < top ? top : v);
+  }
+
+  /// Input-only samples (no measurement) where the trolley's motion has a break
+  /// between two frames, so that the fit's piecewise-linear trolley is exact
+  /// there: the start of the move (t = 0 without a pre-roll: the trolley rests
+  /// at 0 before it), and, for the commanded input, the start and end of the
+  /// first step's ramp.
+  void push_input_knots(Scalar t, bool trolley_given) noexcept {
+    const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
+    if (identifier_.size() == 0 && t > Scalar(0) && !(config_.pre_roll > Scalar(0))) {
+      if (identifier_.push(Scalar(0), nan, Scalar(0))) {
+        first_fit_time_ = Scalar(0);
+        last_fit_time_ = Scalar(0);
+      }
+    }
+    if (trolley_given || identifier_.size() == 0) return;
+    for (const Scalar b : {config_.pre_roll, config_.pre_roll + ramp_time_})
+      if (b > last_fit_time_ && b < t && identifier_.push(b, nan, commanded_trolley_position(b))) last_fit_time_ = b;
+  }
+
+  /// True if the lock-time fit must be the driven-mode one (identify.hpp).
+  bool uses_driven_model() const noexcept {
+    return trolley_measured_ || config_.drive_acceleration || config_.damping != DampingMechanism::absolute ||
+           config_.pre_roll > Scalar(0) || config_.initial_state != InitialStatePolicy::rest;
+  }
+
   /// True if v may be commanded: finite, the sign of the move or 0, |v| ≤ v_max.
   bool within_contract(Scalar v) const noexcept {
     using std::isfinite;
@@ -424,20 +608,125 @@ class RealTimeShaper {
     return {v, phase_};
   }
 
-  void identify(Scalar t, Scalar x) noexcept {
+  void identify(Scalar t, Scalar x, Scalar x_trolley, bool trolley_given) noexcept {
     using std::isfinite;
     const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon() *
                        (config_.window_end > Scalar(1) ? config_.window_end : Scalar(1));
     if (t - last_sample_time_ > config_.sample_timeout) return fail(ShaperFault::sample_timeout);
     if (t >= deadline_) return fail(ShaperFault::identification_overrun);
-    if (isfinite(x) && refined_.update(t, x) != EstimateStatus::rejected_sample) {
-      last_sample_time_ = t;
-      const auto& e = refined_.pointwise();
-      if (e.valid() && t >= config_.window_start - tol && t <= config_.window_end + tol) candidate_ = e;
-      if (t >= config_.window_end - tol) return lock(t);
-    } else {
-      ++rejected_;
+    if (trolley_given) trolley_measured_ = true;
+    const Scalar trolley = trolley_given ? x_trolley : commanded_trolley_position(t);
+    const Scalar s = t - config_.pre_roll;  // from the step
+    bool accepted = isfinite(x) && isfinite(trolley);
+    if (accepted) {
+      if (!uses_driven_model()) {
+        // the paper's model: the ideal step from t = 0 (numbers unchanged)
+        accepted = refined_.update(t, x) != EstimateStatus::rejected_sample;
+      } else {
+        push_input_knots(t, trolley_given);
+        if (identifier_.size() == 0) first_fit_time_ = t;
+        accepted = identifier_.push(t, x - trolley, trolley);
+        if (accepted) last_fit_time_ = t;
+        // the pointwise estimate (the fit's start and the fallback) from the step on
+        if (accepted && s > Scalar(0)) refined_.update(s, x, trolley);
+      }
     }
+    if (!accepted) {
+      ++rejected_;
+      return;
+    }
+    last_sample_time_ = t;
+    const auto& e = refined_.pointwise();
+    if (e.valid() && s >= config_.window_start - tol && s <= config_.window_end + tol) candidate_ = e;
+    if (s >= config_.window_end - tol) return lock(t);
+  }
+
+  /// −2 ln(0.001): the 99.9 % quantile of χ² with 2 degrees of freedom (the
+  /// initial state's two parameters), the detect policy's threshold.
+  static constexpr double swing_detection_chi2 = 13.815510557964274;
+
+  /// The lock-time fit on the driven-mode model (identify.hpp) of every sample
+  /// since the start. False if it faulted the shaper.
+  bool lock_driven_fit() noexcept {
+    IdentifyOptions<Scalar> o;
+    o.damping = config_.damping;
+    o.offset_known = config_.offset_known;
+    o.known_damping = config_.known_damping;
+    o.outlier_threshold = config_.outlier_threshold;
+    std::optional<Scalar> hint;
+    if (candidate_.valid()) hint = candidate_.wn;
+    IdentifyResult<Scalar> r;
+    bool swing = false;
+    if (config_.initial_state == InitialStatePolicy::rest) {
+      o.initial_state = InitialState::rest;
+      r = identifier_.fit(o, hint);
+    } else {
+      o.initial_state = InitialState::estimate;
+      r = identifier_.fit(o, hint);
+      swing = true;
+      if (config_.initial_state == InitialStatePolicy::detect) {
+        IdentifyOptions<Scalar> q = o;
+        q.initial_state = InitialState::rest;
+        const IdentifyResult<Scalar> at_rest = identifier_.fit(q, r.valid() ? std::optional<Scalar>(r.wn) : hint);
+        if (at_rest.valid() && r.valid()) {
+          // the swing is estimated only if it explains significantly more of the data
+          const Scalar drop = residual_cost(at_rest) - residual_cost(r);
+          if (!(drop > Scalar(swing_detection_chi2) * r.noise_std * r.noise_std)) {
+            r = at_rest;
+            swing = false;
+          }
+        } else if (at_rest.valid()) {
+          r = at_rest;
+          swing = false;
+        }
+      }
+    }
+    lock_.driven_model = true;
+    lock_.identified = r;
+    RefinedEstimate<Scalar>& re = lock_.refined;
+    re.wn = r.wn;
+    re.zeta = r.zeta;
+    re.wn_std = r.wn_std;
+    re.zeta_std = r.zeta_std;
+    re.offset = r.offset;
+    re.offset_std = r.offset_std;
+    re.noise_std = r.noise_std;
+    re.time = lock_.time;
+    re.samples = r.samples;
+    re.outliers = r.outliers;
+    re.iterations = r.iterations;
+    re.damping_fixed = static_cast<bool>(config_.known_damping);
+    re.status = r.valid() ? EstimateStatus::valid
+                          : (r.status == IdentifyStatus::damping_out_of_range ? EstimateStatus::damping_out_of_range
+                                                                              : EstimateStatus::singular);
+    lock_.damping_clamped = r.valid() && r.damping_clamped;
+    if (r.valid() && !(r.wn_std <= config_.max_relative_std * r.wn)) {
+      re.status = EstimateStatus::too_uncertain;
+      fail(ShaperFault::estimate_too_uncertain);
+      return false;
+    }
+    if (!r.valid()) {
+      lock_.used_fallback = true;
+      return true;
+    }
+    lock_.estimate.wn = r.wn;
+    lock_.estimate.zeta = r.zeta;
+    lock_.estimate.time = lock_.time;
+    lock_.estimate.status = EstimateStatus::valid;
+    lock_.estimate.condition = refined_.pointwise().condition;
+    lock_.used = EstimatorKind::refined;
+    if (swing) {
+      using std::sqrt;
+      const Scalar alpha = r.zeta * r.wn, wd = r.wn * sqrt(Scalar(1) - r.zeta * r.zeta);
+      const Scalar q = (r.initial_velocity + alpha * r.initial_position) / wd;
+      lock_.swing_estimated = true;
+      lock_.initial_swing = sqrt(r.initial_position * r.initial_position + q * q);
+    }
+    return true;
+  }
+
+  static Scalar residual_cost(const IdentifyResult<Scalar>& r) noexcept {
+    return r.noise_std * r.noise_std * (Scalar(r.samples) - Scalar(r.parameters));
   }
 
   void lock(Scalar t) noexcept {
@@ -446,7 +735,9 @@ class RealTimeShaper {
     lock_.time = t;
     lock_.estimate = candidate_;
     lock_.used = EstimatorKind::pointwise;
-    if (config_.estimator == EstimatorKind::refined) {
+    if (config_.estimator == EstimatorKind::refined && uses_driven_model()) {
+      if (!lock_driven_fit()) return;
+    } else if (config_.estimator == EstimatorKind::refined) {
       lock_.refined = refined_.refine();
       const auto& r = lock_.refined;
       if (r.status == EstimateStatus::damping_out_of_range && r.zeta < Scalar(0)) {
@@ -474,15 +765,17 @@ class RealTimeShaper {
     if (!est.valid()) return fail(ShaperFault::no_valid_estimate);
     TdfDesign<Scalar> d = try_design_tdf(est.wn, est.zeta, config_.K);
     if (!d.ok()) return fail(ShaperFault::design_failed);
+    if (lock_.swing_estimated) return design_for_swing(t, d.filter);
+    const Scalar s = t - config_.pre_roll;  // from the step
     int m = 0;
-    if (!(d.filter.delays()[1] > t)) {  // the paper's failure case: T̂ already past
+    if (!(d.filter.delays()[1] > s)) {  // the paper's failure case: T̂ already past
       if (config_.late_lock == LateLockPolicy::stop) return fail(ShaperFault::late_first_switch);
       const Scalar T = d.filter.T;
-      // fewest m with (1 + 2m) T > t, compared in Scalar before any cast to int
-      const Scalar need = ceil((t - T) / (Scalar(2) * T));
+      // fewest m with (1 + 2m) T > s, compared in Scalar before any cast to int
+      const Scalar need = ceil((s - T) / (Scalar(2) * T));
       if (!(need <= Scalar(config_.max_extra_periods))) return fail(ShaperFault::late_first_switch);
       m = static_cast<int>(need);
-      if (!((Scalar(1) + Scalar(2) * Scalar(m)) * T > t)) ++m;
+      if (!((Scalar(1) + Scalar(2) * Scalar(m)) * T > s)) ++m;
       if (m > config_.max_extra_periods) return fail(ShaperFault::late_first_switch);
       d = try_design_tdf(est.wn, est.zeta, config_.K, m);
       if (!d.ok()) return fail(ShaperFault::design_failed);
@@ -491,7 +784,9 @@ class RealTimeShaper {
     lock_.filter = d.filter;
     const auto delays = d.filter.delays();
     if (!(move_time_ > delays[2])) return fail(ShaperFault::move_too_short);
-    const auto sw = staircase_switches(d.filter, move_time_, signed_v_max());
+    auto sw = staircase_switches(d.filter, move_time_, signed_v_max());
+    if (config_.pre_roll > Scalar(0))
+      for (Scalar& time : sw.switch_times) time += config_.pre_roll;
     if (!switches_increasing(sw)) return fail(ShaperFault::schedule_not_representable);
     for (const Scalar v : sw.velocities)
       if (!within_contract(v)) return fail(ShaperFault::contract_violation);
@@ -500,21 +795,67 @@ class RealTimeShaper {
     phase_ = ShaperPhase::shaping;
   }
 
+  /// The rest of the move for a payload that was already swinging
+  /// (swing_cancellation.hpp): the acceleration phase's two switches cancel the
+  /// whole swing; the deceleration is the plain TDF `filter`, placed so that the
+  /// move ends exactly on target.
+  void design_for_swing(Scalar t, const TimeDelayFilter<Scalar>& filter) noexcept {
+    using std::abs;
+    using std::exp;
+    const IdentifyResult<Scalar>& r = lock_.identified;
+    const Scalar sign = config_.distance > Scalar(0) ? Scalar(1) : Scalar(-1);
+    const Scalar v_max = config_.v_max, K = config_.K;
+    const Scalar t0 = first_fit_time_;
+    const SwingMode<Scalar> mode{r.wn, r.zeta, input_damping_fraction<Scalar>(config_.damping)};
+    const Scalar r0 = sign * r.initial_position, v0 = sign * r.initial_velocity;
+    const AccelerationPhase<Scalar> a = design_acceleration_phase(mode, r0, v0, K * v_max, config_.pre_roll - t0,
+                                                                  (Scalar(1) - K) * v_max, ramp_time_, t - t0);
+    if (!a.found) return fail(ShaperFault::design_failed);
+    const Scalar s1 = t0 + a.u1, s2 = t0 + a.u2;
+    const auto delays = filter.delays();
+    // the deceleration start from the displacement (ramps do not change it):
+    // |D| = v_max·t_c + v_max(A1 T1 + A2 T2) − Σ Δv_j s_j over the acceleration steps
+    const Scalar moments = K * v_max * config_.pre_roll + a.dv1 * s1 + a.dv2 * s2;
+    const Scalar distance = sign * config_.distance;
+    const Scalar tc = (distance + moments) / v_max - (filter.A1 * delays[1] + filter.A2 * delays[2]);
+    lock_.filter = filter;
+    if (!(tc >= s2)) return fail(ShaperFault::move_too_short);
+    StaircaseSwitches<Scalar> sw{{s1, s2, tc, tc + delays[1], tc + delays[2]},
+                                 {sign * K * v_max, sign * (K * v_max + a.dv1), sign * v_max,
+                                  sign * (Scalar(1) - K) * v_max, sign * filter.A2 * v_max}};
+    if (!switches_increasing(sw)) return fail(ShaperFault::schedule_not_representable);
+    for (const Scalar v : sw.velocities)
+      if (!within_contract(v)) return fail(ShaperFault::contract_violation);
+    switch_times_ = sw.switch_times;
+    velocities_ = sw.velocities;
+    lock_.swing_cancelled = a.exact;
+    const Scalar u[6] = {config_.pre_roll - t0, a.u1, a.u2, tc - t0, tc + delays[1] - t0, tc + delays[2] - t0};
+    const Scalar dv[6] = {K * v_max, a.dv1, a.dv2, -K * v_max, -filter.A1 * v_max, -filter.A2 * v_max};
+    lock_.residual_swing =
+        abs(residual_phasor(mode, r0, v0, u, dv, 6, ramp_time_)) * exp(-mode.alpha() * (end_time() - t0));
+    phase_ = ShaperPhase::shaping;
+  }
+
   Config config_;
   RefinedEstimator<Scalar> refined_;
+  ModeIdentifier<Scalar> identifier_;  ///< samples since the start for the driven-mode fit
+  bool trolley_measured_ = false;      ///< update(t, x, x_trolley) was called
+  Scalar first_fit_time_ = 0;          ///< time of the first sample in identifier_
+  Scalar last_fit_time_ = 0;           ///< time of the latest sample in identifier_
+  Scalar ramp_time_ = ramp_time_for(config_);
   ModeEstimate<Scalar> candidate_;
   LockInfo<Scalar> lock_;
   ShaperPhase phase_ = ShaperPhase::identifying;
   std::size_t rejected_ = 0;
   std::size_t rejected_in_a_row_ = 0;
   Scalar last_time_ = 0;         ///< latest usable time seen
-  Scalar last_sample_time_ = 0;  ///< latest accepted sample (0: the step)
+  Scalar last_sample_time_ = 0;  ///< latest accepted sample (0: the start)
   /// t_f = |distance| / v_max (paper section II-A), fixed by the config
   Scalar move_time_ = (config_.distance > Scalar(0) ? config_.distance : -config_.distance) / config_.v_max;
   /// identification_travel_limit · |distance| / (K · v_max), fixed by the config
-  Scalar deadline_ = config_.identification_travel_limit *
-                     (config_.distance > Scalar(0) ? config_.distance : -config_.distance) /
-                     (config_.K * config_.v_max);
+  Scalar deadline_ = config_.pre_roll + config_.identification_travel_limit *
+                                            (config_.distance > Scalar(0) ? config_.distance : -config_.distance) /
+                                            (config_.K * config_.v_max);
   std::array<Scalar, switch_count> switch_times_{};
   std::array<Scalar, switch_count> velocities_{};
   Scalar last_velocity_ = 0;

@@ -14,9 +14,19 @@ using Estimator = swayless::AlgebraicEstimator<double>;
 using Estimate = swayless::ModeEstimate<double>;
 using Tdf = swayless::TimeDelayFilter<double>;
 using Profile = swayless::Profile<double>;
+using RampedProfile = swayless::RampedProfile<double>;
 using Segment = swayless::StepSegment;
 
 const char* step_name(swayless::StepInput s) { return s == swayless::StepInput::velocity ? "velocity" : "position"; }
+
+/// e with a trolley array: update(t, x) feeds update(t, x, trolley[i]), i counting
+/// the calls (run_estimator() calls it once per sample, in order).
+struct WithTrolley {
+  Estimator& e;
+  const double* trolley;
+  py::ssize_t i = 0;
+  void update(double t, double x) { e.update(t, x, trolley[i++]); }
+};
 
 /// Feeds whole arrays to `integrals`; row i of values is [x, I1, I2, I3] after sample i.
 template <typename Integrals>
@@ -142,7 +152,8 @@ void bind_core(py::module_& m) {
       .value("nonpositive_stiffness", swayless::EstimateStatus::nonpositive_stiffness, "the solve gave wn^2 <= 0")
       .value("damping_out_of_range", swayless::EstimateStatus::damping_out_of_range, "the solve gave zeta < 0 or >= 1")
       .value("rejected_sample", swayless::EstimateStatus::rejected_sample,
-             "the sample was not finite, negative-time or not later than the last; ignored")
+             "the sample was not finite, negative-time, not later than the last, or of the other update() form "
+             "than the run's first; ignored")
       .value("too_uncertain", swayless::EstimateStatus::too_uncertain,
              "refined fit only: std(wn)/wn above the accepted limit (the data cannot tell wn)");
   int_comparable(enum_EstimateStatus);
@@ -219,7 +230,8 @@ arrays). A value object: compares equal by value, pickles, to_dict().)doc");
 
   py::class_<Estimator>(m, "AlgebraicEstimator", R"doc(
 Algebraic identification of one mode (wn, zeta) from the response to a step
-applied at t = 0, updated at O(1) cost per sample (paper eqs. 11-14 and 19-21).
+applied at t = 0, or to any measured trolley motion, updated at O(1) cost per
+sample (paper eqs. 11-14 and 19-21).
 
 Plant (eqs. 9, 15-16): x'' + 2 zeta wn x' + wn^2 x = wn^2 u, zero initial
 conditions. With I1, I2, I3 the single, double and triple integrals of x,
@@ -232,22 +244,34 @@ position step u = K ("position", spring-mass):  c_p = K t^2/2, c_q = K t^3/6.
 With a known damping ratio (known_damping given; the paper's experiment uses
 0) only the second row is used (eq. 12 / 20) and solved for wn alone.
 
+Measured input: update(t, x, trolley) with the trolley position x_i replaces
+c_p, c_q by the integrals J2, J3 of x_i (same integration rule as x), and with
+the damping mechanism declared (f = 1 absolute, 0 relative, 1/2 midpoint;
+x'' + 2 zeta wn x' + wn^2 x = wn^2 x_i + 2 zeta wn (1 - f) x_i') the first
+column becomes I1 - (1 - f) J1, I2 - (1 - f) J2. The first sample after
+construction or reset() fixes the form of the run (with or without trolley);
+a sample of the other form is rejected.
+
 Parameters
 ----------
 step : {"velocity", "position"} or StepInput
-    The step applied at t = 0.
+    The step applied at t = 0 (update(t, x)); unused with a trolley.
 magnitude : float
     V (velocity step, length/s) or K (position step, length); finite, non-zero.
 known_damping : float or None, default None
     Known damping ratio in [0, 1): estimate wn only.
+damping : {"absolute", "relative", "midpoint"}, default "absolute"
+    Where the damping acts: on the payload's absolute velocity (eq. 15, the
+    paper's plant), on the swing (rope, hook, pivot friction: beta = 0), or the
+    midpoint beta = zeta wn when not known. Keyword-only.
 
 Raises
 ------
 ValueError
-    On a zero/non-finite magnitude, known_damping outside [0, 1) or an unknown
-    step name.
+    On a zero/non-finite magnitude, known_damping outside [0, 1), an unknown
+    step name or an unknown damping name.
 TypeError
-    If step is neither a string nor a StepInput.
+    If step is neither a string nor a StepInput, or damping is not a string.
 
 Deprecated keyword (one release, DeprecationWarning): zeta= (use known_damping=).
 
@@ -256,26 +280,40 @@ Examples
 >>> est = swayless.AlgebraicEstimator(step="velocity", magnitude=60.0)
 >>> res = est.run(t, x)            # whole arrays in one C++ call
 >>> res.wn[-1], res.zeta[-1], res.condition[-1]
-)doc")
-      .def(py::init([](const py::object& step, double magnitude, std::optional<double> known_damping) {
+>>> est = swayless.AlgebraicEstimator("velocity", 1.0, damping="relative")
+>>> res = est.run(t, x, trolley)   # the measured trolley motion)doc")
+      .def(py::init([](const py::object& step, double magnitude, std::optional<double> known_damping,
+                       const py::object& damping) {
              swayless::AlgebraicOptions<double> o;
              o.input = parse_step(step);
              o.magnitude = magnitude;
              o.known_damping = known_damping;
+             o.damping = parse_damping(damping);
              return Estimator(o);
            }),
-           py::arg("step"), py::arg("magnitude"), py::arg("known_damping") = py::none())
-      .def("update", &Estimator::update, py::arg("t"), py::arg("x"), R"doc(
-Feed one sample (O(1)). Samples that are not finite, at t < 0, or not later
-than the previous one are ignored (rejected_sample). If the first sample is
-later than t = 0, x(0) = 0 is used as the start.
+           py::arg("step"), py::arg("magnitude"), py::arg("known_damping") = py::none(), py::kw_only(),
+           py::arg("damping") = py::str("absolute"))
+      .def(
+          "update",
+          [](Estimator& e, double t, double x, std::optional<double> trolley) {
+            return trolley ? e.update(t, x, *trolley) : e.update(t, x);
+          },
+          py::arg("t"), py::arg("x"), py::arg("trolley") = py::none(), R"doc(
+Feed one sample (O(1)). Samples that are not finite, at t < 0, not later than
+the previous one, or of the other form (with / without trolley) than the run's
+first sample are ignored (rejected_sample). If the first sample is later than
+t = 0, x(0) = 0 (and trolley(0) = 0) is used as the start.
 
 Parameters
 ----------
 t : float
     Time, s from the step (>= 0).
 x : float
-    Response, from rest at t = 0.
+    Response (the payload's absolute position), from rest at t = 0.
+trolley : float or None, default None
+    The measured trolley position at t, from rest at 0 at t = 0 (encoder, step
+    count, or the command through a drive model): any motion. None: the ideal
+    step of the constructor.
 
 Returns
 -------
@@ -283,21 +321,29 @@ EstimateStatus
     The status of the estimate now held.)doc")
       .def(
           "run",
-          [](Estimator& e, const ArrayLike& t, const ArrayLike& x) {
+          [](Estimator& e, const ArrayLike& t, const ArrayLike& x, const std::optional<ArrayLike>& trolley) {
+            const auto estimate_of = [](const auto& est) -> const auto& { return est.estimate(); };
+            if (!trolley) return run_estimator(e, t, x, estimate_of);
+            const DoubleArray tr = vector_arg(trolley->obj, "trolley"), tt = vector_arg(t.obj, "t");
+            require_same_length(tt, "t", tr, "trolley");
+            WithTrolley w{e, tr.data()};
             return run_estimator(
-                e, t, x, [](const Estimator& est) -> const auto& { return est.estimate(); });
+                w, t, x, [](const WithTrolley& wt) -> const auto& { return wt.e.estimate(); });
           },
-          py::arg("t"), py::arg("x"), R"doc(
+          py::arg("t"), py::arg("x"), py::arg("trolley") = py::none(), R"doc(
 Feed whole 1-D arrays t and x (same length) in one C++ call, the GIL released.
 
-Exactly equivalent to calling update(t[i], x[i]) for i = 0, 1, ... in order
-(bit-identical results); it continues from the current state, so a signal can be
-fed in chunks.
+Exactly equivalent to calling update(t[i], x[i]) (or update(t[i], x[i],
+trolley[i])) for i = 0, 1, ... in order (bit-identical results); it continues
+from the current state, so a signal can be fed in chunks.
 
 Parameters
 ----------
 t, x : array_like
     1-D arrays of the same length: times (s from the step) and the response.
+trolley : array_like or None, default None
+    1-D array of the measured trolley positions, the same length; None: the
+    ideal step.
 
 Returns
 -------
@@ -321,12 +367,22 @@ ValueError
           "known_damping", [](const Estimator& e) { return e.options().known_damping; },
           "the known damping ratio, or None")
       .def_property_readonly(
+          "damping", [](const Estimator& e) { return swayless::to_string(e.options().damping); },
+          "the damping mechanism: 'absolute', 'relative' or 'midpoint'")
+      .def_property_readonly(
           "integrals", [](const Estimator& e) { return to_numpy<double>(e.integrals().values()); },
           "numpy array [x, I1, I2, I3] at the newest sample")
+      .def_property_readonly(
+          "trolley_integrals", [](const Estimator& e) { return to_numpy<double>(e.trolley_integrals().values()); },
+          "numpy array [x_i, J1, J2, J3] of the measured trolley position at the newest sample (zeros without)")
+      .def_property_readonly("measured_input", &Estimator::measured_input,
+                             "True once the run's first sample came with a trolley position")
       .def("__repr__", [](const Estimator& e) {
         std::string s = "AlgebraicEstimator(step='" + std::string(step_name(e.options().input)) +
                         "', magnitude=" + fmt(e.options().magnitude);
         if (e.options().known_damping) s += ", known_damping=" + fmt(*e.options().known_damping);
+        if (e.options().damping != swayless::DampingMechanism::absolute)
+          s += std::string(", damping='") + swayless::to_string(e.options().damping) + "'";
         return s + ")";
       });
 
@@ -582,6 +638,131 @@ float or numpy.ndarray
                ")";
       });
 
+  py::class_<RampedProfile> ramped(m, "RampedProfile", R"doc(
+A staircase as a drive with an acceleration limit executes it exactly: every
+velocity change becomes a linear ramp of one common duration ramp_time.
+
+The ramped velocity is the staircase convolved with a unit-area boxcar of length
+tau = ramp_time, v_tau(t) = (1/tau) * integral of v over [t - tau, t], whose
+transform is the staircase's times (1 - e^{-s tau}) / (s tau): the time-delay
+filter's zeros (eqs. 2, 6, 8) stay, so the ramped TDF staircase still cancels
+the mode; the displacement is the staircase's and the move takes tau longer.
+Ramps closer than tau overlap; that is handled exactly (the velocity stays
+piecewise linear and continuous, with more breakpoints). Give ramp_time, or
+max_acceleration for the shortest ramp time that keeps |acceleration| <=
+max_acceleration: max |step| / max_acceleration (the first step from 0 and the
+last to 0 included) while the ramps stay apart; where they would overlap, the
+shortest tau with |v(t) - v(t - tau)| <= max_acceleration * tau (longer where
+two steps of one sign add up, shorter where a level briefer than tau averages out).
+A value object: compares equal by value, pickles, to_dict().
+
+Parameters
+----------
+steps : Profile
+    The staircase.
+ramp_time : float or None, default None
+    The common ramp duration, s (> 0, finite).
+max_acceleration : float or None, default None
+    Instead of ramp_time: the drive's acceleration limit (> 0, length/s^2).
+    Keyword-only.
+
+Raises
+------
+ValueError
+    Unless exactly one of ramp_time and max_acceleration is given, positive and
+    finite (and the ramp time long enough to lengthen the move in float64).
+TypeError
+    If steps is not a Profile.
+
+Examples
+--------
+>>> steps = swayless.staircase(swayless.design_tdf(4.34, 0.01, 0.25), 600, 240)
+>>> p = swayless.RampedProfile(steps, max_acceleration=800)
+>>> p.ramp_time, p.duration, p.distance        # 0.15 s (120 mm/s / 800 mm/s^2), ..., 600)doc");
+  ramped.def(
+      py::init([](const Profile& steps, std::optional<double> ramp_time, std::optional<double> max_acceleration) {
+        if (ramp_time.has_value() == max_acceleration.has_value())
+          throw py::value_error("RampedProfile: give exactly one of ramp_time and max_acceleration");
+        const double tau = ramp_time ? *ramp_time : RampedProfile::ramp_time_for(steps, *max_acceleration);
+        return RampedProfile(steps, tau);
+      }),
+      py::arg("steps"), py::arg("ramp_time") = py::none(), py::kw_only(), py::arg("max_acceleration") = py::none());
+  value_object(
+      ramped,
+      computed(
+          "steps", [](const RampedProfile& p) { return p.steps(); }, nullptr, "the staircase (a Profile)"),
+      computed(
+          "ramp_time", [](const RampedProfile& p) { return p.ramp_time(); }, nullptr, "the common ramp duration, s"));
+  ramped
+      .def(py::pickle([](const RampedProfile& p) { return py::make_tuple(p.steps(), p.ramp_time()); },
+                      [](const py::tuple& s) { return RampedProfile(s[0].cast<Profile>(), s[1].cast<double>()); }))
+      .def_property_readonly("duration", &RampedProfile::duration,
+                             "steps.duration + ramp_time, s: the velocity is zero from here on")
+      .def_property_readonly("distance", &RampedProfile::distance, "total displacement: exactly steps.distance")
+      .def_property_readonly(
+          "breakpoints", [](const RampedProfile& p) { return to_numpy<double>(p.breakpoints()); },
+          "numpy array of the times where the velocity may bend (increasing, from 0 to duration); linear between")
+      .def_property_readonly(
+          "breakpoint_velocities", [](const RampedProfile& p) { return to_numpy<double>(p.breakpoint_velocities()); },
+          "numpy array: the velocity at each breakpoint")
+      .def(
+          "velocity",
+          [](const RampedProfile& p, const ArrayLike& t) {
+            return map_unary<double>(t.obj, "t", [&p](double s) { return p.velocity(s); });
+          },
+          py::arg("t"), R"doc(
+The velocity v(t): exact, piecewise linear, continuous.
+
+Parameters
+----------
+t : float or array_like
+    Time(s), s (any shape).
+
+Returns
+-------
+float or numpy.ndarray
+    v(t), of t's shape.)doc")
+      .def(
+          "acceleration",
+          [](const RampedProfile& p, const ArrayLike& t) {
+            return map_unary<double>(t.obj, "t", [&p](double s) { return p.acceleration(s); });
+          },
+          py::arg("t"), R"doc(
+The acceleration (v(t) - v(t - ramp_time)) / ramp_time: piecewise constant, the
+right limit at breakpoints.
+
+Parameters
+----------
+t : float or array_like
+    Time(s), s (any shape).
+
+Returns
+-------
+float or numpy.ndarray
+    a(t), of t's shape.)doc")
+      .def(
+          "position",
+          [](const RampedProfile& p, const ArrayLike& t) {
+            return map_unary<double>(t.obj, "t", [&p](double s) { return p.position(s); });
+          },
+          py::arg("t"), R"doc(
+The position x(t) = integral of v from 0 to t: exact, piecewise quadratic;
+exactly distance from duration on.
+
+Parameters
+----------
+t : float or array_like
+    Time(s), s (any shape).
+
+Returns
+-------
+float or numpy.ndarray
+    x(t), of t's shape.)doc")
+      .def("__repr__", [](const RampedProfile& p) {
+        return "RampedProfile(steps=Profile(switch_times=" + list_repr(p.steps().switch_times()) +
+               ", velocities=" + list_repr(p.steps().velocities()) + "), ramp_time=" + fmt(p.ramp_time()) + ")";
+      });
+
   m.def("pulse", &swayless::pulse<double>, py::arg("distance"), py::arg("v_max"), R"doc(
 The unshaped pulse (paper section II-A): v_max (signed as distance) for
 t_f = |distance| / v_max.
@@ -650,35 +831,70 @@ equal by value, pickles, to_dict().)doc");
 
   m.def(
       "to_step_segments",
-      [](const Profile& p, double steps_per_rev, double distance_per_rev) {
+      [](const py::object& profile, double steps_per_rev, double distance_per_rev, double max_rate_change,
+         double min_duration, double max_duration) {
         swayless::StepperGeometry g;
         g.steps_per_rev = steps_per_rev;
         g.distance_per_rev = distance_per_rev;
-        return swayless::to_step_segments(p, g);
+        if (py::isinstance<RampedProfile>(profile)) {
+          swayless::RampSegmentation o;
+          o.max_rate_change = max_rate_change;
+          o.min_duration = min_duration;
+          o.max_duration = max_duration;
+          return swayless::to_step_segments(profile.cast<const RampedProfile&>(), g, o);
+        }
+        if (py::isinstance<Profile>(profile)) return swayless::to_step_segments(profile.cast<const Profile&>(), g);
+        throw py::type_error("to_step_segments: profile must be a Profile or a RampedProfile, got " +
+                             py::str(py::type::of(profile).attr("__name__")).cast<std::string>());
       },
       py::arg("profile"), py::arg("steps_per_rev") = swayless::StepperGeometry{}.steps_per_rev,
-      py::arg("distance_per_rev") = swayless::StepperGeometry{}.distance_per_rev, R"doc(
+      py::arg("distance_per_rev") = swayless::StepperGeometry{}.distance_per_rev, py::kw_only(),
+      py::arg("max_rate_change") = swayless::RampSegmentation{}.max_rate_change,
+      py::arg("min_duration") = swayless::RampSegmentation{}.min_duration,
+      py::arg("max_duration") = swayless::RampSegmentation{}.max_duration, R"doc(
 Convert a profile to per-segment stepper step counts and rates. Steps are
-assigned by rounding the cumulative position at each switch, so none is lost.
+assigned by rounding the cumulative position at each segment end, so none is
+lost: the total is round(distance * steps_per_unit) and every end is within
+half a step of the exact profile.
+
+A Profile gives one segment per level. A RampedProfile gives one segment per
+level and cuts every ramp into equal segments, as many as needed for the exact
+step rate to change by at most max_rate_change within one and for none to last
+longer than max_duration, but none shorter than min_duration (breakpoints
+closer than that are merged). A segment's rate is then within
+max_rate_change / 2 + 1 / duration of the exact ramp at every instant of it.
 
 Parameters
 ----------
-profile : Profile
+profile : Profile or RampedProfile
     The velocity profile.
 steps_per_rev : float, default 400
     Motor steps per revolution (the paper's rig: 400).
 distance_per_rev : float, default 40
     Travel per revolution, length units (the paper's rig: 40 mm).
+max_rate_change : float, default 300
+    RampedProfile only: largest change of the exact step rate within one
+    segment, steps/s (> 0). Keyword-only.
+min_duration : float, default 0.001
+    RampedProfile only: shortest segment, s (> 0). Keyword-only.
+max_duration : float, default 0.05
+    RampedProfile only: longest segment of a ramp, s (> 0, may be inf). The
+    constant-rate segments leave a swing growing as wn * max_duration^2 * step
+    / 12 per ramp (about one 0.1 mm step on the paper's rig at the default).
+    Keyword-only.
 
 Returns
 -------
 list of StepSegment
-    One segment per profile level.
+    The segments, in order from t = 0.
 
 Raises
 ------
 ValueError
-    On a non-positive geometry or a profile too long for the step counter.)doc");
+    On a non-positive geometry or option, a profile too long for the step
+    counter, or more than 1e7 segments.
+TypeError
+    If profile is neither a Profile nor a RampedProfile.)doc");
 }
 
 }  // namespace swayless_py

@@ -36,10 +36,12 @@ swayless::InitialState parse_initial_state(const py::handle& h) {
 swayless::IdentifyStatus parse_status(const py::handle& h) {
   const std::string s = h.cast<std::string>();
   for (const auto st : {swayless::IdentifyStatus::valid, swayless::IdentifyStatus::no_excitation,
-                        swayless::IdentifyStatus::not_converged, swayless::IdentifyStatus::damping_out_of_range})
+                        swayless::IdentifyStatus::not_converged, swayless::IdentifyStatus::damping_out_of_range,
+                        swayless::IdentifyStatus::too_short})
     if (s == swayless::to_string(st)) return st;
-  throw py::value_error("status must be 'valid', 'no_excitation', 'not_converged' or 'damping_out_of_range', got '" +
-                        s + "'");
+  throw py::value_error(
+      "status must be 'valid', 'no_excitation', 'not_converged', 'damping_out_of_range' or 'too_short', got '" + s +
+      "'");
 }
 
 /// The options shared by identify() and identify_cramer_rao_bound(). The
@@ -79,6 +81,7 @@ std::string identify_repr(const IdResult& r) {
   if (r.offset != 0 || r.offset_std != 0) s += ", offset=" + fmt(r.offset) + " +- " + fmt(r.offset_std);
   if (r.scale != 1 || r.scale_std != 0) s += ", scale=" + fmt(r.scale) + " +- " + fmt(r.scale_std);
   return s + ", noise_std=" + fmt(r.noise_std) + ", samples=" + std::to_string(r.samples) +
+         (r.outliers ? ", outliers=" + std::to_string(r.outliers) : "") +
          (r.damping_clamped ? ", damping_clamped=True" : "") + ", status='" + swayless::to_string(r.status) + "')";
 }
 
@@ -103,8 +106,15 @@ projection); then Levenberg-Marquardt on all of them. Least squares on white
 Gaussian noise: the maximum-likelihood estimate, whose wn_std approaches the
 Cramer-Rao bound of the model fitted (identify_cramer_rao_bound()). A fitted
 zeta < 0 (noise on a mode with zeta ~ 0) is reported as zeta = 0 with
-damping_clamped=True; wn and the standard deviations stay the unconstrained
-fit's. The fit runs in one C++ call with the GIL released.
+damping_clamped=True; wn stays the unconstrained fit's and wn_std is widened
+for the constraint (C++ clamped_damping_wn_std(): the shift of wn over every
+plausible zeta >= 0), so that wn +- 1.96 wn_std covers the truth at the
+nominal rate within the clamped runs too; unclamped_zeta and unclamped_wn_std
+keep the fit's values. With outlier_threshold > 0, samples whose residual
+exceeds that many robust standard deviations are dropped and the fit repeated
+(at most three rounds). A non-finite value in `relative` marks a lost frame:
+the trolley's position there still shapes the input, nothing is fitted there.
+The fit runs in one C++ call with the GIL released.
 
 Parameters
 ----------
@@ -136,6 +146,9 @@ window : (float, float) or None, default None
     Fit only the samples with window[0] <= t <= window[1] (None: all).
 max_iterations : int, default 100
     Levenberg-Marquardt iterations per start, in [1, 100000].
+outlier_threshold : float, default 0.0
+    Outlier rejection in robust standard deviations (1.4826 * median |residual|);
+    <= 0 turns it off.
 
 Returns
 -------
@@ -232,7 +245,8 @@ s^2 = sum r^2 / (n - p).
 
 status: 'valid' (wn > 0, 0 <= zeta < 1, covariance finite); 'no_excitation'
 (the log does not tell the parameters apart); 'not_converged' (no fit
-converged inside wn > 0, |zeta| < 1); 'damping_out_of_range' (zeta >= 1). The
+converged inside wn > 0, |zeta| < 1); 'damping_out_of_range' (zeta >= 1);
+'too_short' (fewer samples than parameters + 2 after outlier rejection). The
 numbers are meaningful only when valid.
 A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)doc");
   const auto result_fields = std::make_tuple(
@@ -254,12 +268,16 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       member("samples", &IdResult::samples, "samples fitted (inside the window)"),
       member("parameters", &IdResult::parameters, "p: the number of parameters fitted"),
       member("iterations", &IdResult::iterations, "Levenberg-Marquardt iterations, all starts"),
+      member("outliers", &IdResult::outliers, "samples rejected as outliers (0 with outlier_threshold <= 0)"),
       member("damping_clamped", &IdResult::damping_clamped,
-             "the fit gave zeta < 0 (noise, zeta ~ 0): reported as zeta = 0, wn and the stds unchanged"),
+             "the fit gave zeta < 0 (noise, zeta ~ 0): reported as zeta = 0, wn unchanged, wn_std widened"),
+      member("unclamped_zeta", &IdResult::unclamped_zeta, "the fit's zeta before the clamp (= zeta unless clamped)"),
+      member("unclamped_wn_std", &IdResult::unclamped_wn_std,
+             "the fit's std of wn before the clamp widened it (= wn_std unless clamped), rad/s"),
       computed(
           "status", [](const IdResult& r) { return std::string(swayless::to_string(r.status)); },
           [](IdResult& r, const py::handle& h) { r.status = parse_status(h); },
-          "'valid', 'no_excitation', 'not_converged' or 'damping_out_of_range'"));
+          "'valid', 'no_excitation', 'not_converged', 'damping_out_of_range' or 'too_short'"));
   std::apply([&](const auto&... f) { value_object(result, f...); }, result_fields);
   std::apply([&](const auto&... f) { picklable(result, f...); }, result_fields);
   result.def_property_readonly("valid", &IdResult::valid, "status == 'valid'").def("__repr__", &identify_repr);
@@ -270,7 +288,8 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       "identify",
       [](const ArrayLike& t_obj, const ArrayLike& relative_obj, const ArrayLike& trolley_obj, const py::object& damping,
          const py::object& initial_state, bool offset_known, bool scale_known, std::optional<double> known_damping,
-         double initial_trolley_velocity, std::optional<std::pair<double, double>> window, int max_iterations) {
+         double initial_trolley_velocity, std::optional<std::pair<double, double>> window, int max_iterations,
+         double outlier_threshold) {
         const DoubleArray t_arr = vector_arg(t_obj.obj, "t");
         const std::vector<double> t(t_arr.data(), t_arr.data() + t_arr.shape(0));
         const std::vector<double> relative = log_array(relative_obj, "relative", &t_arr, "t");
@@ -278,6 +297,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
         IdOptions o = identify_options(damping, initial_state, offset_known, scale_known, known_damping,
                                        initial_trolley_velocity, window, "identify");
         o.max_iterations = max_iterations;
+        o.outlier_threshold = outlier_threshold;
         py::gil_scoped_release release;
         // validates the rest; std::invalid_argument -> ValueError
         return swayless::identify(t, relative, trolley, o);
@@ -287,7 +307,8 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       py::arg("initial_state") = py::str(defaults.initial_state == swayless::InitialState::rest ? "rest" : "estimate"),
       py::arg("offset_known") = defaults.offset_known, py::arg("scale_known") = defaults.scale_known,
       py::arg("known_damping") = py::none(), py::arg("initial_trolley_velocity") = defaults.initial_trolley_velocity,
-      py::arg("window") = py::none(), py::arg("max_iterations") = defaults.max_iterations, identify_doc);
+      py::arg("window") = py::none(), py::arg("max_iterations") = defaults.max_iterations,
+      py::arg("outlier_threshold") = defaults.outlier_threshold, identify_doc);
 
   // ---- identify_cramer_rao_bound() ------------------------------------------------------
   m.def(

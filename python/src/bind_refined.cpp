@@ -27,6 +27,22 @@ void check_times(const char* fn, const double* t, py::ssize_t n, const char* nam
                             " must be finite and >= 0 (s from the step)");
 }
 
+/// e with a trolley array: update(t, x) feeds update(t, x, trolley[i]), i counting
+/// the calls (feed_samples() / run_estimator() call it once per sample, in order).
+struct WithTrolley {
+  Refined& e;
+  const double* trolley;
+  py::ssize_t i = 0;
+  swayless::EstimateStatus update(double t, double x) { return e.update(t, x, trolley[i++]); }
+};
+
+/// The trolley array of feed() / run(): 1-D, the length of t.
+DoubleArray trolley_array(const ArrayLike& t, const ArrayLike& trolley) {
+  const DoubleArray tr = vector_arg(trolley.obj, "trolley"), tt = vector_arg(t.obj, "t");
+  require_same_length(tt, "t", tr, "trolley");
+  return tr;
+}
+
 std::string refined_repr(const RefinedEst& e) {
   std::string s =
       "RefinedEstimate(wn=" + fmt(e.wn) + " +- " + fmt(e.wn_std) + ", zeta=" + fmt(e.zeta) + " +- " + fmt(e.zeta_std);
@@ -60,11 +76,16 @@ magnitude : float
     Velocity step V (length/s), signed, finite, non-zero (the shaper's K v_max).
 known_damping : float or None, default None
     Known damping ratio in [0, 1): fit wn (and the offset) only.
+damping : {"absolute", "relative", "midpoint"}, default "absolute"
+    Where the damping acts, for the pointwise estimate only (the algebraic
+    estimator's damping): absolute (eq. 15), relative (beta = 0) or midpoint.
+    refine() fits the ideal velocity step of eq. 15 either way. Keyword-only,
+    as are the following.
 offset_known : bool, default True
     False: the measurements carry an unknown constant offset (camera-to-marker
     mounting), fitted as a third parameter; the pointwise estimator then sees
     y - y(first sample). A known (zero) offset is not estimated: that would
-    only cost accuracy. Keyword-only, as are the following.
+    only cost accuracy.
 capacity : int, default 4096
     Most samples stored (allocated here), in [8, 2**20] (larger raises
     ValueError before allocating); later samples still feed the pointwise
@@ -78,8 +99,10 @@ Raises
 ------
 ValueError
     On a zero or non-finite magnitude, known_damping outside [0, 1), capacity
-    outside [8, 2**20], max_iterations < 1 or a non-finite outlier_threshold
-    (the C++ message names the value).
+    outside [8, 2**20], max_iterations < 1, a non-finite outlier_threshold
+    (the C++ message names the value) or an unknown damping name.
+TypeError
+    If damping is not a string.
 
 Deprecated keyword (one release, DeprecationWarning): zeta= (use known_damping=).
 
@@ -138,11 +161,12 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
   // ---- RefinedEstimator -----------------------------------------------------------
   const swayless::RefinedOptions<double> defaults;
   py::class_<Refined>(m, "RefinedEstimator", refined_estimator_doc)
-      .def(py::init([](double magnitude, std::optional<double> known_damping, bool offset_known, long long capacity,
-                       double outlier_threshold, int max_iterations) {
+      .def(py::init([](double magnitude, std::optional<double> known_damping, const py::object& damping,
+                       bool offset_known, long long capacity, double outlier_threshold, int max_iterations) {
              swayless::RefinedOptions<double> o;
              o.magnitude = magnitude;
              o.known_damping = known_damping;
+             o.damping = parse_damping(damping);
              o.offset_known = offset_known;
              o.capacity = to_count(capacity, "RefinedEstimator", "capacity");
              o.outlier_threshold = outlier_threshold;
@@ -150,21 +174,32 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
              return Refined(o);
            }),
            py::arg("magnitude"), py::arg("known_damping") = py::none(), py::kw_only(),
+           py::arg("damping") = py::str(swayless::to_string(defaults.damping)),
            py::arg("offset_known") = defaults.offset_known,
            py::arg("capacity") = static_cast<long long>(defaults.capacity),
            py::arg("outlier_threshold") = defaults.outlier_threshold,
            py::arg("max_iterations") = defaults.max_iterations)
-      .def("update", &Refined::update, py::arg("t"), py::arg("x"), R"doc(
+      .def(
+          "update",
+          [](Refined& e, double t, double x, std::optional<double> trolley) {
+            return trolley ? e.update(t, x, *trolley) : e.update(t, x);
+          },
+          py::arg("t"), py::arg("x"), py::arg("trolley") = py::none(), R"doc(
 Feed one measurement. O(1), no allocation. Samples that are not finite, at
-t < 0, or not later than the previous one are ignored (neither stored nor
-counted as dropped).
+t < 0, not later than the previous one, or of the other form (with / without
+trolley) than the run's first sample are ignored (neither stored nor counted
+as dropped).
 
 Parameters
 ----------
 t : float
     Time, s from the step.
 x : float
-    Measured position.
+    Measured position (the payload's absolute position).
+trolley : float or None, default None
+    The measured trolley position at t (0 at t = 0), passed to the pointwise
+    estimator (AlgebraicEstimator.update(t, x, trolley)); the sample (t, x) is
+    stored as without it, and refine() still fits the ideal velocity step.
 
 Returns
 -------
@@ -172,26 +207,37 @@ EstimateStatus
     The status of the pointwise (eq. 21) estimate now held, or rejected_sample.)doc")
       .def(
           "feed",
-          [](Refined& e, const ArrayLike& t, const ArrayLike& x) {
+          [](Refined& e, const ArrayLike& t, const ArrayLike& x, const std::optional<ArrayLike>& trolley) {
             py::array_t<std::int8_t> status;
-            feed_samples(t, x, [&](py::ssize_t n) {
-              status = py::array_t<std::int8_t>(n);
-              return [&e, ps = status.mutable_data()](py::ssize_t i, double ti, double xi) {
-                ps[i] = static_cast<std::int8_t>(e.update(ti, xi));
-              };
-            });
+            const auto feed = [&](auto& target) {
+              feed_samples(t, x, [&](py::ssize_t n) {
+                status = py::array_t<std::int8_t>(n);
+                return [&target, ps = status.mutable_data()](py::ssize_t i, double ti, double xi) {
+                  ps[i] = static_cast<std::int8_t>(target.update(ti, xi));
+                };
+              });
+            };
+            if (trolley) {
+              const DoubleArray tr = trolley_array(t, *trolley);
+              WithTrolley w{e, tr.data()};
+              feed(w);
+            } else {
+              feed(e);
+            }
             return status;
           },
-          py::arg("t"), py::arg("x"), R"doc(
+          py::arg("t"), py::arg("x"), py::arg("trolley") = py::none(), R"doc(
 Feed whole 1-D arrays t and x (same length) in one C++ call, the GIL released.
-Exactly equivalent to update(t[i], x[i]) for i = 0, 1, ... in order; continues
-from the current state (a log can be fed in chunks). Use run() to also get the
-per-sample pointwise estimates.
+Exactly equivalent to update(t[i], x[i]) (or update(t[i], x[i], trolley[i]))
+for i = 0, 1, ... in order; continues from the current state (a log can be fed
+in chunks). Use run() to also get the per-sample pointwise estimates.
 
 Parameters
 ----------
 t, x : array_like
     1-D arrays of the same length: times (s from the step) and measurements.
+trolley : array_like or None, default None
+    1-D array of the measured trolley positions, the same length.
 
 Returns
 -------
@@ -206,11 +252,16 @@ ValueError
     For arrays that are not 1-D or have different lengths.)doc")
       .def(
           "run",
-          [](Refined& e, const ArrayLike& t, const ArrayLike& x) {
+          [](Refined& e, const ArrayLike& t, const ArrayLike& x, const std::optional<ArrayLike>& trolley) {
+            if (!trolley)
+              return run_estimator(
+                  e, t, x, [](const Refined& est) -> const auto& { return est.pointwise(); });
+            const DoubleArray tr = trolley_array(t, *trolley);
+            WithTrolley w{e, tr.data()};
             return run_estimator(
-                e, t, x, [](const Refined& est) -> const auto& { return est.pointwise(); });
+                w, t, x, [](const WithTrolley& wt) -> const auto& { return wt.e.pointwise(); });
           },
-          py::arg("t"), py::arg("x"), R"doc(
+          py::arg("t"), py::arg("x"), py::arg("trolley") = py::none(), R"doc(
 Like feed() (one C++ call, the GIL released, exactly a loop of update()), but
 returns the per-sample pointwise (eq. 21) estimates, as AlgebraicEstimator.run().
 
@@ -218,6 +269,8 @@ Parameters
 ----------
 t, x : array_like
     1-D arrays of the same length.
+trolley : array_like or None, default None
+    1-D array of the measured trolley positions, the same length.
 
 Returns
 -------
@@ -279,6 +332,9 @@ ValueError
           "known_damping", [](const Refined& e) { return e.options().known_damping; },
           "the known damping ratio, or None")
       .def_property_readonly(
+          "damping", [](const Refined& e) { return swayless::to_string(e.options().damping); },
+          "the pointwise estimator's damping mechanism: 'absolute', 'relative' or 'midpoint'")
+      .def_property_readonly(
           "offset_known", [](const Refined& e) { return e.options().offset_known; },
           "False: a constant offset is fitted")
       .def_property_readonly(
@@ -293,6 +349,8 @@ ValueError
         const auto& o = e.options();
         std::string s = "RefinedEstimator(magnitude=" + fmt(o.magnitude);
         if (o.known_damping) s += ", known_damping=" + fmt(*o.known_damping);
+        if (o.damping != swayless::DampingMechanism::absolute)
+          s += std::string(", damping='") + swayless::to_string(o.damping) + "'";
         return s + ", offset_known=" + (o.offset_known ? "True" : "False") +
                ", capacity=" + std::to_string(o.capacity) + ", stored_samples=" + std::to_string(e.stored_samples()) +
                ")";

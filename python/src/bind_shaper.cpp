@@ -84,6 +84,25 @@ max_consecutive_rejected : int, default 32
 identification_travel_limit : float, default 0.5
     Fraction of the move, in (0, 1], the first step may travel before the lock
     (identification_overrun).
+drive_acceleration : float or None, default None
+    The drive's acceleration limit (length/s^2, > 0). Set: every velocity
+    change is commanded as a ramp of ramp_time = v_max / drive_acceleration
+    (the staircase convolved with a boxcar: the filter's zeros are kept, the
+    displacement is unchanged, the move takes ramp_time longer), and the
+    identification uses the ramped input. None: ideal velocity steps.
+damping : {"absolute", "relative", "midpoint"}, default "absolute"
+    Where the swing's damping acts: "absolute" on the payload's absolute
+    velocity (air drag; the paper's eq. 15), "relative" on the swing itself
+    (rope, hook and pivot friction), "midpoint" when not known (halfway).
+pre_roll : float, default 0
+    Seconds the shaper watches the payload, commanding 0, before it steps.
+    Times passed to update() count from the shaper's start; the window counts
+    from the step.
+initial_state : {"rest", "estimate", "detect"}, default "rest"
+    The payload's swing at the start: "rest" assumes it hangs still (the
+    paper); "estimate" fits the swing it has and designs the move to cancel it
+    too; "detect" fits both and estimates the swing only if the pre-roll shows
+    one (a chi-square test at 0.1 %). Anything but "rest" needs pre_roll > 0.
 
 Raises
 ------
@@ -145,6 +164,10 @@ swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
   c.sample_timeout = k.sample_timeout;
   c.max_consecutive_rejected = to_count(k.max_consecutive_rejected, who, "max_consecutive_rejected");
   c.identification_travel_limit = k.identification_travel_limit;
+  c.drive_acceleration = k.drive_acceleration;
+  c.damping = parse_damping(k.damping);
+  c.pre_roll = k.pre_roll;
+  c.initial_state = parse_initial_state_policy(k.initial_state);
   return c;
 }
 
@@ -219,7 +242,20 @@ pickles, and converts to a dict with to_dict().)doc");
           "was designed"),
       member("extra_periods", &Lock::extra_periods,
              "m > 0: the paper's failure case (T1 <= t_lock) was handled by postponing m periods"),
-      member("fault", &Lock::fault, "ShaperFault"));
+      member("fault", &Lock::fault, "ShaperFault"),
+      member("driven_model", &Lock::driven_model,
+             "the lock-time fit was the driven-mode one (identify(); a measured trolley, a drive limit, a damping "
+             "other than absolute, a pre-roll or an initial state other than rest)"),
+      member("identified", &Lock::identified,
+             "the IdentifyResult of that fit (wn, zeta, wn_std, offset, initial_position, initial_velocity, ...)"),
+      member("swing_estimated", &Lock::swing_estimated,
+             "the fit estimated the payload's initial swing and the design cancels it too"),
+      member("initial_swing", &Lock::initial_swing, "amplitude of the swing the payload had at the start (length)"),
+      member("swing_cancelled", &Lock::swing_cancelled,
+             "with swing_estimated: the move cancels it exactly; False: the swing was too large for the remaining "
+             "velocity change and residual_swing is what is left"),
+      member("residual_swing", &Lock::residual_swing,
+             "predicted residual amplitude of the identified mode after the move (length)"));
   std::apply([&](const auto&... f) { value_object(lock, f...); }, lock_fields);
   std::apply([&](const auto&... f) { picklable(lock, f...); }, lock_fields);
   lock.def_property_readonly(
@@ -237,11 +273,11 @@ pickles, and converts to a dict with to_dict().)doc");
   shaper
       .def(
           "update",
-          [](Shaper& s, double t, double x) {
-            const auto c = s.update(t, x);
+          [](Shaper& s, double t, double x, std::optional<double> trolley) {
+            const auto c = trolley ? s.update(t, x, *trolley) : s.update(t, x);
             return py::make_tuple(c.velocity, c.phase);
           },
-          py::arg("t"), py::arg("x"), R"doc(
+          py::arg("t"), py::arg("x"), py::arg("trolley") = py::none(), R"doc(
 Feed one measured payload position (O(1), no allocation).
 
 Non-finite, negative-time or out-of-order samples are ignored (counted in
@@ -250,9 +286,15 @@ rejected_samples) and the previous command is repeated.
 Parameters
 ----------
 t : float
-    Time of the measurement, s from the step.
+    Time of the measurement, s from the shaper's start (= from the step
+    without a pre-roll).
 x : float
-    Payload position (from rest at t = 0), or nan for a lost frame.
+    Payload position (absolute, from its position at rest at the start), or
+    nan for a lost frame.
+trolley : float or None, default None
+    The measured trolley position (encoder, step count) at t, from the start.
+    Given, the identification uses it as its input; None: the commanded motion
+    through the declared drive. The payload's swing is x - trolley.
 
 Returns
 -------
@@ -262,21 +304,28 @@ phase : ShaperPhase
     The state after this sample.)doc")
       .def(
           "run",
-          [](Shaper& s, const ArrayLike& t, const ArrayLike& x) {
+          [](Shaper& s, const ArrayLike& t, const ArrayLike& x, const py::object& trolley) {
             py::array_t<double> v;
             py::array_t<std::int8_t> ph;
+            DoubleArray xi_array;
+            const double* pxi = nullptr;
+            if (!trolley.is_none()) {
+              xi_array = vector_arg(trolley, "trolley");
+              require_same_length(vector_arg(x.obj, "x"), "x", xi_array, "trolley");
+              pxi = xi_array.data();
+            }
             feed_samples(t, x, [&](py::ssize_t n) {
               v = py::array_t<double>(n);
               ph = py::array_t<std::int8_t>(n);
-              return [&s, pv = v.mutable_data(), pp = ph.mutable_data()](py::ssize_t i, double ti, double xi) {
-                const auto c = s.update(ti, xi);
+              return [&s, pxi, pv = v.mutable_data(), pp = ph.mutable_data()](py::ssize_t i, double ti, double xi) {
+                const auto c = pxi ? s.update(ti, xi, pxi[i]) : s.update(ti, xi);
                 pv[i] = c.velocity;
                 pp[i] = static_cast<std::int8_t>(c.phase);
               };
             });
             return py::make_tuple(v, ph);
           },
-          py::arg("t"), py::arg("x"), R"doc(
+          py::arg("t"), py::arg("x"), py::arg("trolley") = py::none(), R"doc(
 Feed whole 1-D arrays in one C++ call, the GIL released; exactly equivalent to
 update() per sample in order (continues from the current state).
 
@@ -286,7 +335,9 @@ simulate_maneuver() or call update() inside your own loop.
 Parameters
 ----------
 t, x : array_like
-    1-D arrays of the same length: sample times (s from the step) and positions.
+    1-D arrays of the same length: sample times (s from the start) and positions.
+trolley : array_like or None, default None
+    The measured trolley positions at those times (update()'s trolley).
 
 Returns
 -------
@@ -312,13 +363,37 @@ The command for time(s) t under the current state, without side effects.
 Parameters
 ----------
 t : float or array_like
-    Time(s), s from the step (any shape).
+    Time(s), s from the start (any shape).
 
 Returns
 -------
 float or numpy.ndarray
     The velocity, of t's shape.)doc")
-      .def("reset", &Shaper::reset, "Start a new move (the step is again at t = 0).")
+      .def("reset", &Shaper::reset, "Start a new move (the shaper's start is again t = 0).")
+      .def_property_readonly("ramp_time", &Shaper::ramp_time,
+                             "s, the ramp of every velocity change (0 without drive_acceleration)")
+      .def_property_readonly("end_time", &Shaper::end_time,
+                             "s from the start, the end of the scheduled move (last switch + ramp_time); valid after "
+                             "the lock")
+      .def(
+          "commanded_trolley_position",
+          [](const Shaper& s, const ArrayLike& t) {
+            return map_unary<double>(t.obj, "t", [&s](double v) { return s.commanded_trolley_position(v); });
+          },
+          py::arg("t"), R"doc(
+The trolley position the commands give from the start, while identifying (the
+first step, ramped if declared): the identification's input without a
+measured trolley.
+
+Parameters
+----------
+t : float or array_like
+    Time(s), s from the start.
+
+Returns
+-------
+float or numpy.ndarray
+    The position, of t's shape.)doc")
       .def_property_readonly("phase", &Shaper::phase, "ShaperPhase")
       .def_property_readonly("fault", &Shaper::fault, "ShaperFault (none unless faulted)")
       .def_property_readonly(
@@ -395,7 +470,18 @@ RuntimeError
           "fraction of the move the first step may travel before the lock")
       .def_property_readonly(
           "identification_deadline", [](const Shaper& s) { return s.identification_deadline(); },
-          "time from the step at which identification gives up, s")
+          "time from the start at which identification gives up, s")
+      .def_property_readonly(
+          "drive_acceleration", [](const Shaper& s) { return s.config().drive_acceleration; },
+          "the declared drive acceleration limit (length/s^2), or None for ideal steps")
+      .def_property_readonly(
+          "damping", [](const Shaper& s) { return std::string(swayless::to_string(s.config().damping)); },
+          "where the damping is assumed to act: 'absolute', 'relative' or 'midpoint'")
+      .def_property_readonly(
+          "pre_roll", [](const Shaper& s) { return s.config().pre_roll; }, "s the shaper watches before it steps")
+      .def_property_readonly(
+          "initial_state", [](const Shaper& s) { return std::string(swayless::to_string(s.config().initial_state)); },
+          "'rest', 'estimate' or 'detect'")
       .def_property_readonly(
           "outlier_threshold", [](const Shaper& s) { return s.config().outlier_threshold; },
           "outlier threshold of the fit, robust standard deviations (<= 0: off)")

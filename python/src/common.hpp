@@ -368,6 +368,22 @@ Enum parse_choice(const py::handle& h, const char* what, std::initializer_list<s
 
 swayless::StepInput parse_step(const py::handle& h);
 swayless::LateLockPolicy parse_late_lock(const py::handle& h);
+/// "absolute", "relative" or "midpoint" (strings only). @throws TypeError / ValueError
+inline swayless::DampingMechanism parse_damping(const py::handle& h) {
+  using swayless::DampingMechanism;
+  return parse_choice<DampingMechanism>(h, "damping",
+                                        {{"absolute", DampingMechanism::absolute},
+                                         {"relative", DampingMechanism::relative},
+                                         {"midpoint", DampingMechanism::midpoint}});
+}
+/// "rest", "estimate" or "detect" (strings only). @throws TypeError / ValueError
+inline swayless::InitialStatePolicy parse_initial_state_policy(const py::handle& h) {
+  using swayless::InitialStatePolicy;
+  return parse_choice<InitialStatePolicy>(h, "initial_state",
+                                          {{"rest", InitialStatePolicy::rest},
+                                           {"estimate", InitialStatePolicy::estimate},
+                                           {"detect", InitialStatePolicy::detect}});
+}
 /// "refined" or "pointwise" (strings only). @throws TypeError / ValueError
 swayless::EstimatorKind parse_estimator(const py::handle& h);
 
@@ -399,6 +415,10 @@ struct ShaperKwargs {
   double outlier_threshold, max_relative_std, sample_timeout;
   long long max_consecutive_rejected;
   double identification_travel_limit;
+  std::optional<double> drive_acceleration;
+  py::object damping;
+  double pre_roll;
+  py::object initial_state;
 };
 
 /// The pybind11 arguments of ShaperKwargs, in its order, with ShaperConfig<double>'s
@@ -415,7 +435,9 @@ inline auto shaper_kwargs_args(const py::object& capacity_default, const py::obj
       py::arg("capacity") = capacity_default, py::arg("outlier_threshold") = d.outlier_threshold,
       py::arg("max_relative_std") = d.max_relative_std, py::arg("sample_timeout") = d.sample_timeout,
       py::arg("max_consecutive_rejected") = static_cast<long long>(d.max_consecutive_rejected),
-      py::arg("identification_travel_limit") = d.identification_travel_limit);
+      py::arg("identification_travel_limit") = d.identification_travel_limit,
+      py::arg("drive_acceleration") = py::none(), py::arg("damping") = py::str(swayless::to_string(d.damping)),
+      py::arg("pre_roll") = d.pre_roll, py::arg("initial_state") = py::str(swayless::to_string(d.initial_state)));
 }
 
 /// f(head..., ShaperKwargs) as a function of (head..., the ShaperKwargs fields),
@@ -427,11 +449,14 @@ auto taking_shaper_kwargs(F f) {
              std::optional<double> known_damping, const py::object& late_lock, int max_extra_periods,
              const py::object& estimator, std::optional<bool> offset_known, std::optional<long long> capacity,
              double outlier_threshold, double max_relative_std, double sample_timeout,
-             long long max_consecutive_rejected, double identification_travel_limit) {
-    return f(std::forward<Head>(head)...,
-             ShaperKwargs{K, v_max, distance, window, known_damping, late_lock, max_extra_periods, estimator,
-                          offset_known, capacity, outlier_threshold, max_relative_std, sample_timeout,
-                          max_consecutive_rejected, identification_travel_limit});
+             long long max_consecutive_rejected, double identification_travel_limit,
+             std::optional<double> drive_acceleration, const py::object& damping, double pre_roll,
+             const py::object& initial_state) {
+    return f(
+        std::forward<Head>(head)...,
+        ShaperKwargs{K, v_max, distance, window, known_damping, late_lock, max_extra_periods, estimator, offset_known,
+                     capacity, outlier_threshold, max_relative_std, sample_timeout, max_consecutive_rejected,
+                     identification_travel_limit, drive_acceleration, damping, pre_roll, initial_state});
   };
 }
 

@@ -134,6 +134,7 @@ KEYWORD_CALLS = {
     "RefinedEstimator": (swayless.RefinedEstimator, (60.0,)),
     "Shaper": (swayless.Shaper, ()),
     "Profile": (swayless.Profile, ([1.0], [1.0])),
+    "RampedProfile": (swayless.RampedProfile, (swayless.pulse(600, 240), 0.1)),
     "LinearModePlant": (swayless.LinearModePlant, (4.0, 0.0)),
     "PendulumPlant": (swayless.PendulumPlant, (4.0, 0.0)),
     "IteratedIntegrals": (swayless.IteratedIntegrals, ()),
@@ -193,7 +194,8 @@ def test_signatures_are_introspectable():
     assert list(sig.parameters) == [
         "K", "v_max", "distance", "window", "known_damping", "late_lock", "max_extra_periods", "estimator",
         "offset_known", "capacity", "outlier_threshold", "max_relative_std", "sample_timeout",
-        "max_consecutive_rejected", "identification_travel_limit",
+        "max_consecutive_rejected", "identification_travel_limit", "drive_acceleration", "damping", "pre_roll",
+        "initial_state",
     ]
     assert all(p.kind == p.KEYWORD_ONLY for p in sig.parameters.values())
     sm = inspect.signature(swayless.simulate_maneuver).parameters
@@ -227,7 +229,8 @@ def results():
     refined_fields = {"wn", "zeta", "wn_std", "zeta_std", "offset", "offset_std", "noise_std", "time", "samples",
                       "outliers", "iterations", "damping_fixed", "status"}
     lock_fields = {"locked", "time", "estimate", "refined", "used", "damping_clamped", "used_fallback", "filter",
-                   "extra_periods", "fault"}
+                   "extra_periods", "fault", "driven_model", "identified", "swing_estimated", "initial_swing",
+                   "swing_cancelled", "residual_swing"}
     trace_fields = {"t", "measured", "payload", "trolley", "command", "wn", "zeta", "condition", "status"}
     return {
         "TimeDelayFilter": (TDF, {"K", "A1", "A2", "T", "extra_periods", "wn", "zeta"}),
@@ -272,6 +275,17 @@ def test_result_pickles_round_trip_and_compares_by_value(name):
         hash(obj)
 
 
+def same_values(a, b):
+    """a == b for nested dicts of numbers, with NaN equal to NaN (an unset fit's fields)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(same_values(a[k], b[k]) for k in a)
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b, equal_nan=np.asarray(a).dtype.kind == "f")
+    return a == b
+
+
 @pytest.mark.parametrize("name", RESULTS)
 def test_result_to_dict_holds_every_attribute(name):
     obj, fields = results()[name]
@@ -280,7 +294,7 @@ def test_result_to_dict_holds_every_attribute(name):
     for k, v in d.items():
         attr = getattr(obj, k)
         if isinstance(v, dict):
-            assert v == attr.to_dict()
+            assert same_values(v, attr.to_dict())
         elif isinstance(attr, np.ndarray):
             assert isinstance(v, np.ndarray) and np.array_equal(v, attr, equal_nan=attr.dtype.kind == "f")
         elif hasattr(type(attr), "__members__"):

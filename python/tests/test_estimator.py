@@ -175,3 +175,128 @@ def test_run_one_million_samples_is_fast():
     print(f"AlgebraicEstimator.run(10^6 samples): median {median * 1e3:.1f} ms of {len(times)} runs")
     assert median < 0.5
     assert res.wn[-1] == pytest.approx(PAPER_WN, rel=1e-6)
+
+
+# ---- measured trolley input, either damping mechanism ------------------------------------
+
+
+def driven_response(t, trolley_pva, wn, zeta, f, h_max=1e-4):
+    """Truth for a measured trolley motion, independent of the library: classical RK4
+    on the relative coordinate, r'' + 2 zeta wn r' + wn^2 r = -a - 2 f zeta wn v, from
+    rest (the library works with the absolute one). trolley_pva(s, piece) -> (p, v, a)
+    must be smooth between the sample times; piece is a time inside the sample
+    interval being integrated (a piecewise motion evaluates that piece, so a kink
+    on a sample time is never straddled). Returns (x = p + r, p) at the times t."""
+    beta = 2 * f * zeta * wn
+    r, rv = 0.0, -trolley_pva(0.0, 0.0)[1]
+    mid = 0.0
+
+    def acc(s, x, v):
+        _, vel, a = trolley_pva(s, mid)
+        return -2 * zeta * wn * v - wn * wn * x - a - beta * vel
+
+    xs, ps, now = [], [], 0.0
+    for tk in t:
+        if tk > now:
+            n = int(math.ceil((tk - now) / h_max))
+            h, mid = (tk - now) / n, 0.5 * (now + tk)
+            for i in range(n):
+                s = now + i * h
+                k1x, k1v = rv, acc(s, r, rv)
+                k2x, k2v = rv + h / 2 * k1v, acc(s + h / 2, r + h / 2 * k1x, rv + h / 2 * k1v)
+                k3x, k3v = rv + h / 2 * k2v, acc(s + h / 2, r + h / 2 * k2x, rv + h / 2 * k2v)
+                k4x, k4v = rv + h * k3v, acc(s + h, r + h * k3x, rv + h * k3v)
+                r += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+                rv += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            now = tk
+        p = trolley_pva(tk, tk)[0]
+        xs.append(p + r)
+        ps.append(p)
+    return np.array(xs), np.array(ps)
+
+
+def smooth_move(V, w0):
+    """A smooth move from rest: x_i = V (t - sin(w0 t)/w0) + 20 (1 - cos(1.7 w0 t))."""
+    w1 = 1.7 * w0
+    return lambda s, _piece: (
+        V * (s - math.sin(w0 * s) / w0) + 20 * (1 - math.cos(w1 * s)),
+        V * (1 - math.cos(w0 * s)) + 20 * w1 * math.sin(w1 * s),
+        V * w0 * math.sin(w0 * s) + 20 * w1 * w1 * math.cos(w1 * s),
+    )
+
+
+@pytest.fixture(scope="module")
+def relative_damping_move():
+    """wn = 4.273, zeta = 0.03, damping on the swing (beta = 0), 300 Hz, 0.4 period."""
+    wn, zeta = 4.273, 0.03
+    t = np.arange(int(0.4 * 2 * math.pi / wn * 300) + 1) / 300.0
+    x, p = driven_response(t, smooth_move(300.0, 3.0), wn, zeta, 0.0)
+    return t, x, p, wn, zeta
+
+
+def test_measured_trolley_any_motion_either_damping(relative_damping_move):
+    t, x, p, wn, zeta = relative_damping_move
+    est = swayless.AlgebraicEstimator("velocity", 1.0, damping="relative")
+    for ti, xi, pi in zip(t, x, p):
+        est.update(float(ti), float(xi), trolley=float(pi))
+    e = est.estimate
+    assert e.valid and est.measured_input and est.damping == "relative"
+    assert abs(e.wn / wn - 1) <= 1e-5
+    assert abs(e.zeta - zeta) <= 1e-5
+    assert est.trolley_integrals[0] == p[-1]
+    # run() with the trolley array is the same loop, bit for bit
+    res = swayless.AlgebraicEstimator("velocity", 1.0, damping="relative").run(t, x, p)
+    assert res.wn[-1] == e.wn and res.zeta[-1] == e.zeta and res.status[-1] == S.valid
+    # the wrong declaration (absolute damping for beta = 0 data) biases wn upwards (about +3 zeta)
+    wrong = swayless.AlgebraicEstimator("velocity", 1.0).run(t, x, p)
+    assert wrong.wn[-1] / wn - 1 > 1.5 * zeta
+    # the midpoint in between
+    mid = swayless.AlgebraicEstimator("velocity", 1.0, damping="midpoint").run(t, x, p)
+    assert 0 < mid.wn[-1] / wn - 1 < wrong.wn[-1] / wn - 1
+
+
+def test_trolley_v_t_equals_the_ideal_step(step_response):
+    t, x = step_response
+    ideal = swayless.AlgebraicEstimator("velocity", V).run(t, x)
+    measured = swayless.AlgebraicEstimator("velocity", V).run(t, x, V * t)
+    assert np.array_equal(ideal.status, measured.status)
+    ok = ideal.valid
+    np.testing.assert_allclose(measured.wn[ok], ideal.wn[ok], rtol=1e-12)
+    # trolley=None is the ideal step
+    none = swayless.AlgebraicEstimator("velocity", V).run(t, x, None)
+    assert np.array_equal(none.wn, ideal.wn, equal_nan=True)
+
+
+def test_one_form_per_run_and_bad_trolley():
+    est = swayless.AlgebraicEstimator("velocity", 1.0)
+    assert est.update(0.0, 0.0) == S.not_yet_valid
+    assert est.update(0.1, 0.0, 0.0) == S.rejected_sample  # the run is an ideal-step run
+    est.reset()
+    assert est.update(0.0, 0.0, trolley=0.0) == S.not_yet_valid
+    assert est.update(0.1, 0.0) == S.rejected_sample
+    assert est.update(0.1, 0.0, math.nan) == S.rejected_sample
+    with pytest.raises(ValueError, match="t and trolley must have the same length, got 3 and 2"):
+        est.run([0.2, 0.3, 0.4], [0, 0, 0], [0, 0])
+    with pytest.raises(TypeError, match="trolley must hold real numbers"):
+        est.run([0.2, 0.3], [0, 0], ["a", "b"])
+    assert est.integrals[0] == 0.0 and len(est.trolley_integrals) == 4
+
+
+@pytest.mark.parametrize(
+    "damping, exc, match",
+    [
+        ("drag", ValueError, "damping must be 'absolute', 'relative' or 'midpoint', got 'drag'"),
+        (1, TypeError, "damping must be"),
+    ],
+)
+def test_damping_keyword_errors(damping, exc, match):
+    with pytest.raises(exc, match=match):
+        swayless.AlgebraicEstimator("velocity", 1.0, damping=damping)
+
+
+def test_damping_keyword_is_keyword_only_and_shown():
+    with pytest.raises(TypeError):
+        swayless.AlgebraicEstimator("velocity", 1.0, None, "relative")
+    assert swayless.AlgebraicEstimator("velocity", 1.0).damping == "absolute"
+    assert "damping='midpoint'" in repr(swayless.AlgebraicEstimator("velocity", 1.0, damping="midpoint"))
+    assert "damping" not in repr(swayless.AlgebraicEstimator("velocity", 1.0))

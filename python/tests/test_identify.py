@@ -222,7 +222,7 @@ def test_bound_rejects_bad_truth_and_a_motion_without_information():
 FIELDS = {
     "wn", "zeta", "wn_std", "zeta_std", "wn_zeta_correlation", "offset", "offset_std", "scale", "scale_std",
     "initial_position", "initial_velocity", "noise_std", "samples", "parameters", "iterations", "damping_clamped",
-    "status",
+    "status", "outliers", "unclamped_zeta", "unclamped_wn_std",
 }
 
 
@@ -262,3 +262,40 @@ def test_an_invalid_result_pickles_with_its_status():
     assert not res.valid and res.status in ("no_excitation", "not_converged")
     back = pickle.loads(pickle.dumps(res))
     assert back == res and back.status == res.status and back.valid is False
+
+
+# ---- (6) outliers, the clamped damping -----------------------------------------------------------
+
+
+def test_outlier_threshold_drops_the_glitches_and_only_them():
+    rng = np.random.default_rng(11)
+    y = R + 55.0 + 0.5 * rng.standard_normal(T.size)
+    glitched = y.copy()
+    glitched[[40, 90, 140]] += [25.0, -25.0, 25.0]
+    clean = swayless.identify(T, y, X, damping="absolute", initial_state="rest")
+    plain = swayless.identify(T, glitched, X, damping="absolute", initial_state="rest")
+    robust = swayless.identify(T, glitched, X, damping="absolute", initial_state="rest", outlier_threshold=4.5)
+    assert plain.outliers == 0 and clean.outliers == 0  # off by default: identify() unchanged
+    assert robust.valid and robust.outliers == 3 and robust.samples == T.size - 3
+    assert abs(robust.wn - clean.wn) <= 0.2 * clean.wn_std
+    assert plain.noise_std > 2 * clean.noise_std
+    assert "outliers=3" in repr(robust)
+    with pytest.raises(ValueError, match="outlier_threshold"):
+        swayless.identify(T, y, X, outlier_threshold=float("nan"))
+
+
+def test_a_clamped_damping_keeps_wn_and_widens_its_std():
+    # zeta = 0.01 with 1 mm noise: zeta_hat < 0 in a good share of the runs
+    rng = np.random.default_rng(7)
+    seen = 0
+    for _ in range(40):
+        y = R + 55.0 + rng.standard_normal(T.size)
+        res = swayless.identify(T, y, X, damping="absolute", initial_state="rest")
+        assert res.valid
+        if res.damping_clamped:
+            seen += 1
+            assert res.zeta == 0.0 and res.unclamped_zeta < 0.0
+            assert res.wn_std > res.unclamped_wn_std  # |correlation| > 0: widened
+        else:
+            assert res.zeta == res.unclamped_zeta and res.wn_std == res.unclamped_wn_std
+    assert seen >= 5

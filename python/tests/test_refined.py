@@ -368,3 +368,44 @@ def test_docstrings_cite_the_paper_and_headers():
     assert "step_response.hpp" in swayless.velocity_step_response.__doc__
     assert "Fisher" in swayless.cramer_rao_bound.__doc__
     assert "estimator=" in swayless.Shaper.__doc__ and "offset_known" in swayless.simulate_maneuver.__doc__
+
+
+def test_trolley_and_damping_reach_the_pointwise_estimator():
+    # a ramp at 2000 mm/s^2 to 300 mm/s, damping on the swing (beta = 0); the truth
+    # from the independent RK4 of the estimator tests
+    from test_estimator import driven_response
+
+    wn, zeta, A, Vt = 4.273, 0.03, 2000.0, 300.0
+    tr = Vt / A  # 0.15 s, the end of the ramp: a sample time at 300 Hz
+
+    def ramp(s, piece):
+        if piece < tr:
+            return A * s * s / 2, A * s, A
+        return Vt * tr / 2 + Vt * (s - tr), Vt, 0.0
+
+    t = np.arange(int(0.4 * 2 * math.pi / wn * 300) + 1) / 300.0
+    assert np.min(np.abs(t - tr)) < 1e-12
+    x, p = driven_response(t, ramp, wn, zeta, 0.0)
+    est = swayless.RefinedEstimator(Vt, damping="relative")
+    assert est.damping == "relative" and "damping='relative'" in repr(est)
+    status = est.feed(t, x, p)
+    assert status[-1] == ES.valid
+    assert est.stored_samples == len(t)
+    assert abs(est.pointwise.wn / wn - 1) <= 1e-5
+    plain = swayless.AlgebraicEstimator("velocity", 1.0, damping="relative").run(t, x, p)
+    assert est.pointwise.wn == plain.wn[-1]
+    # run() and update() are the same loop
+    other = swayless.RefinedEstimator(Vt, damping="relative")
+    res = other.run(t, x, p)
+    assert np.array_equal(res.wn, plain.wn, equal_nan=True)
+    third = swayless.RefinedEstimator(Vt, damping="relative")
+    for ti, xi, pi in zip(t, x, p):
+        third.update(float(ti), float(xi), trolley=float(pi))
+    assert third.pointwise.wn == plain.wn[-1]
+    # one form per run: a sample without trolley is neither used nor stored
+    assert third.update(1.0, 0.0) == ES.rejected_sample
+    assert third.stored_samples == len(t)
+    with pytest.raises(ValueError, match="damping must be 'absolute', 'relative' or 'midpoint', got 'air'"):
+        swayless.RefinedEstimator(Vt, damping="air")
+    with pytest.raises(ValueError, match="t and trolley must have the same length"):
+        swayless.RefinedEstimator(Vt).feed(t, x, p[:-1])

@@ -209,3 +209,99 @@ def test_simulate_maneuver_sizes_the_fit_for_the_rate():
     assert r.lock.estimate.wn == pytest.approx(4.273, rel=1e-6)
     with pytest.raises(ValueError, match="capacity"):
         swayless.simulate_maneuver("linear", 4.273, 0.01, sample_rate=1e7, window=(0.35, 0.6), record=False)
+
+
+# ---- real rigs: drive limit, damping mechanism, pre-roll, initial swing, measured trolley ----
+
+def _rig_until_lock(shaper, wn=4.273, zeta=0.01, beta_fraction=1.0, r0=0.0, v0=0.0, rate=300.0, with_trolley=False):
+    """Samples of a driven mode integrated here by RK4 (x'' + 2a x' + wn^2 (x - xi) = (2a - b) v), the
+    trolley following the shaper's command, until the shaper locks."""
+    a, b = zeta * wn, 2 * beta_fraction * zeta * wn
+    x, dx, xi, t = r0, v0, 0.0, 0.0
+    h_sample, sub = 1.0 / rate, 20
+    for k in range(1, 100000):
+        h = h_sample / sub
+        for i in range(sub):
+            t0 = t + i * h
+
+            def f(tt, y):
+                v = shaper.velocity_at(tt)
+                return np.array([y[1], -2 * a * y[1] - wn * wn * (y[0] - y[2]) + (2 * a - b) * v, v])
+
+            y = np.array([x, dx, xi])
+            k1 = f(t0 + 1e-12, y)
+            k2 = f(t0 + h / 2, y + h / 2 * k1)
+            k3 = f(t0 + h / 2, y + h / 2 * k2)
+            k4 = f(t0 + h - 1e-12, y + h * k3)
+            x, dx, xi = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t = k * h_sample
+        _, phase = shaper.update(t, x, xi) if with_trolley else shaper.update(t, x)
+        if phase != P.identifying:
+            return phase
+    return shaper.phase
+
+
+def test_real_rig_keywords_and_properties():
+    sh = swayless.Shaper(drive_acceleration=1000.0, damping="relative", pre_roll=0.4, initial_state="detect")
+    assert sh.drive_acceleration == 1000.0 and sh.damping == "relative"
+    assert sh.pre_roll == 0.4 and sh.initial_state == "detect"
+    assert sh.ramp_time == pytest.approx(240.0 / 1000.0)
+    # 0 during the pre-roll, then the first step ramps over ramp_time
+    assert sh.velocity_at(0.3) == 0.0
+    assert sh.velocity_at(0.4 + 0.12) == pytest.approx(30.0)
+    assert sh.commanded_trolley_position(np.array([0.4, 1.0]))[1] == pytest.approx(60.0 * (0.6 - 0.12))
+    d = swayless.Shaper()
+    assert d.drive_acceleration is None and d.damping == "absolute" and d.pre_roll == 0 and d.initial_state == "rest"
+
+
+@pytest.mark.parametrize("kw, words", [
+    (dict(drive_acceleration=0.0), ["drive_acceleration", "got 0"]),
+    (dict(pre_roll=-1.0), ["pre_roll", "-1"]),
+    (dict(initial_state="estimate"), ["pre_roll", "estimate"]),
+    (dict(damping="drag"), ["damping", "'drag'"]),
+    (dict(initial_state="swinging", pre_roll=0.5), ["initial_state", "'swinging'"]),
+])
+def test_real_rig_keywords_are_validated(kw, words):
+    with pytest.raises(ValueError) as e:
+        swayless.Shaper(**kw)
+    for w in words:
+        assert w in str(e.value)
+
+
+def test_ramped_drive_and_relative_damping_are_identified_exactly():
+    sh = swayless.Shaper(drive_acceleration=2000.0, damping="relative")
+    assert _rig_until_lock(sh, beta_fraction=0.0) == P.shaping
+    lock = sh.lock_info
+    assert lock.driven_model and lock.identified.valid
+    assert abs(lock.estimate.wn / 4.273 - 1) < 3e-4
+    assert not lock.swing_estimated and lock.residual_swing == 0
+    assert pickle_roundtrip(lock) == lock
+
+
+def test_initial_swing_is_estimated_from_the_pre_roll():
+    sh = swayless.Shaper(pre_roll=0.5, initial_state="estimate")
+    assert _rig_until_lock(sh, r0=5.0, with_trolley=True) == P.shaping
+    lock = sh.lock_info
+    assert lock.swing_estimated and lock.swing_cancelled
+    assert lock.initial_swing == pytest.approx(5.0, rel=1e-3)
+    assert abs(lock.estimate.wn / 4.273 - 1) < 3e-4
+    s = sh.schedule()
+    assert s.switch_times[0] == pytest.approx(0.5) and s.velocities[0] == 0.0  # the pre-roll
+    assert s.distance == pytest.approx(600.0, abs=1e-9)
+
+
+def test_run_with_trolley_is_update_per_sample():
+    t = np.arange(1, 200) / 300.0
+    x = 0.5 * np.sin(4 * t) + 60 * t
+    xi = 60 * t
+    a, b = swayless.Shaper(), swayless.Shaper()
+    v, ph = a.run(t, x, trolley=xi)
+    w = [b.update(ti, xi_, tr)[0] for ti, xi_, tr in zip(t, x, xi)]
+    assert np.array_equal(v, np.array(w))
+    with pytest.raises(ValueError):
+        swayless.Shaper().run(t, x, trolley=xi[:-1])
+
+
+def pickle_roundtrip(obj):
+    import pickle
+    return pickle.loads(pickle.dumps(obj))

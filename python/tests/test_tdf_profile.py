@@ -1,5 +1,6 @@
 """TDF design (eqs. 2, 6, 8), profiles and stepper segments through Python."""
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -162,8 +163,10 @@ def test_profile_and_staircase_errors():
         swayless.Profile([[1.0, 2.0]], [[1.0, 2.0]])
     with pytest.raises(TypeError):
         swayless.Profile(["a"], [1.0])
-    with pytest.raises(ValueError, match="steps_per_rev and distance_per_rev must be positive"):
+    with pytest.raises(ValueError, match="steps_per_rev must be positive"):
         swayless.to_step_segments(swayless.pulse(1, 1), steps_per_rev=0)
+    with pytest.raises(ValueError, match="distance_per_rev must be positive"):
+        swayless.to_step_segments(swayless.pulse(1, 1), distance_per_rev=-1)
     with pytest.raises(TypeError):
         swayless.staircase("not a filter", 600, 240)
     with pytest.raises(TypeError, match="real numbers"):
@@ -172,3 +175,122 @@ def test_profile_and_staircase_errors():
         f.frequency_response(np.array([1 + 1j]))
     with pytest.raises(ValueError, match="cannot be broadcast"):
         f.residual_vibration(np.ones(3), np.ones(4))
+
+
+# ---- ramped profiles: the staircase through an acceleration-limited drive ------------------------
+
+
+def rig_staircase(distance=600, v_max=240):
+    return swayless.staircase(swayless.design_tdf(4.34, 0.01, 0.25), distance, v_max)
+
+
+def boxcar_by_numpy(prof, tau, t, n=20000):
+    """(1/tau) * integral of the staircase's v over [t - tau, t], midpoint rule in numpy."""
+    u = t[:, None] - tau + (np.arange(n) + 0.5)[None, :] * tau / n
+    return prof.velocity(u).mean(axis=1)
+
+
+@pytest.mark.parametrize("tau", [0.15, 1.2])  # ramps apart, and overlapping (tau > T = 0.72 s)
+def test_ramped_profile_is_the_staircase_convolved_with_a_boxcar(tau):
+    steps = rig_staircase()
+    p = swayless.RampedProfile(steps, tau)
+    assert p.ramp_time == tau and p.steps == steps
+    assert p.duration == steps.duration + tau and p.distance == steps.distance
+    t = np.linspace(-0.3, p.duration + 0.3, 401)
+    v = p.velocity(t)
+    jumps = np.abs(np.diff(np.concatenate([[0], steps.velocities, [0]]))).sum()
+    np.testing.assert_allclose(v, boxcar_by_numpy(steps, tau, t), atol=jumps / 20000 + 1e-12)
+    assert np.array_equal(v, np.array([p.velocity(float(s)) for s in t]))
+    assert v.min() >= 0 and v.max() <= 240
+    # position: the trapezoid rule on a fine grid (exact on the linear pieces)
+    fine = np.linspace(0, p.duration, 200001)
+    vf = p.velocity(fine)
+    x = np.concatenate([[0], np.cumsum(0.5 * (vf[1:] + vf[:-1]) * np.diff(fine))])
+    np.testing.assert_allclose(p.position(fine), x, atol=1e-6)
+    assert p.position(p.duration + 1) == steps.distance
+    # acceleration: the slope between breakpoints, within the drive's limit
+    bp, bv = p.breakpoints, p.breakpoint_velocities
+    assert bp[0] == 0 and bp[-1] == p.duration and np.all(np.diff(bp) > 0)
+    mid = 0.5 * (bp[1:] + bp[:-1])
+    np.testing.assert_allclose(p.acceleration(mid), np.diff(bv) / np.diff(bp), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(bv, p.velocity(bp), atol=1e-12)
+
+
+def test_ramped_profile_from_the_acceleration_limit():
+    steps = rig_staircase()
+    T = swayless.design_tdf(4.34, 0.01, 0.25).T
+    step = steps.velocities[1] - steps.velocities[0]  # the A1 step, 120 mm/s
+    for a in (2000.0, 800.0):
+        p = swayless.RampedProfile(steps, max_acceleration=a)
+        assert p.ramp_time == pytest.approx(step / a, rel=1e-14)
+    # overlapping ramps: v(t) - v(t - tau) spans two steps (0 to K + A1, K to 1) or all three
+    p = swayless.RampedProfile(steps, max_acceleration=150.0)
+    two = max(steps.velocities[1], 240 - steps.velocities[0])
+    assert step / 150 > T and p.ramp_time == pytest.approx(two / 150, rel=1e-14)
+    p = swayless.RampedProfile(steps, max_acceleration=100.0)
+    assert p.ramp_time == pytest.approx(2.4, rel=1e-14)
+    bp = p.breakpoints
+    assert np.abs(p.acceleration(0.5 * (bp[1:] + bp[:-1]))).max() <= 100.0 * (1 + 1e-12)
+
+
+def test_ramped_profile_backwards_is_the_mirror_image():
+    fwd = swayless.RampedProfile(rig_staircase(), 0.5)
+    back = swayless.RampedProfile(rig_staircase(-600), 0.5)
+    t = np.linspace(0, fwd.duration, 1001)
+    assert np.array_equal(back.velocity(t), -fwd.velocity(t))
+    assert np.array_equal(back.position(t), -fwd.position(t))
+    assert back.distance == pytest.approx(-600, rel=1e-14)
+
+
+def test_ramped_profile_is_a_value_object():
+    p = swayless.RampedProfile(rig_staircase(), 0.15)
+    back = pickle.loads(pickle.dumps(p))
+    assert back == p and repr(back) == repr(p) and back is not p
+    assert p != swayless.RampedProfile(rig_staircase(), 0.16)
+    assert p != swayless.RampedProfile(rig_staircase(-600), 0.15)
+    d = p.to_dict()
+    assert set(d) == {"steps", "ramp_time"} and d["ramp_time"] == 0.15
+    assert set(d["steps"]) == {"switch_times", "velocities"}
+    assert all(np.array_equal(d["steps"][k], getattr(p.steps, k)) for k in d["steps"])
+    assert repr(p).startswith("RampedProfile(steps=Profile(") and len(repr(p)) < 400
+
+
+def test_step_segments_of_a_ramped_profile():
+    p = swayless.RampedProfile(rig_staircase(), max_acceleration=800)
+    segs = swayless.to_step_segments(p)
+    assert sum(s.steps for s in segs) == 6000
+    ends = np.array([s.start + s.duration for s in segs])
+    assert segs[0].start == 0 and ends[-1] == p.duration
+    cum = np.cumsum([s.steps for s in segs])
+    assert np.all(np.abs(cum - 10 * p.position(ends)) <= 0.5)
+    # the rate follows the ramp: within max_rate_change / 2 + 1 / duration
+    for s in segs:
+        t = s.start + s.duration * np.linspace(0, 1, 51)
+        assert np.all(np.abs(s.rate - 10 * p.velocity(t)) < 300 / 2 + 1 / s.duration + 1e-9)
+        assert s.duration >= 1e-3
+    coarse = swayless.to_step_segments(p, max_rate_change=1e6, max_duration=math.inf)
+    assert len(coarse) == 11 and sum(s.steps for s in coarse) == 6000  # one per level and per ramp
+    odd = swayless.to_step_segments(swayless.RampedProfile(rig_staircase(-323.456, 100), 0.4), 200, 8)
+    assert sum(s.steps for s in odd) == round(-323.456 * 25)
+    with pytest.raises(ValueError, match="max_rate_change must be positive"):
+        swayless.to_step_segments(p, max_rate_change=0)
+    with pytest.raises(ValueError, match="max_duration must be positive"):
+        swayless.to_step_segments(p, max_duration=-1.0)
+    with pytest.raises(TypeError, match="profile must be a Profile or a RampedProfile, got str"):
+        swayless.to_step_segments("staircase")
+
+
+def test_ramped_profile_errors():
+    steps = rig_staircase()
+    with pytest.raises(ValueError, match="ramp_time must be positive and finite, got 0"):
+        swayless.RampedProfile(steps, 0.0)
+    with pytest.raises(ValueError, match="ramp_time must be positive"):
+        swayless.RampedProfile(steps, math.nan)
+    with pytest.raises(ValueError, match="exactly one of ramp_time and max_acceleration"):
+        swayless.RampedProfile(steps)
+    with pytest.raises(ValueError, match="exactly one of ramp_time and max_acceleration"):
+        swayless.RampedProfile(steps, 0.1, max_acceleration=800)
+    with pytest.raises(ValueError, match="max_acceleration must be positive"):
+        swayless.RampedProfile(steps, max_acceleration=-5)
+    with pytest.raises(TypeError):
+        swayless.RampedProfile([1.0, 2.0], 0.1)

@@ -10,6 +10,10 @@
 // or with lost frames while time advances, or stops (first byte: the scalar
 // type, that tail, and the configuration's style).
 //
+// Configuration flag bits 6 and 7 add the real-rig options (drive_acceleration,
+// damping, pre_roll, initial_state; valid or not) and the measured trolley
+// (update(t, x, x_trolley), a garbage trolley reading with every lost frame).
+//
 // Checked after every update(t, x) (abort on violation):
 //  - the velocity is finite, has the sign of the move or is 0, and |v| ≤ v_max
 //    exactly (no tolerance, float as well);
@@ -62,7 +66,7 @@ using swayless_fuzz::verbose;
 // style 0, 3: random geometry; 1: the paper's rig (K = 1/4, 240 mm/s, window
 // [0.35, 0.45] s), a longer move at times; 2: the same with ζ known and near 1.
 template <typename Scalar>
-ShaperConfig<Scalar> make_config(Input& in, int style) {
+ShaperConfig<Scalar> make_config(Input& in, int style, bool& measured_trolley) {
   ShaperConfig<Scalar> c;
   double K = 0.25, v_max = 240, start = 0.35, end = 0.45, magnitude = 600;
   const bool backwards = in.boolean();
@@ -113,10 +117,29 @@ ShaperConfig<Scalar> make_config(Input& in, int style) {
   c.late_lock = (flags & 1) ? LateLockPolicy::stop : LateLockPolicy::postpone;
   c.estimator = (flags & 2) ? EstimatorKind::pointwise : EstimatorKind::refined;
   c.offset_known = !(flags & 4);
+  measured_trolley = (flags & 128) != 0;
   switch ((flags >> 3) % 8) {
     case 6: c.max_extra_periods = -1; break;
     case 7: c.max_extra_periods = in.integer(0, 1000); break;
     default: c.max_extra_periods = in.integer(0, 8);
+  }
+  if (flags & 64) {  // the real-rig options (bit 6; inputs without it decode as before)
+    switch (in.byte() % 4) {
+      case 1: c.drive_acceleration = to_scalar<Scalar>(in.log_uniform(1, 1e5)); break;
+      case 2: c.drive_acceleration = to_scalar<Scalar>(in.special()); break;
+      case 3: c.drive_acceleration = to_scalar<Scalar>(in.log_uniform(1e-3, 10)); break;
+      default: break;
+    }
+    const std::uint8_t damping = in.byte() % 4;
+    c.damping = damping == 3 ? static_cast<DampingMechanism>(7) : static_cast<DampingMechanism>(damping);
+    switch (in.byte() % 4) {
+      case 1: c.pre_roll = to_scalar<Scalar>(in.uniform(0, 1)); break;
+      case 2: c.pre_roll = to_scalar<Scalar>(in.special()); break;
+      case 3: c.pre_roll = to_scalar<Scalar>(in.log_uniform(1e-9, 100)); break;
+      default: break;
+    }
+    const std::uint8_t state = in.byte() % 4;
+    c.initial_state = state == 3 ? static_cast<InitialStatePolicy>(9) : static_cast<InitialStatePolicy>(state);
   }
   const std::uint8_t samples = in.byte();
   c.capacity = samples < 8 ? std::size_t(samples) : std::size_t(8 + in.u32() % (4096 - 8 + 1));
@@ -148,7 +171,7 @@ class Checker {
     tau_ = 0;
     position_ = 0;
     max_dt_ = 0;
-    held_ = s_.first_step_velocity();  // the step at t = 0
+    held_ = s_.velocity_at(Scalar(0));  // the step at t = 0 (0 with a pre-roll or a ramp)
     previous_ = held_;
     have_time_ = false;
     latest_ = 0;
@@ -233,7 +256,8 @@ class Checker {
 
 template <typename Scalar>
 void run(Input& in, int tail, int style) {
-  const ShaperConfig<Scalar> cfg = make_config<Scalar>(in, style);
+  bool measured_trolley = false;
+  const ShaperConfig<Scalar> cfg = make_config<Scalar>(in, style, measured_trolley);
   std::optional<RealTimeShaper<Scalar>> shaper;
   try {
     shaper.emplace(cfg);
@@ -276,7 +300,7 @@ void run(Input& in, int tail, int style) {
                  dt0, noise, offset, int(tail));
   Checker<Scalar> check(*shaper);
   LinearModePlant<double> plant(wn, zeta);
-  double now = 0, dt = dt0, held = double(shaper->first_step_velocity());
+  double now = 0, dt = dt0, held = double(shaper->velocity_at(Scalar(0)));
   Scalar last_t = 0;
   int after_end = 0;
   auto measure = [&] { return plant.payload_position() + offset + noise * gauss(); };
@@ -284,8 +308,11 @@ void run(Input& in, int tail, int style) {
     now += h;
     plant.advance(now - plant.time(), held);
   };
+  // flags bit 7: the trolley is measured (update(t, x, x_trolley)); with a lost frame a garbage reading
   auto feed = [&](Scalar t, Scalar x) {
-    const ShaperCommand<Scalar> cmd = shaper->update(t, x);
+    Scalar trolley = to_scalar<Scalar>(plant.trolley_position());
+    if (measured_trolley && std::isnan(double(x))) trolley = to_scalar<Scalar>(in.special());
+    const ShaperCommand<Scalar> cmd = measured_trolley ? shaper->update(t, x, trolley) : shaper->update(t, x);
     if (verbose())
       std::fprintf(stderr, "  now %.9g  update(%.17g, %.17g) -> v %.17g, %s\n", now, double(t), double(x),
                    double(cmd.velocity), to_string(cmd.phase));

@@ -149,21 +149,29 @@ CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const 
   validate::finite(who, "initial_velocity", truth.initial_velocity);
   validate_identify_options(who, options);
   const detail::ModeLog<Scalar> log = detail::checked_log<Scalar>(who, times, nullptr, trolley, options);
-  const std::vector<Scalar>&t = log.t, &y = log.y, &xi = log.xi;
-  const std::optional<Scalar> held = options.known_damping;
-  detail::ModeFit<Scalar> fit(t, y, xi, options, held);
-  if (t.size() < static_cast<std::size_t>(fit.parameters()) + 1)
+  const std::size_t n = log.t.size();
+  using Problem = detail::DrivenModeProblem<Scalar>;
+  using Real = typename Problem::Real;
+  std::vector<Real> h(n), velocity(n);
+  const Problem fit(log.t.data(), log.y.data(), log.xi.data(), n, h.data(), velocity.data(), nullptr, options);
+  if (n < static_cast<std::size_t>(fit.parameters()) + 1)
     throw std::invalid_argument(std::string(who) + ": " + std::to_string(fit.parameters()) +
-                                " parameters need more than " + std::to_string(t.size()) + " samples");
-  using Vec = typename detail::ModeFit<Scalar>::Vec;
-  using Mat = typename detail::ModeFit<Scalar>::Mat;
-  const Vec theta = fit.parameters_for(truth.wn, held ? *held : truth.zeta, truth.scale, truth.initial_position,
-                                       truth.initial_velocity, truth.offset);
+                                " parameters need more than " + std::to_string(n) + " samples");
+  using Vec = typename Problem::Vec;
+  using Mat = typename Problem::Mat;
+  Vec nonlinear(fit.nonlinear());
+  nonlinear(0) = Real(truth.wn);
+  if (!fit.damping_held()) nonlinear(1) = Real(truth.zeta);
+  const auto linear =
+      fit.linear_for(Real(truth.scale), Real(truth.initial_position), Real(truth.initial_velocity), Real(truth.offset));
+  typename Problem::Gram gram;
+  fit.responses(nonlinear(0), fit.damping_held() ? fit.held_damping() : nonlinear(1), gram);
+  fit.derivatives(nonlinear, linear, gram);
   Mat normal;
   Vec gradient;
-  fit.pass(theta, normal, gradient);
+  fit.full(gram, linear, normal, gradient);
   IdentifyResult<Scalar> r;
-  fit.fill(r, theta, normal, Scalar(0));
+  fit.fill(r, fit.full_parameters(nonlinear, linear), normal, Real(0), n);
   if (r.status == IdentifyStatus::no_excitation)
     throw std::invalid_argument(std::string(who) +
                                 ": the Fisher information is singular: these samples and this trolley motion do not "
@@ -171,12 +179,12 @@ CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const 
   // fill() scaled the covariance by the residual variance (0 here): redo with σ²
   const int p = fit.parameters();
   Eigen::LDLT<Mat> ldlt(normal);
-  const Mat cov = ldlt.solve(Mat::Identity(p, p)) * (sigma * sigma);
+  const Mat cov = ldlt.solve(Mat::Identity(p, p)) * Real(sigma * sigma);
   CramerRaoBound<Scalar> b;
   using std::sqrt;
-  b.wn_std = sqrt(cov(0, 0));
-  if (!held) b.zeta_std = sqrt(cov(1, 1));
-  if (!options.offset_known) b.offset_std = sqrt(cov(p - 1, p - 1));
+  b.wn_std = Scalar(sqrt(cov(0, 0)));
+  if (!fit.damping_held()) b.zeta_std = Scalar(sqrt(cov(1, 1)));
+  if (!options.offset_known) b.offset_std = Scalar(sqrt(cov(p - 1, p - 1)));
   return b;
 }
 
