@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -370,5 +371,138 @@ void refine(benchmark::State& state) {
   state.counters["outliers"] = static_cast<double>(e.outliers);
 }
 BENCHMARK(refine)->ArgName("S1_S2_offset_outliers")->DenseRange(0, 3)->Unit(benchmark::kMicrosecond)->Apply(common);
+
+// ---- the lock-time driven-mode fit (identify.hpp) --------------------------------
+
+namespace {
+
+/// 64 logs of 0.6 s at 300 Hz (181 samples) of the driven mode (ωn = 4.273 rad/s,
+/// ζ = 0.01, absolute damping, V = 60 mm/s, σ = 0.5 mm, different noise per log),
+/// generated once outside the timing with the library's exact discretisation:
+///  0: ideal step from rest, offset unknown, ζ fitted (p = 3), uniform sampling;
+///  1: every nuisance parameter on (ζ, gain 1.2, initial state, 55 mm offset; p = 6):
+///     a swing of 6 mm watched for 0.2 s, then a drive ramping at 2000 mm/s²,
+///     sample times jittered by ±0.3 ms;
+///  2: as 1 with outlier rejection (4.5 robust σ) and two ±20 mm glitches per log.
+struct DrivenLogs {
+  struct Log {
+    std::vector<double> t, y, xi;
+  };
+  std::vector<Log> logs;
+  swayless::IdentifyOptions<double> options;
+
+  static const DrivenLogs& get(int variant) {
+    static const DrivenLogs d[3] = {make(0), make(1), make(2)};
+    return d[variant];
+  }
+  static DrivenLogs make(int variant) {
+    DrivenLogs d;
+    const double wn = 4.273, zeta = 0.01, V = 60, A = 2000, sigma = 0.5;
+    d.options.damping = swayless::DampingMechanism::absolute;
+    d.options.offset_known = false;
+    d.options.scale_known = variant == 0;
+    d.options.initial_state = variant == 0 ? swayless::InitialState::rest : swayless::InitialState::estimate;
+    if (variant == 2) d.options.outlier_threshold = 4.5;
+    const int first = variant == 0 ? 0 : -60, last = variant == 0 ? 180 : 120;
+    for (std::uint64_t seed = 0; seed < 64; ++seed) {
+      std::mt19937_64 rng(100 + seed);
+      std::normal_distribution<double> gauss(0, 1);
+      std::uniform_real_distribution<double> jitter(-0.3e-3, 0.3e-3);
+      Log l;
+      for (int k = first; k <= last; ++k) {
+        const double t = k / 300.0 + (variant == 0 || k == first || k == 0 ? 0.0 : jitter(rng));
+        const double tr = V / A;
+        l.t.push_back(t);
+        l.xi.push_back(variant == 0 ? V * std::max(t, 0.0)
+                       : t < 0      ? 0.0
+                       : t < tr     ? 0.5 * A * t * t
+                                    : 0.5 * A * tr * tr + V * (t - tr));
+      }
+      const std::size_t n = l.t.size();
+      std::vector<double> f(n), fr(n), fv(n);
+      swayless::driven_mode_responses(l.t.data(), l.xi.data(), n, wn, zeta, 1.0, 0.0, f.data(), fr.data(), fv.data());
+      const double gain = variant == 0 ? 1.0 : 1.2, offset = 55;
+      const double r0 = variant == 0 ? 0.0 : 6 * std::cos(1.0), v0 = variant == 0 ? 0.0 : 6 * wn * std::sin(1.0);
+      for (std::size_t k = 0; k < n; ++k)
+        l.y.push_back(gain * (f[k] + r0 * fr[k] + v0 * fv[k]) + offset + sigma * gauss(rng));
+      if (variant == 2) {
+        l.y[n / 3] += 20;
+        l.y[2 * n / 3] -= 20;
+      }
+      d.logs.push_back(std::move(l));
+    }
+    return d;
+  }
+};
+
+double percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+
+/// The wall time of every iteration (steady_clock around the call) as counters,
+/// µs: p50, p99, p99.9 (meaningful past ~2000 iterations), max.
+void report_latency(benchmark::State& state, const std::vector<double>& us) {
+  if (us.empty()) return;
+  state.counters["p50_us"] = percentile(us, 0.5);
+  state.counters["p99_us"] = percentile(us, 0.99);
+  state.counters["p999_us"] = percentile(us, 0.999);
+  state.counters["max_us"] = *std::max_element(us.begin(), us.end());
+}
+
+}  // namespace
+
+/// refine_identify: ModeIdentifier::fit() as the shaper calls it at the lock
+/// (hint: its pointwise estimate, here the truth ± 5 %), on the samples already
+/// stored (filled outside the timing); each iteration fits the next of the 64
+/// logs. Arg: the case of DrivenLogs.
+void refine_identify(benchmark::State& state) {
+  const DrivenLogs& d = DrivenLogs::get(static_cast<int>(state.range(0)));
+  std::vector<swayless::ModeIdentifier<double>> ids;
+  for (const auto& l : d.logs) {
+    ids.emplace_back(l.t.size());
+    for (std::size_t k = 0; k < l.t.size(); ++k) ids.back().push(l.t[k], l.y[k], l.xi[k]);
+  }
+  std::vector<double> us;
+  us.reserve(1 << 16);
+  std::size_t i = 0;
+  swayless::IdentifyResult<double> r;
+  for (auto _ : state) {
+    const double hint = 4.273 * (1 + 0.05 * std::sin(static_cast<double>(i)));
+    const auto start = std::chrono::steady_clock::now();
+    r = ids[i % ids.size()].fit(d.options, hint);
+    const auto stop = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(r);
+    if (us.size() < us.capacity()) us.push_back(std::chrono::duration<double, std::micro>(stop - start).count());
+    ++i;
+  }
+  report_latency(state, us);
+  state.counters["wn"] = r.wn;
+  state.counters["iterations"] = r.iterations;
+  state.counters["samples"] = static_cast<double>(r.samples);
+}
+BENCHMARK(refine_identify)->ArgName("case")->DenseRange(0, 2)->Unit(benchmark::kMicrosecond)->Apply(common);
+
+/// identify(): the offline call on the same logs (validation, copies, no hint).
+void identify_log(benchmark::State& state) {
+  const DrivenLogs& d = DrivenLogs::get(static_cast<int>(state.range(0)));
+  std::vector<double> us;
+  us.reserve(1 << 16);
+  std::size_t i = 0;
+  swayless::IdentifyResult<double> r;
+  for (auto _ : state) {
+    const auto& l = d.logs[i % d.logs.size()];
+    const auto start = std::chrono::steady_clock::now();
+    r = swayless::identify(l.t, l.y, l.xi, d.options);
+    const auto stop = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(r);
+    if (us.size() < us.capacity()) us.push_back(std::chrono::duration<double, std::micro>(stop - start).count());
+    ++i;
+  }
+  report_latency(state, us);
+  state.counters["wn"] = r.wn;
+  state.counters["iterations"] = r.iterations;
+}
+BENCHMARK(identify_log)->ArgName("case")->DenseRange(0, 2)->Unit(benchmark::kMicrosecond)->Apply(common);
 
 BENCHMARK_MAIN();

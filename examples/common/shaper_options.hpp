@@ -6,6 +6,12 @@
 ///     --K  --v-max  --distance  --window LO,HI  --known-damping Z  --estimator
 ///     --sample-rate HZ (alias --rate)
 ///
+/// and, for programs that simulate or drive a real rig (add_rig_options_to()),
+/// the options of ShaperConfig's real-rig block:
+///
+///     --drive-accel MM_S2  --damping absolute|relative|midpoint  --pre-roll S
+///     --initial-state rest|estimate|detect
+///
 /// `--assume-zeta` (the old name of --known-damping) still works and prints a
 /// deprecation warning on stderr. The defaults are the library's
 /// (ShaperConfig<double>{}), so a CLI default cannot drift from the core's.
@@ -65,11 +71,18 @@ struct FlagName {
 /// The arguments the options of this header set, and the simulated plant's
 /// --wn and --zeta of the examples that have one.
 inline constexpr FlagName shaper_flag_names[] = {
-    {"first-step gain K", "--K"},         {"v_max", "--v-max"},
-    {"distance", "--distance"},           {"window_start", "--window"},
-    {"window_end", "--window"},           {"known damping ratio", "--known-damping"},
-    {"the sample rate", "--sample-rate"}, {"sample_rate", "--sample-rate"},
-    {"natural frequency wn", "--wn"},     {"damping ratio zeta", "--zeta"},
+    {"first-step gain K", "--K"},
+    {"v_max", "--v-max"},
+    {"distance", "--distance"},
+    {"window_start", "--window"},
+    {"window_end", "--window"},
+    {"known damping ratio", "--known-damping"},
+    {"the sample rate", "--sample-rate"},
+    {"sample_rate", "--sample-rate"},
+    {"natural frequency wn", "--wn"},
+    {"damping ratio zeta", "--zeta"},
+    {"drive_acceleration", "--drive-accel"},
+    {"pre_roll (s)", "--pre-roll"},
 };
 
 /// A library error in the CLI's words: "--flag: <message>" when the message
@@ -130,6 +143,30 @@ class ShaperOptions {
     add_sample_rate_option(app, sample_rate_, "measurement rate, Hz");
   }
 
+  /// Registers the real-rig options of the file comment on `app` (as add_to()).
+  void add_rig_options_to(CLI::App& app) {
+    app.add_option("--drive-accel", config_.drive_acceleration,
+                   "the drive's acceleration limit, mm/s^2, declared to the shaper: every velocity change is then a "
+                   "ramp of one duration (default: an ideal drive, velocity steps)")
+        ->check(non_empty);
+    app.add_option("--damping", damping_,
+                   "where the shaper assumes the damping acts: absolute (air drag, the paper's eq. 15), relative "
+                   "(on the swing), midpoint (not known)")
+        ->check(CLI::IsMember({to_string(DampingMechanism::absolute), to_string(DampingMechanism::relative),
+                               to_string(DampingMechanism::midpoint)}))
+        ->capture_default_str();
+    app.add_option("--pre-roll", config_.pre_roll,
+                   "seconds the shaper watches the payload (commanding 0) before it steps; times count from its start")
+        ->check(non_empty)
+        ->capture_default_str();
+    app.add_option("--initial-state", initial_state_,
+                   "the payload at the start: rest, estimate (it may swing; needs --pre-roll), detect (estimate the "
+                   "swing only if the pre-roll shows one)")
+        ->check(CLI::IsMember({to_string(InitialStatePolicy::rest), to_string(InitialStatePolicy::estimate),
+                               to_string(InitialStatePolicy::detect)}))
+        ->capture_default_str();
+  }
+
   /// The ShaperConfig of the parsed options, as the library accepts it: RealTimeShaper
   /// has validated it, and the refined fit's buffer holds every sample to the lock at
   /// --sample-rate (fit_samples_for).
@@ -141,23 +178,32 @@ class ShaperOptions {
     c.window_start = w[0];
     c.window_end = w[1];
     c.estimator = estimator_ == to_string(EstimatorKind::pointwise) ? EstimatorKind::pointwise : EstimatorKind::refined;
+    for (const DampingMechanism m :
+         {DampingMechanism::absolute, DampingMechanism::relative, DampingMechanism::midpoint})
+      if (damping_ == to_string(m)) c.damping = m;
+    for (const InitialStatePolicy p :
+         {InitialStatePolicy::rest, InitialStatePolicy::estimate, InitialStatePolicy::detect})
+      if (initial_state_ == to_string(p)) c.initial_state = p;
     RealTimeShaper<double>{c};  // the library's checks, before the window is used below
-    if (c.estimator == EstimatorKind::refined) c.capacity = fit_buffer(c.window_end);
+    // the fit keeps every sample from the shaper's start: the pre-roll's too
+    if (c.estimator == EstimatorKind::refined) c.capacity = fit_buffer(c.pre_roll, c.window_end);
     return c;
   }
 
   double sample_rate() const noexcept { return sample_rate_; }
 
  private:
-  /// fit_samples_for at --sample-rate; its error names the flags.
-  std::size_t fit_buffer(double window_end) const {
+  /// fit_samples_for at --sample-rate for the pre-roll and the window; its error names the flags.
+  std::size_t fit_buffer(double pre_roll, double window_end) const {
     try {
-      return fit_samples_for(window_end, sample_rate_);
+      return fit_samples_for(pre_roll + window_end, sample_rate_);
     } catch (const std::invalid_argument& e) {
       const std::string named = flag_message(e.what());  // a bad rate
       if (named != e.what()) throw std::invalid_argument(named);
+      const std::string after = pre_roll > 0 ? " after --pre-roll " + detail::show_number(pre_roll) : "";
       throw std::invalid_argument("--sample-rate " + detail::show_number(sample_rate_) + " with --window ending at " +
-                                  detail::show_number(window_end) + " s: " + e.what());  // more than the buffer holds
+                                  detail::show_number(window_end) + " s" + after + ": " +
+                                  e.what());  // more than the buffer holds
     }
   }
 
@@ -165,6 +211,8 @@ class ShaperOptions {
   ShaperConfig<double> config_;
   std::string window_;
   std::string estimator_ = to_string(ShaperConfig<double>{}.estimator);
+  std::string damping_ = to_string(ShaperConfig<double>{}.damping);
+  std::string initial_state_ = to_string(ShaperConfig<double>{}.initial_state);
   double sample_rate_ = 300;  // Hz, the paper's camera
 };
 

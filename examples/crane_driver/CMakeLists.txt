@@ -11,3 +11,9 @@ if(NOT SWAYLESS_TEST_PYTHON)
 endif()
 add_test(NAME example_crane_driver
   COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_crane_driver.py $<TARGET_FILE:crane_driver>)
+
+# Issue 12's target table on the rig of sim/rig.hpp (rig_targets.py): the rows
+# the full 20-seed run met must still meet the targets (5 seeds here; all 20 with
+# SWAYLESS_TEST_FULL=1).
+add_test(NAME example_crane_driver_rig_targets
+  COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/rig_targets.py $<TARGET_FILE:crane_driver> --check --seeds 5)
