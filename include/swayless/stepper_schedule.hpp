@@ -55,6 +55,23 @@ inline void check_step_count(double steps, const std::string& where) {
 }
 }  // namespace detail
 
+namespace detail {
+/// Appends the segment from `start` to `end` that brings the cumulative step
+/// count from `done` to `target` (rounded from the exact position, so no step is
+/// lost), and moves `start` and `done` on to its end.
+inline void append_segment(std::vector<StepSegment>& out, double& start, double end, std::int64_t target,
+                           std::int64_t& done) {
+  StepSegment seg;
+  seg.start = start;
+  seg.duration = end - start;
+  seg.steps = target - done;
+  seg.rate = static_cast<double>(seg.steps) / seg.duration;
+  out.push_back(seg);
+  done = target;
+  start = end;
+}
+}  // namespace detail
+
 /// Converts a profile to per-segment step counts and rates. Steps are assigned by
 /// rounding the *cumulative* position at every switch, so no step is lost: the
 /// total is round(distance · steps_per_unit) and each switch is within half a step
@@ -74,14 +91,7 @@ std::vector<StepSegment> to_step_segments(const Profile<Scalar>& profile, const 
     const double end = static_cast<double>(profile.switch_times()[i]);
     const auto target = static_cast<std::int64_t>(
         std::llround(static_cast<double>(profile.position(profile.switch_times()[i])) * per_unit));
-    StepSegment seg;
-    seg.start = start;
-    seg.duration = end - start;
-    seg.steps = target - done;
-    seg.rate = static_cast<double>(seg.steps) / seg.duration;
-    out.push_back(seg);
-    done = target;
-    start = end;
+    detail::append_segment(out, start, end, target, done);
   }
   return out;
 }
@@ -189,14 +199,7 @@ std::vector<StepSegment> to_step_segments(const RampedProfile<Scalar>& profile, 
       const double end = static_cast<double>(end_time);
       const auto target =
           static_cast<std::int64_t>(std::llround(static_cast<double>(profile.position(end_time)) * per_unit));
-      StepSegment seg;
-      seg.start = start;
-      seg.duration = end - start;
-      seg.steps = target - done;
-      seg.rate = static_cast<double>(seg.steps) / seg.duration;
-      out.push_back(seg);
-      done = target;
-      start = end;
+      detail::append_segment(out, start, end, target, done);
     }
   }
   return out;
