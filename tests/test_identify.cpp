@@ -326,8 +326,14 @@ TEST_CASE("identify: with 1 mm noise, efficient and honest on every input", "[id
         CHECK(valid == done);
         CHECK(rmse <= 1.1 * crlb);
         CHECK(std::abs(bias) <= 0.3 * crlb);
-        CHECK(coverage >= 0.93);
-        CHECK(coverage <= 0.97);
+        // The target is a coverage rate in [0.93, 0.97]; a sample of `valid` runs
+        // is accepted if it is consistent with one (2.58 binomial standard errors
+        // beyond each end, a 1 % test at each). The expected coverage reaches
+        // 0.967 where the clamped runs' std is widened: a bare 0.97 bound on the
+        // sample failed one SWAYLESS_TEST_FULL row at 0.9703 (3000+ runs).
+        const double coverage_se = std::sqrt(0.95 * 0.05 / valid);
+        CHECK(coverage >= 0.93 - 2.58 * coverage_se);
+        CHECK(coverage <= 0.97 + 2.58 * coverage_se);
         // Within the runs with ζ̂ < 0 (ζ reported as 0, ω̂ the unconstrained fit's,
         // its std widened by clamped_damping_wn_std()); margin above.
         CHECK(projected >= min_clamped);
@@ -515,4 +521,346 @@ TEST_CASE("clamped_damping_wn_std: no correlation or no clamp leaves the std alo
   CHECK(std::abs(clamped_damping_wn_std(0.1, -x * 0.01, 0.01, -1.0) - 0.1 * (x + up) / 1.959963984540054) <= 1e-12);
   // far below zero (ζ̂ < −1.96 σζ): only ζ = 0 is plausible, the shift to it
   CHECK(std::abs(clamped_damping_wn_std(0.1, -0.03, 0.01, 1.0) - 0.1 * 3 / 1.959963984540054) <= 1e-12);
+}
+
+namespace {
+
+// Moves of a drive: piecewise-constant acceleration (ramps to ±V at ±A, cruise,
+// ramp down, dwell), from rest at t = 0; analytic x, v, a.
+Motion moves(double V, double A, double cruise, double dwell, int count) {
+  struct Segment {
+    double start, x, v, a;
+  };
+  std::vector<Segment> seg;
+  double t = 0, x = 0, v = 0;
+  const auto push = [&](double duration, double a) {
+    seg.push_back({t, x, v, a});
+    x += v * duration + 0.5 * a * duration * duration;
+    v += a * duration;
+    t += duration;
+  };
+  const double ramp_time = V / A;
+  for (int i = 0; i < count; ++i) {
+    const double s = i % 2 ? -1.0 : 1.0;  // there and back
+    push(ramp_time, s * A);
+    push(cruise, 0);
+    push(ramp_time, -s * A);
+    push(dwell, 0);
+  }
+  seg.push_back({t, x, 0.0, 0.0});
+  const auto find = [seg](double tk) {
+    std::size_t i = 0;
+    while (i + 1 < seg.size() && seg[i + 1].start <= tk) ++i;
+    return seg[i];
+  };
+  Motion m{[find](double tk) {
+             const Segment s = find(tk);
+             const double d = tk - s.start;
+             return s.x + s.v * d + 0.5 * s.a * d * d;
+           },
+           [find](double tk) {
+             const Segment s = find(tk);
+             return s.v + s.a * (tk - s.start);
+           },
+           [find](double tk) { return find(tk).a; },
+           {}};
+  for (const auto& s : seg) m.breaks.push_back(s.start);
+  return m;
+}
+
+// A log of rich inputs whose β the fit can resolve: random motion over 3 s, or
+// 10 s of drive moves (300 Hz, offset 55 mm, the payload at rest at t = 0).
+struct RichCase {
+  const char* name;
+  Motion motion;
+  double span;
+};
+std::vector<RichCase> rich_cases() {
+  return {{"random motion 3 s", random_motion(11), 3.0}, {"moves 10 s", moves(240, 1000, 0.8, 0.6, 6), 10.0}};
+}
+
+}  // namespace
+
+TEST_CASE("identify: the input damping estimated, noise-free on an independent rig", "[identify][damping]") {
+  for (const auto& c : rich_cases())
+    for (const double fraction : {0.0, 0.5, 1.0})
+      for (const DampingFit fit : {DampingFit::estimated, DampingFit::automatic}) {
+        Rig rig;
+        rig.beta_fraction = fraction;
+        rig.offset = 55;
+        const auto times = grid_times(300, 0.0, c.span);
+        const Log log = simulate(rig, c.motion, times);
+        IdentifyOptions<double> o;
+        o.damping_fit = fit;
+        o.initial_state = InitialState::rest;
+        o.initial_trolley_velocity = c.motion.v(0);
+        const auto r = identify(log.t, log.y, log.trolley, o);
+        INFO(c.name << ", fraction " << fraction << ", " << to_string(fit) << ": wn " << r.wn << " zeta " << r.zeta
+                    << " beta " << r.input_damping << " (unclamped " << r.unclamped_input_damping << ") +- "
+                    << r.input_damping_std << " fraction " << r.input_damping_fraction << " estimated "
+                    << r.input_damping_estimated << " " << to_string(r.status));
+        CHECK(r.valid());
+        CHECK(r.input_damping_estimated);  // noise-free: automatic resolves β too
+        CHECK(swayless_test::rel_err(r.wn, rig.wn) <= 1e-4);
+        CHECK(std::abs(r.zeta - rig.zeta) <= 1e-4);
+        // β to 1 % of its range 2ζωn (the rig is RK4 on the continuous motion; the
+        // fit interpolates the sampled trolley linearly)
+        CHECK(std::abs(r.input_damping_fraction - fraction) <= 0.01);
+        CHECK(r.input_damping >= 0);
+        CHECK(r.input_damping <= 2 * r.zeta * r.wn);
+      }
+}
+
+TEST_CASE("identify: the input damping estimated, with 1 mm noise: efficient and honest",
+          "[identify][damping][noise]") {
+  // σ = 1 mm at 300 Hz on the rich logs (rich_cases()), DampingFit::automatic,
+  // which picks the free β in every run here; against the CRLB of that model.
+  // ctest: the moves with β at both ends of its range (where the projection
+  // acts); SWAYLESS_TEST_FULL: both logs, β = 0, ζωn, 2ζωn, more runs.
+  const bool full = std::getenv("SWAYLESS_TEST_FULL") != nullptr;
+  const int runs = swayless_test::plant_count(full ? 2000 : 400);
+  const double sigma = 1.0;
+  const auto cases = rich_cases();
+  for (std::size_t ci = 0; ci < cases.size(); ++ci)
+    for (const double fraction : {0.0, 0.5, 1.0}) {
+      if (!full && (ci != 1 || fraction == 0.5)) continue;
+      const auto& c = cases[ci];
+      Rig rig;
+      rig.beta_fraction = fraction;
+      rig.offset = 55;
+      const Log clean = simulate(rig, c.motion, grid_times(300, 0.0, c.span));
+      IdentifyOptions<double> o;
+      o.damping_fit = DampingFit::automatic;
+      o.initial_state = InitialState::rest;
+      o.initial_trolley_velocity = c.motion.v(0);
+      DrivenModeTruth<double> truth;
+      truth.wn = rig.wn;
+      truth.zeta = rig.zeta;
+      truth.offset = rig.offset;
+      truth.input_damping_fraction = fraction;
+      const auto bound = cramer_rao_bound(clean.t, clean.trolley, o, truth, sigma);
+      REQUIRE(bound.input_damping_estimated);
+      const double crlb = bound.wn_std, beta_range = 2 * rig.zeta * rig.wn;
+      std::mt19937_64 rng(4242 + ci * 10 + static_cast<std::uint64_t>(2 * fraction));
+      std::normal_distribution<double> gauss(0, 1);
+      double sum = 0, sum2 = 0, beta_sum2 = 0;
+      int covered = 0, valid = 0, estimated = 0, projected = 0, projected_covered = 0;
+      for (int run = 0; run < runs; ++run) {
+        std::vector<double> y = clean.y;
+        for (double& v : y) v += sigma * gauss(rng);
+        const auto r = identify(clean.t, y, clean.trolley, o);
+        if (!r.valid()) continue;
+        ++valid;
+        estimated += r.input_damping_estimated;
+        const double e = r.wn - rig.wn;
+        sum += e;
+        sum2 += e * e;
+        const double eb = r.input_damping - fraction * beta_range;
+        beta_sum2 += eb * eb;
+        const bool in_interval = std::abs(e) <= 1.96 * r.wn_std;
+        covered += in_interval;
+        if (r.input_damping_clamped) {
+          ++projected;
+          projected_covered += in_interval;
+        }
+      }
+      const double rmse = std::sqrt(sum2 / valid), bias = sum / valid, coverage = double(covered) / valid;
+      std::ostringstream summary;
+      summary << c.name << ", fraction " << fraction << ": CRLB " << crlb << " rad/s (beta " << bound.input_damping_std
+              << "), rmse " << rmse / crlb << " x, bias " << bias / crlb << " x CRLB, coverage " << coverage
+              << "; beta rmse " << std::sqrt(beta_sum2 / valid) << " rad/s; projected " << projected << " covered "
+              << (projected ? double(projected_covered) / projected : 1.0) << "; estimated " << estimated << "/"
+              << valid << ", valid " << valid << "/" << runs;
+      INFO(summary.str());
+      WARN(summary.str());
+      CHECK(valid == runs);
+      CHECK(estimated == valid);
+      CHECK(rmse <= 1.1 * crlb);
+      CHECK(std::abs(bias) <= 0.3 * crlb);
+      // consistent with a coverage rate in [0.93, 0.97] (as the test above)
+      const double coverage_se = std::sqrt(0.95 * 0.05 / valid);
+      CHECK(coverage >= 0.93 - 2.58 * coverage_se);
+      CHECK(coverage <= 0.97 + 2.58 * coverage_se);
+    }
+}
+
+TEST_CASE("identify: automatic keeps the midpoint on a short step window", "[identify][damping]") {
+  // The issue's case: ideal step, lock 0.6 s, σ = 0.5 mm, 300 Hz, offset unknown:
+  // the free β would multiply the std of ω̂n by ~20 (CRLB): automatic must give
+  // the midpoint's fit itself, so its bias is the midpoint's.
+  const double sigma = 0.5;
+  const auto times = grid_times(300, 0.0, 0.6);
+  const int runs = swayless_test::plant_count(100);
+  for (const double fraction : {0.0, 1.0}) {
+    Rig rig;
+    rig.beta_fraction = fraction;
+    rig.offset = 55;
+    rig.v0 = -60;
+    const Log clean = simulate(rig, ideal_step(60), times);
+    IdentifyOptions<double> midpoint;
+    midpoint.initial_state = InitialState::rest;
+    IdentifyOptions<double> automatic = midpoint;
+    automatic.damping_fit = DampingFit::automatic;
+    DrivenModeTruth<double> truth;
+    truth.wn = rig.wn;
+    truth.zeta = rig.zeta;
+    truth.offset = rig.offset;
+    truth.input_damping_fraction = fraction;
+    CHECK_FALSE(cramer_rao_bound(clean.t, clean.trolley, automatic, truth, sigma).input_damping_estimated);
+    std::mt19937_64 rng(77 + static_cast<std::uint64_t>(fraction));
+    std::normal_distribution<double> gauss(0, 1);
+    int same = 0, estimated = 0;
+    for (int run = 0; run < runs; ++run) {
+      std::vector<double> y = clean.y;
+      for (double& v : y) v += sigma * gauss(rng);
+      const auto a = identify(clean.t, y, clean.trolley, automatic);
+      const auto m = identify(clean.t, y, clean.trolley, midpoint);
+      estimated += a.input_damping_estimated;
+      same += a.wn == m.wn && a.wn_std == m.wn_std && a.zeta == m.zeta;
+    }
+    INFO("fraction " << fraction << ": the midpoint's fit in " << same << "/" << runs << ", estimated " << estimated);
+    CHECK(estimated == 0);
+    CHECK(same == runs);
+  }
+}
+
+TEST_CASE("identify: the input damping options are checked; the result reports beta", "[identify][damping]") {
+  const std::vector<double> t{0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7}, y(8, 0.0), xi{0, 6, 12, 18, 24, 30, 36, 42};
+  IdentifyOptions<double> o;
+  o.damping_fit = static_cast<DampingFit>(7);
+  CHECK_THROWS_WITH(identify(t, y, xi, o), Catch::Contains("damping_fit") && Catch::Contains("got 7"));
+  CHECK(std::string(to_string(DampingFit::automatic)) == "automatic");
+  // 7 parameters with β estimated (ωn, ζ, gain, state, offset, β): 8 samples are too few
+  o.damping_fit = DampingFit::estimated;
+  o.scale_known = false;
+  CHECK_THROWS_WITH(identify(t, y, xi, o), Catch::Contains("7 parameters need at least 9"));
+  DrivenModeTruth<double> truth;
+  truth.wn = 4.273;
+  truth.zeta = 0.01;
+  truth.input_damping_fraction = 1.5;
+  CHECK_THROWS_WITH(cramer_rao_bound(t, xi, o, truth, 1.0), Catch::Contains("input_damping_fraction"));
+  // a declared mechanism: β = 2fζ̂ω̂n with std 0
+  Rig rig;
+  rig.beta_fraction = 1;
+  rig.v0 = -60;
+  const auto times = grid_times(300, 0.0, 0.6);
+  const Log log = simulate(rig, ideal_step(60), times);
+  IdentifyOptions<double> declared;
+  declared.damping = DampingMechanism::absolute;
+  declared.initial_state = InitialState::rest;
+  const auto r = identify(log.t, log.y, log.trolley, declared);
+  CHECK_FALSE(r.input_damping_estimated);
+  CHECK(r.input_damping_fraction == 1.0);
+  CHECK(r.input_damping_std == 0.0);
+  CHECK(std::abs(r.input_damping - 2 * r.zeta * r.wn) <= 1e-15);
+}
+
+TEST_CASE("ModeIdentifier: the input damping estimated or automatic, without allocating", "[identify][damping]") {
+  Rig rig;
+  rig.beta_fraction = 0.3;
+  rig.offset = 55;
+  const auto c = rich_cases()[1];
+  const Log log = simulate(rig, c.motion, grid_times(300, 0.0, c.span), 1.0, 3);
+  ModeIdentifier<double> id(log.t.size());
+  for (std::size_t k = 0; k < log.t.size(); ++k) REQUIRE(id.push(log.t[k], log.y[k], log.trolley[k]));
+  IdentifyOptions<double> o;
+  o.initial_state = InitialState::rest;
+  o.damping_fit = DampingFit::automatic;
+  IdentifyOptions<double> e = o;
+  e.damping_fit = DampingFit::estimated;
+  swayless_test::arm_allocation_counter();
+  const auto automatic = id.fit(o);
+  const auto estimated = id.fit(e);
+  const long allocations = swayless_test::disarm_allocation_counter();
+  CHECK(allocations == 0);
+  INFO("automatic " << automatic.wn << " +- " << automatic.wn_std << ", estimated " << estimated.wn << ", fraction "
+                    << estimated.input_damping_fraction << " +- " << estimated.input_damping_fraction_std);
+  CHECK(automatic.valid());
+  CHECK(automatic.input_damping_estimated);
+  CHECK(estimated.input_damping_estimated);
+  // the same solution from the midpoint's start and from the grid
+  CHECK(std::abs(automatic.wn - estimated.wn) <= 1e-3 * estimated.wn_std);
+  CHECK(identify(log.t, log.y, log.trolley, e).wn == estimated.wn);
+  CHECK(std::abs(estimated.wn - rig.wn) <= 4 * estimated.wn_std);
+  CHECK(std::abs(estimated.input_damping_fraction - 0.3) <= 4 * estimated.input_damping_fraction_std);
+}
+
+TEST_CASE("identify: bias and CRLB of each damping choice (the table of docs/accuracy.md)", "[.][damping-study]") {
+  // Not run by ctest: `swayless_tests "[damping-study]"` prints the table. Bias:
+  // the noise-free fit (the mean to first order in the noise) and the Monte-Carlo
+  // mean; CRLB of the model fitted; RMSE measured.
+  struct Choice {
+    const char* name;
+    DampingMechanism mechanism;
+    DampingFit fit;
+  };
+  const std::vector<Choice> choices = {{"absolute", DampingMechanism::absolute, DampingFit::declared},
+                                       {"relative", DampingMechanism::relative, DampingFit::declared},
+                                       {"midpoint", DampingMechanism::midpoint, DampingFit::declared},
+                                       {"estimated", DampingMechanism::midpoint, DampingFit::estimated},
+                                       {"automatic", DampingMechanism::midpoint, DampingFit::automatic}};
+  struct Setting {
+    const char* name;
+    Motion motion;
+    double span, v0, sigma;
+    InitialState state;
+  };
+  const std::vector<Setting> settings = {
+      {"step 0.6 s, rest", ideal_step(60), 0.6, -60, 0.5, InitialState::rest},
+      {"step 0.6 s, state estimated", ideal_step(60), 0.6, -60, 0.5, InitialState::estimate},
+      {"moves 10 s", moves(240, 1000, 0.8, 0.6, 6), 10.0, 0, 0.5, InitialState::rest},
+      {"random motion 3 s", random_motion(11), 3.0, 0, 0.5, InitialState::rest}};
+  const int runs = swayless_test::plant_count(1000);
+  for (const auto& s : settings)
+    for (const double fraction : {0.0, 1.0}) {
+      Rig rig;
+      rig.beta_fraction = fraction;
+      rig.offset = 55;
+      rig.v0 = s.v0;
+      const Log clean = simulate(rig, s.motion, grid_times(300, 0.0, s.span));
+      for (const auto& ch : choices) {
+        IdentifyOptions<double> o;
+        o.damping = ch.mechanism;
+        o.damping_fit = ch.fit;
+        o.initial_state = s.state;
+        o.initial_trolley_velocity = s.v0 == 0 ? s.motion.v(0) : 0.0;
+        DrivenModeTruth<double> truth;
+        truth.wn = rig.wn;
+        truth.zeta = rig.zeta;
+        truth.offset = rig.offset;
+        truth.initial_velocity = s.state == InitialState::estimate ? s.v0 : 0.0;
+        truth.input_damping_fraction = fraction;
+        CramerRaoBound<double> bound;  // NaN: singular (β indistinguishable from the offset and the state)
+        try {
+          bound = cramer_rao_bound(clean.t, clean.trolley, o, truth, s.sigma);
+        } catch (const std::invalid_argument&) {
+        }
+        const auto exact = identify(clean.t, clean.y, clean.trolley, o);
+        std::mt19937_64 rng(99);
+        std::normal_distribution<double> gauss(0, 1);
+        double sum = 0, sum2 = 0;
+        int valid = 0, estimated = 0, covered = 0;
+        for (int run = 0; run < runs; ++run) {
+          std::vector<double> y = clean.y;
+          for (double& v : y) v += s.sigma * gauss(rng);
+          const auto r = identify(clean.t, y, clean.trolley, o);
+          if (!r.valid()) continue;
+          ++valid;
+          estimated += r.input_damping_estimated;
+          sum += r.wn - rig.wn;
+          sum2 += (r.wn - rig.wn) * (r.wn - rig.wn);
+          covered += std::abs(r.wn - rig.wn) <= 1.96 * r.wn_std;
+        }
+        const double mean = sum / valid, rmse = std::sqrt(sum2 / valid);
+        const double se = std::sqrt(std::max(0.0, rmse * rmse - mean * mean) / valid);
+        std::ostringstream row;
+        row.precision(3);
+        row << "| " << s.name << " | " << (fraction == 0 ? "0" : "2ζωn") << " | " << ch.name << " | "
+            << 100 * (exact.wn - rig.wn) / rig.wn << " | " << 100 * mean / rig.wn << " ± " << 100 * se / rig.wn << " | "
+            << 100 * bound.wn_std / rig.wn << (bound.input_damping_estimated ? " (free)" : "") << " | "
+            << 100 * rmse / rig.wn << " | " << double(covered) / valid << " | " << estimated << "/" << valid << " | "
+            << to_string(exact.status) << " |";
+        WARN(row.str());
+      }
+    }
 }

@@ -314,6 +314,80 @@ TEST_CASE("the ramped velocity is the staircase convolved with a boxcar", "[prof
   CHECK(overlapping >= 20);  // the cases above did exercise overlapping ramps
 }
 
+TEST_CASE("a first velocity change of its own ramp time: the changes superposed, each over its own ramp",
+          "[profile][ramped]") {
+  std::mt19937_64 rng(14);
+  std::uniform_real_distribution<double> uf(0.02, 1.0);
+  for (int c = 0; c < 40; ++c) {
+    auto steps = random_profile(rng, 0.4);
+    if (c % 4 == 0) {  // a pre-roll: the first change comes at the first switch
+      std::vector<double> st{0.3}, v{0.0};
+      for (const double s : steps.switch_times()) st.push_back(s + 0.3);
+      for (const double x : steps.velocities()) v.push_back(x);
+      steps = Profile<double>(st, v);
+    }
+    const double tau = uf(rng) * 0.5, tau0 = uf(rng) * 0.5;
+    CAPTURE(c, tau, tau0);
+    const RampedProfile<double> p(steps, tau, tau0);
+    CHECK(p.ramp_time() == tau);
+    CHECK(p.first_ramp_time() == tau0);
+    Jumps j = jumps_of(steps);
+    std::vector<double> ramps(j.at.size(), tau);
+    std::size_t first = 0;
+    while (j.by[first] == 0.0) ++first;
+    ramps[first] = tau0;
+    const double first_gap = first + 1 < j.at.size() ? j.at[first + 1] - j.at[first] : 1e300;
+    const double jumps = total_jump(steps);
+    // displacement: each ramp of duration τ_k moves as its step delayed by τ_k / 2
+    const double moved = steps.distance() + j.by[first] * (tau - tau0) / 2;
+    CHECK(p.distance() == Approx(moved).margin(1e-12 * jumps * p.duration()));
+    CHECK(p.duration() == std::max(steps.duration() + tau, j.at[first] + tau0));
+    double lo = 0, hi = 0;
+    for (double v : steps.velocities()) lo = std::min(lo, v), hi = std::max(hi, v);
+    std::uniform_real_distribution<double> ut(-0.2, p.duration() + 0.2);
+    for (int i = 0; i < 150; ++i) {
+      const double t = ut(rng);
+      const double v = p.velocity(t), exact = superposed_velocity(j, ramps, t);
+      CHECK(v == Approx(exact).margin(1e-9 * jumps));
+      if (tau0 <= first_gap) {  // no later change inside the first ramp: within the levels
+        CHECK(v >= lo - 1e-9 * jumps);
+        CHECK(v <= hi + 1e-9 * jumps);
+      }
+      CHECK(p.position(t) == Approx(superposed_position(j, ramps, t)).margin(1e-9 * jumps * p.duration()));
+      const double h = 1e-6;
+      bool near = false;
+      for (std::size_t k = 0; k < j.at.size(); ++k)
+        near = near || std::abs(t - j.at[k]) < 2 * h || std::abs(t - j.at[k] - ramps[k]) < 2 * h;
+      if (!near)
+        CHECK(p.acceleration(t) ==
+              Approx((superposed_velocity(j, ramps, t + h) - superposed_velocity(j, ramps, t - h)) / (2 * h))
+                  .margin(1e-5 * jumps / std::min(tau, tau0)));
+    }
+    // breakpoints: the velocity is linear between them
+    const auto& bp = p.breakpoints();
+    CHECK(bp.front() == 0.0);
+    CHECK(bp.back() == p.duration());
+    CHECK(std::find(bp.begin(), bp.end(), j.at[first] + tau0) != bp.end());
+    for (std::size_t k = 0; k + 1 < bp.size(); ++k) {
+      CHECK(bp[k + 1] > bp[k]);
+      const double mid = 0.5 * (bp[k] + bp[k + 1]);
+      CHECK(p.velocity(mid) ==
+            Approx(0.5 * (p.breakpoint_velocities()[k] + p.breakpoint_velocities()[k + 1])).margin(1e-9 * jumps));
+    }
+    CHECK(p.velocity(p.duration()) == 0.0);
+    CHECK(p.position(p.duration() + 3) == Approx(moved).margin(1e-12 * jumps * p.duration()));
+  }
+  // equal ramp times: the common-τ profile, to the bit
+  const auto steps = staircase(design_tdf(4.34, 0.01, 0.25), 600.0, 240.0);
+  const RampedProfile<double> same(steps, 0.3, 0.3), common(steps, 0.3);
+  for (double t = -0.1; t < common.duration() + 0.1; t += 0.01) {
+    CHECK(same.velocity(t) == common.velocity(t));
+    CHECK(same.position(t) == common.position(t));
+  }
+  CHECK(same.distance() == steps.distance());
+  CHECK_THROWS_WITH(RampedProfile<double>(steps, 0.3, 0.0), Catch::Contains("first_ramp_time must be positive"));
+}
+
 TEST_CASE("the ramped position integrates the ramped velocity", "[profile][ramped]") {
   std::mt19937_64 rng(13);
   for (int c = 0; c < 20; ++c) {

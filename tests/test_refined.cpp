@@ -269,13 +269,71 @@ TEST_CASE("shaper: refined by default, reports std, projects a negative zeta ont
     if (lock.damping_clamped) {
       ++clamped;
       CHECK(lock.estimate.zeta == 0);
-      CHECK(lock.refined.damping_fixed);
+      CHECK(lock.refined.zeta == 0);
+      CHECK_FALSE(lock.refined.damping_fixed);
+      // ω̂ is the unconstrained fit's; its std is widened for the constraint
+      RefinedEstimator<double> copy = s.refined_estimator();
+      const RefinedEstimate<double> free = copy.refine();
+      CHECK(free.zeta < 0);
+      CHECK(lock.refined.wn == free.wn);
+      CHECK(lock.estimate.wn == free.wn);
+      CHECK(lock.refined.wn_std >= free.wn_std);
+      CHECK(lock.refined.wn_std ==
+            clamped_damping_wn_std(free.wn_std, free.zeta, free.zeta_std, free.wn_zeta_correlation));
     }
     ++runs;
   }
   // zeta = 0 plant: about half the unconstrained fits give zeta < 0
   CHECK(clamped > runs / 5);
   CHECK(clamped < runs);
+}
+
+TEST_CASE("shaper: the lock's wn_std covers the truth, also where zeta is clamped", "[refined][shaper][coverage]") {
+  // The issue's shipped-path case (crane_driver --wn 3.1 --zeta 0.03 --rate 200
+  // --noise 0.7 --window 0.35,0.7), on the analytic response of the eq. 15
+  // model. With the old ζ-held refit after a clamp, ω̂ ± 1.96 wn_std held the
+  // truth in 76 % of the runs (2 % of the clamped ones).
+  ShaperConfig<double> c;
+  c.window_start = 0.35;
+  c.window_end = 0.7;
+  const double wn = 3.1, zeta = 0.03, sigma = 0.7, rate = 200;
+  const int runs = swayless_test::plant_count(2000);
+  int covered = 0, valid = 0, clamped = 0, clamped_covered = 0;
+  double sum2 = 0;
+  std::mt19937_64 rng(31);
+  std::normal_distribution<double> gauss(0, 1);
+  for (int run = 0; run < runs; ++run) {
+    RealTimeShaper<double> s(c);
+    for (int k = 0; s.phase() == ShaperPhase::identifying; ++k) {
+      const double t = k / rate;
+      s.update(t, swayless_test::velocity_step_response(t, wn, zeta, 60) + sigma * gauss(rng));
+    }
+    const auto& lock = s.lock_info();
+    if (s.phase() != ShaperPhase::shaping || lock.used != EstimatorKind::refined) continue;
+    ++valid;
+    const double e = lock.refined.wn - wn;
+    sum2 += e * e;
+    const bool in = std::abs(e) <= 1.96 * lock.refined.wn_std;
+    covered += in;
+    if (lock.damping_clamped) {
+      ++clamped;
+      clamped_covered += in;
+    }
+  }
+  const double coverage = double(covered) / valid, clamped_coverage = clamped ? double(clamped_covered) / clamped : 1.0;
+  // the target is a rate in [0.93, 0.97]: accepted if the sample is consistent
+  // with one (2.58 binomial standard errors, a 1 % two-sided test at each end)
+  const double se = std::sqrt(0.95 * 0.05 / valid), se_clamped = std::sqrt(0.9 * 0.1 / std::max(clamped, 1));
+  const std::string summary = "runs " + std::to_string(valid) + "/" + std::to_string(runs) + ", coverage " +
+                              std::to_string(coverage) + ", clamped " + std::to_string(clamped) + " covered " +
+                              std::to_string(clamped_coverage) + ", rmse " + std::to_string(std::sqrt(sum2 / valid));
+  INFO(summary);
+  WARN(summary);
+  CHECK(valid >= runs * 99 / 100);
+  CHECK(coverage >= 0.93 - 2.58 * se);
+  CHECK(coverage <= 0.97 + 2.58 * se);
+  CHECK(clamped >= runs / 20);
+  CHECK(clamped_coverage >= 0.90 - 2.58 * se_clamped);
 }
 
 TEST_CASE("the iteration count is the number of steps tried", "[refined]") {

@@ -3,15 +3,21 @@
 // The rig is simulated here apart from the library's plants and fits: the
 // driven mode in absolute coordinates, x'' + 2αx' + ωn²(x − x_i) = (2α − β) v,
 // integrated by RK4 on sub-steps that stop on every break of the trolley's
-// acceleration, with the drive executing the shaper's velocity_at(t).
+// acceleration, with the drive executing the shaper's velocity_at(t). The
+// nonlinear rig of sim/rig.hpp (a single pendulum from its Lagrangian) is the
+// second, through simulate_maneuver.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
 #include "alloc_counter.hpp"
+#include "swayless/ramped_profile.hpp"
 #include "swayless/shaper.hpp"
+#include "swayless/sim/maneuver.hpp"
+#include "swayless/sim/rig.hpp"
 #include "test_helpers.hpp"
 
 using namespace swayless;
@@ -29,10 +35,39 @@ struct Rig {
   std::uint64_t seed = 1;
 };
 
+struct DriveLimits {
+  double worst_acceleration = 0;  ///< largest |Δv|/h of velocity_at on a fine grid
+  double max_speed = 0;           ///< largest |velocity_at|
+  double min_velocity = 0;        ///< most negative velocity in the direction of the move
+  double distance = 0;            ///< ∫ velocity_at (the trapezoid rule on the grid: exact on its linear pieces)
+};
+
+// The commanded motion of a locked shaper, sampled on a grid of h from 0 to its
+// end (nothing of the design used: a ramp overlap or a missed corner shows up
+// as a slope above the limit).
+DriveLimits sample_drive(const RealTimeShaper<double>& sh, double h = 1e-4) {
+  DriveLimits d;
+  const double sign = sh.config().distance > 0 ? 1 : -1, end = sh.end_time() + 0.1;
+  double previous = sh.velocity_at(0.0);
+  const int n = static_cast<int>(std::ceil(end / h));
+  for (int k = 1; k <= n; ++k) {
+    const double v = sh.velocity_at(k * h);
+    d.worst_acceleration = std::max(d.worst_acceleration, std::abs(v - previous) / h);
+    d.max_speed = std::max(d.max_speed, std::abs(v));
+    d.min_velocity = std::min(d.min_velocity, sign * v);
+    d.distance += (v + previous) * h / 2;
+    previous = v;
+  }
+  return d;
+}
+
 struct RigRun {
   LockInfo<double> lock;
   ShaperPhase phase = ShaperPhase::identifying;
   double final_trolley = 0, residual = 0, max_speed = 0, min_velocity = 0, end_time = 0;
+  DriveLimits drive;  ///< the commanded motion on a fine grid (sample_drive)
+  /// At rest at the start: the residual of the same commands on the rig with the identified ωn, ζ.
+  double residual_on_identified_mode = std::nan("");
 };
 
 // State of the simulated rig.
@@ -85,7 +120,7 @@ void advance(const Rig& rig, RigState& s, double t, double t_end, const std::vec
 
 std::vector<double> breaks_of(const RealTimeShaper<double>& sh) {
   const double tau = sh.ramp_time(), pre = sh.config().pre_roll;
-  std::vector<double> b{pre, pre + tau};
+  std::vector<double> b{pre, pre + sh.first_ramp_time()};
   if (sh.phase() == ShaperPhase::shaping || sh.phase() == ShaperPhase::finished)
     for (const double s : sh.switch_times()) {
       b.push_back(s);
@@ -126,8 +161,19 @@ RigRun run(const ShaperConfig<double>& config, const Rig& rig) {
     const double end = sh.end_time();
     if (end > t) advance(rig, s, t, end, breaks_of(sh), [&](double tt) { return sh.velocity_at(tt); });
     out.end_time = end;
+    out.drive = sample_drive(sh);
     out.final_trolley = s.xi;
     out.residual = swing_amplitude(rig, s, 0.0);
+    if (rig.r0 == 0 && rig.v0 == 0) {
+      // the same commands on a rig whose mode is the identified one: what the
+      // design leaves apart from the error of the estimate
+      Rig as_identified = rig;
+      as_identified.wn = out.lock.estimate.wn;
+      as_identified.zeta = out.lock.estimate.zeta;
+      RigState q = start_state(as_identified);
+      advance(as_identified, q, 0, end, breaks_of(sh), [&](double tt) { return sh.velocity_at(tt); });
+      out.residual_on_identified_mode = swing_amplitude(as_identified, q, 0.0);
+    }
   }
   return out;
 }
@@ -151,7 +197,7 @@ ShaperConfig<double> rig_config() {
 
 }  // namespace
 
-TEST_CASE("an acceleration-limited drive: ramps of one duration keep the filter's zeros", "[shaper][rig]") {
+TEST_CASE("an acceleration-limited drive: the first step ramps at the limit, the rest cancels it", "[shaper][rig]") {
   for (const double accel : {800.0, 2000.0, 5000.0}) {
     for (const double beta : {1.0, 0.0}) {
       CAPTURE(accel, beta);
@@ -165,12 +211,71 @@ TEST_CASE("an acceleration-limited drive: ramps of one duration keep the filter'
       CHECK(r.lock.driven_model);
       CHECK(rel_err(r.lock.estimate.wn, rig.wn) <= 1e-4);
       CHECK(r.final_trolley == Approx(600).margin(1e-6));
-      // the ramps never need more than the declared acceleration
       CHECK(r.max_speed <= 240.0);
       CHECK(r.min_velocity >= 0.0);
       const double pulse = pulse_residual(c, rig);
+      WARN("drive at " << accel << " mm/s^2, beta fraction " << beta << ": residual on the RK4 rig " << r.residual
+                       << " mm (pulse " << pulse << " mm), predicted " << r.lock.residual_swing << " mm, wn error "
+                       << rel_err(r.lock.estimate.wn, rig.wn));
       CHECK(r.residual <= 1e-3 * pulse);
-      CHECK(r.lock.residual_swing == 0.0);
+      // the design is exact for the mode it identified (RK4 truncation aside); what
+      // is left on the rig comes from the estimate's error
+      WARN("  on a rig with the identified mode: " << r.residual_on_identified_mode << " mm");
+      CHECK(r.residual_on_identified_mode <= 1e-7);
+      CHECK(r.lock.swing_cancelled);
+      CHECK(r.lock.residual_swing <= 1e-9);
+      // the commanded motion, sampled: never above the limit, v_max or backwards, on target
+      CHECK(r.drive.worst_acceleration <= accel * (1 + 1e-6));
+      CHECK(r.drive.max_speed <= 240.0);
+      CHECK(r.drive.min_velocity >= 0.0);
+      CHECK(r.drive.distance == Approx(600).margin(1e-6));
+      const RealTimeShaper<double> sh(c);
+      CHECK(sh.first_ramp_time() == Approx(60 / accel).epsilon(1e-15));
+      CHECK(sh.ramp_time() == Approx(240 / accel).epsilon(1e-15));
+    }
+  }
+}
+
+TEST_CASE("an acceleration-limited drive: the commanded motion keeps the limit, v_max, its sign and the distance",
+          "[shaper][rig]") {
+  for (const double accel : {5000.0, 2000.0, 800.0, 400.0, 250.0}) {
+    for (const double distance : {600.0, -600.0, 1500.0}) {
+      CAPTURE(accel, distance);
+      ShaperConfig<double> c = rig_config();
+      c.drive_acceleration = accel;
+      // the sharp first ramp at every limit here (by default a drive with
+      // v_max / a > 0.5 s, 400 and 250 mm/s², ramps every change alike)
+      c.sharp_first_ramp_up_to = std::numeric_limits<double>::infinity();
+      c.distance = distance;
+      Rig rig;
+      RealTimeShaper<double> sh(c);
+      RigState st = start_state(rig);
+      double t = 0;
+      for (int k = 1; k < 200000 && sh.phase() == ShaperPhase::identifying; ++k) {
+        advance(rig, st, t, k / rig.rate, breaks_of(sh), [&](double tt) { return sh.velocity_at(tt); });
+        t = k / rig.rate;
+        (void)sh.update(t, st.x);
+      }
+      REQUIRE(sh.phase() == ShaperPhase::shaping);
+      const DriveLimits d = sample_drive(sh);
+      CHECK(d.worst_acceleration <= accel * (1 + 1e-6));
+      CHECK(d.worst_acceleration >= accel * (1 - 1e-6));  // the first ramp is at the limit
+      CHECK(d.max_speed <= 240.0);
+      CHECK(d.min_velocity >= 0.0);
+      CHECK(d.distance == Approx(distance).margin(1e-6));
+      // the exact profile (RampedProfile with the first ramp's own time) agrees
+      const RampedProfile<double> profile(sh.schedule(), sh.ramp_time(), sh.first_ramp_time());
+      CHECK(profile.distance() == Approx(distance).margin(1e-9));
+      CHECK(profile.duration() == Approx(sh.end_time()).epsilon(1e-15));
+      double worst_difference = 0, worst_profile_accel = 0;
+      for (double tt = 0; tt < sh.end_time() + 0.05; tt += 1e-3) {
+        worst_difference = std::max(worst_difference, std::abs(profile.velocity(tt) - sh.velocity_at(tt)));
+        worst_profile_accel = std::max(worst_profile_accel, std::abs(profile.acceleration(tt)));
+      }
+      CHECK(worst_difference <= 1e-9);
+      CHECK(worst_profile_accel <= accel * (1 + 1e-9));
+      // the predicted residual: 0 where the design is exact
+      if (sh.lock_info().swing_cancelled) CHECK(sh.lock_info().residual_swing <= 1e-9);
     }
   }
 }
@@ -180,12 +285,14 @@ TEST_CASE("the ramp time bounds the acceleration of every commanded change", "[s
   c.drive_acceleration = 1000;
   RealTimeShaper<double> sh(c);
   CHECK(sh.ramp_time() == Approx(240.0 / 1000));
-  // during identification: the first step ramps
+  CHECK(sh.first_ramp_time() == Approx(60.0 / 1000));
+  // during identification: the first step ramps at the limit
   CHECK(sh.velocity_at(0.0) == 0.0);
-  CHECK(sh.velocity_at(0.03) == Approx(60 * 0.03 / 0.24));
+  CHECK(sh.velocity_at(0.03) == Approx(60 * 0.03 / 0.06));
+  CHECK(sh.velocity_at(0.06) == 60.0);
   CHECK(sh.velocity_at(0.5) == 60.0);
-  CHECK(sh.commanded_trolley_position(0.24) == Approx(60 * 0.24 / 2));
-  CHECK(sh.commanded_trolley_position(0.5) == Approx(60 * (0.5 - 0.12)));
+  CHECK(sh.commanded_trolley_position(0.06) == Approx(60 * 0.06 / 2));
+  CHECK(sh.commanded_trolley_position(0.5) == Approx(60 * (0.5 - 0.03)));
   // the drive never needs more than the limit, also when ramps overlap (τ > T)
   for (const double accel : {1000.0, 150.0}) {
     CAPTURE(accel);
@@ -204,9 +311,88 @@ TEST_CASE("the ramp time bounds the acceleration of every commanded change", "[s
       if (cmd.phase == ShaperPhase::finished) break;
     }
     CHECK(s2.phase() == ShaperPhase::finished);
-    if (accel < 200) CHECK(s2.ramp_time() > s2.lock_info().filter.T);  // the ramps overlap
+    if (accel < 200) {
+      CHECK(s2.ramp_time() > s2.lock_info().filter.T);  // the ramps overlap
+      // a slow drive (τ > sharp_first_ramp_up_to) ramps the first step over τ too:
+      // the boxcar design, which cancels the identified mode exactly
+      CHECK(s2.first_ramp_time() == s2.ramp_time());
+      CHECK(s2.lock_info().swing_cancelled);
+    } else {
+      CHECK(s2.first_ramp_time() == Approx(60.0 / accel));
+    }
     CHECK(worst_accel <= accel * (1 + 1e-9));
     CHECK(st.xi == Approx(600).margin(1e-6));
+    const DriveLimits d = sample_drive(s2);
+    CHECK(d.worst_acceleration <= accel * (1 + 1e-6));
+    CHECK(d.max_speed <= 240.0);
+    CHECK(d.min_velocity >= 0.0);
+    // the swing left: none where the design is exact; else what LockInfo predicts
+    const double residual = swing_amplitude(rig, st, 0.0), pulse = pulse_residual(c, rig);
+    const auto& lock = s2.lock_info();
+    WARN("drive at " << accel << " mm/s^2: cancelled " << lock.swing_cancelled << ", residual " << residual
+                     << " mm (predicted " << lock.residual_swing << ", pulse " << pulse << ")");
+    // the same commands on a rig with the identified mode: exactly the prediction
+    Rig as_identified = rig;
+    as_identified.wn = lock.estimate.wn;
+    as_identified.zeta = lock.estimate.zeta;
+    RigState q = start_state(as_identified);
+    advance(as_identified, q, 0, s2.end_time(), breaks_of(s2), [&](double tt) { return s2.velocity_at(tt); });
+    const double left = swing_amplitude(as_identified, q, 0.0);
+    CHECK(left == Approx(lock.residual_swing).margin(1e-7).epsilon(1e-6));
+    if (lock.swing_cancelled) CHECK(residual <= 1e-3 * pulse);
+  }
+}
+
+namespace {
+
+// The first mode's amplitude the unshaped pulse (v_max from the pre-roll on for
+// |D|/v_max, ramped at the drive's limit) leaves on the rig of sim/rig.hpp.
+double rig_pulse_first_mode(const RigPlant<double>& plant, const ShaperConfig<double>& c) {
+  PendulumRig<double> rig = plant.rig();
+  const double tf = std::abs(c.distance) / c.v_max, v = c.distance > 0 ? c.v_max : -c.v_max;
+  const auto motion =
+      PiecewiseLinearVelocity<double>::staircase({c.pre_roll, c.pre_roll + tf}, {v, 0.0}, plant.drive_acceleration());
+  rig.advance_to(motion.times().back() + 5e-4, motion);
+  return rig.modal_amplitudes()[0];
+}
+
+}  // namespace
+
+TEST_CASE("an acceleration-limited drive on the Lagrangian rig: the first ramp at the limit is cancelled",
+          "[shaper][rig]") {
+  // the single pendulum of sim/rig.hpp (nonlinear; air drag, ζ = 0.01 of the
+  // first mode), noise-free, the drive executing velocity_at() exactly
+  const double wn = 4.273, g = 9810;
+  const RigParameters<double> p =
+      with_first_mode_damping(RigParameters<double>::single_pendulum(g / (wn * wn)), 0.01, RigDamping::absolute);
+  for (const double accel : {800.0, 2000.0}) {
+    for (const double swing : {0.0, 6.0}) {
+      CAPTURE(accel, swing);
+      ShaperConfig<double> c = rig_config();
+      c.drive_acceleration = accel;
+      if (swing > 0) {
+        c.pre_roll = 0.5;
+        c.initial_state = InitialStatePolicy::estimate;
+      }
+      RigPlant<double> plant(p, accel);
+      if (swing > 0) plant.swing(swing, 1.3);
+      ManeuverOptions<double> o;
+      o.encoder = swing > 0;  // one run each way: the commanded and the measured trolley
+      const ManeuverResult<double> r = simulate_maneuver(plant, c, o);
+      REQUIRE(r.phase == ShaperPhase::finished);
+      CHECK(r.lock.swing_cancelled);
+      CHECK(r.lock.swing_estimated == (swing > 0));
+      CHECK(rel_err(r.lock.estimate.wn, wn) <= 2e-3);  // the rig is a nonlinear pendulum
+      CHECK(r.final_trolley_position == Approx(600).margin(1e-6));
+      CHECK(r.max_abs_drive_acceleration <= accel * (1 + 1e-9));
+      CHECK(r.max_abs_drive_velocity <= 240.0);
+      CHECK(r.wrong_sign_commands == 0);
+      const double pulse = rig_pulse_first_mode(plant, c);
+      WARN("Lagrangian rig, drive at " << accel << " mm/s^2, initial swing " << swing << " mm: first mode left "
+                                       << r.mode_residual[0] << " mm, pulse " << pulse << " mm, wn error "
+                                       << 100 * rel_err(r.lock.estimate.wn, wn) << " %");
+      CHECK(r.mode_residual[0] <= 1e-2 * pulse);
+    }
   }
 }
 
@@ -215,7 +401,7 @@ TEST_CASE("an already swinging payload: the move cancels the swing it had and th
   const double phases[] = {0.0, 1.3, 2.6, 3.9, 5.2};
   for (const auto policy : {InitialStatePolicy::estimate, InitialStatePolicy::detect}) {
     for (const double phase : phases) {
-      for (const double accel : {0.0, 2000.0}) {
+      for (const double accel : {0.0, 2000.0, 800.0}) {
         CAPTURE(to_string(policy), phase, accel);
         ShaperConfig<double> c = rig_config();
         c.pre_roll = 0.5;
@@ -237,6 +423,13 @@ TEST_CASE("an already swinging payload: the move cancels the swing it had and th
         const double pulse = pulse_residual(c, rig);
         CHECK(r.residual <= 1e-3 * pulse);
         CHECK(r.residual <= 2e-3);  // mm, of a 6 mm swing
+        if (accel > 0) {
+          // the designed motion keeps the limit, v_max, its sign and the distance
+          CHECK(r.drive.worst_acceleration <= accel * (1 + 1e-6));
+          CHECK(r.drive.max_speed <= 240.0);
+          CHECK(r.drive.min_velocity >= 0.0);
+          CHECK(r.drive.distance == Approx(600).margin(1e-6));
+        }
       }
     }
   }
@@ -306,6 +499,9 @@ TEST_CASE("backward moves on a real rig mirror the forward ones", "[shaper][rig]
   REQUIRE(completed(r));
   CHECK(r.final_trolley == Approx(-600).margin(1e-6));
   CHECK(r.min_velocity >= 0.0);  // never forward
+  CHECK(r.drive.min_velocity >= 0.0);
+  CHECK(r.drive.worst_acceleration <= 2000 * (1 + 1e-6));
+  CHECK(r.drive.distance == Approx(-600).margin(1e-6));
   CHECK(r.residual <= 1e-3 * pulse_residual(c, rig));
 }
 

@@ -165,6 +165,14 @@ class ShaperOptions {
         ->check(CLI::IsMember({to_string(InitialStatePolicy::rest), to_string(InitialStatePolicy::estimate),
                                to_string(InitialStatePolicy::detect)}))
         ->capture_default_str();
+    app.add_option("--sharp-first-ramp-up-to", config_.sharp_first_ramp_up_to,
+                   "with --drive-accel: the first step ramps at the drive's limit only while v_max/accel is at most "
+                   "S seconds (a slower drive ramps every change over v_max/accel)")
+        ->check(non_empty)
+        ->capture_default_str();
+    app.add_flag("--scale-unknown", scale_unknown_,
+                 "the measurement's gain is unknown and estimated with the mode (arbitrary units, or the payload's "
+                 "share of the first mode on a hook-and-payload rig)");
   }
 
   /// The ShaperConfig of the parsed options, as the library accepts it: RealTimeShaper
@@ -184,6 +192,7 @@ class ShaperOptions {
     for (const InitialStatePolicy p :
          {InitialStatePolicy::rest, InitialStatePolicy::estimate, InitialStatePolicy::detect})
       if (initial_state_ == to_string(p)) c.initial_state = p;
+    c.scale_known = !scale_unknown_;
     RealTimeShaper<double>{c};  // the library's checks, before the window is used below
     // the fit keeps every sample from the shaper's start: the pre-roll's too
     if (c.estimator == EstimatorKind::refined) c.capacity = fit_buffer(c.pre_roll, c.window_end);
@@ -213,6 +222,7 @@ class ShaperOptions {
   std::string estimator_ = to_string(ShaperConfig<double>{}.estimator);
   std::string damping_ = to_string(ShaperConfig<double>{}.damping);
   std::string initial_state_ = to_string(ShaperConfig<double>{}.initial_state);
+  bool scale_unknown_ = false;
   double sample_rate_ = 300;  // Hz, the paper's camera
 };
 

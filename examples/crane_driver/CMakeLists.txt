@@ -17,3 +17,10 @@ add_test(NAME example_crane_driver
 # SWAYLESS_TEST_FULL=1).
 add_test(NAME example_crane_driver_rig_targets
   COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/rig_targets.py $<TARGET_FILE:crane_driver> --check --seeds 5)
+
+# The reported wn_std on the shipped path (coverage_study.py): over 200 seeds per
+# scenario the interval wn +- 1.96 wn_std must hold the truth at a rate consistent
+# with 93-97 % (>= 90 % in the runs whose zeta was clamped to 0). 1000 seeds:
+# `coverage_study.py CRANE_DRIVER` (docs/accuracy.md).
+add_test(NAME example_crane_driver_coverage
+  COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/coverage_study.py $<TARGET_FILE:crane_driver> --check --seeds 200)

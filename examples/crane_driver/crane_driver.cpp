@@ -231,6 +231,7 @@ double driven_crlb(const Plant& plant, const swayless::ManeuverResult<double>& r
   io.damping = config.damping;
   io.initial_state = r.lock.swing_estimated ? InitialState::estimate : InitialState::rest;
   io.offset_known = config.offset_known;
+  io.scale_known = config.scale_known;
   io.known_damping = config.known_damping;
   DrivenModeTruth<double> truth;
   truth.wn = info.wn;
@@ -290,6 +291,7 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
   const PulseResidual pulse_res = pulse_residual(plant, config);
   const double pulse_residual = pulse_res.amplitude;
   const double ramp_time = RealTimeShaper<double>(config).ramp_time();
+  const double first_ramp_time = RealTimeShaper<double>(config).first_ramp_time();
 
   nlohmann::json j;
   j["plant"] = {{"model", o.plant}, {"wn", info.wn}, {"zeta", info.zeta}};
@@ -345,8 +347,8 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
       times.insert(times.end(), r.switch_times.begin(), r.switch_times.end());
       levels.insert(levels.end(), r.velocities.begin(), r.velocities.end());
       Profile<double> schedule(times, levels);
-      segments =
-          ramp_time > 0 ? to_step_segments(RampedProfile<double>(schedule, ramp_time)) : to_step_segments(schedule);
+      segments = ramp_time > 0 ? to_step_segments(RampedProfile<double>(schedule, ramp_time, first_ramp_time))
+                               : to_step_segments(schedule);
     } else {
       segments = to_step_segments(Profile<double>(r.switch_times, r.velocities));
     }
@@ -456,7 +458,8 @@ void print_human(const nlohmann::json& j) {
   const auto& dr = j["drive"];
   if (!dr["acceleration"].is_null())
     s << "drive: " << show_number(dr["acceleration"].get<double>())
-      << " mm/s^2 declared, every velocity change a ramp of " << dr["ramp_time"].get<double>() << " s\n";
+      << " mm/s^2 declared: the first step ramps at that limit, every later velocity change is a ramp of "
+      << dr["ramp_time"].get<double>() << " s\n";
   const auto& sh = j["shaper"];
   if (sh["fault"].get<std::string>() != "none") {
     const auto& fit = e["refined_fit"];

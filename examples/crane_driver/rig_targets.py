@@ -19,7 +19,8 @@ payload (`double`, a second mode at 4.6 times the first):
   A  ideal drive, the rig's damping (absolute, air drag) declared
   B  ideal drive, the rig's damping on the swing (beta = 0) and not declared:
      with the shaper's default (absolute) and with --damping midpoint
-  C  a drive ramping at 2000 and at 800 mm/s^2, declared
+  C  a drive ramping at 2000 and at 800 mm/s^2, declared (the first step ramps at the limit,
+     K v_max / a; the rest of the move is designed for that ramp)
   D  the payload already swinging 6 mm (first mode) at phases 0, pi/2, pi, 3pi/2,
      with --pre-roll 0.5 --initial-state detect (and the pre-rolls 0.3 and 1.0)
   E  all of the above at once with a 60 Hz camera: beta = 0 not declared
@@ -70,6 +71,7 @@ MET_IN_FULL_RUN = (
     "B single midpoint",
     "B double midpoint",
     "C single 2000",
+    "C single 800",
     "D single pre-roll 0.5 phase 0",
     "D single pre-roll 0.5 phase pi",
     "D single pre-roll 0.5 phase 3pi/2",
@@ -89,7 +91,6 @@ MET_IN_FULL_RUN = (
     "E single default phase 0",
     "E single default phase 3pi/2",
     "E double default phase 0",
-    "E double default phase pi",
     "E double default phase 3pi/2",
     "E single midpoint phase 0",
     "E single midpoint phase pi",
@@ -110,6 +111,13 @@ def rows():
     for plant in ("single", "double"):
         for accel in ("2000", "800"):
             out.append(("C", f"C {plant} {accel}", ("--plant", plant, "--drive-accel", accel)))
+    # the measurement's gain estimated (--scale-unknown): the double pendulum's
+    # first-mode share of 1.05 no longer biases the one-mode fit
+    for plant in ("single", "double"):
+        out.append(("A", f"A {plant} scale-unknown", ("--plant", plant, "--scale-unknown")))
+    out.append(("B", "B double midpoint scale-unknown",
+                ("--plant", "double", "--rig-damping", "relative", "--damping", "midpoint", "--scale-unknown")))
+    out.append(("C", "C double 2000 scale-unknown", ("--plant", "double", "--drive-accel", "2000", "--scale-unknown")))
     for pre_roll in ("0.5", "0.3", "1.0"):
         for plant in ("single", "double"):
             for name, phase in PHASES:

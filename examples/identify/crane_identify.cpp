@@ -207,6 +207,9 @@ swayless::IdentifyOptions<double> identify_options(const Options& o, const Log& 
   IdentifyOptions<double> io;
   for (const DampingMechanism m : {DampingMechanism::absolute, DampingMechanism::relative, DampingMechanism::midpoint})
     if (o.damping == to_string(m)) io.damping = m;
+  // β fitted in [0, 2ζωn] (estimate), or where the log carries it, else the midpoint (auto)
+  if (o.damping == "estimate") io.damping_fit = DampingFit::estimated;
+  if (o.damping == "auto") io.damping_fit = DampingFit::automatic;
   io.initial_state = o.initial_state == "rest" ? InitialState::rest : InitialState::estimate;
   io.offset_known = o.offset_known;
   io.scale_known = !o.scale_unknown;
@@ -227,7 +230,8 @@ swayless::IdentifyOptions<double> identify_options(const Options& o, const Log& 
   }
   // as identify(): the fit's parameters need p + 2 samples (inside the window)
   const int p = (io.known_damping ? 1 : 2) + (io.scale_known ? 0 : 1) +
-                (io.initial_state == InitialState::estimate ? 2 : 0) + (io.offset_known ? 0 : 1);
+                (io.initial_state == InitialState::estimate ? 2 : 0) + (io.offset_known ? 0 : 1) +
+                (io.damping_fit == DampingFit::estimated ? 1 : 0);
   std::size_t inside = log.t.size();
   if (io.window)
     inside = static_cast<std::size_t>(std::count_if(
@@ -260,12 +264,14 @@ std::vector<double> fitted_model(const Log& log, const swayless::IdentifyOptions
   }
   const std::size_t m = last - first;
   if (m < 2) return model;
-  // the fit's own ζ (before a clamp of ζ̂ < 0 to 0): the least-squares model
+  // the fit's own ζ and β (before a clamp of ζ̂ < 0 to 0 or a projection of β̂):
+  // the least-squares model
   const double zeta = std::isfinite(r.unclamped_zeta) ? r.unclamped_zeta : r.zeta;
+  const double beta = std::isfinite(r.unclamped_input_damping) ? r.unclamped_input_damping : r.input_damping;
+  const double fraction = zeta != 0 ? beta / (2 * zeta * r.wn) : input_damping_fraction<double>(io.damping);
   std::vector<double> forced(m), free_r(m), free_v(m);
-  driven_mode_responses(log.t.data() + first, log.trolley.data() + first, m, r.wn, zeta,
-                        input_damping_fraction<double>(io.damping), io.initial_trolley_velocity, forced.data(),
-                        free_r.data(), free_v.data());
+  driven_mode_responses(log.t.data() + first, log.trolley.data() + first, m, r.wn, zeta, fraction,
+                        io.initial_trolley_velocity, forced.data(), free_r.data(), free_v.data());
   for (std::size_t k = 0; k < m; ++k)
     model[first + k] =
         r.scale * (forced[k] + r.initial_position * free_r[k] + r.initial_velocity * free_v[k]) + r.offset;
@@ -305,7 +311,7 @@ std::string verdict(const swayless::IdentifyResult<double>& r) {
 /// trolley's velocity change there, about the equilibrium r = −β v/ωn² of the
 /// trolley's velocity v before it (driven_mode.hpp).
 double initial_swing(const swayless::IdentifyOptions<double>& io, const swayless::IdentifyResult<double>& r) {
-  const double beta = 2 * swayless::input_damping_fraction<double>(io.damping) * r.zeta * r.wn;
+  const double beta = r.input_damping;  // the declared 2fζωn, or the fitted one
   const double equilibrium = -beta * io.initial_trolley_velocity / (r.wn * r.wn);
   return swayless::free_vibration_amplitude(r.initial_position - equilibrium, r.initial_velocity, r.wn, r.zeta);
 }
@@ -331,6 +337,12 @@ nlohmann::ordered_json to_json(const Options& o, const Log& log, const swayless:
   j["unclamped_zeta"] = num(r.unclamped_zeta);
   j["unclamped_wn_std"] = num(r.unclamped_wn_std);
   j["wn_zeta_correlation"] = num(r.wn_zeta_correlation);
+  j["input_damping"] = num(r.input_damping);
+  j["input_damping_std"] = num(r.input_damping_std);
+  j["input_damping_fraction"] = num(r.input_damping_fraction);
+  j["input_damping_fraction_std"] = num(r.input_damping_fraction_std);
+  j["input_damping_estimated"] = r.input_damping_estimated;
+  j["input_damping_clamped"] = r.input_damping_clamped;
   j["offset"] = num(r.offset);
   j["offset_std"] = num(r.offset_std);
   j["scale"] = num(r.scale);
@@ -348,7 +360,7 @@ nlohmann::ordered_json to_json(const Options& o, const Log& log, const swayless:
   j["status"] = to_string(r.status);
   j["verdict"] = verdict(r);
   j["options"] = {
-      {"damping", to_string(io.damping)},
+      {"damping", o.damping},
       {"initial_state", io.initial_state == InitialState::rest ? "rest" : "estimate"},
       {"offset_known", io.offset_known},
       {"scale_known", io.scale_known},
@@ -402,6 +414,13 @@ void print_report(const nlohmann::ordered_json& j) {
     s << "  zeta    = " << value("zeta", 5) << " +- " << value("zeta_std", 5)
       << (j["damping_clamped"].get<bool>() ? "   (fitted " + value("unclamped_zeta", 5) + " < 0, projected to 0)" : "")
       << "\n";
+    if (j["input_damping_estimated"].get<bool>())
+      s << "  beta    = " << value("input_damping", 5) << " +- " << value("input_damping_std", 5)
+        << " rad/s   (beta / (2 zeta wn) = " << value("input_damping_fraction", 3) << " +- "
+        << value("input_damping_fraction_std", 3) << ": 0 relative, 1 absolute"
+        << (j["input_damping_clamped"].get<bool>() ? "; projected onto [0, 2 zeta wn]" : "") << ")\n";
+    else if (opt["damping"].get<std::string>() == "auto")
+      s << "  beta    = zeta wn (midpoint): this log does not resolve the damping mechanism\n";
   }
   if (j["valid"].get<bool>()) {
     if (opt["offset_known"].get<bool>())
@@ -570,8 +589,9 @@ int main(int argc, char** argv) {
   app.add_option("--window", o.window, "fit only the samples with T0 <= t <= T1 (T0,T1 in s)");
   app.add_option("--damping", o.damping,
                  "where the damping acts: absolute (air drag, the paper's eq. 15), relative (rope, hook, pivot "
-                 "friction), midpoint (not known)")
-      ->check(CLI::IsMember({"absolute", "relative", "midpoint"}))
+                 "friction), midpoint (not known); estimate (beta fitted in [0, 2 zeta wn]); auto (estimated "
+                 "where the log carries it, else midpoint)")
+      ->check(CLI::IsMember({"absolute", "relative", "midpoint", "estimate", "auto"}))
       ->capture_default_str();
   app.add_option("--initial-state", o.initial_state,
                  "the payload at the log's (window's) start: rest, or estimate (it may already swing)")
@@ -626,7 +646,9 @@ int main(int argc, char** argv) {
         title += "wn = " + show_number(std::round(r.wn * 1e4) / 1e4) + " +- " +
                  show_number(std::round(r.wn_std * 1e4) / 1e4) +
                  " rad/s, zeta = " + show_number(std::round(r.zeta * 1e4) / 1e4) + " (" +
-                 swayless::to_string(io.damping) + " damping)";
+                 (r.input_damping_estimated ? std::string("damping estimated")
+                                            : swayless::to_string(io.damping) + std::string(" damping")) +
+                 ")";
       else
         title += std::string("no valid fit (") + swayless::to_string(r.status) + ")";
       plot(*o.plot, tools, log, model, title);

@@ -15,30 +15,64 @@
 /// Model: y_k = g · r(t_k) + o + n_k, n_k white, with r the driven mode of
 /// driven_mode.hpp and r(t_0), r'(t_0⁺) the initial state. The parameters are
 /// split (variable projection): (ωn[, ζ]) enter non-linearly; the gain g, the
-/// initial state (as g·r(t_0), g·r'(t_0⁺)) and the offset o enter linearly. So
+/// initial state (as g·r(t_0), g·r'(t_0⁺)) and the offset o enter linearly and
+/// are always at their least-squares optimum for the current (ωn, ζ). So
 ///  1. for every ωn of a grid (ζ at a small start value, or the known one) the
-///     linear parameters are solved by least squares and the residual is kept:
-///     the grid is fine enough (steps of π/(4T) and 5 %, T the log's span) that
-///     the true ωn lies in the basin of one of its local minima;
-///  2. from the three best local minima (and from a caller's hint) a
-///     Levenberg–Marquardt fit of all the parameters (exact Jacobian: the model
-///     is evaluated in dual numbers) converges to the least-squares estimate;
-///     the lowest cost wins;
-///  3. optionally, samples whose residual exceeds a threshold times the robust
-///     noise level are dropped and the fit repeated (outlier_rejection.hpp);
-///  4. covariance s²(JᵀJ)⁻¹ at the estimate (s² = cost/(n − p));
+///     cost with the linear parameters solved is kept: the grid is fine enough
+///     (steps of π/(4T) and 5 %, T the log's span) that the true ωn lies in the
+///     basin of one of its local minima;
+///  2. Levenberg–Marquardt on (ωn[, ζ]) (Kaufman's Gauss–Newton step for the
+///     projected problem: the Schur complement of the full normal matrix; exact
+///     derivatives, the model is evaluated in dual numbers) from a caller's hint
+///     and the three lowest grid minima; the lowest cost wins. A start within
+///     1.5 grid steps of a solution already found lies in its basin and is
+///     skipped; one whose cost after a few steps is still above twice the best
+///     is in a worse basin and is abandoned;
+///  3. optionally, outliers: a first fit with few steps per start (outliers pull
+///     a fit towards a bound of ζ: converging it there is wasted work) marks the
+///     samples whose residual exceeds the threshold times the robust noise level
+///     (outlier_rejection.hpp); the starts are fitted again without them; then at
+///     most twice more, drop and refit;
+///  4. covariance s²(JᵀJ)⁻¹ of all p parameters at the estimate (s² = cost/(n − p));
 ///  5. a ζ̂ < 0 (noise on a mode with ζ ≈ 0) is reported as ζ = 0
 ///     (damping_clamped), with the unconstrained ω̂n (unbiased) and its standard
 ///     deviation widened for the constraint (clamped_damping_wn_std() below).
 /// Least squares on white Gaussian noise is the maximum-likelihood estimate, so
 /// the standard deviations approach the Cramér–Rao bound of the model fitted.
 ///
-/// Cost. Both the grid and the Levenberg–Marquardt passes accumulate their
-/// normal equations sample by sample (no n × p matrix); the mode's transition
-/// over an interval is computed once per distinct interval length (uniform
-/// sampling: once per pass) and, for jittered intervals, from the previous one
-/// by a series (no trigonometric call per sample). O(n · (grid + iterations))
-/// time, O(capacity) memory allocated at construction.
+/// The damping mechanism (IdentifyOptions::damping_fit). For fixed (ωn, ζ) the
+/// forced response is linear in β: f_β = f_0 + β w, f_0 the response to −x_i''
+/// alone and w the response to −x_i' (sweep_driven_mode()). So a free β is one
+/// more linear parameter g·β of the variable projection (estimated; the grid
+/// keeps the midpoint: it only needs the basins). Its physical range is
+/// [0, 2ζωn]; a β̂ outside is reported projected onto it (input_damping_clamped)
+/// with ω̂n the unconstrained fit's (unbiased) and its std widened as for ζ̂ < 0
+/// (clamped_damping_wn_std(), on β̂ ≥ 0 or on 2ζ̂ω̂n − β̂ ≥ 0). The price is
+/// information: after one velocity step β is nearly collinear with the offset
+/// and the initial state (exactly, with the initial state estimated: a constant
+/// velocity drives a constant plus a free response), and on a 0.6 s window the
+/// free fit's std of ω̂n is ~20 times the midpoint's (docs/accuracy.md).
+/// automatic (the rule). To first order, holding β at a value Δβ off the truth
+/// shifts ω̂n by ρ σω Δβ/σβ (σω, σβ, ρ of the free fit) and leaves it the
+/// variance σω²(1 − ρ²); the free fit has variance σω². The midpoint's worst
+/// case over the range is |Δβ| = ζωn, so its worst-case mean-square error
+/// σω²(1 − ρ²) + ρ²σω² (ζωn/σβ)² is at least the free fit's σω² exactly when
+///   σβ ≤ ζωn   (std of f = β/(2ζωn) ≤ ½),
+/// whatever ρ. automatic fits the midpoint, evaluates σβ from the free model's
+/// Fisher information at that solution (its noise level, two sweeps), and
+/// refits with β free from there if σβ ≤ ζ̂ω̂n (input_damping_estimated), else
+/// keeps the midpoint: a long log with several moves, or a rich motion, carries
+/// β; a short window after one step does not (σβ ≈ 13 ζωn at σ = 0.5 mm).
+///
+/// Cost. No n × p matrix: every point costs one or two sweeps over the samples
+/// that accumulate the Gram matrix of the responses (and of the model's two
+/// derivatives) sample by sample; the grid sweeps eight frequencies at once; the
+/// mode's transition over an interval is computed once per distinct interval
+/// length (uniform sampling: once per sweep) and, for jittered intervals, from a
+/// reference interval by a series (no trigonometric call per sample).
+/// O(n · (grid + iterations)) time; ModeIdentifier allocates O(capacity) at
+/// construction only. 0.6 s at 300 Hz with every nuisance parameter on and
+/// jittered times: ~0.2–0.35 ms on one core (benchmarks: refine_identify).
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -66,9 +100,29 @@ enum class InitialState {
   estimate,  ///< r(t_0), r'(t_0⁺) unknown, estimated (a payload already swinging)
 };
 
+/// How the fit treats the damping mechanism, the input damping β of
+/// driven_mode.hpp (see "The damping mechanism" in the file comment).
+enum class DampingFit {
+  declared,   ///< β of IdentifyOptions::damping (absolute 2ζωn, relative 0, midpoint ζωn)
+  estimated,  ///< β free, one more linear parameter, projected onto its physical range [0, 2ζωn]
+  automatic,  ///< estimated where the log carries it (std β̂ ≤ ζ̂ω̂n), else DampingMechanism::midpoint
+};
+
+inline const char* to_string(DampingFit f) noexcept {
+  switch (f) {
+    case DampingFit::declared: return "declared";
+    case DampingFit::estimated: return "estimated";
+    case DampingFit::automatic: return "automatic";
+  }
+  return "unknown";
+}
+
 template <typename Scalar>
 struct IdentifyOptions {
   DampingMechanism damping = DampingMechanism::midpoint;  ///< β; midpoint when not known (driven_mode.hpp)
+  /// declared: β from `damping`; estimated / automatic: `damping` is not used
+  /// (automatic falls back to the midpoint).
+  DampingFit damping_fit = DampingFit::declared;
   InitialState initial_state = InitialState::estimate;
   bool offset_known = false;            ///< false: a constant offset o is estimated
   bool scale_known = true;              ///< false: the gain g of the measurement is estimated
@@ -124,6 +178,16 @@ struct IdentifyResult {
   int parameters = 0;                 ///< p
   int iterations = 0;                 ///< Levenberg–Marquardt steps, all starts and rounds
   bool damping_clamped = false;       ///< ζ̂ < 0 was projected onto ζ = 0
+  /// The input damping β (rad/s) of the model reported and its std: the declared
+  /// 2fζ̂ω̂n with std 0, or the free fit's β̂ projected onto [0, 2ζ̂ω̂n].
+  Scalar input_damping = nan, input_damping_std = nan;
+  /// f = β / (2ζωn) (1 absolute, 0 relative, ½ midpoint) and its std (delta
+  /// method, through ζ̂ and ω̂n too); NaN when ζ̂ ≤ 0 for a free fit.
+  Scalar input_damping_fraction = nan, input_damping_fraction_std = nan;
+  /// The free fit's β̂ before the projection (= input_damping unless input_damping_clamped).
+  Scalar unclamped_input_damping = nan;
+  bool input_damping_estimated = false;  ///< the result is the free-β fit (estimated, or chosen by automatic)
+  bool input_damping_clamped = false;    ///< β̂ outside [0, 2ζ̂ω̂n] was projected onto it; wn_std widened
   IdentifyStatus status = IdentifyStatus::not_converged;
   bool valid() const noexcept { return status == IdentifyStatus::valid; }
 };
@@ -150,9 +214,10 @@ inline constexpr std::size_t max_identifier_capacity = std::size_t(1) << 20;
 /// Φ(−a − x) = 0.05 Φ(−a), is approximated by the line through its values at
 /// a = 0 (x = 1.96) and a = ½ (x = 1.66):
 ///   ζup = max(0, κ ζ̂ + q σζ),  κ = 1.661, q = 3.256,
-/// which holds the truth in 95 % of the clamped runs for ζ ≤ σζ/2, in 94 % at
-/// ζ = σζ and 92 % at ζ = 1.5 σζ (with |ρ| → 1; fewer than 7 % of all runs are
-/// clamped beyond). tests/test_identify.cpp measures the coverage.
+/// which, simulated on the bivariate normal model, holds the truth in 0.95–0.97
+/// of the clamped runs for ζ ≤ σζ/2, 0.94 at ζ = σζ and 0.91–0.93 at ζ = 1.5 σζ,
+/// for ρ from 0.3 to 0.98 (fewer than 7 % of all runs are clamped beyond);
+/// tests/test_identify.cpp measures it on the rig (docs/accuracy.md).
 /// (The midpoint of the union of the conditional intervals as the estimate,
 /// instead of ω̂, covers as well but biases ω̂ by up to 0.57 of its bound.)
 template <typename Scalar>
@@ -284,7 +349,11 @@ struct ExponentialCache {
   Real wn = std::numeric_limits<Real>::quiet_NaN(), zeta = std::numeric_limits<Real>::quiet_NaN();
 };
 
-template <typename T, typename Real, typename Visit>
+/// With velocity_response, visit(k, forced, free_r, free_v, w) also receives w,
+/// the response to −x_i' alone (r'' + 2ζωn r' + ωn² r = −x_i', from rest): the
+/// forced response with input damping β is then forced + β w (forced computed
+/// with beta_fraction = 0), linear in β.
+template <bool velocity_response = false, typename T, typename Real, typename Visit>
 void sweep_driven_mode(const Real* h, const Real* velocity, std::size_t m, const T& wn, const T& zeta,
                        Real beta_fraction, Real initial_trolley_velocity, Real same, Visit&& visit,
                        ExponentialCache<Real>* cache = nullptr) noexcept {
@@ -305,7 +374,14 @@ void sweep_driven_mode(const Real* h, const Real* velocity, std::size_t m, const
   T p11(Real(1)), p12(Real(0)), p21(Real(0)), p22(Real(1)), ec(Real(1)), es(Real(0)), zr_t, zi_t;
   Real zr = 1, zi = 0, tau = 0;  // e^{λτ}
   Real previous_velocity = initial_trolley_velocity;
-  visit(std::size_t(0), r, T(Real(1)), T(Real(0)));
+  T rw(Real(0)), vw(Real(0));  // the velocity response (velocity_response only)
+  T inv_wn2(Real(0));
+  if constexpr (velocity_response) {
+    inv_wn2 = T(Real(1)) / (wn * wn);
+    visit(std::size_t(0), r, T(Real(1)), T(Real(0)), rw);
+  } else {
+    visit(std::size_t(0), r, T(Real(1)), T(Real(0)));
+  }
   for (std::size_t k = 0; k + 1 < m; ++k) {
     const Real vk = velocity[k];
     v -= T(vk - previous_velocity);  // the acceleration impulse at t_k
@@ -341,18 +417,29 @@ void sweep_driven_mode(const Real* h, const Real* velocity, std::size_t m, const
     zr = nr;
     tau += h[k];
     exponential_as(tau, zr, zi, alpha, wd, zr_t, zi_t);
-    visit(k + 1, r, zr_t + alpha_wd * zi_t, inv_wd * zi_t);
+    if constexpr (velocity_response) {
+      const T particular_w = -(inv_wn2 * T(vk));
+      rw -= particular_w;
+      const T rw1 = p11 * rw + p12 * vw;
+      vw = p21 * rw + p22 * vw;
+      rw = rw1 + particular_w;
+      visit(k + 1, r, zr_t + alpha_wd * zi_t, inv_wd * zi_t, rw);
+    } else {
+      visit(k + 1, r, zr_t + alpha_wd * zi_t, inv_wd * zi_t);
+    }
   }
 }
 
 /// The least-squares problem of the fit over one window of samples, on
-/// caller-owned buffers (no allocation). θ = (ωn, [ζ], [g], [g·r(t_0), g·r'(t_0⁺)], [o]):
+/// caller-owned buffers (no allocation). θ = (ωn, [ζ], [g], [g·r(t_0), g·r'(t_0⁺)], [o], [g·β]):
 /// the non-linear part (ωn[, ζ]) is fitted by Levenberg–Marquardt on the cost
 /// with the linear part c at its least-squares optimum (variable projection,
 /// Kaufman's Gauss–Newton step: the Schur complement of the full normal
 /// matrix). A point costs two sweeps over the samples, each accumulating its
 /// part of the Gram matrix: one in plain numbers (the responses: c and the
-/// cost), one in dual numbers (the model's derivatives at that c).
+/// cost), one in dual numbers (the model's derivatives at that c). With the
+/// input damping estimated (set_input_damping_estimated()), g·β is one more
+/// linear parameter: the column of the velocity response w (sweep_driven_mode()).
 template <typename Scalar>
 class DrivenModeProblem {
  public:
@@ -360,15 +447,17 @@ class DrivenModeProblem {
   using Mat = IdMat<Real>;
   using Vec = IdVec<Real>;
   using D = Dual<Real, 2>;
-  /// Gram matrix (upper triangle) over the kept samples of u = (f, φr, φv, 1, y)
-  /// and of the model's derivatives ∂m/∂ωn, ∂m/∂ζ.
-  using Gram = Eigen::Matrix<Real, 7, 7>;
-  using LinMat = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, 0, 4, 4>;
-  using LinVec = Eigen::Matrix<Real, Eigen::Dynamic, 1, 0, 4, 1>;
+  /// Gram matrix (upper triangle) over the kept samples of u = (f, φr, φv, 1, y, w)
+  /// and of the model's derivatives ∂m/∂ωn, ∂m/∂ζ (w: only with β estimated).
+  using Gram = Eigen::Matrix<Real, 8, 8>;
+  using LinMat = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, 0, 5, 5>;
+  using LinVec = Eigen::Matrix<Real, Eigen::Dynamic, 1, 0, 5, 1>;
 
   /// t, y, xi: the window's m samples; h, velocity: m − 1 elements, filled here;
   /// keep (m, may be null: all kept) marks the samples fitted; cache_re,
   /// cache_im (m − 1 elements, may be null) keep a sweep's interval exponentials.
+  /// options.damping_fit: estimated starts with β estimated; declared and
+  /// automatic with β declared (automatic: the midpoint).
   DrivenModeProblem(const Scalar* t, const Scalar* y, const Scalar* xi, std::size_t m, Real* h, Real* velocity,
                     const unsigned char* keep, const IdentifyOptions<Scalar>& o, Real* cache_re = nullptr,
                     Real* cache_im = nullptr) noexcept
@@ -381,15 +470,9 @@ class DrivenModeProblem {
     fit_offset_ = !o.offset_known;
     if (o.known_damping) zeta_held_ = Real(*o.known_damping);
     nonlinear_ = zeta_held_ ? 1 : 2;
-    beta_fraction_ = input_damping_fraction<Real>(o.damping);
+    declared_fraction_ = o.damping_fit == DampingFit::declared ? input_damping_fraction<Real>(o.damping) : Real(0.5);
     initial_velocity_ = Real(o.initial_trolley_velocity);
-    q_ = 0;
-    if (fit_scale_) basis_[q_++] = F;
-    if (fit_state_) {
-      basis_[q_++] = R;
-      basis_[q_++] = V;
-    }
-    if (fit_offset_) basis_[q_++] = One;
+    set_input_damping_estimated(o.damping_fit == DampingFit::estimated);
     for (std::size_t k = 0; k + 1 < m; ++k) {
       h_[k] = Real(t[k + 1]) - Real(t[k]);
       velocity_[k] = (Real(xi[k + 1]) - Real(xi[k])) / h_[k];
@@ -400,6 +483,22 @@ class DrivenModeProblem {
     same_ = Real(4) * std::numeric_limits<Scalar>::epsilon() * largest_time;
   }
 
+  /// β free (one more linear parameter) or the declared fraction; the sums and
+  /// the interval exponentials kept stay valid (they do not depend on β).
+  void set_input_damping_estimated(bool on) noexcept {
+    estimate_beta_ = on;
+    beta_fraction_ = on ? Real(0) : declared_fraction_;
+    q_ = 0;
+    if (fit_scale_) basis_[q_++] = F;
+    if (fit_state_) {
+      basis_[q_++] = R;
+      basis_[q_++] = V;
+    }
+    if (fit_offset_) basis_[q_++] = One;
+    if (on) basis_[q_++] = W;
+  }
+  bool input_damping_estimated() const noexcept { return estimate_beta_; }
+
   int parameters() const noexcept { return nonlinear_ + q_; }
   int nonlinear() const noexcept { return nonlinear_; }
   bool damping_held() const noexcept { return zeta_held_.has_value(); }
@@ -408,88 +507,35 @@ class DrivenModeProblem {
 
   /// The responses' part of the Gram matrix (u × u) at (ωn, ζ), one sweep in plain numbers.
   void responses(Real wn, Real zeta, Gram& g) const noexcept {
-    Real ff = 0, fa = 0, fb = 0, f1 = 0, fy = 0, aa = 0, ab = 0, a1 = 0, ay = 0, bb = 0, b1 = 0, by = 0, n1 = 0, y1 = 0,
-         yy = 0;
-    sweep_driven_mode(
-        h_, velocity_, m_, wn, zeta, beta_fraction_, initial_velocity_, same_,
-        [&](std::size_t k, Real f, Real a, Real b) {
-          if (keep_ && !keep_[k]) return;
-          const Real y = Real(y_[k]);
-          ff += f * f;
-          fa += f * a;
-          fb += f * b;
-          f1 += f;
-          fy += f * y;
-          aa += a * a;
-          ab += a * b;
-          a1 += a;
-          ay += a * y;
-          bb += b * b;
-          b1 += b;
-          by += b * y;
-          n1 += Real(1);
-          y1 += y;
-          yy += y * y;
-        },
-        &cache_);
-    g.setZero();
-    g.template topLeftCorner<5, 5>() << ff, fa, fb, f1, fy, 0, aa, ab, a1, ay, 0, 0, bb, b1, by, 0, 0, 0, n1, y1, 0, 0,
-        0, 0, yy;
+    if (estimate_beta_)
+      responses_with<true>(wn, zeta, g);
+    else
+      responses_with<false>(wn, zeta, g);
   }
 
-  /// Variable projection at (ωn, ζ) on plain numbers (the grid): the cost with
-  /// the linear parameters at their optimum.
-  Real project(Real wn, Real zeta) const noexcept {
-    Gram g;
-    responses(wn, zeta, g);
-    LinVec c;
-    return solve_linear(g, c);
-  }
-
-  /// project() at `count` frequencies, several per sweep (the same arithmetic
-  /// as responses(), interleaved so that the compiler can use vector registers).
+  /// Variable projection on plain numbers (the grid): the cost with the linear
+  /// parameters at their optimum at (wn[i], ζ), i < count, several frequencies per
+  /// sweep (the arithmetic of responses(), interleaved so that the compiler can
+  /// use vector registers). With β estimated the grid takes the midpoint (it only
+  /// needs the basins).
   void project(const Real* wn, std::size_t count, Real zeta, Real* cost) const noexcept {
     const std::size_t whole = count - count % lanes;
     for (std::size_t i = 0; i < whole; i += lanes) project_lanes(wn + i, zeta, cost + i);
-    for (std::size_t i = whole; i < count; ++i) cost[i] = project(wn[i], zeta);
+    if (whole == count) return;
+    // the rest, padded with copies of the last frequency
+    std::array<Real, lanes> w, c;
+    for (std::size_t l = 0; l < lanes; ++l) w[l] = wn[std::min(whole + l, count - 1)];
+    project_lanes(w.data(), zeta, c.data());
+    for (std::size_t i = whole; i < count; ++i) cost[i] = c[i - whole];
   }
 
   /// The derivatives' part of the Gram matrix (∂m/∂θ × (u, ∂m/∂θ)) at the
   /// non-linear parameters θ and the linear ones c, one sweep in dual numbers.
   void derivatives(const Vec& theta, const LinVec& c, Gram& g) const noexcept {
-    const Real wn = theta(0), zeta = zeta_of(theta);
-    const Coefficients k = coefficients(c);
-    Real sums[13] = {};  // ∂ω·(f, φr, φv, 1, y, ∂ω, ∂ζ), ∂ζ·(f, φr, φv, 1, y, ∂ζ)
-    sweep_driven_mode(
-        h_, velocity_, m_, D::variable(wn, 0), zeta_held_ ? D(zeta) : D::variable(zeta, 1), beta_fraction_,
-        initial_velocity_, same_,
-        [&](std::size_t i, const D& f, const D& a, const D& b) {
-          if (keep_ && !keep_[i]) return;
-          const Real dw = k.f * f.d[0] + k.r * a.d[0] + k.v * b.d[0];
-          const Real dz = k.f * f.d[1] + k.r * a.d[1] + k.v * b.d[1];
-          const Real y = Real(y_[i]);
-          sums[0] += dw * f.v;
-          sums[1] += dw * a.v;
-          sums[2] += dw * b.v;
-          sums[3] += dw;
-          sums[4] += dw * y;
-          sums[5] += dw * dw;
-          sums[6] += dw * dz;
-          sums[7] += dz * f.v;
-          sums[8] += dz * a.v;
-          sums[9] += dz * b.v;
-          sums[10] += dz;
-          sums[11] += dz * y;
-          sums[12] += dz * dz;
-        },
-        &cache_);
-    for (int j = 0; j < 5; ++j) {
-      g(j, Dw) = sums[j];
-      g(j, Dz) = sums[7 + j];
-    }
-    g(Dw, Dw) = sums[5];
-    g(Dw, Dz) = sums[6];
-    g(Dz, Dz) = sums[12];
+    if (estimate_beta_)
+      derivatives_with<true>(theta, c, g);
+    else
+      derivatives_with<false>(theta, c, g);
   }
 
   /// The linear parameters c at their least-squares optimum for the responses'
@@ -524,16 +570,17 @@ class DrivenModeProblem {
     using std::isfinite;
     const int p = parameters(), n = nonlinear_;
     const Coefficients k = coefficients(c);
-    const Real weight[4] = {k.f, k.r, k.v, k.offset};  // the model Σ weight_j u_j, j < 4
-    const auto r_dot = [&](int column) {               // rᵀ(column), r = y − model
+    constexpr int columns[5] = {F, R, V, One, W};
+    const Real weight[5] = {k.f, k.r, k.v, k.offset, k.w};  // the model Σ weight_j u_columns[j]
+    const auto r_dot = [&](int column) {                    // rᵀ(column), r = y − model
       Real v = at(g, column, Y);
-      for (int j = 0; j < 4; ++j) v -= weight[j] * at(g, column, j);
+      for (int j = 0; j < 5; ++j) v -= weight[j] * at(g, column, columns[j]);
       return v;
     };
     Real cost = at(g, Y, Y);
-    for (int i = 0; i < 4; ++i) {
-      cost -= Real(2) * weight[i] * at(g, i, Y);
-      for (int j = 0; j < 4; ++j) cost += weight[i] * weight[j] * at(g, i, j);
+    for (int i = 0; i < 5; ++i) {
+      cost -= Real(2) * weight[i] * at(g, columns[i], Y);
+      for (int j = 0; j < 5; ++j) cost += weight[i] * weight[j] * at(g, columns[i], columns[j]);
     }
     normal.resize(p, p);
     gradient.resize(p);
@@ -591,16 +638,18 @@ class DrivenModeProblem {
     return all;
   }
 
-  /// The linear parameters c for given values of the nuisance parameters.
-  LinVec linear_for(Real scale, Real initial_position, Real initial_velocity, Real offset) const noexcept {
+  /// The linear parameters c for given values of the nuisance parameters (and of
+  /// β, rad/s, used with β estimated).
+  LinVec linear_for(Real scale, Real initial_position, Real initial_velocity, Real offset,
+                    Real input_damping = Real(0)) const noexcept {
     LinVec c(q_);
-    int i = 0;
-    if (fit_scale_) c(i++) = scale;
-    if (fit_state_) {
-      c(i++) = scale * initial_position;
-      c(i++) = scale * initial_velocity;
-    }
-    if (fit_offset_) c(i++) = offset;
+    for (int i = 0; i < q_; ++i) switch (basis_[i]) {
+        case F: c(i) = scale; break;
+        case R: c(i) = scale * initial_position; break;
+        case V: c(i) = scale * initial_velocity; break;
+        case One: c(i) = offset; break;
+        default: c(i) = scale * input_damping; break;
+      }
     return c;
   }
 
@@ -617,22 +666,69 @@ class DrivenModeProblem {
   /// sums' cost cancels digits when the fit is close); r stored in `out` if given.
   Real residual_cost(const Vec& theta, const LinVec& c, Real* out = nullptr) const noexcept {
     const Coefficients k = coefficients(c);
-    const Real coef0 = k.f, cr = k.r, cv = k.v, offset = k.offset;
     Real cost = 0;
-    sweep_driven_mode(
-        h_, velocity_, m_, theta(0), zeta_of(theta), beta_fraction_, initial_velocity_, same_,
-        [&](std::size_t k, Real f, Real a, Real b) {
-          const Real r = Real(y_[k]) - (coef0 * f + cr * a + cv * b + offset);
-          if (out) out[k] = r;
-          if (!keep_ || keep_[k]) cost += r * r;
-        },
-        &cache_);
+    const auto add = [&](std::size_t i, Real r) {
+      if (out) out[i] = r;
+      if (!keep_ || keep_[i]) cost += r * r;
+    };
+    if (estimate_beta_)
+      sweep_driven_mode<true>(
+          h_, velocity_, m_, theta(0), zeta_of(theta), beta_fraction_, initial_velocity_, same_,
+          [&](std::size_t i, Real f, Real a, Real b, Real w) {
+            add(i, Real(y_[i]) - (k.f * f + k.r * a + k.v * b + k.w * w + k.offset));
+          },
+          &cache_);
+    else
+      sweep_driven_mode(
+          h_, velocity_, m_, theta(0), zeta_of(theta), beta_fraction_, initial_velocity_, same_,
+          [&](std::size_t i, Real f, Real a, Real b) {
+            add(i, Real(y_[i]) - (k.f * f + k.r * a + k.v * b + k.offset));
+          },
+          &cache_);
     using std::isfinite;
     return isfinite(cost) ? cost : std::numeric_limits<Real>::infinity();
   }
 
+  /// The covariance of all p parameters, σ² (JᵀJ)⁻¹ from the column-equilibrated
+  /// normal matrix (the parameters have different units: rank deficiency shows
+  /// as a tiny pivot); false when it is (numerically) singular.
+  bool covariance(const Mat& normal, Real s2, Mat& cov) const noexcept {
+    using std::sqrt;
+    const int p = parameters();
+    Vec scale(p);
+    for (int i = 0; i < p; ++i) scale(i) = normal(i, i) > Real(0) ? Real(1) / sqrt(normal(i, i)) : Real(0);
+    const Mat scaled = scale.asDiagonal() * normal * scale.asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<Mat> eig(scaled);
+    const Real smallest = eig.eigenvalues().minCoeff(), largest = eig.eigenvalues().maxCoeff();
+    if (eig.info() != Eigen::Success || !(scale.minCoeff() > Real(0)) || !(smallest > Real(1e-14) * largest))
+      return false;
+    cov = scale.asDiagonal() * eig.eigenvectors() * eig.eigenvalues().cwiseInverse().asDiagonal() *
+          eig.eigenvectors().transpose() * scale.asDiagonal() * s2;
+    return true;
+  }
+
+  /// With β estimated: the std of β̂ at θ (non-linear parameters) with the
+  /// linear ones at their optimum there, for the noise variance s2 (one sweep
+  /// in plain and one in dual numbers); NaN if the information is singular.
+  Real input_damping_std_at(const Vec& theta, Real s2) const noexcept {
+    constexpr Real none = std::numeric_limits<Real>::quiet_NaN();
+    Gram g;
+    LinVec c;
+    responses(theta(0), zeta_of(theta), g);
+    if (!(solve_linear(g, c) < std::numeric_limits<Real>::infinity())) return none;
+    derivatives(theta, c, g);
+    Mat normal, cov;
+    Vec gradient;
+    full(g, c, normal, gradient);
+    if (!normal.allFinite() || !covariance(normal, s2, cov)) return none;
+    const Vec a = input_damping_gradient(full_parameters(theta, c));
+    using std::sqrt;
+    return sqrt(std::max(Real(a.dot(cov * a)), Real(0)));
+  }
+
   /// Fills the result from the solution θ (all p parameters; normal = JᵀJ there);
-  /// `kept` samples fitted.
+  /// `kept` samples fitted. With β estimated, β̂ outside [0, 2ζ̂ω̂n] is projected
+  /// onto it and the std of ω̂n widened as for ζ̂ < 0 (clamped_damping_wn_std()).
   void fill(IdentifyResult<Scalar>& r, const Vec& theta, const Mat& normal, Real cost,
             std::size_t kept) const noexcept {
     using std::sqrt;
@@ -644,43 +740,78 @@ class DrivenModeProblem {
     r.zeta = Scalar(zeta);
     const Real noise = sqrt(std::max(cost, Real(0)) / (Real(kept) - Real(p)));
     r.noise_std = Scalar(noise);
-    const Real s2 = noise * noise;
-    // Covariance from the column-equilibrated normal matrix (the parameters have
-    // different units): rank deficiency shows as a tiny pivot.
-    Vec scale(p);
-    for (int i = 0; i < p; ++i) scale(i) = normal(i, i) > Real(0) ? Real(1) / sqrt(normal(i, i)) : Real(0);
-    const Mat scaled = scale.asDiagonal() * normal * scale.asDiagonal();
-    const Eigen::SelfAdjointEigenSolver<Mat> eig(scaled);
-    const Real smallest = eig.eigenvalues().minCoeff(), largest = eig.eigenvalues().maxCoeff();
-    if (eig.info() != Eigen::Success || !(scale.minCoeff() > Real(0)) || !(smallest > Real(1e-14) * largest)) {
+    Mat cov;
+    if (!covariance(normal, noise * noise, cov)) {
       r.status = IdentifyStatus::no_excitation;
       return;
     }
-    const Mat cov = scale.asDiagonal() * eig.eigenvectors() * eig.eigenvalues().cwiseInverse().asDiagonal() *
-                    eig.eigenvectors().transpose() * scale.asDiagonal() * s2;
     const Real wn_std = sqrt(cov(0, 0));
     r.wn_std = Scalar(wn_std);
     r.zeta_std = Scalar(nonlinear_ == 2 ? sqrt(cov(1, 1)) : Real(0));
     if (nonlinear_ == 2) r.wn_zeta_correlation = Scalar(cov(0, 1) / (wn_std * sqrt(cov(1, 1))));
-    int c = nonlinear_;
-    Real g = 1;
-    if (fit_scale_) {
-      g = theta(c);
-      r.scale = Scalar(g);
-      r.scale_std = Scalar(sqrt(cov(c, c)));
-      ++c;
-    }
-    if (fit_state_) {
-      r.initial_position = Scalar(theta(c) / g);
-      r.initial_velocity = Scalar(theta(c + 1) / g);
-      c += 2;
-    }
-    if (fit_offset_) {
-      r.offset = Scalar(theta(c));
-      r.offset_std = Scalar(sqrt(cov(c, c)));
+    const Real g = fit_scale_ ? theta(nonlinear_) : Real(1);
+    for (int i = 0; i < q_; ++i) {
+      const int c = nonlinear_ + i;
+      switch (basis_[i]) {
+        case F:
+          r.scale = Scalar(g);
+          r.scale_std = Scalar(sqrt(cov(c, c)));
+          break;
+        case R: r.initial_position = Scalar(theta(c) / g); break;
+        case V: r.initial_velocity = Scalar(theta(c) / g); break;
+        case One:
+          r.offset = Scalar(theta(c));
+          r.offset_std = Scalar(sqrt(cov(c, c)));
+          break;
+        default: break;
+      }
     }
     r.unclamped_zeta = r.zeta;
     r.unclamped_wn_std = r.wn_std;
+    r.input_damping_estimated = estimate_beta_;
+    if (!estimate_beta_) {
+      r.input_damping_fraction = Scalar(beta_fraction_);
+      r.input_damping_fraction_std = Scalar(0);
+      r.input_damping = Scalar(Real(2) * beta_fraction_ * zeta * wn);
+      r.input_damping_std = Scalar(0);
+      r.unclamped_input_damping = r.input_damping;
+    } else {
+      // β̂ = (g·β)/g; its gradient a over θ, var = aᵀ C a (delta method)
+      const Vec a = input_damping_gradient(theta);
+      const Real beta = theta(nonlinear_ + q_ - 1) / g;
+      const Real beta_std = sqrt(std::max(Real(a.dot(cov * a)), Real(0)));
+      r.unclamped_input_damping = Scalar(beta);
+      r.input_damping_std = Scalar(beta_std);
+      // the two constraints β ≥ 0 and e = 2ζωn − β ≥ 0, each a normal estimate
+      // correlated with ω̂n: the projection of clamped_damping_wn_std()
+      Vec e = -a;
+      e(0) += Real(2) * zeta;
+      if (nonlinear_ == 2) e(1) += Real(2) * wn;
+      const Real upper = Real(2) * zeta * wn - beta;
+      Real projected = beta;
+      const auto widen = [&](Real value, const Vec& grad) {
+        const Real s = sqrt(std::max(Real(grad.dot(cov * grad)), Real(0)));
+        const Real rho = s > Real(0) ? Real((cov * grad)(0)) / (wn_std * s) : Real(0);
+        r.wn_std = Scalar(clamped_damping_wn_std<Real>(wn_std, value, s, rho));
+        r.input_damping_clamped = true;
+      };
+      if (beta < Real(0)) {
+        projected = 0;
+        widen(beta, a);
+      } else if (upper < Real(0)) {
+        projected = std::max(Real(2) * zeta * wn, Real(0));
+        widen(upper, e);
+      }
+      r.input_damping = Scalar(projected);
+      if (zeta > Real(0)) {
+        const Real f = projected / (Real(2) * zeta * wn), f_free = beta / (Real(2) * zeta * wn);
+        Vec af = a / (Real(2) * zeta * wn);
+        af(0) -= f_free / wn;
+        if (nonlinear_ == 2) af(1) -= f_free / zeta;
+        r.input_damping_fraction = Scalar(f);
+        r.input_damping_fraction_std = Scalar(sqrt(std::max(Real(af.dot(cov * af)), Real(0))));
+      }
+    }
     using std::isfinite;
     if (!(wn > Real(0)) || !isfinite(wn_std))
       r.status = IdentifyStatus::not_converged;
@@ -692,11 +823,132 @@ class DrivenModeProblem {
 
  private:
   /// Indices into Gram.
-  enum : int { F = 0, R = 1, V = 2, One = 3, Y = 4, Dw = 5, Dz = 6 };
-  static constexpr std::size_t lanes = 4;
+  enum : int { F = 0, R = 1, V = 2, One = 3, Y = 4, W = 5, Dw = 6, Dz = 7 };
+  static constexpr std::size_t lanes = 8;
   /// The grid's interval exponentials: the series up to |λd| ≤ 0.25, truncated
-  /// below 1e-7 (an error that only moves a grid cost, never a basin).
-  static constexpr Real grid_series_limit = Real(0.25), grid_series_tolerance = Real(1e-7);
+  /// below 1e-5 (an error that only moves a grid cost, never a basin).
+  static constexpr Real grid_series_limit = Real(0.25), grid_series_tolerance = Real(1e-5);
+
+  /// ∂β̂/∂θ for β̂ = θ_W / g (all p parameters; β estimated).
+  Vec input_damping_gradient(const Vec& theta) const noexcept {
+    Vec a = Vec::Zero(parameters());
+    const int w = nonlinear_ + q_ - 1;
+    const Real g = fit_scale_ ? theta(nonlinear_) : Real(1);
+    a(w) = Real(1) / g;
+    if (fit_scale_) a(nonlinear_) = -theta(w) / (g * g);
+    return a;
+  }
+
+  template <bool with_w>
+  void responses_with(Real wn, Real zeta, Gram& g) const noexcept {
+    Real ff = 0, fa = 0, fb = 0, f1 = 0, fy = 0, aa = 0, ab = 0, a1 = 0, ay = 0, bb = 0, b1 = 0, by = 0, n1 = 0, y1 = 0,
+         yy = 0;
+    Real fw = 0, aw = 0, bw = 0, w1 = 0, wy = 0, ww = 0;
+    const auto add = [&](std::size_t k, Real f, Real a, Real b) {
+      if (keep_ && !keep_[k]) return false;
+      const Real y = Real(y_[k]);
+      ff += f * f;
+      fa += f * a;
+      fb += f * b;
+      f1 += f;
+      fy += f * y;
+      aa += a * a;
+      ab += a * b;
+      a1 += a;
+      ay += a * y;
+      bb += b * b;
+      b1 += b;
+      by += b * y;
+      n1 += Real(1);
+      y1 += y;
+      yy += y * y;
+      return true;
+    };
+    if constexpr (with_w)
+      sweep_driven_mode<true>(
+          h_, velocity_, m_, wn, zeta, beta_fraction_, initial_velocity_, same_,
+          [&](std::size_t k, Real f, Real a, Real b, Real w) {
+            if (!add(k, f, a, b)) return;
+            fw += f * w;
+            aw += a * w;
+            bw += b * w;
+            w1 += w;
+            wy += w * Real(y_[k]);
+            ww += w * w;
+          },
+          &cache_);
+    else
+      sweep_driven_mode(
+          h_, velocity_, m_, wn, zeta, beta_fraction_, initial_velocity_, same_,
+          [&](std::size_t k, Real f, Real a, Real b) { add(k, f, a, b); }, &cache_);
+    g.setZero();
+    g.template topLeftCorner<5, 5>() << ff, fa, fb, f1, fy, 0, aa, ab, a1, ay, 0, 0, bb, b1, by, 0, 0, 0, n1, y1, 0, 0,
+        0, 0, yy;
+    if constexpr (with_w) {
+      g(F, W) = fw;
+      g(R, W) = aw;
+      g(V, W) = bw;
+      g(One, W) = w1;
+      g(Y, W) = wy;
+      g(W, W) = ww;
+    }
+  }
+
+  template <bool with_w>
+  void derivatives_with(const Vec& theta, const LinVec& c, Gram& g) const noexcept {
+    const Real wn = theta(0), zeta = zeta_of(theta);
+    const Coefficients k = coefficients(c);
+    // ∂ω·(f, φr, φv, 1, y, ∂ω, ∂ζ), ∂ζ·(f, φr, φv, 1, y, ∂ζ), ∂ω·w, ∂ζ·w
+    Real sums[15] = {};
+    const auto add = [&](std::size_t i, Real dw, Real dz, Real f, Real a, Real b) {
+      const Real y = Real(y_[i]);
+      sums[0] += dw * f;
+      sums[1] += dw * a;
+      sums[2] += dw * b;
+      sums[3] += dw;
+      sums[4] += dw * y;
+      sums[5] += dw * dw;
+      sums[6] += dw * dz;
+      sums[7] += dz * f;
+      sums[8] += dz * a;
+      sums[9] += dz * b;
+      sums[10] += dz;
+      sums[11] += dz * y;
+      sums[12] += dz * dz;
+    };
+    const D w0 = D::variable(wn, 0), z0 = zeta_held_ ? D(zeta) : D::variable(zeta, 1);
+    if constexpr (with_w)
+      sweep_driven_mode<true>(
+          h_, velocity_, m_, w0, z0, beta_fraction_, initial_velocity_, same_,
+          [&](std::size_t i, const D& f, const D& a, const D& b, const D& w) {
+            if (keep_ && !keep_[i]) return;
+            const Real dw = k.f * f.d[0] + k.r * a.d[0] + k.v * b.d[0] + k.w * w.d[0];
+            const Real dz = k.f * f.d[1] + k.r * a.d[1] + k.v * b.d[1] + k.w * w.d[1];
+            add(i, dw, dz, f.v, a.v, b.v);
+            sums[13] += dw * w.v;
+            sums[14] += dz * w.v;
+          },
+          &cache_);
+    else
+      sweep_driven_mode(
+          h_, velocity_, m_, w0, z0, beta_fraction_, initial_velocity_, same_,
+          [&](std::size_t i, const D& f, const D& a, const D& b) {
+            if (keep_ && !keep_[i]) return;
+            const Real dw = k.f * f.d[0] + k.r * a.d[0] + k.v * b.d[0];
+            const Real dz = k.f * f.d[1] + k.r * a.d[1] + k.v * b.d[1];
+            add(i, dw, dz, f.v, a.v, b.v);
+          },
+          &cache_);
+    for (int j = 0; j < 5; ++j) {
+      g(j, Dw) = sums[j];
+      g(j, Dz) = sums[7 + j];
+    }
+    g(W, Dw) = sums[13];
+    g(W, Dz) = sums[14];
+    g(Dw, Dw) = sums[5];
+    g(Dw, Dz) = sums[6];
+    g(Dz, Dz) = sums[12];
+  }
 
   /// responses() and the projection at `lanes` frequencies in one sweep.
   void project_lanes(const Real* wn, Real zeta, Real* cost) const noexcept {
@@ -712,7 +964,7 @@ class DrivenModeProblem {
       inv_wd[l] = Real(1) / wd[l];
       alpha_wd[l] = alpha[l] * inv_wd[l];
       wn2_wd[l] = wn[l] * wn[l] * inv_wd[l];
-      beta_wn2[l] = Real(2) * beta_fraction_ * zeta / wn[l];
+      beta_wn2[l] = Real(2) * declared_fraction_ * zeta / wn[l];
       wn_max = std::max(wn_max, wn[l]);
       zr[l] = 1;
       zi[l] = 0;
@@ -822,16 +1074,19 @@ class DrivenModeProblem {
     }
   }
 
-  /// The model's coefficients of (f, φr, φv, 1) for the linear parameters c.
+  /// The model's coefficients of (f, φr, φv, 1, w) for the linear parameters c.
   struct Coefficients {
-    Real f, r, v, offset;
+    Real f, r, v, offset, w;
   };
   Coefficients coefficients(const LinVec& c) const noexcept {
-    Coefficients k{fit_scale_ ? c(0) : Real(1), Real(0), Real(0), fit_offset_ ? c(q_ - 1) : Real(0)};
-    if (fit_state_) {
-      k.r = c(fit_scale_ ? 1 : 0);
-      k.v = c(fit_scale_ ? 2 : 1);
-    }
+    Coefficients k{Real(1), Real(0), Real(0), Real(0), Real(0)};
+    for (int i = 0; i < q_; ++i) switch (basis_[i]) {
+        case F: k.f = c(i); break;
+        case R: k.r = c(i); break;
+        case V: k.v = c(i); break;
+        case One: k.offset = c(i); break;
+        default: k.w = c(i); break;
+      }
     return k;
   }
 
@@ -842,12 +1097,15 @@ class DrivenModeProblem {
   Real* h_;
   Real* velocity_;
   const unsigned char* keep_;
-  bool fit_scale_ = false, fit_state_ = false, fit_offset_ = false;
+  bool fit_scale_ = false, fit_state_ = false, fit_offset_ = false, estimate_beta_ = false;
   std::optional<Real> zeta_held_;
   int nonlinear_ = 2, q_ = 0;
-  std::array<int, 4> basis_{};                   ///< the linear parameters' columns of u
+  std::array<int, 5> basis_{};                   ///< the linear parameters' columns of u
   static constexpr Real max_growth = Real(9.2);  ///< e^9.2 ≈ 1e4
-  Real beta_fraction_ = 0, initial_velocity_ = 0, same_ = 0, span_ = 0;
+  /// β / (2ζωn) of the sweeps (0 with β estimated: f is then the acceleration's
+  /// response alone) and of the declared model (the grid's, also with β estimated).
+  Real beta_fraction_ = 0, declared_fraction_ = 0;
+  Real initial_velocity_ = 0, same_ = 0, span_ = 0;
   Gram last_gram_ = Gram::Zero();
   mutable ExponentialCache<Real> cache_;
   LinVec last_c_;
@@ -977,19 +1235,18 @@ class ModeIdentifier {
     Real best_cost = std::numeric_limits<Real>::infinity();
     int iterations = 0;
     const auto grid_step = [&](Real w) { return std::max(pi<Real> / (Real(4) * span), Real(0.05) * w); };
-    const auto run = [&](Real wn) {
+    const auto run = [&](Real wn, int limit) {
       if (isfinite(best_cost) && std::abs(wn - best_theta(0)) <= Real(1.5) * grid_step(best_theta(0))) return;
       theta(0) = wn;
       if (nl == 2) theta(1) = zeta_start;
       Real c = 0;
-      settings.max_iterations = std::min(probe_iterations, budget);
+      settings.max_iterations = std::min(probe_iterations, limit);
       int tried = levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
       iterations += tried;
-      if (tried == settings.max_iterations && budget > tried) {
+      if (tried == settings.max_iterations && limit > tried) {
         if (isfinite(best_cost) && !(c <= abandon_ratio * best_cost)) return;
-        settings.max_iterations = budget - tried;
-        tried = levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
-        iterations += tried;
+        settings.max_iterations = limit - tried;
+        iterations += levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
       }
       if (!isfinite(c)) return;
       const LinVec at_theta = problem.last_linear();
@@ -1001,53 +1258,102 @@ class ModeIdentifier {
         gram = problem.last_gram();
       }
     };
-    if (wn_hint && isfinite(*wn_hint) && *wn_hint > Scalar(0)) run(Real(*wn_hint));
-    for (std::size_t j = 0; j < found; ++j) run(grid_[minima[j]]);
+    const bool hinted = wn_hint && isfinite(*wn_hint) && *wn_hint > Scalar(0);
+    const auto run_all = [&](int limit) {  // the hint, then the grid minima
+      best_cost = std::numeric_limits<Real>::infinity();
+      if (hinted) run(Real(*wn_hint), limit);
+      for (std::size_t j = 0; j < found; ++j) run(grid_[minima[j]], limit);
+    };
+    const auto refit = [&]() {  // the best solution, to convergence
+      theta = best_theta;
+      Real c = 0;
+      settings.max_iterations = budget;
+      iterations += levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
+      best_theta = theta;
+      linear = problem.last_linear();
+      gram = problem.last_gram();
+      best_cost = problem.residual_cost(best_theta, linear);
+    };
+
+    // 3. outlier rejection. Outliers distort the least-squares landscape (a fit
+    //    on them drifts towards a bound of ζ), so the first fit only screens:
+    //    screen_iterations per start, its residuals mark the outliers, and the
+    //    starts are fitted again on the samples kept. Then, at most twice more:
+    //    drop, refit from the solution.
+    std::size_t kept = measured, rejected = 0;
+    const bool robust = options.outlier_threshold > Scalar(0);
+    run_all(robust ? std::min(screen_iterations, budget) : budget);
+    for (int round = 0; robust && isfinite(best_cost) && round < max_rejection_rounds; ++round) {
+      problem.residual_cost(best_theta, linear, residual_.data());
+      const std::size_t newly = reject(first, m, kept, Real(options.outlier_threshold));
+      if (newly == 0) {
+        if (round == 0) refit();  // the screening fit, to convergence
+        break;
+      }
+      rejected += newly;
+      kept -= newly;
+      if (kept < static_cast<std::size_t>(p) + 2) {
+        best.samples = kept;
+        best.outliers = rejected;
+        best.iterations = iterations;
+        best.status = IdentifyStatus::too_short;
+        return best;
+      }
+      if (round == 0)
+        run_all(budget);
+      else
+        refit();
+    }
     if (!isfinite(best_cost)) {
       best.iterations = iterations;
       return best;  // not_converged
     }
 
-    // 3. outlier rejection: drop, refit from the solution, at most three rounds
-    std::size_t kept = measured, rejected = 0;
-    if (options.outlier_threshold > Scalar(0)) {
-      settings.max_iterations = budget;
-      for (int round = 0; round < max_rejection_rounds; ++round) {
-        problem.residual_cost(best_theta, linear, residual_.data());
-        const std::size_t newly = reject(first, m, kept, Real(options.outlier_threshold));
-        if (newly == 0) break;
-        rejected += newly;
-        kept -= newly;
-        if (kept < static_cast<std::size_t>(p) + 2) {
-          best.samples = kept;
-          best.outliers = rejected;
-          best.iterations = iterations;
-          best.status = IdentifyStatus::too_short;
-          return best;
-        }
+    // 4. covariance, status; 5. ζ̂ < 0: ζ = 0, the std of clamped_damping_wn_std()
+    const auto finish = [&](IdentifyResult<Scalar>& r) {
+      Mat full_normal;
+      Vec full_gradient;
+      problem.full(gram, linear, full_normal, full_gradient);
+      problem.fill(r, problem.full_parameters(best_theta, linear), full_normal, best_cost, kept);
+      r.outliers = rejected;
+      r.iterations = iterations;
+      if (!problem.damping_held() && r.valid() && r.zeta < Scalar(0)) {
+        // the larger of this widening and that of a projected β̂ (fill())
+        r.wn_std =
+            std::max(r.wn_std, Scalar(clamped_damping_wn_std<Real>(Real(r.unclamped_wn_std), Real(r.zeta),
+                                                                   Real(r.zeta_std), Real(r.wn_zeta_correlation))));
+        r.zeta = Scalar(0);
+        r.damping_clamped = true;
+        if (!r.input_damping_estimated) r.input_damping = Scalar(0);  // 2fζωn at ζ = 0
+      }
+    };
+    finish(best);
+
+    // 6. DampingFit::automatic: the midpoint fit above; β estimated instead if
+    //    the log carries it (the file comment: std β̂ ≤ ζ̂ω̂n, from the Fisher
+    //    information of the free-β model at the midpoint's solution, with its
+    //    noise level), from the midpoint's solution to convergence.
+    if (options.damping_fit == DampingFit::automatic && best.valid() && kept >= static_cast<std::size_t>(p) + 3) {
+      problem.set_input_damping_estimated(true);
+      const Real noise = Real(best.noise_std);
+      const Real beta_std = problem.input_damping_std_at(best_theta, noise * noise);
+      const Real half_range = std::max(Real(best.unclamped_zeta), Real(0)) * Real(best.wn);
+      if (beta_std <= half_range) {
         theta = best_theta;
         Real c = 0;
+        settings.max_iterations = budget;
         iterations += levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
-        best_theta = theta;
-        linear = problem.last_linear();
-        gram = problem.last_gram();
-        best_cost = problem.residual_cost(best_theta, linear);
+        if (isfinite(c)) {
+          best_theta = theta;
+          linear = problem.last_linear();
+          gram = problem.last_gram();
+          best_cost = problem.residual_cost(best_theta, linear);
+          IdentifyResult<Scalar> free;
+          finish(free);
+          if (free.valid()) return free;
+        }
       }
-    }
-
-    // 4. covariance, status
-    Mat full_normal;
-    Vec full_gradient;
-    problem.full(gram, linear, full_normal, full_gradient);
-    problem.fill(best, problem.full_parameters(best_theta, linear), full_normal, best_cost, kept);
-    best.outliers = rejected;
-    best.iterations = iterations;
-    // 5. ζ̂ < 0: ζ = 0, the std of clamped_damping_wn_std()
-    if (!problem.damping_held() && best.valid() && best.zeta < Scalar(0)) {
-      best.wn_std = Scalar(clamped_damping_wn_std<Real>(Real(best.wn_std), Real(best.zeta), Real(best.zeta_std),
-                                                        Real(best.wn_zeta_correlation)));
-      best.zeta = Scalar(0);
-      best.damping_clamped = true;
+      best.iterations = iterations;
     }
     return best;
   }
@@ -1061,6 +1367,8 @@ class ModeIdentifier {
   /// Levenberg–Marquardt steps before a start is compared with the best so far.
   static constexpr int probe_iterations = 3;
   static constexpr Real abandon_ratio = Real(2);
+  /// Levenberg–Marquardt steps per start of the screening fit (outlier rejection on).
+  static constexpr int screen_iterations = 5;
   static constexpr int max_rejection_rounds = 3;
   /// Outliers are never smaller than roundoff_floor · ε · (max |y| + 1).
   static constexpr Real roundoff_floor = Real(1e3);
@@ -1102,10 +1410,14 @@ class ModeIdentifier {
 
 /// Checks the options of identify() (and of its CRLB): known ζ in [0, 1), a finite
 /// initial trolley velocity, an iteration limit in [1, 100000], a window with finite
-/// ends in increasing order, a finite outlier threshold.
+/// ends in increasing order, a finite outlier threshold, a damping_fit of the enum.
 /// @throws std::invalid_argument naming the value.
 template <typename Scalar>
 void validate_identify_options(const char* who, const IdentifyOptions<Scalar>& options) {
+  if (options.damping_fit != DampingFit::declared && options.damping_fit != DampingFit::estimated &&
+      options.damping_fit != DampingFit::automatic)
+    validate::fail(who, "damping_fit", "be declared, estimated or automatic",
+                   static_cast<double>(static_cast<int>(options.damping_fit)));
   if (options.known_damping) validate::damping_ratio(who, "known damping ratio", *options.known_damping);
   validate::finite(who, "initial_trolley_velocity", options.initial_trolley_velocity);
   validate::count_in_range(who, "max_iterations", options.max_iterations, 1, 100000);
@@ -1179,7 +1491,8 @@ IdentifyResult<Scalar> identify(const std::vector<Scalar>& times, const std::vec
   validate_identify_options(who, options);
   const detail::ModeLog<Scalar> log = detail::checked_log(who, times, &relative, trolley, options);
   const int p = (options.known_damping ? 1 : 2) + (options.scale_known ? 0 : 1) +
-                (options.initial_state == InitialState::estimate ? 2 : 0) + (options.offset_known ? 0 : 1);
+                (options.initial_state == InitialState::estimate ? 2 : 0) + (options.offset_known ? 0 : 1) +
+                (options.damping_fit == DampingFit::estimated ? 1 : 0);
   const std::size_t needed = static_cast<std::size_t>(p) + 2;
   if (log.t.size() < needed)
     throw std::invalid_argument(std::string(who) + ": " + std::to_string(p) + " parameters need at least " +

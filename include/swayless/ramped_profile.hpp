@@ -15,6 +15,15 @@
 ///   acceleration  a_τ(t) = (v(t) − v(t−τ)) / τ           piecewise constant
 ///   position      x_τ(t) = (1/τ) ∫_{t−τ}^{t} x(u) du      piecewise quadratic
 ///
+/// A drive that makes the first velocity change (the step from rest) over its
+/// own, shorter ramp τ0 (the real-time shaper ramps its first step K·v_max over
+/// K·v_max / a_max, shaper.hpp) is the same with that change's ramp replaced:
+///   v(t) = v_τ(t) + Δv0 (ρ_{τ0}(t − s0) − ρ_τ(t − s0)),   ρ_τ(s) = min(max(s/τ, 0), 1),
+/// which moves the displacement by Δv0 (τ − τ0)/2 (each ramp of duration τ_k
+/// displaces as its step delayed by τ_k/2) and changes the transform of that
+/// change by B0(s)/B(s), B_τ(s) = (1 − e^{−sτ})/(sτ): the zeros are no longer the
+/// staircase's, the staircase has to be designed for it (swing_cancellation.hpp).
+///
 /// The free functions take the staircase as arrays (the real-time shaper keeps
 /// its schedule in std::array) and are noexcept and allocation-free; with
 /// ramp_time = 0 they return the staircase's own v(t), x(t) (the same arithmetic
@@ -56,6 +65,22 @@ Scalar staircase_position(const Scalar* switch_times, const Scalar* velocities, 
     start = end;
   }
   return x;
+}
+
+/// ρ_τ(s): the share of a velocity change made s after it starts over a ramp of τ.
+template <typename Scalar>
+Scalar ramp_share(Scalar s, Scalar ramp_time) noexcept {
+  if (!(s > Scalar(0))) return Scalar(0);
+  if (!(s < ramp_time)) return Scalar(1);
+  return s / ramp_time;
+}
+
+/// ∫_0^s ρ_τ: the displacement per unit velocity change s after it starts.
+template <typename Scalar>
+Scalar ramp_travel(Scalar s, Scalar ramp_time) noexcept {
+  if (!(s > Scalar(0))) return Scalar(0);
+  if (!(s < ramp_time)) return s - ramp_time / Scalar(2);
+  return s * s / (Scalar(2) * ramp_time);
 }
 
 }  // namespace detail
@@ -187,15 +212,26 @@ Scalar required_ramp_time(const Scalar* switch_times, const Scalar* velocities, 
 
 /// The staircase `steps` with every velocity change spread over one ramp time τ
 /// (the staircase convolved with a unit-area boxcar of length τ, see the file's
-/// comment). What a drive with acceleration limit a_max executes exactly when
-/// τ ≥ ramp_time_for(steps, a_max).
+/// comment), or with the first change (the step from rest) over its own
+/// first_ramp_time τ0 and every later one over τ. What a drive with
+/// acceleration limit a_max executes exactly when τ ≥ ramp_time_for(steps, a_max)
+/// (and, with a first ramp of its own, its |Δv0| / τ0 ≤ a_max with the later
+/// changes starting after it ends; velocity_at() of the real-time shaper is one).
 template <typename Scalar>
 class RampedProfile {
  public:
   /// @throws std::invalid_argument unless ramp_time is positive and finite and
   ///         long enough to lengthen the move in this floating-point type.
-  RampedProfile(Profile<Scalar> steps, Scalar ramp_time) : steps_(std::move(steps)), ramp_time_(ramp_time) {
+  RampedProfile(Profile<Scalar> steps, Scalar ramp_time) : RampedProfile(std::move(steps), ramp_time, ramp_time) {}
+
+  /// The first velocity change (the first switch where the velocity leaves 0)
+  /// over first_ramp_time, every later one over ramp_time.
+  /// @throws std::invalid_argument unless both are positive and finite and
+  ///         ramp_time is long enough to lengthen the move in this floating-point type.
+  RampedProfile(Profile<Scalar> steps, Scalar ramp_time, Scalar first_ramp_time)
+      : steps_(std::move(steps)), ramp_time_(ramp_time), first_ramp_time_(first_ramp_time) {
     validate::positive("RampedProfile", "ramp_time", ramp_time_);
+    validate::positive("RampedProfile", "first_ramp_time", first_ramp_time_);
     duration_ = steps_.duration() + ramp_time_;
     using std::isfinite;
     if (!isfinite(duration_) || !(duration_ > steps_.duration()))
@@ -208,6 +244,7 @@ class RampedProfile {
     const auto& v = steps_.velocities();
     const std::size_t n = st.size();
     breakpoints_ = {Scalar(0), duration_};
+    bool first = true;
     for (std::size_t k = 0; k <= n; ++k) {
       const Scalar at = k == 0 ? Scalar(0) : st[k - 1];
       const Scalar before = k == 0 ? Scalar(0) : v[k - 1];
@@ -215,6 +252,13 @@ class RampedProfile {
       if (after != before) {
         breakpoints_.push_back(at);
         breakpoints_.push_back(at + ramp_time_);
+        if (first && first_ramp_time_ != ramp_time_) {
+          first_change_ = after - before;
+          first_change_time_ = at;
+          breakpoints_.push_back(at + first_ramp_time_);
+          if (at + first_ramp_time_ > duration_) duration_ = at + first_ramp_time_;
+        }
+        first = false;
       }
     }
     std::sort(breakpoints_.begin(), breakpoints_.end());
@@ -234,27 +278,53 @@ class RampedProfile {
                               max_acceleration);
   }
 
-  /// v_τ(t), exact, piecewise linear and continuous (ramped_velocity()).
+  /// v_τ(t), exact, piecewise linear and continuous (ramped_velocity()). With a
+  /// first ramp of its own: that plus Δv0 (ρ_{τ0} − ρ_τ)(t − s0), the changes
+  /// superposed each over its own ramp (file comment), which stays within the
+  /// staircase's levels and 0 when no later change starts before the first ramp
+  /// ends (as the real-time shaper schedules them) but need not otherwise.
   Scalar velocity(Scalar t) const noexcept {
-    return ramped_velocity(steps_.switch_times().data(), steps_.velocities().data(), size(), ramp_time_, t);
+    const Scalar v = ramped_velocity(steps_.switch_times().data(), steps_.velocities().data(), size(), ramp_time_, t);
+    if (first_change_ == Scalar(0)) return v;
+    const Scalar s = t - first_change_time_;
+    return v + first_change_ * (detail::ramp_share(s, first_ramp_time_) - detail::ramp_share(s, ramp_time_));
   }
-  /// a_τ(t) = (v(t) − v(t − τ)) / τ, piecewise constant (the right limit at breakpoints).
+  /// a_τ(t) = (v(t) − v(t − τ)) / τ (plus Δv0/τ0 on the first ramp and less
+  /// Δv0/τ on the span its common ramp would take), piecewise constant (the right
+  /// limit at breakpoints).
   Scalar acceleration(Scalar t) const noexcept {
-    return ramped_acceleration(steps_.switch_times().data(), steps_.velocities().data(), size(), ramp_time_, t);
+    const Scalar a =
+        ramped_acceleration(steps_.switch_times().data(), steps_.velocities().data(), size(), ramp_time_, t);
+    if (first_change_ == Scalar(0)) return a;
+    const Scalar s = t - first_change_time_;
+    const auto on = [&](Scalar tau) { return s >= Scalar(0) && s < tau ? first_change_ / tau : Scalar(0); };
+    return a + on(first_ramp_time_) - on(ramp_time_);
   }
   /// x_τ(t) = ∫_0^t v_τ, exact, piecewise quadratic (ramped_position()).
   Scalar position(Scalar t) const noexcept {
-    return ramped_position(steps_.switch_times().data(), steps_.velocities().data(), size(), ramp_time_, t);
+    const Scalar x = ramped_position(steps_.switch_times().data(), steps_.velocities().data(), size(), ramp_time_, t);
+    if (first_change_ == Scalar(0)) return x;
+    const Scalar s = t - first_change_time_;
+    return x + first_change_ * (detail::ramp_travel(s, first_ramp_time_) - detail::ramp_travel(s, ramp_time_));
   }
   /// Total displacement: exactly (the same bits as) steps().distance(), which is
-  /// Σ v_i (t_i − t_{i−1}) summed in order (relative rounding ≲ 2n ε Σ|v_i| (t_i − t_{i−1}) / |distance|).
-  Scalar distance() const noexcept { return steps_.distance(); }
-  /// steps().duration() + ramp_time(): the velocity is zero from here on.
+  /// Σ v_i (t_i − t_{i−1}) summed in order (relative rounding ≲ 2n ε Σ|v_i| (t_i − t_{i−1}) / |distance|);
+  /// with a first ramp of its own, that plus Δv0 (τ − τ0) / 2.
+  Scalar distance() const noexcept {
+    if (first_change_ == Scalar(0)) return steps_.distance();
+    return steps_.distance() + first_change_ * (ramp_time_ - first_ramp_time_) / Scalar(2);
+  }
+  /// steps().duration() + ramp_time() (or the first ramp's end if that is later):
+  /// the velocity is zero from here on.
   Scalar duration() const noexcept { return duration_; }
+  /// τ of every velocity change (after the first, if that has its own).
   Scalar ramp_time() const noexcept { return ramp_time_; }
+  /// τ0 of the first velocity change (ramp_time() unless given apart).
+  Scalar first_ramp_time() const noexcept { return first_ramp_time_; }
   const Profile<Scalar>& steps() const noexcept { return steps_; }
   /// The times where the velocity may bend (strictly increasing): 0, the duration,
-  /// and s_k, s_k + τ for every velocity change s_k; the velocity is linear between
+  /// and s_k, s_k + τ for every velocity change s_k (and s_0 + τ0 with a first
+  /// ramp of its own); the velocity is linear between
   /// consecutive ones and zero outside [0, duration()].
   const std::vector<Scalar>& breakpoints() const noexcept { return breakpoints_; }
   /// velocity() at each of breakpoints().
@@ -265,6 +335,9 @@ class RampedProfile {
 
   Profile<Scalar> steps_;
   Scalar ramp_time_;
+  Scalar first_ramp_time_;
+  Scalar first_change_ = 0;       ///< Δv0 when the first change has a ramp of its own (else 0)
+  Scalar first_change_time_ = 0;  ///< s_0
   Scalar duration_ = 0;
   std::vector<Scalar> breakpoints_;
   std::vector<Scalar> breakpoint_velocities_;

@@ -89,6 +89,7 @@ struct RefinedEstimate {
   Scalar zeta = std::numeric_limits<Scalar>::quiet_NaN();
   Scalar wn_std = std::numeric_limits<Scalar>::quiet_NaN();    ///< from the fit's covariance
   Scalar zeta_std = std::numeric_limits<Scalar>::quiet_NaN();  ///< 0 when ζ is known
+  Scalar wn_zeta_correlation = Scalar(0);                      ///< of the fit's (ω̂n, ζ̂); 0 when ζ is held
   Scalar offset = Scalar(0);                                   ///< estimated offset (0 if known)
   Scalar offset_std = Scalar(0);
   Scalar noise_std = std::numeric_limits<Scalar>::quiet_NaN();  ///< s, from the residuals
@@ -436,7 +437,10 @@ class RefinedEstimator {
       e.zeta_std = Scalar(0);
     } else {
       e.zeta = theta(i);
-      e.zeta_std = std_of(i++);
+      e.zeta_std = std_of(i);
+      const Scalar spread = e.wn_std * e.zeta_std;
+      e.wn_zeta_correlation = spread > Scalar(0) ? std::clamp(cov(0, i) / spread, Scalar(-1), Scalar(1)) : Scalar(0);
+      ++i;
     }
     if (!options_.offset_known) {
       e.offset = theta(i);

@@ -20,8 +20,11 @@
 ///
 /// Real rigs (ShaperConfig's last block; all off by default, which is exactly
 /// the paper's model above):
-///  - drive_acceleration: every velocity change is a ramp of one duration τ
-///    (the staircase convolved with a boxcar, which keeps the filter's zeros);
+///  - drive_acceleration: every velocity change is a ramp; the first step at
+///    the drive's limit (τ0 = K·v_max / a, so the identification sees a step as
+///    sharp as the drive can make), the later ones over one duration
+///    τ = v_max / a, and the rest of the move is designed for the first ramp's
+///    own transfer (swing_cancellation.hpp);
 ///  - update(t, x, x_trolley): the measured trolley is the identification's input;
 ///  - damping: where the damping acts (driven_mode.hpp);
 ///  - pre_roll: the shaper watches (commanding 0) before it steps;
@@ -228,13 +231,37 @@ struct ShaperConfig {
   Scalar identification_travel_limit = Scalar(0.5);
 
   // --- real rigs (all unset / default: the paper's ideal model) ---
-  /// The drive's acceleration limit (length unit/s², > 0). Set: every velocity
-  /// change is commanded as a ramp of one common duration
-  /// τ = v_max / drive_acceleration (so the drive never exceeds the limit, even
-  /// where changes come closer than τ), the staircase convolved with a boxcar of length τ: the
-  /// filter's zeros are kept, the displacement is unchanged, the move takes τ
-  /// longer (swing_cancellation.hpp). The identification uses the ramped input.
+  /// The drive's acceleration limit a (length unit/s², > 0). Set: every velocity
+  /// change is commanded as a ramp. The first step K·v_max ramps at the limit,
+  /// over τ0 = K·v_max / a (first_ramp_time()): the identification happens
+  /// during it, and a slower ramp carries less of the mode (the Cramér–Rao bound
+  /// of ω̂ on the default move with σ 0.5 mm at 300 Hz, docs/real_rigs.md: 1.40 %
+  /// for an ideal step, 1.69 % ramped over 0.075 s, 3.54 % over 0.3 s). Every
+  /// later change ramps over one common τ = v_max / a (ramp_time()): their
+  /// staircase stays within [0, v_max],
+  /// so together they never need more than a, even where they come closer than
+  /// τ, and they start after the first ramp has ended. The identified mode is
+  /// cancelled with the first ramp's own transfer: the two remaining
+  /// acceleration switches come from swing_cancellation.hpp (of the TDF's shape,
+  /// turned for that transfer, or the earliest pair if that is less sensitive to
+  /// an error of ω̂), the deceleration is the plain TDF ramped over τ, and the
+  /// cruise lasts what the exact distance needs (each ramp of duration τ_k
+  /// displaces as its step delayed by τ_k / 2). If no such pair of switches
+  /// exists (a very slow drive, whose τ-ramps barely reach the mode), the move
+  /// reduces the swing as much as it can: LockInfo::swing_cancelled is false and
+  /// residual_swing says what is left (on the default move with ωn = 4.273 rad/s:
+  /// below about 220 mm/s²). The late_lock policy does not apply: the switches
+  /// are the earliest suitable ones after the lock. The identification uses the
+  /// ramped input. A slow drive (τ > sharp_first_ramp_up_to) ramps every change,
+  /// the first too, over τ: the staircase convolved with a boxcar, which keeps the
+  /// filter's zeros at any τ (exact cancellation, a less accurate identification).
   std::optional<Scalar> drive_acceleration;
+  /// The first step ramps at the drive's limit (τ0 = K·v_max / a) only while the
+  /// common ramp τ = v_max / a is at most this many seconds; above it every change
+  /// ramps over τ. ≥ 0 (0: always the common ramp; +∞: always the sharp one).
+  /// The default 0.5 s keeps the sharp first ramp where the rest of the move can
+  /// still cancel it (on the default move with ωn = 4.273 rad/s it can up to τ ≈ 1.07 s).
+  Scalar sharp_first_ramp_up_to = Scalar(0.5);
   /// Where the damping acts (driven_mode.hpp): absolute is eq. 15; relative
   /// (rope, pivot) is β = 0; midpoint when not known.
   DampingMechanism damping = DampingMechanism::absolute;
@@ -245,6 +272,12 @@ struct ShaperConfig {
   /// (without one the swing is nearly collinear with ωn: the CRLB of ω̂ grows
   /// about tenfold).
   InitialStatePolicy initial_state = InitialStatePolicy::rest;
+  /// false: the measurement's gain is unknown and estimated with the mode
+  /// (IdentifyOptions::scale_known): a signal in arbitrary units, or the
+  /// payload's share of the first mode on a hook-and-payload rig (1.05 on the
+  /// example rig, a −5.6 % bias of ω̂ with the gain held at 1; docs/real_rigs.md).
+  /// Widens the scatter of ω̂; uses the driven-mode fit.
+  bool scale_known = true;
 };
 
 /// The refined fit's buffer (ShaperConfig::capacity) that holds every sample
@@ -286,8 +319,10 @@ struct LockInfo {
   ModeEstimate<Scalar> estimate;                  ///< the estimate the filter was designed from (ωn, ζ, cond, t)
   RefinedEstimate<Scalar> refined;                ///< the refined fit (status not_yet_valid if only pointwise was used)
   EstimatorKind used = EstimatorKind::pointwise;  ///< where `estimate` came from
-  bool damping_clamped = false;                   ///< the fit gave ζ̂ < 0; `refined` is the refit with ζ held at 0
-  bool used_fallback = false;                     ///< refined requested but failed; the pointwise estimate was used
+  /// the fit gave ζ̂ < 0: `refined` reports ζ = 0 with the unconstrained ω̂ and its
+  /// std widened for the constraint (clamped_damping_wn_std(), identify.hpp)
+  bool damping_clamped = false;
+  bool used_fallback = false;  ///< refined requested but failed; the pointwise estimate was used
   /// The filter designed at the lock: set once the design succeeded, so also
   /// when the move then proves too short for it (move_too_short) or its schedule
   /// not representable; default-constructed (K = 0) if no filter was designed.
@@ -302,9 +337,11 @@ struct LockInfo {
   /// The swing the payload had at the start (from the fit; 0 if assumed at rest).
   bool swing_estimated = false;  ///< the fit estimated the initial state and the design used it
   Scalar initial_swing = 0;      ///< amplitude of that swing (length unit)
-  /// With swing_estimated: true if the acceleration phase cancels it exactly;
-  /// false: the swing was too large for the remaining velocity change, the move
-  /// reduces it as much as it can and residual_swing says what is left.
+  /// With swing_estimated or a drive_acceleration (whose first ramp the design
+  /// has to cancel too): true if the acceleration phase cancels the identified
+  /// mode exactly; false: the swing (or the first ramp's) was too large for the
+  /// remaining velocity change, the move reduces it as much as it can and
+  /// residual_swing says what is left.
   bool swing_cancelled = true;
   Scalar residual_swing = 0;  ///< predicted residual amplitude of the identified mode after the move
 };
@@ -384,11 +421,14 @@ class RealTimeShaper {
  public:
   /// The command for time t under the current state (no side effects): 0 during
   /// the pre-roll, then K·v_max while identifying, the scheduled staircase after
-  /// the lock, 0 when faulted; with a declared drive_acceleration every velocity
-  /// change is a ramp of ramp_time().
+  /// the lock, 0 when faulted; with a declared drive_acceleration the first step
+  /// is a ramp of first_ramp_time() and every later velocity change one of
+  /// ramp_time() (piecewise linear, bending only at pre_roll, pre_roll +
+  /// first_ramp_time() and every switch s and s + ramp_time()).
   Scalar velocity_at(Scalar t) const noexcept {
     switch (phase_) {
-      case ShaperPhase::identifying: return first_step_velocity() * ramp_fraction(t - config_.pre_roll);
+      case ShaperPhase::identifying:
+        return first_step_velocity() * ramp_fraction(t - config_.pre_roll, first_ramp_time_);
       case ShaperPhase::faulted: return Scalar(0);
       case ShaperPhase::shaping:
       case ShaperPhase::finished: return scheduled_velocity(t);
@@ -402,12 +442,17 @@ class RealTimeShaper {
   Scalar commanded_trolley_position(Scalar t) const noexcept {
     const Scalar s = t - config_.pre_roll;
     if (!(s > Scalar(0))) return Scalar(0);
-    if (!(ramp_time_ > Scalar(0))) return first_step_velocity() * s;
-    return first_step_velocity() * (s < ramp_time_ ? s * s / (Scalar(2) * ramp_time_) : s - ramp_time_ / Scalar(2));
+    const Scalar tau = first_ramp_time_;
+    if (!(tau > Scalar(0))) return first_step_velocity() * s;
+    return first_step_velocity() * (s < tau ? s * s / (Scalar(2) * tau) : s - tau / Scalar(2));
   }
 
-  /// τ of every velocity change (0 without a declared drive_acceleration).
+  /// τ = v_max / drive_acceleration of every velocity change after the first
+  /// step, i.e. of every scheduled switch (0 without a declared drive_acceleration).
   Scalar ramp_time() const noexcept { return ramp_time_; }
+  /// τ0 = K·v_max / drive_acceleration of the first step (0 without a declared
+  /// drive_acceleration): it ramps at the drive's limit.
+  Scalar first_ramp_time() const noexcept { return first_ramp_time_; }
   /// Time from the shaper's start at which the move ends (last switch + ramp_time()); valid after a lock.
   Scalar end_time() const noexcept { return switch_times_[switch_count - 1] + ramp_time_; }
 
@@ -435,8 +480,10 @@ class RealTimeShaper {
   const std::array<Scalar, switch_count>& velocities() const noexcept { return velocities_; }
   /// The scheduled staircase as a Profile from the start (allocates; not for the
   /// real-time loop): with a pre-roll its first segment is the pre-roll at 0;
-  /// with a declared drive_acceleration the drive executes it with every change
-  /// ramped over ramp_time() (the move then ends at end_time()).
+  /// with a declared drive_acceleration the drive executes it with the first
+  /// step ramped over first_ramp_time() and every later change over ramp_time()
+  /// (RampedProfile(schedule(), ramp_time(), first_ramp_time()); the move then
+  /// ends at end_time()).
   /// @throws std::logic_error if the shaper has not locked successfully.
   Profile<Scalar> schedule() const {
     if (!lock_.locked || lock_.fault != ShaperFault::none)
@@ -487,6 +534,9 @@ class RealTimeShaper {
                " s must last longer than the identification window)",
            c.window_end);
     if (c.drive_acceleration) validate::positive(who, "drive_acceleration", *c.drive_acceleration);
+    if (!(c.sharp_first_ramp_up_to >= Scalar(0)))
+      validate::fail(who, "sharp_first_ramp_up_to", "be >= 0 s (+inf: always)",
+                     static_cast<double>(c.sharp_first_ramp_up_to));
     if (c.damping != DampingMechanism::absolute && c.damping != DampingMechanism::relative &&
         c.damping != DampingMechanism::midpoint)
       fail("damping", "be absolute, relative or midpoint", Scalar(static_cast<int>(c.damping)));
@@ -525,26 +575,39 @@ class RealTimeShaper {
     phase_ = ShaperPhase::faulted;
   }
 
-  /// τ = v_max / a_max. The drive's acceleration on the ramped staircase is
-  /// (v(t) − v(t − τ))/τ with v the staircase, and every staircase the shaper
-  /// commands stays within [0, v_max]: so it never exceeds a_max, whatever the
-  /// identified filter (a τ from the largest single step alone would let two
-  /// changes closer than τ add up).
+  /// τ = v_max / a_max of the later changes. The drive's acceleration on them is
+  /// (v(t) − v(t − τ))/τ with v their staircase (the schedule less the first
+  /// step, which is a0 = K·v_max from pre_roll on), and the schedule stays within
+  /// [0, v_max]: so it never exceeds a_max, whatever the identified filter (a τ
+  /// from the largest single step alone would let two changes closer than τ add
+  /// up); the first ramp (slope exactly a_max) ends before the first switch, and
+  /// while the later ramps overlap the span [pre_roll, pre_roll + τ] their sum
+  /// less a0/τ is (v(t) − a0)/τ ∈ [−a0/τ, (v_max − a0)/τ].
   static Scalar ramp_time_for(const Config& c) noexcept {
     if (!c.drive_acceleration) return Scalar(0);
     return c.v_max / *c.drive_acceleration;
   }
 
+  /// τ0 = K·v_max / a_max of the first step: the drive's limit, exactly; the
+  /// common τ for a slow drive (τ > sharp_first_ramp_up_to).
+  static Scalar first_ramp_time_for(const Config& c) noexcept {
+    if (!c.drive_acceleration) return Scalar(0);
+    const Scalar common = ramp_time_for(c);
+    if (!(common <= c.sharp_first_ramp_up_to)) return common;
+    return c.K * c.v_max / *c.drive_acceleration;
+  }
+
   /// Share of a velocity change made s after it starts: 0 before, 1 after the
-  /// ramp (a step when ramp_time is 0: 1 from s = 0 on).
-  Scalar ramp_fraction(Scalar s) const noexcept {
+  /// ramp of duration tau (a step when tau is 0: 1 from s = 0 on).
+  static Scalar ramp_fraction(Scalar s, Scalar tau) noexcept {
     if (s < Scalar(0)) return Scalar(0);
-    if (!(ramp_time_ > Scalar(0)) || s >= ramp_time_) return Scalar(1);
-    return s / ramp_time_;
+    if (!(tau > Scalar(0)) || s >= tau) return Scalar(1);
+    return s / tau;
   }
 
   /// The scheduled staircase (switch_times_, velocities_ after the first step at
-  /// pre_roll), each change ramped over ramp_time_.
+  /// pre_roll), the first step ramped over first_ramp_time_, each later change
+  /// over ramp_time_.
   Scalar scheduled_velocity(Scalar t) const noexcept {
     if (t < config_.pre_roll) return Scalar(0);
     if (!(ramp_time_ > Scalar(0))) {
@@ -553,10 +616,10 @@ class RealTimeShaper {
       return Scalar(0);
     }
     // the staircase convolved with the boxcar: a sum of ramped changes
-    Scalar v = first_step_velocity() * ramp_fraction(t - config_.pre_roll);
+    Scalar v = first_step_velocity() * ramp_fraction(t - config_.pre_roll, first_ramp_time_);
     for (std::size_t i = 0; i < switch_count; ++i) {
       const Scalar next = i + 1 < switch_count ? velocities_[i + 1] : Scalar(0);
-      v += (next - velocities_[i]) * ramp_fraction(t - switch_times_[i]);
+      v += (next - velocities_[i]) * ramp_fraction(t - switch_times_[i], ramp_time_);
     }
     // the exact value lies between 0 and ±v_max; clamp the rounding of the sum
     const Scalar top = signed_v_max();
@@ -568,7 +631,7 @@ class RealTimeShaper {
   /// between two frames, so that the fit's piecewise-linear trolley is exact
   /// there: the start of the move (t = 0 without a pre-roll: the trolley rests
   /// at 0 before it), and, for the commanded input, the start and end of the
-  /// first step's ramp.
+  /// first step's ramp (pre_roll, pre_roll + first_ramp_time()).
   void push_input_knots(Scalar t, bool trolley_given) noexcept {
     const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
     if (identifier_.size() == 0 && t > Scalar(0) && !(config_.pre_roll > Scalar(0))) {
@@ -578,14 +641,14 @@ class RealTimeShaper {
       }
     }
     if (trolley_given || identifier_.size() == 0) return;
-    for (const Scalar b : {config_.pre_roll, config_.pre_roll + ramp_time_})
+    for (const Scalar b : {config_.pre_roll, config_.pre_roll + first_ramp_time_})
       if (b > last_fit_time_ && b < t && identifier_.push(b, nan, commanded_trolley_position(b))) last_fit_time_ = b;
   }
 
   /// True if the lock-time fit must be the driven-mode one (identify.hpp).
   bool uses_driven_model() const noexcept {
     return trolley_measured_ || config_.drive_acceleration || config_.damping != DampingMechanism::absolute ||
-           config_.pre_roll > Scalar(0) || config_.initial_state != InitialStatePolicy::rest;
+           config_.pre_roll > Scalar(0) || config_.initial_state != InitialStatePolicy::rest || !config_.scale_known;
   }
 
   /// True if v may be commanded: finite, the sign of the move or 0, |v| ≤ v_max.
@@ -651,6 +714,7 @@ class RealTimeShaper {
     IdentifyOptions<Scalar> o;
     o.damping = config_.damping;
     o.offset_known = config_.offset_known;
+    o.scale_known = config_.scale_known;
     o.known_damping = config_.known_damping;
     o.outlier_threshold = config_.outlier_threshold;
     std::optional<Scalar> hint;
@@ -688,6 +752,7 @@ class RealTimeShaper {
     re.zeta = r.zeta;
     re.wn_std = r.wn_std;
     re.zeta_std = r.zeta_std;
+    re.wn_zeta_correlation = r.wn_zeta_correlation;
     re.offset = r.offset;
     re.offset_std = r.offset_std;
     re.noise_std = r.noise_std;
@@ -739,14 +804,17 @@ class RealTimeShaper {
       if (!lock_driven_fit()) return;
     } else if (config_.estimator == EstimatorKind::refined) {
       lock_.refined = refined_.refine();
-      const auto& r = lock_.refined;
+      auto& r = lock_.refined;
       if (r.status == EstimateStatus::damping_out_of_range && r.zeta < Scalar(0)) {
-        // ζ̂ < 0: the constrained fit (ζ held at its bound 0) is the estimate
-        const RefinedEstimate<Scalar> clamped = refined_.refine(Scalar(0));
-        if (clamped.valid() || clamped.status == EstimateStatus::too_uncertain) {
-          lock_.refined = clamped;
-          lock_.damping_clamped = true;
-        }
+        // ζ̂ < 0 (noise on a lightly damped mode): ζ is taken as 0, ω̂ stays the
+        // unconstrained fit's (unbiased) and its std is widened for the
+        // constraint (clamped_damping_wn_std, identify.hpp). The ζ-held refit
+        // reported the ζ-known std: its interval held the truth in 2 % of the
+        // clamped runs (crane_driver --wn 3.1 --zeta 0.03 --rate 200 --noise 0.7).
+        r.wn_std = clamped_damping_wn_std(r.wn_std, r.zeta, r.zeta_std, r.wn_zeta_correlation);
+        r.zeta = Scalar(0);
+        r.status = r.wn_std <= config_.max_relative_std * r.wn ? EstimateStatus::valid : EstimateStatus::too_uncertain;
+        lock_.damping_clamped = true;
       }
       // The data say ωn cannot be told: no fallback to the (noisier) pointwise one.
       if (r.status == EstimateStatus::too_uncertain) return fail(ShaperFault::estimate_too_uncertain);
@@ -765,7 +833,8 @@ class RealTimeShaper {
     if (!est.valid()) return fail(ShaperFault::no_valid_estimate);
     TdfDesign<Scalar> d = try_design_tdf(est.wn, est.zeta, config_.K);
     if (!d.ok()) return fail(ShaperFault::design_failed);
-    if (lock_.swing_estimated) return design_for_swing(t, d.filter);
+    // a swing to cancel, or a first ramp of its own: the acceleration phase is designed
+    if (lock_.swing_estimated || first_ramp_time_ != ramp_time_) return design_for_swing(t, d.filter);
     const Scalar s = t - config_.pre_roll;  // from the step
     int m = 0;
     if (!(d.filter.delays()[1] > s)) {  // the paper's failure case: T̂ already past
@@ -795,29 +864,42 @@ class RealTimeShaper {
     phase_ = ShaperPhase::shaping;
   }
 
-  /// The rest of the move for a payload that was already swinging
-  /// (swing_cancellation.hpp): the acceleration phase's two switches cancel the
-  /// whole swing; the deceleration is the plain TDF `filter`, placed so that the
-  /// move ends exactly on target.
+  /// The rest of the move for a payload that was already swinging, or whose
+  /// first step ramped over its own first_ramp_time_ (swing_cancellation.hpp):
+  /// the acceleration phase's two switches cancel the whole swing (the one the
+  /// payload had, from the fit's initial state, and the one the first ramp
+  /// excites); the deceleration is the plain TDF `filter`, ramped over
+  /// ramp_time_, placed so that the move ends exactly on target.
   void design_for_swing(Scalar t, const TimeDelayFilter<Scalar>& filter) noexcept {
     using std::abs;
     using std::exp;
     const IdentifyResult<Scalar>& r = lock_.identified;
+    const bool swing = lock_.swing_estimated;
     const Scalar sign = config_.distance > Scalar(0) ? Scalar(1) : Scalar(-1);
     const Scalar v_max = config_.v_max, K = config_.K;
-    const Scalar t0 = first_fit_time_;
-    const SwingMode<Scalar> mode{r.wn, r.zeta, input_damping_fraction<Scalar>(config_.damping)};
-    const Scalar r0 = sign * r.initial_position, v0 = sign * r.initial_velocity;
+    // the swing's state is the fit's at its first sample; at rest, from the step
+    const Scalar t0 = swing ? first_fit_time_ : config_.pre_roll;
+    const SwingMode<Scalar> mode{lock_.estimate.wn, lock_.estimate.zeta,
+                                 input_damping_fraction<Scalar>(config_.damping)};
+    const Scalar r0 = swing ? sign * r.initial_position : Scalar(0);
+    const Scalar v0 = swing ? sign * r.initial_velocity : Scalar(0);
+    const Scalar tau = ramp_time_, tau0 = first_ramp_time_;
+    const auto delays = filter.delays();
+    // At rest the TDF's shape first (the second switch half a damped period after
+    // the first, both on the line of W): with K = 1/4 the TDF is insensitive to
+    // a small error of ω̂ to first order, the earliest pair of the scan is not;
+    // for a fast drive (B0/B ≈ e^{p(τ − τ0)/2}) it is the TDF moved (τ − τ0)/2 earlier.
     const AccelerationPhase<Scalar> a = design_acceleration_phase(mode, r0, v0, K * v_max, config_.pre_roll - t0,
-                                                                  (Scalar(1) - K) * v_max, ramp_time_, t - t0);
+                                                                  (Scalar(1) - K) * v_max, tau, t - t0, tau0, !swing);
     if (!a.found) return fail(ShaperFault::design_failed);
     const Scalar s1 = t0 + a.u1, s2 = t0 + a.u2;
-    const auto delays = filter.delays();
-    // the deceleration start from the displacement (ramps do not change it):
-    // |D| = v_max·t_c + v_max(A1 T1 + A2 T2) − Σ Δv_j s_j over the acceleration steps
+    // the deceleration start from the displacement, −Σ Δv_j (s_j + τ_j / 2):
+    // |D| = v_max·t_c + v_max(A1 T1 + A2 T2) − Σ Δv_j s_j over the acceleration
+    // steps + K·v_max (τ − τ0)/2 (0 when every change ramps alike)
     const Scalar moments = K * v_max * config_.pre_roll + a.dv1 * s1 + a.dv2 * s2;
     const Scalar distance = sign * config_.distance;
-    const Scalar tc = (distance + moments) / v_max - (filter.A1 * delays[1] + filter.A2 * delays[2]);
+    const Scalar first_ramp_shift = tau0 == tau ? Scalar(0) : K * v_max * (tau - tau0) / Scalar(2);
+    const Scalar tc = (distance + moments - first_ramp_shift) / v_max - (filter.A1 * delays[1] + filter.A2 * delays[2]);
     lock_.filter = filter;
     if (!(tc >= s2)) return fail(ShaperFault::move_too_short);
     StaircaseSwitches<Scalar> sw{{s1, s2, tc, tc + delays[1], tc + delays[2]},
@@ -832,17 +914,18 @@ class RealTimeShaper {
     const Scalar u[6] = {config_.pre_roll - t0, a.u1, a.u2, tc - t0, tc + delays[1] - t0, tc + delays[2] - t0};
     const Scalar dv[6] = {K * v_max, a.dv1, a.dv2, -K * v_max, -filter.A1 * v_max, -filter.A2 * v_max};
     lock_.residual_swing =
-        abs(residual_phasor(mode, r0, v0, u, dv, 6, ramp_time_)) * exp(-mode.alpha() * (end_time() - t0));
+        abs(residual_phasor(mode, r0, v0, u, dv, 6, tau, tau0)) * exp(-mode.alpha() * (end_time() - t0));
     phase_ = ShaperPhase::shaping;
   }
 
   Config config_;
   RefinedEstimator<Scalar> refined_;
-  ModeIdentifier<Scalar> identifier_;  ///< samples since the start for the driven-mode fit
-  bool trolley_measured_ = false;      ///< update(t, x, x_trolley) was called
-  Scalar first_fit_time_ = 0;          ///< time of the first sample in identifier_
-  Scalar last_fit_time_ = 0;           ///< time of the latest sample in identifier_
-  Scalar ramp_time_ = ramp_time_for(config_);
+  ModeIdentifier<Scalar> identifier_;                      ///< samples since the start for the driven-mode fit
+  bool trolley_measured_ = false;                          ///< update(t, x, x_trolley) was called
+  Scalar first_fit_time_ = 0;                              ///< time of the first sample in identifier_
+  Scalar last_fit_time_ = 0;                               ///< time of the latest sample in identifier_
+  Scalar ramp_time_ = ramp_time_for(config_);              ///< τ of every switch
+  Scalar first_ramp_time_ = first_ramp_time_for(config_);  ///< τ0 of the first step
   ModeEstimate<Scalar> candidate_;
   LockInfo<Scalar> lock_;
   ShaperPhase phase_ = ShaperPhase::identifying;

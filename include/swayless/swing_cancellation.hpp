@@ -21,9 +21,19 @@
 ///   V(p) = B(p)/p · Σ Δv_j e^{−p u_j},   B(p) = (1 − e^{−pτ}) / (pτ)  (B = 1 at τ = 0).
 /// The deceleration half is the plain TDF (its own sum is 0), so only the
 /// acceleration half has to meet the condition. Its first step a0 = K·v_max at
-/// u0 is already commanded; the remaining A = (1 − K) v_max is split into
-/// a1 = λA at u1 and a2 = (1 − λ)A at u2, both after the lock:
-///   a1 e^{−p u1} + a2 e^{−p u2} = W,   W = p C / B(p) − a0 e^{−p u0}.
+/// u0 is already commanded, over its own ramp τ0 (transfer B0; τ0 = τ, B0 = B
+/// when every change ramps alike); the remaining A = (1 − K) v_max is split into
+/// a1 = λA at u1 and a2 = (1 − λ)A at u2, both after the lock and after the
+/// first ramp's end u0 + τ0 (so that no two rising ramps add up):
+///   a1 e^{−p u1} + a2 e^{−p u2} = W,   W = (p C − a0 B0(p) e^{−p u0}) / B(p).
+/// For a payload at rest (C = 0) with τ0 = τ this is the TDF's own condition;
+/// with a shorter first ramp (an acceleration-limited drive whose first step
+/// ramps at the drive's limit, shaper.hpp) W = −a0 (B0/B) e^{−p u0}, and the
+/// switches of the TDF's shape (u2 = u1 + π/ωd, both steps on the line of W:
+/// z1 (a1 − a2 e^{απ/ωd}) = W, closed form) are the TDF's turned and scaled for
+/// the first ramp's transfer; with K = 1/4 the TDF is insensitive to a small
+/// error of ω̂ to first order, so that solution is preferred (least_sensitive)
+/// unless its first switch falls too late after the lock.
 /// Two vectors of lengths a_j e^{α u_j} that add up to W: a triangle, solvable
 /// iff |a1 e^{αu1} − a2 e^{αu2}| ≤ |W| ≤ a1 e^{αu1} + a2 e^{αu2}, each angle
 /// free modulo 2π (a later switch by whole damped periods; with damping a later
@@ -91,6 +101,19 @@ std::complex<Scalar> residual_phasor(const SwingMode<Scalar>& m, Scalar r0, Scal
   return (-(p + m.beta()) * V + (p + Scalar(2) * m.alpha()) * r0 + v0) / m.wd();
 }
 
+/// The same with the first step dv[0] ramped over its own first_ramp_time.
+template <typename Scalar>
+std::complex<Scalar> residual_phasor(const SwingMode<Scalar>& m, Scalar r0, Scalar v0, const Scalar* u,
+                                     const Scalar* dv, int n, Scalar ramp_time, Scalar first_ramp_time) noexcept {
+  if (n < 1 || first_ramp_time == ramp_time) return residual_phasor(m, r0, v0, u, dv, n, ramp_time);
+  const std::complex<Scalar> p = m.pole();
+  std::complex<Scalar> sum(0);
+  for (int j = 1; j < n; ++j) sum += dv[j] * std::exp(-p * u[j]);
+  const std::complex<Scalar> V =
+      (ramp_transfer(p, first_ramp_time) * dv[0] * std::exp(-p * u[0]) + ramp_transfer(p, ramp_time) * sum) / p;
+  return (-(p + m.beta()) * V + (p + Scalar(2) * m.alpha()) * r0 + v0) / m.wd();
+}
+
 /// The acceleration phase after the lock.
 template <typename Scalar>
 struct AccelerationPhase {
@@ -148,36 +171,85 @@ bool polish_switches(std::complex<Scalar> p, Scalar a1, Scalar a2, std::complex<
 /// @param r0, v0    swing state (r, r') at t0, before the move (forward frame)
 /// @param a0, u0    the first step (K·v_max) and its time from t0
 /// @param remaining (1 − K) v_max, the velocity change still to make (> 0)
-/// @param ramp_time τ of every step (0: ideal steps)
+/// @param ramp_time τ of every later step (0: ideal steps)
 /// @param u_min     earliest allowed switch (the lock, from t0)
+/// @param first_ramp_time τ0 of the first step (< 0, the default: ramp_time);
+///        the switches come after its end u0 + τ0 as well
+/// @param least_sensitive false: the earliest pair (the scan); true: of the
+///        earliest pair and the two of the TDF's shape (u2 = u1 + π/ωd, both
+///        steps on the line of W, one either way, each at its earliest after
+///        u_min), the one whose acceleration phase leaves the least at ωn·(1 ± 2 %).
+///        With K = 1/4 the TDF is insensitive to a small error of ω̂ to first
+///        order; the earliest pair is not.
 template <typename Scalar>
 AccelerationPhase<Scalar> design_acceleration_phase(const SwingMode<Scalar>& mode, Scalar r0, Scalar v0, Scalar a0,
-                                                    Scalar u0, Scalar remaining, Scalar ramp_time,
-                                                    Scalar u_min) noexcept {
+                                                    Scalar u0, Scalar remaining, Scalar ramp_time, Scalar u_min,
+                                                    Scalar first_ramp_time = Scalar(-1),
+                                                    bool least_sensitive = false) noexcept {
   using std::abs;
   using std::arg;
   using std::exp;
   using std::isfinite;
   AccelerationPhase<Scalar> best;
+  if (first_ramp_time < Scalar(0)) first_ramp_time = ramp_time;
   if (!(mode.wn > Scalar(0)) || !(mode.zeta >= Scalar(0)) || !(mode.zeta < Scalar(1)) || !(remaining > Scalar(0)) ||
-      !isfinite(r0) || !isfinite(v0) || !isfinite(a0) || !isfinite(u0) || !isfinite(u_min) || !(ramp_time >= Scalar(0)))
+      !isfinite(r0) || !isfinite(v0) || !isfinite(a0) || !isfinite(u0) || !isfinite(u_min) ||
+      !(ramp_time >= Scalar(0)) || !(first_ramp_time >= Scalar(0)) || !isfinite(first_ramp_time))
     return best;
+  if (first_ramp_time != ramp_time && u0 + first_ramp_time > u_min) u_min = u0 + first_ramp_time;
   const std::complex<Scalar> p = mode.pole();
   const Scalar wd = mode.wd();
-  const std::complex<Scalar> W = p * rest_condition(mode, r0, v0) / ramp_transfer(p, ramp_time) - a0 * exp(-p * u0);
+  const std::complex<Scalar> B = ramp_transfer(p, ramp_time);
+  const std::complex<Scalar> W =
+      first_ramp_time == ramp_time
+          ? p * rest_condition(mode, r0, v0) / B - a0 * exp(-p * u0)
+          : (p * rest_condition(mode, r0, v0) - a0 * ramp_transfer(p, first_ramp_time) * exp(-p * u0)) / B;
+  const Scalar period = Scalar(2) * pi<Scalar> / wd, step = period / Scalar(64);
+  // what the acceleration phase leaves if the mode is at ωn (1 ± 2 %) instead
+  const auto sensitivity = [&](const AccelerationPhase<Scalar>& c) {
+    Scalar sum = 0;
+    for (const Scalar f : {Scalar(0.98), Scalar(1.02)}) {
+      SwingMode<Scalar> m = mode;
+      m.wn *= f;
+      const std::complex<Scalar> q = m.pole();
+      sum += abs((a0 * ramp_transfer(q, first_ramp_time) * exp(-q * u0) +
+                  ramp_transfer(q, ramp_time) * (c.dv1 * exp(-q * c.u1) + c.dv2 * exp(-q * c.u2))) /
+                     q -
+                 rest_condition(m, r0, v0));
+    }
+    return sum;
+  };
+  Scalar least = std::numeric_limits<Scalar>::infinity();
+  if (least_sensitive) {
+    // e^{−p(u + π/ωd)} = −e^{απ/ωd} e^{−pu}: z1 (a1 − a2 e^{απ/ωd}) = W, so z1 along
+    // W with a1 − a2 e^{απ/ωd} = |W| e^{−α u1}, or against it with −|W| e^{−α u1}; a1 + a2 = A
+    const Scalar half = pi<Scalar> / wd, grow = exp(mode.alpha() * half);
+    for (const Scalar side : {Scalar(1), Scalar(-1)}) {
+      AccelerationPhase<Scalar> c;
+      c.u1 = detail::next_time_at_phase(side > Scalar(0) ? arg(W) : arg(W) + pi<Scalar>, wd, u_min);
+      c.u2 = c.u1 + half;
+      c.dv1 = (remaining * grow + side * abs(W) * exp(-mode.alpha() * c.u1)) / (Scalar(1) + grow);
+      c.dv2 = remaining - c.dv1;
+      c.found = c.exact = c.dv1 > Scalar(0) && c.dv1 < remaining;
+      if (c.found && sensitivity(c) < least) {
+        least = sensitivity(c);
+        best = c;
+      }
+    }
+  }
+  AccelerationPhase<Scalar> scan;
   // Scan the later switch u2 upwards from the lock; for each, the earlier one
   // u1 ∈ [u_min, u2) where a1 = (W − A z2)/(z1 − z2) is real (z = e^{−pu}), with
   // 0 ≤ a1 ≤ A; the first such pair (the earliest end of the acceleration) is
   // polished by Newton on the exact equation.
-  const Scalar period = Scalar(2) * pi<Scalar> / wd, step = period / Scalar(64);
   const auto imag_part = [&](Scalar u1, std::complex<Scalar> z2) {
     return ((W - remaining * z2) * std::conj(exp(-p * u1) - z2)).imag();
   };
-  for (int k = 1; k <= 192 && !best.found; ++k) {
+  for (int k = 1; k <= 192 && !scan.found; ++k) {
     const Scalar u2 = u_min + Scalar(k) * step;
     const std::complex<Scalar> z2 = exp(-p * u2);
     Scalar previous_u1 = u_min, previous_h = imag_part(u_min, z2);
-    for (int j = 1; j < k && !best.found; ++j) {
+    for (int j = 1; j < k && !scan.found; ++j) {
       const Scalar u1 = u_min + Scalar(j) * step;
       const Scalar h = imag_part(u1, z2);
       if ((previous_h <= Scalar(0)) != (h <= Scalar(0))) {
@@ -197,18 +269,19 @@ AccelerationPhase<Scalar> design_acceleration_phase(const SwingMode<Scalar>& mod
         const Scalar a1 = ((W - remaining * z2) / (z1 - z2)).real();
         if (a1 > Scalar(0) && a1 < remaining && detail::polish_switches(p, a1, remaining - a1, W, v1, v2) &&
             v1 >= u_min && v2 > v1 + Scalar(1e-6) * (Scalar(1) + v1)) {
-          best.found = true;
-          best.exact = true;
-          best.u1 = v1;
-          best.u2 = v2;
-          best.dv1 = a1;
-          best.dv2 = remaining - a1;
+          scan.found = true;
+          scan.exact = true;
+          scan.u1 = v1;
+          scan.u2 = v2;
+          scan.dv1 = a1;
+          scan.dv2 = remaining - a1;
         }
       }
       previous_u1 = u1;
       previous_h = h;
     }
   }
+  if (scan.found && (!best.found || sensitivity(scan) < least)) best = scan;
   if (!best.found) {
     // best effort: both halves aligned with W, one damped period apart
     const Scalar u = detail::next_time_at_phase(arg(W), wd, u_min);
@@ -220,7 +293,7 @@ AccelerationPhase<Scalar> design_acceleration_phase(const SwingMode<Scalar>& mod
   }
   const std::complex<Scalar> left = best.dv1 * exp(-p * best.u1) + best.dv2 * exp(-p * best.u2) - W;
   // back to N(p)/ωd: N = −(p + β) B(p)/p · (left)
-  best.residual = abs(-(p + mode.beta()) * ramp_transfer(p, ramp_time) / p * left) / wd;
+  best.residual = abs(-(p + mode.beta()) * B / p * left) / wd;
   if (best.exact && !(best.residual <= Scalar(1e-6) * (Scalar(1) + abs(r0) + abs(v0) / mode.wn))) best.exact = false;
   return best;
 }

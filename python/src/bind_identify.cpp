@@ -16,13 +16,27 @@ using IdResult = swayless::IdentifyResult<double>;
 using IdOptions = swayless::IdentifyOptions<double>;
 using Crlb = swayless::CramerRaoBound<double>;
 
-/// "absolute", "relative" or "midpoint" (strings only). @throws TypeError / ValueError
-swayless::DampingMechanism parse_damping(const py::handle& h) {
+/// identify()'s damping keyword: a declared mechanism ("absolute", "relative",
+/// "midpoint"), "estimate" (β free: DampingFit::estimated) or "auto"
+/// (DampingFit::automatic), set into `o` (strings only). @throws TypeError / ValueError
+enum class IdentifyDamping { absolute, relative, midpoint, estimate, automatic };
+constexpr const char* identify_damping_default = "auto";
+void set_identify_damping(const py::handle& h, IdOptions& o) {
+  using swayless::DampingFit;
   using swayless::DampingMechanism;
-  return parse_choice<DampingMechanism>(h, "damping",
-                                        {{"absolute", DampingMechanism::absolute},
-                                         {"relative", DampingMechanism::relative},
-                                         {"midpoint", DampingMechanism::midpoint}});
+  switch (parse_choice<IdentifyDamping>(h, "damping",
+                                        {{"auto", IdentifyDamping::automatic},
+                                         {"estimate", IdentifyDamping::estimate},
+                                         {"absolute", IdentifyDamping::absolute},
+                                         {"relative", IdentifyDamping::relative},
+                                         {"midpoint", IdentifyDamping::midpoint}})) {
+    case IdentifyDamping::absolute: o.damping = DampingMechanism::absolute; break;
+    case IdentifyDamping::relative: o.damping = DampingMechanism::relative; break;
+    case IdentifyDamping::midpoint: o.damping = DampingMechanism::midpoint; break;
+    case IdentifyDamping::estimate: o.damping_fit = DampingFit::estimated; return;
+    case IdentifyDamping::automatic: o.damping_fit = DampingFit::automatic; return;
+  }
+  o.damping_fit = DampingFit::declared;
 }
 
 /// "rest" or "estimate" (strings only). @throws TypeError / ValueError
@@ -52,7 +66,7 @@ IdOptions identify_options(const py::object& damping, const py::object& initial_
                            bool scale_known, std::optional<double> known_damping, double initial_trolley_velocity,
                            std::optional<std::pair<double, double>> window, const char* who) {
   IdOptions o;
-  o.damping = parse_damping(damping);
+  set_identify_damping(damping, o);
   o.initial_state = parse_initial_state(initial_state);
   o.offset_known = offset_known;
   o.scale_known = scale_known;
@@ -82,7 +96,10 @@ std::string identify_repr(const IdResult& r) {
   if (r.scale != 1 || r.scale_std != 0) s += ", scale=" + fmt(r.scale) + " +- " + fmt(r.scale_std);
   return s + ", noise_std=" + fmt(r.noise_std) + ", samples=" + std::to_string(r.samples) +
          (r.outliers ? ", outliers=" + std::to_string(r.outliers) : "") +
-         (r.damping_clamped ? ", damping_clamped=True" : "") + ", status='" + swayless::to_string(r.status) + "')";
+         (r.damping_clamped ? ", damping_clamped=True" : "") +
+         (r.input_damping_estimated ? ", input_damping=" + fmt(r.input_damping) + " +- " + fmt(r.input_damping_std)
+                                    : "") +
+         ", status='" + swayless::to_string(r.status) + "')";
 }
 
 const char* identify_doc = R"doc(
@@ -98,7 +115,15 @@ move) drives the mode (driven_mode.hpp)
 
 with beta = 2 zeta wn when the damping acts on the payload's absolute velocity
 (air drag, eq. 15 of the paper), 0 when it acts on the swing (rope, hook, pivot
-friction), zeta wn (midpoint) when not known. The trolley is interpolated
+friction), zeta wn (midpoint) when not known; or beta fitted as one more
+linear parameter, projected onto its physical range [0, 2 zeta wn]
+(damping='estimate'; wn_std widened as for zeta < 0 when projected); or, the
+default damping='auto', fitted where the log carries it: the midpoint fit,
+then beta estimated instead if the Fisher information of the free-beta model
+there gives std(beta) <= zeta wn (the free fit's wn variance is then no more
+than the midpoint's worst-case squared bias plus its variance; a short window
+after one velocity step never qualifies, a long log with several moves does).
+input_damping_estimated says which model the result is. The trolley is interpolated
 linearly between samples and the mode discretised exactly (no integrator).
 (wn, zeta) are fitted non-linearly from a grid of start values; the scale, the
 initial swing and the offset by linear least squares inside (variable
@@ -126,9 +151,11 @@ relative : array_like
     (length unit; any unit with scale_known=False), same length as t.
 trolley : array_like
     1-D array of the trolley position (length unit), same length as t.
-damping : {'absolute', 'relative', 'midpoint'}, default 'midpoint'
+damping : {'auto', 'estimate', 'absolute', 'relative', 'midpoint'}, default 'auto'
     Where the damping acts: beta = 2 zeta wn, 0 or zeta wn (not known: halves
-    the worst-case bias of either guess). Keyword-only, as are the following.
+    the worst-case bias of either guess); 'estimate': beta fitted in
+    [0, 2 zeta wn]; 'auto': estimated where the log carries it, else the
+    midpoint (above). Keyword-only, as are the following.
 initial_state : {'rest', 'estimate'}, default 'estimate'
     'rest': the payload hangs still at t[0] (r = r' = 0 before any trolley
     motion); 'estimate': r(t[0]) and r'(t[0]) are fitted (a payload already
@@ -191,9 +218,11 @@ wn, zeta : float
     The true mode (wn > 0, 0 <= zeta < 1).
 sigma : float
     Noise standard deviation (> 0, units of the relative displacement).
-damping : {'absolute', 'relative', 'midpoint'}, default 'midpoint'
-    The damping mechanism the fit assumes (as identify()). Keyword-only, as
-    are all but t and trolley.
+damping : {'auto', 'estimate', 'absolute', 'relative', 'midpoint'}, default 'auto'
+    The damping model of the fit (as identify()): 'estimate', beta one more
+    parameter; 'auto', the model identify()'s
+    rule picks at the truth (estimate if its bound on beta is <= zeta wn, else
+    the midpoint). Keyword-only, as are all but t and trolley.
 initial_state : {'rest', 'estimate'}, default 'estimate'
     As identify(): 'estimate' fits the initial swing.
 offset_known : bool, default False
@@ -210,6 +239,9 @@ scale, offset : float, default 1.0 and 0.0
     The true gain and offset of the measurement.
 initial_position, initial_velocity : float, default 0.0
     The true r(t[0]) and r'(t[0]) (after the velocity jump at t[0]).
+input_damping_fraction : float or None, default None
+    The true beta / (2 zeta wn) in [0, 1] where beta is fitted ('estimate',
+    'auto'); None: that of a declared damping, 0.5 otherwise.
 
 Returns
 -------
@@ -274,6 +306,19 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       member("unclamped_zeta", &IdResult::unclamped_zeta, "the fit's zeta before the clamp (= zeta unless clamped)"),
       member("unclamped_wn_std", &IdResult::unclamped_wn_std,
              "the fit's std of wn before the clamp widened it (= wn_std unless clamped), rad/s"),
+      member("input_damping", &IdResult::input_damping,
+             "beta of the model, rad/s: the declared 2 f zeta wn, or the fitted one in [0, 2 zeta wn]"),
+      member("input_damping_std", &IdResult::input_damping_std, "its standard deviation (0 when declared), rad/s"),
+      member("input_damping_fraction", &IdResult::input_damping_fraction,
+             "f = beta / (2 zeta wn): 1 absolute, 0 relative, 0.5 midpoint, or fitted (NaN if zeta <= 0)"),
+      member("input_damping_fraction_std", &IdResult::input_damping_fraction_std,
+             "its standard deviation (0 when declared)"),
+      member("unclamped_input_damping", &IdResult::unclamped_input_damping,
+             "the fitted beta before the projection onto [0, 2 zeta wn], rad/s"),
+      member("input_damping_estimated", &IdResult::input_damping_estimated,
+             "beta was fitted (damping='estimate', or chosen by 'auto')"),
+      member("input_damping_clamped", &IdResult::input_damping_clamped,
+             "the fitted beta was outside [0, 2 zeta wn] and projected onto it; wn_std widened"),
       computed(
           "status", [](const IdResult& r) { return std::string(swayless::to_string(r.status)); },
           [](IdResult& r, const py::handle& h) { r.status = parse_status(h); },
@@ -303,7 +348,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
         return swayless::identify(t, relative, trolley, o);
       },
       py::arg("t"), py::arg("relative"), py::arg("trolley"), py::kw_only(),
-      py::arg("damping") = py::str(swayless::to_string(defaults.damping)),
+      py::arg("damping") = py::str(identify_damping_default),
       py::arg("initial_state") = py::str(defaults.initial_state == swayless::InitialState::rest ? "rest" : "estimate"),
       py::arg("offset_known") = defaults.offset_known, py::arg("scale_known") = defaults.scale_known,
       py::arg("known_damping") = py::none(), py::arg("initial_trolley_velocity") = defaults.initial_trolley_velocity,
@@ -317,7 +362,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
          const py::object& damping, const py::object& initial_state, bool offset_known, bool scale_known,
          std::optional<double> known_damping, double initial_trolley_velocity,
          std::optional<std::pair<double, double>> window, double scale, double offset, double initial_position,
-         double initial_velocity) {
+         double initial_velocity, std::optional<double> input_damping_fraction) {
         constexpr const char* who = "identify_cramer_rao_bound";
         const DoubleArray t_arr = vector_arg(t_obj.obj, "t");
         const std::vector<double> t(t_arr.data(), t_arr.data() + t_arr.shape(0));
@@ -337,17 +382,19 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
         truth.offset = offset;
         truth.initial_position = initial_position;
         truth.initial_velocity = initial_velocity;
+        truth.input_damping_fraction = input_damping_fraction;
         py::gil_scoped_release release;
         // validates the rest (and the Fisher matrix); std::invalid_argument -> ValueError
         return swayless::cramer_rao_bound(t, trolley, o, truth, sigma);
       },
       py::arg("t"), py::arg("trolley"), py::kw_only(), py::arg("wn"), py::arg("zeta"), py::arg("sigma"),
-      py::arg("damping") = py::str(swayless::to_string(defaults.damping)),
+      py::arg("damping") = py::str(identify_damping_default),
       py::arg("initial_state") = py::str(defaults.initial_state == swayless::InitialState::rest ? "rest" : "estimate"),
       py::arg("offset_known") = defaults.offset_known, py::arg("scale_known") = defaults.scale_known,
       py::arg("known_damping") = py::none(), py::arg("initial_trolley_velocity") = defaults.initial_trolley_velocity,
       py::arg("window") = py::none(), py::arg("scale") = 1.0, py::arg("offset") = 0.0,
-      py::arg("initial_position") = 0.0, py::arg("initial_velocity") = 0.0, identify_crlb_doc);
+      py::arg("initial_position") = 0.0, py::arg("initial_velocity") = 0.0,
+      py::arg("input_damping_fraction") = py::none(), identify_crlb_doc);
 }
 
 }  // namespace swayless_py

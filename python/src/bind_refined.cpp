@@ -143,6 +143,8 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       member("zeta", &RefinedEst::zeta, "damping ratio (the fixed value when damping_fixed)"),
       member("wn_std", &RefinedEst::wn_std, "standard deviation of wn from the fit's covariance, rad/s"),
       member("zeta_std", &RefinedEst::zeta_std, "standard deviation of zeta (0 when zeta was not fitted)"),
+      member("wn_zeta_correlation", &RefinedEst::wn_zeta_correlation,
+             "correlation of the fit's (wn, zeta) estimates (0 when zeta was not fitted)"),
       member("offset", &RefinedEst::offset, "estimated constant measurement offset (0 if declared known)"),
       member("offset_std", &RefinedEst::offset_std, "its standard deviation (0 if known)"),
       member("noise_std", &RefinedEst::noise_std, "s: the measurement noise std estimated from the residuals"),
@@ -432,12 +434,17 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
   const auto crlb_fields = std::make_tuple(
       member("wn_std", &Crlb::wn_std, "lower bound on std(wn_hat), rad/s"),
       member("zeta_std", &Crlb::zeta_std, "lower bound on std(zeta_hat); NaN when zeta is known"),
-      member("offset_std", &Crlb::offset_std, "lower bound on std(offset_hat); NaN when the offset is known"));
+      member("offset_std", &Crlb::offset_std, "lower bound on std(offset_hat); NaN when the offset is known"),
+      member("input_damping_std", &Crlb::input_damping_std,
+             "identify_cramer_rao_bound(): lower bound on std(beta_hat), rad/s; NaN when beta is declared"),
+      member("input_damping_estimated", &Crlb::input_damping_estimated,
+             "identify_cramer_rao_bound(): the bound is that of the model with beta estimated"));
   std::apply([&](const auto&... f) { value_object(crlb, f...); }, crlb_fields);
   std::apply([&](const auto&... f) { picklable(crlb, f...); }, crlb_fields);
   crlb.def("__repr__", [](const Crlb& b) {
     return "CramerRaoBound(wn_std=" + fmt(b.wn_std) + ", zeta_std=" + fmt(b.zeta_std) +
-           ", offset_std=" + fmt(b.offset_std) + ")";
+           ", offset_std=" + fmt(b.offset_std) +
+           (b.input_damping_estimated ? ", input_damping_std=" + fmt(b.input_damping_std) : std::string()) + ")";
   });
 
   const swayless::FitParameters fit_defaults;

@@ -86,10 +86,14 @@ identification_travel_limit : float, default 0.5
     (identification_overrun).
 drive_acceleration : float or None, default None
     The drive's acceleration limit (length/s^2, > 0). Set: every velocity
-    change is commanded as a ramp of ramp_time = v_max / drive_acceleration
-    (the staircase convolved with a boxcar: the filter's zeros are kept, the
-    displacement is unchanged, the move takes ramp_time longer), and the
-    identification uses the ramped input. None: ideal velocity steps.
+    change is commanded as a ramp. The first step ramps at the limit, over
+    first_ramp_time = K * v_max / drive_acceleration (a sharper step to
+    identify from), every later change over ramp_time = v_max /
+    drive_acceleration, and the remaining switches are designed to cancel the
+    mode with those ramps (the move ends exactly on target). A slow drive
+    (ramp_time > sharp_first_ramp_up_to) ramps every change over ramp_time:
+    the staircase convolved with a boxcar, which keeps the filter's zeros.
+    The identification uses the ramped input. None: ideal velocity steps.
 damping : {"absolute", "relative", "midpoint"}, default "absolute"
     Where the swing's damping acts: "absolute" on the payload's absolute
     velocity (air drag; the paper's eq. 15), "relative" on the swing itself
@@ -103,6 +107,16 @@ initial_state : {"rest", "estimate", "detect"}, default "rest"
     paper); "estimate" fits the swing it has and designs the move to cancel it
     too; "detect" fits both and estimates the swing only if the pre-roll shows
     one (a chi-square test at 0.1 %). Anything but "rest" needs pre_roll > 0.
+scale_known : bool, default True
+    False: the gain of the measurement is unknown and estimated with the mode
+    (a signal in arbitrary units, or the payload's share of the first mode on
+    a hook-and-payload rig, about 1.05 on the example rig, where a gain held at
+    1 biases the estimate by about -5.6 %). Widens the scatter of the estimate.
+sharp_first_ramp_up_to : float, default 0.5
+    With drive_acceleration: the first step ramps at the drive's limit
+    (K * v_max / drive_acceleration, a sharper step to identify from) only while
+    the common ramp time v_max / drive_acceleration is at most this many
+    seconds; a slower drive ramps every change over the common time. >= 0.
 
 Raises
 ------
@@ -168,6 +182,8 @@ swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
   c.damping = parse_damping(k.damping);
   c.pre_roll = k.pre_roll;
   c.initial_state = parse_initial_state_policy(k.initial_state);
+  c.scale_known = k.scale_known;
+  c.sharp_first_ramp_up_to = k.sharp_first_ramp_up_to;
   return c;
 }
 
@@ -371,7 +387,7 @@ float or numpy.ndarray
     The velocity, of t's shape.)doc")
       .def("reset", &Shaper::reset, "Start a new move (the shaper's start is again t = 0).")
       .def_property_readonly("ramp_time", &Shaper::ramp_time,
-                             "s, the ramp of every velocity change (0 without drive_acceleration)")
+                             "s, the ramp of every velocity change after the first (0 without drive_acceleration)")
       .def_property_readonly("end_time", &Shaper::end_time,
                              "s from the start, the end of the scheduled move (last switch + ramp_time); valid after "
                              "the lock")
@@ -482,6 +498,12 @@ RuntimeError
       .def_property_readonly(
           "initial_state", [](const Shaper& s) { return std::string(swayless::to_string(s.config().initial_state)); },
           "'rest', 'estimate' or 'detect'")
+      .def_property_readonly(
+          "scale_known", [](const Shaper& s) { return s.config().scale_known; },
+          "False: the measurement's gain is estimated with the mode")
+      .def_property_readonly(
+          "first_ramp_time", [](const Shaper& s) { return s.first_ramp_time(); },
+          "s the first step ramps over (0 for an ideal drive)")
       .def_property_readonly(
           "outlier_threshold", [](const Shaper& s) { return s.config().outlier_threshold; },
           "outlier threshold of the fit, robust standard deviations (<= 0: off)")

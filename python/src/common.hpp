@@ -419,6 +419,8 @@ struct ShaperKwargs {
   py::object damping;
   double pre_roll;
   py::object initial_state;
+  bool scale_known;
+  double sharp_first_ramp_up_to;
 };
 
 /// The pybind11 arguments of ShaperKwargs, in its order, with ShaperConfig<double>'s
@@ -437,7 +439,8 @@ inline auto shaper_kwargs_args(const py::object& capacity_default, const py::obj
       py::arg("max_consecutive_rejected") = static_cast<long long>(d.max_consecutive_rejected),
       py::arg("identification_travel_limit") = d.identification_travel_limit,
       py::arg("drive_acceleration") = py::none(), py::arg("damping") = py::str(swayless::to_string(d.damping)),
-      py::arg("pre_roll") = d.pre_roll, py::arg("initial_state") = py::str(swayless::to_string(d.initial_state)));
+      py::arg("pre_roll") = d.pre_roll, py::arg("initial_state") = py::str(swayless::to_string(d.initial_state)),
+      py::arg("scale_known") = d.scale_known, py::arg("sharp_first_ramp_up_to") = d.sharp_first_ramp_up_to);
 }
 
 /// f(head..., ShaperKwargs) as a function of (head..., the ShaperKwargs fields),
@@ -445,19 +448,35 @@ inline auto shaper_kwargs_args(const py::object& capacity_default, const py::obj
 /// listed once, here, for every binding that takes them.
 template <typename... Head, typename F>
 auto taking_shaper_kwargs(F f) {
-  return [f](Head... head, double K, double v_max, double distance, std::pair<double, double> window,
-             std::optional<double> known_damping, const py::object& late_lock, int max_extra_periods,
-             const py::object& estimator, std::optional<bool> offset_known, std::optional<long long> capacity,
-             double outlier_threshold, double max_relative_std, double sample_timeout,
-             long long max_consecutive_rejected, double identification_travel_limit,
-             std::optional<double> drive_acceleration, const py::object& damping, double pre_roll,
-             const py::object& initial_state) {
-    return f(
-        std::forward<Head>(head)...,
-        ShaperKwargs{K, v_max, distance, window, known_damping, late_lock, max_extra_periods, estimator, offset_known,
-                     capacity, outlier_threshold, max_relative_std, sample_timeout, max_consecutive_rejected,
-                     identification_travel_limit, drive_acceleration, damping, pre_roll, initial_state});
-  };
+  return
+      [f](Head... head, double K, double v_max, double distance, std::pair<double, double> window,
+          std::optional<double> known_damping, const py::object& late_lock, int max_extra_periods,
+          const py::object& estimator, std::optional<bool> offset_known, std::optional<long long> capacity,
+          double outlier_threshold, double max_relative_std, double sample_timeout, long long max_consecutive_rejected,
+          double identification_travel_limit, std::optional<double> drive_acceleration, const py::object& damping,
+          double pre_roll, const py::object& initial_state, bool scale_known, double sharp_first_ramp_up_to) {
+        return f(std::forward<Head>(head)..., ShaperKwargs{K,
+                                                           v_max,
+                                                           distance,
+                                                           window,
+                                                           known_damping,
+                                                           late_lock,
+                                                           max_extra_periods,
+                                                           estimator,
+                                                           offset_known,
+                                                           capacity,
+                                                           outlier_threshold,
+                                                           max_relative_std,
+                                                           sample_timeout,
+                                                           max_consecutive_rejected,
+                                                           identification_travel_limit,
+                                                           drive_acceleration,
+                                                           damping,
+                                                           pre_roll,
+                                                           initial_state,
+                                                           scale_known,
+                                                           sharp_first_ramp_up_to});
+      };
 }
 
 /// The ShaperConfig of the keywords. The library validates it (RealTimeShaper's

@@ -17,6 +17,7 @@ _C128 = npt.NDArray[np.complex128]
 _Scalar = Union[float, int]
 _EstimatorName = Literal["refined", "pointwise"]
 _DampingName = Literal["absolute", "relative", "midpoint"]
+_IdentifyDampingName = Literal["auto", "estimate", "absolute", "relative", "midpoint"]
 _InitialStatePolicyName = Literal["rest", "estimate", "detect"]
 _InitialStateName = Literal["rest", "estimate"]
 
@@ -207,6 +208,8 @@ class RefinedEstimate(_Value):
     @property
     def zeta_std(self) -> float: ...
     @property
+    def wn_zeta_correlation(self) -> float: ...
+    @property
     def offset(self) -> float: ...
     @property
     def offset_std(self) -> float: ...
@@ -281,6 +284,10 @@ class CramerRaoBound(_Value):
     def zeta_std(self) -> float: ...
     @property
     def offset_std(self) -> float: ...
+    @property
+    def input_damping_std(self) -> float: ...
+    @property
+    def input_damping_estimated(self) -> bool: ...
 
 def cramer_rao_bound(
     times: npt.ArrayLike,
@@ -332,6 +339,20 @@ class IdentifyResult(_Value):
     @property
     def unclamped_wn_std(self) -> float: ...
     @property
+    def input_damping(self) -> float: ...
+    @property
+    def input_damping_std(self) -> float: ...
+    @property
+    def input_damping_fraction(self) -> float: ...
+    @property
+    def input_damping_fraction_std(self) -> float: ...
+    @property
+    def unclamped_input_damping(self) -> float: ...
+    @property
+    def input_damping_estimated(self) -> bool: ...
+    @property
+    def input_damping_clamped(self) -> bool: ...
+    @property
     def status(self) -> Literal["valid", "no_excitation", "not_converged", "damping_out_of_range", "too_short"]: ...
     @property
     def valid(self) -> bool: ...
@@ -341,7 +362,7 @@ def identify(
     relative: npt.ArrayLike,
     trolley: npt.ArrayLike,
     *,
-    damping: _DampingName = "midpoint",
+    damping: _IdentifyDampingName = "auto",
     initial_state: _InitialStateName = "estimate",
     offset_known: bool = False,
     scale_known: bool = True,
@@ -358,7 +379,7 @@ def identify_cramer_rao_bound(
     wn: float,
     zeta: float,
     sigma: float,
-    damping: _DampingName = "midpoint",
+    damping: _IdentifyDampingName = "auto",
     initial_state: _InitialStateName = "estimate",
     offset_known: bool = False,
     scale_known: bool = True,
@@ -369,6 +390,7 @@ def identify_cramer_rao_bound(
     offset: float = 0.0,
     initial_position: float = 0.0,
     initial_velocity: float = 0.0,
+    input_damping_fraction: Optional[float] = None,
 ) -> CramerRaoBound: ...
 
 class Profile(_Value):
@@ -502,6 +524,8 @@ class Shaper:
         damping: _DampingName = "absolute",
         pre_roll: float = 0.0,
         initial_state: _InitialStatePolicyName = "rest",
+        scale_known: bool = True,
+        sharp_first_ramp_up_to: float = 0.5,
     ) -> None: ...
     def update(self, t: float, x: float, trolley: Optional[float] = None) -> Tuple[float, ShaperPhase]: ...
     def run(
@@ -583,6 +607,10 @@ class Shaper:
     def pre_roll(self) -> float: ...
     @property
     def initial_state(self) -> _InitialStatePolicyName: ...
+    @property
+    def scale_known(self) -> bool: ...
+    @property
+    def first_ramp_time(self) -> float: ...
 
 class Trajectory(_Value):
     @property
@@ -715,6 +743,8 @@ def simulate_maneuver(
     damping: _DampingName = "absolute",
     pre_roll: float = 0.0,
     initial_state: _InitialStatePolicyName = "rest",
+    scale_known: bool = True,
+    sharp_first_ramp_up_to: float = 0.5,
 ) -> ManeuverResult: ...
 def residual_amplitude(
     plant: Union[LinearModePlant, PendulumPlant], profile: Profile, observe: float = 0.0, dt: float = 5e-4

@@ -195,7 +195,7 @@ def test_signatures_are_introspectable():
         "K", "v_max", "distance", "window", "known_damping", "late_lock", "max_extra_periods", "estimator",
         "offset_known", "capacity", "outlier_threshold", "max_relative_std", "sample_timeout",
         "max_consecutive_rejected", "identification_travel_limit", "drive_acceleration", "damping", "pre_roll",
-        "initial_state",
+        "initial_state", "scale_known", "sharp_first_ramp_up_to",
     ]
     assert all(p.kind == p.KEYWORD_ONLY for p in sig.parameters.values())
     sm = inspect.signature(swayless.simulate_maneuver).parameters
@@ -226,8 +226,8 @@ def results():
     est.feed(T, traj.payload)
     run = swayless.AlgebraicEstimator("velocity", 60.0).run(T, traj.payload)
     estimate_fields = {"wn", "zeta", "condition", "time", "status"}
-    refined_fields = {"wn", "zeta", "wn_std", "zeta_std", "offset", "offset_std", "noise_std", "time", "samples",
-                      "outliers", "iterations", "damping_fixed", "status"}
+    refined_fields = {"wn", "zeta", "wn_std", "zeta_std", "wn_zeta_correlation", "offset", "offset_std", "noise_std",
+                      "time", "samples", "outliers", "iterations", "damping_fixed", "status"}
     lock_fields = {"locked", "time", "estimate", "refined", "used", "damping_clamped", "used_fallback", "filter",
                    "extra_periods", "fault", "driven_model", "identified", "swing_estimated", "initial_swing",
                    "swing_cancelled", "residual_swing"}
@@ -244,7 +244,8 @@ def results():
         "EstimatorRun": (run, {"wn", "zeta", "condition", "time", "status"}),
         "StepSegment": (swayless.to_step_segments(swayless.staircase(TDF, 600, 240))[1],
                         {"start", "duration", "steps", "rate"}),
-        "CramerRaoBound": (swayless.cramer_rao_bound(T, 4.273, 0.01, 60.0, 1.0), {"wn_std", "zeta_std", "offset_std"}),
+        "CramerRaoBound": (swayless.cramer_rao_bound(T, 4.273, 0.01, 60.0, 1.0),
+                           {"wn_std", "zeta_std", "offset_std", "input_damping_std", "input_damping_estimated"}),
         "Trajectory": (traj, {"t", "payload", "payload_velocity", "trolley", "relative", "angle", "angular_velocity"}),
     }
 

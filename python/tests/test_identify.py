@@ -175,8 +175,12 @@ def test_bad_arrays_raise_value_error(args, match):
 
 
 def test_bad_options_raise_value_or_type_error():
-    with pytest.raises(ValueError, match=r"damping must be 'absolute', 'relative' or 'midpoint', got 'air'"):
+    with pytest.raises(
+        ValueError, match=r"damping must be 'auto', 'estimate', 'absolute', 'relative' or 'midpoint', got 'air'"
+    ):
         swayless.identify(T, R, X, damping="air")
+    with pytest.raises(ValueError, match=r"got 'free'"):
+        swayless.identify(T, R, X, damping="free")
     with pytest.raises(ValueError, match=r"initial_state must be 'rest' or 'estimate', got 'moving'"):
         swayless.identify(T, R, X, initial_state="moving")
     with pytest.raises(TypeError, match="damping must be the string"):
@@ -222,7 +226,9 @@ def test_bound_rejects_bad_truth_and_a_motion_without_information():
 FIELDS = {
     "wn", "zeta", "wn_std", "zeta_std", "wn_zeta_correlation", "offset", "offset_std", "scale", "scale_std",
     "initial_position", "initial_velocity", "noise_std", "samples", "parameters", "iterations", "damping_clamped",
-    "status", "outliers", "unclamped_zeta", "unclamped_wn_std",
+    "status", "outliers", "unclamped_zeta", "unclamped_wn_std", "input_damping", "input_damping_std",
+    "input_damping_fraction", "input_damping_fraction_std", "unclamped_input_damping", "input_damping_estimated",
+    "input_damping_clamped",
 }
 
 
@@ -299,3 +305,65 @@ def test_a_clamped_damping_keeps_wn_and_widens_its_std():
         else:
             assert res.zeta == res.unclamped_zeta and res.wn_std == res.unclamped_wn_std
     assert seen >= 5
+
+
+# ---- (7) the damping mechanism estimated ('estimate', 'auto') -------------------------------------
+
+
+def moves_log(beta_fraction, duration=6.0, rate=150.0):
+    """Drive moves: +-120 mm/s for 1 s, 0.5 s dwell, there and back, from rest at t = 0."""
+    t = grid(rate, 0.0, duration)
+    phase = np.mod(t, 3.0)
+    velocity = np.where(phase < 1.0, 120.0, 0.0) - np.where((phase >= 1.5) & (phase < 2.5), 120.0, 0.0)
+    trolley = np.concatenate([[0.0], np.cumsum(velocity[:-1] * np.diff(t))])
+    return t, simulate(t, trolley, WN, ZETA, beta_fraction), trolley
+
+
+@pytest.mark.parametrize("beta_fraction", [0.0, 0.5, 1.0])
+def test_estimate_recovers_beta_on_a_long_log(beta_fraction):
+    t, r, trolley = moves_log(beta_fraction)
+    for damping in ("estimate", "auto"):
+        res = swayless.identify(t, r + 55.0, trolley, damping=damping, initial_state="rest")
+        assert res.valid and res.input_damping_estimated, (damping, res)
+        assert abs(res.wn - WN) <= 1e-4 * WN
+        assert abs(res.input_damping_fraction - beta_fraction) <= 0.01
+        assert 0.0 <= res.input_damping <= 2 * res.zeta * res.wn
+        assert res.parameters == 4  # wn, zeta, offset, beta
+
+
+def test_auto_is_the_midpoint_on_a_short_step_and_the_default():
+    t, r, trolley = step_log("absolute")
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        y = r + 55.0 + 0.5 * rng.standard_normal(t.size)
+        auto = swayless.identify(t, y, trolley, initial_state="rest")  # damping='auto' by default
+        midpoint = swayless.identify(t, y, trolley, damping="midpoint", initial_state="rest")
+        assert not auto.input_damping_estimated and auto == midpoint
+        assert auto.input_damping_fraction == 0.5 and auto.input_damping_std == 0.0
+    # the bound of 'auto' is the midpoint's there; 'estimate' costs ~20x on wn
+    kw = dict(wn=WN, zeta=ZETA, sigma=0.5, initial_state="rest", offset=55.0)
+    auto = swayless.identify_cramer_rao_bound(t, trolley, **kw)
+    midpoint = swayless.identify_cramer_rao_bound(t, trolley, damping="midpoint", **kw)
+    free = swayless.identify_cramer_rao_bound(t, trolley, damping="estimate", input_damping_fraction=1.0, **kw)
+    assert auto.wn_std == midpoint.wn_std
+    assert free.wn_std > 10 * midpoint.wn_std
+    with pytest.raises(ValueError, match="input_damping_fraction"):
+        swayless.identify_cramer_rao_bound(t, trolley, damping="estimate", input_damping_fraction=2.0, **kw)
+
+
+def test_estimate_with_noise_is_near_its_bound_on_a_long_log():
+    t, r, trolley = moves_log(1.0)
+    bound = swayless.identify_cramer_rao_bound(
+        t, trolley, wn=WN, zeta=ZETA, sigma=1.0, damping="estimate", initial_state="rest", offset=55.0,
+        input_damping_fraction=1.0,
+    )
+    rng = np.random.default_rng(5)
+    errors = []
+    for _ in range(60):
+        res = swayless.identify(t, r + 55.0 + rng.standard_normal(t.size), trolley, initial_state="rest")
+        assert res.valid and res.input_damping_estimated
+        errors.append(res.wn - WN)
+    rmse = float(np.sqrt(np.mean(np.square(errors))))
+    # 60 runs: the sample RMSE of an efficient estimator is within +-25 % of its bound
+    # with probability > 0.99 (chi-square with 60 degrees of freedom)
+    assert 0.75 * bound.wn_std <= rmse <= 1.25 * bound.wn_std

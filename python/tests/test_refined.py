@@ -78,7 +78,8 @@ def test_cramer_rao_bound_values_and_nans():
     off = swayless.cramer_rao_bound(t, S1["wn"], S1["zeta"], S1["V"], S1["sigma"], offset=True)
     assert off.wn_std > b.wn_std and off.offset_std > 0  # estimating the offset costs accuracy
     d = off.to_dict()
-    assert set(d) == {"wn_std", "zeta_std", "offset_std"} and d["wn_std"] == off.wn_std
+    assert set(d) == {"wn_std", "zeta_std", "offset_std", "input_damping_std", "input_damping_estimated"}
+    assert d["wn_std"] == off.wn_std and math.isnan(d["input_damping_std"]) and not d["input_damping_estimated"]
     # scales with sigma
     b2 = swayless.cramer_rao_bound(t, S1["wn"], S1["zeta"], S1["V"], 2.0)
     assert b2.wn_std == pytest.approx(2 * b.wn_std, rel=1e-12)
@@ -256,8 +257,12 @@ def test_shaper_projects_a_negative_zeta_onto_zero_and_exposes_its_estimator():
         assert copy.stored_samples == t.size
         if lock.damping_clamped:
             clamped += 1
-            assert lock.estimate.zeta == 0 and lock.refined.damping_fixed
-            assert copy.refine(fixed_damping=0.0).wn == lock.refined.wn
+            # zeta taken as 0; wn the unconstrained fit's, its std widened for the constraint
+            free = copy.refine()
+            assert lock.estimate.zeta == 0 == lock.refined.zeta and not lock.refined.damping_fixed
+            assert free.zeta < 0 and free.wn == lock.refined.wn == lock.estimate.wn
+            assert lock.refined.wn_std >= free.wn_std
+            assert -1 <= free.wn_zeta_correlation <= 1
         else:
             assert copy.refine().wn == lock.refined.wn == lock.estimate.wn
     assert 40 // 5 < clamped < 40  # zeta = 0 plant: about half the free fits give zeta < 0

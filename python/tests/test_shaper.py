@@ -246,10 +246,18 @@ def test_real_rig_keywords_and_properties():
     assert sh.drive_acceleration == 1000.0 and sh.damping == "relative"
     assert sh.pre_roll == 0.4 and sh.initial_state == "detect"
     assert sh.ramp_time == pytest.approx(240.0 / 1000.0)
-    # 0 during the pre-roll, then the first step ramps over ramp_time
+    # 0 during the pre-roll, then the first step ramps at the drive's limit: 60 mm/s over 0.06 s
+    assert sh.first_ramp_time == pytest.approx(60.0 / 1000.0)
     assert sh.velocity_at(0.3) == 0.0
-    assert sh.velocity_at(0.4 + 0.12) == pytest.approx(30.0)
-    assert sh.commanded_trolley_position(np.array([0.4, 1.0]))[1] == pytest.approx(60.0 * (0.6 - 0.12))
+    assert sh.velocity_at(0.4 + 0.03) == pytest.approx(30.0)
+    assert sh.velocity_at(0.4 + 0.12) == pytest.approx(60.0)
+    assert sh.commanded_trolley_position(np.array([0.4, 1.0]))[1] == pytest.approx(60.0 * (0.6 - 0.03))
+    # a slow drive (v_max / a above sharp_first_ramp_up_to) ramps the first step over ramp_time too
+    slow = swayless.Shaper(drive_acceleration=150.0)
+    assert slow.ramp_time == pytest.approx(1.6) and slow.first_ramp_time == slow.ramp_time
+    assert swayless.Shaper(drive_acceleration=150.0, sharp_first_ramp_up_to=2.0).first_ramp_time == pytest.approx(0.4)
+    with pytest.raises(ValueError, match="sharp_first_ramp_up_to"):
+        swayless.Shaper(sharp_first_ramp_up_to=-1.0)
     d = swayless.Shaper()
     assert d.drive_acceleration is None and d.damping == "absolute" and d.pre_roll == 0 and d.initial_state == "rest"
 
@@ -274,8 +282,19 @@ def test_ramped_drive_and_relative_damping_are_identified_exactly():
     lock = sh.lock_info
     assert lock.driven_model and lock.identified.valid
     assert abs(lock.estimate.wn / 4.273 - 1) < 3e-4
-    assert not lock.swing_estimated and lock.residual_swing == 0
+    # the sharp first ramp is cancelled by the designed switches (not a boxcar): residual at round-off
+    assert not lock.swing_estimated and lock.swing_cancelled and lock.residual_swing < 1e-9
     assert pickle_roundtrip(lock) == lock
+
+
+def test_unknown_scale_is_estimated_at_the_lock():
+    sh = swayless.Shaper(scale_known=False)
+    assert sh.scale_known is False and swayless.Shaper().scale_known is True
+    assert _rig_until_lock(sh, with_trolley=True) == P.shaping
+    lock = sh.lock_info
+    assert lock.driven_model and lock.identified.valid
+    assert lock.identified.scale == pytest.approx(1.0, abs=1e-3) and lock.identified.scale_std > 0
+    assert abs(lock.estimate.wn / 4.273 - 1) < 3e-4
 
 
 def test_initial_swing_is_estimated_from_the_pre_roll():

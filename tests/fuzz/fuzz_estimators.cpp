@@ -1,9 +1,13 @@
 // Fuzz target: the identification and design building blocks, double and float.
 // The first byte picks the scalar type and one of
-//  0  AlgebraicEstimator: random options, a sample stream (step responses with
-//     noise, gaps, broken times and values); every update's status is checked.
-//  1  RefinedEstimator: the same stream, refine() and refine(held ζ) at random
-//     points, held ζ anywhere (negative, ≥ 1, NaN); every estimate is checked.
+//  0  AlgebraicEstimator: random options (any damping mechanism), a sample
+//     stream (step responses with noise, gaps, broken times and values), fed
+//     either as update(t, x) or as update(t, x, trolley) with a measured trolley
+//     (the step's, or garbage: specials, jumps), with the other form mixed in;
+//     every update's status is checked.
+//  1  RefinedEstimator: the same stream (either form), refine() and refine(held ζ)
+//     at random points, held ζ anywhere (negative, ≥ 1, NaN); every estimate is
+//     checked.
 //  2  try_design_tdf / design_tdf / max_first_step_gain with random and extreme
 //     arguments: ok() ⇒ T and the amplitudes finite, amplitudes in [0, 1]
 //     summing to 1; design_tdf agrees and throws only std::invalid_argument.
@@ -64,6 +68,23 @@ std::optional<double> damping(Input& in) {
     case 7: return in.special();
     default: return std::nullopt;
   }
+}
+
+DampingMechanism mechanism(Input& in) {
+  switch (in.byte() % 4) {
+    case 1: return DampingMechanism::relative;
+    case 2: return DampingMechanism::midpoint;
+    default: return DampingMechanism::absolute;
+  }
+}
+
+// The trolley position fed with a sample at t of a measured-input run: the
+// ideal velocity step's (V t), or now and then a special value or a jump.
+double trolley_at(Input& in, double t, double step) {
+  const std::uint8_t b = in.byte();
+  if (b < 240) return step * t;
+  if (b < 248) return in.special();
+  return step * t + (b % 2 ? 1 : -1) * in.log_uniform(1e-6, 1e6);
 }
 
 // A sample stream: the step response of a mode (velocity or position step) with
@@ -137,6 +158,8 @@ void fuzz_algebraic(Input& in) {
   const double m = magnitude(in);
   o.magnitude = to_scalar<Scalar>(m);
   if (const auto z = damping(in)) o.known_damping = to_scalar<Scalar>(*z);
+  o.damping = mechanism(in);
+  const bool measured = in.byte() % 3 == 0;  // update(t, x, trolley)
   std::optional<AlgebraicEstimator<Scalar>> est;
   try {
     est.emplace(o);
@@ -148,17 +171,30 @@ void fuzz_algebraic(Input& in) {
                  std::is_same<Scalar, float>::value ? "float" : "double",
                  o.input == StepInput::velocity ? "velocity" : "position", double(o.magnitude),
                  o.known_damping ? "" : "(none) ", o.known_damping ? double(*o.known_damping) : 0.0);
-  Stream stream(in, std::isfinite(m) ? m : 1.0, o.input == StepInput::velocity);
+  const double step = std::isfinite(m) ? m : 1.0;
+  Stream stream(in, step, o.input == StepInput::velocity);
   double td, xd;
-  bool any = false;
+  bool any = false, measured_form = measured;
   Scalar last = 0;
   while (stream.next(td, xd)) {
     const Scalar t = to_scalar<Scalar>(td), x = to_scalar<Scalar>(xd);
-    const bool reject = !std::isfinite(t) || !std::isfinite(x) || t < Scalar(0) || (any && !(t > last));
-    const EstimateStatus s = est->update(t, x);
+    // a measured run: now and then a sample of the other form (rejected), and
+    // the trolley position may be garbage (rejected if not finite)
+    const bool other_form = in.byte() >= 248;
+    const bool three = measured != other_form;
+    const Scalar xi = three ? to_scalar<Scalar>(trolley_at(in, td, step)) : Scalar(0);
+    // the run's first accepted sample fixes its form; the other form is rejected
+    const bool reject = !std::isfinite(t) || !std::isfinite(x) || t < Scalar(0) || (any && !(t > last)) ||
+                        (three && !std::isfinite(xi)) || (any && three != measured_form);
+    const EstimateStatus s = three ? est->update(t, x, xi) : est->update(t, x);
     if (verbose())
-      std::fprintf(stderr, "  update(%.17g, %.17g) -> %s wn %.17g zeta %.17g\n", double(t), double(x), to_string(s),
-                   double(est->estimate().wn), double(est->estimate().zeta));
+      std::fprintf(stderr, "  update(%.17g, %.17g%s%.17g) -> %s wn %.17g zeta %.17g\n", double(t), double(x),
+                   three ? ", trolley " : ", ", three ? double(xi) : 0.0, to_string(s), double(est->estimate().wn),
+                   double(est->estimate().zeta));
+    if (!reject && !any) measured_form = three;
+    SWAYLESS_FUZZ_CHECK(!(any || !reject) || est->measured_input() == measured_form,
+                        "measured_input() %d in a run of the %s form", int(est->measured_input()),
+                        measured_form ? "measured" : "ideal-step");
     SWAYLESS_FUZZ_CHECK((s == EstimateStatus::rejected_sample) == reject,
                         "update(%.17g, %.17g) after t = %.17g: status %s", double(t), double(x), double(last),
                         to_string(s));
@@ -208,6 +244,8 @@ void fuzz_refined(Input& in) {
     default: o.outlier_threshold = to_scalar<Scalar>(in.uniform(2, 10));
   }
   o.max_iterations = in.byte() % 8 == 7 ? in.integer(-2, 2) : in.integer(1, 60);
+  o.damping = mechanism(in);
+  const bool measured = in.byte() % 3 == 0;  // update(t, y, trolley)
   std::optional<RefinedEstimator<Scalar>> est;
   try {
     est.emplace(o);
@@ -221,19 +259,29 @@ void fuzz_refined(Input& in) {
                  std::is_same<Scalar, float>::value ? "float" : "double", double(o.magnitude),
                  o.known_damping ? "" : "(none) ", o.known_damping ? double(*o.known_damping) : 0.0,
                  int(o.offset_known), o.capacity, double(o.outlier_threshold), o.max_iterations);
-  Stream stream(in, std::isfinite(m) ? m : 1.0, true);
+  const double step = std::isfinite(m) ? m : 1.0;
+  Stream stream(in, step, true);
   double td, xd;
   std::size_t accepted = 0;
-  bool any = false;
+  bool any = false, measured_form = measured;
   Scalar last = 0;
   int refines = 0;
   while (stream.next(td, xd)) {
     const Scalar t = to_scalar<Scalar>(td), x = to_scalar<Scalar>(xd);
-    const bool reject = !std::isfinite(t) || !std::isfinite(x) || t < Scalar(0) || (any && !(t > last));
-    est->update(t, x);
+    const bool other_form = in.byte() >= 248;
+    const bool three = measured != other_form;
+    const Scalar xi = three ? to_scalar<Scalar>(trolley_at(in, td, step)) : Scalar(0);
+    // the run's first accepted sample fixes its form; the other form is rejected
+    const bool reject = !std::isfinite(t) || !std::isfinite(x) || t < Scalar(0) || (any && !(t > last)) ||
+                        (three && !std::isfinite(xi)) || (any && three != measured_form);
+    if (three)
+      est->update(t, x, xi);
+    else
+      est->update(t, x);
     if (verbose())
       std::fprintf(stderr, "  update(%.17g, %.17g) -> pointwise %s wn %.17g\n", double(t), double(x),
                    to_string(est->pointwise().status), double(est->pointwise().wn));
+    if (!reject && !any) measured_form = three;
     if (!reject) {
       any = true;
       last = t;

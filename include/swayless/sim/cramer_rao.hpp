@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -31,6 +32,11 @@ struct CramerRaoBound {
   Scalar wn_std = std::numeric_limits<Scalar>::quiet_NaN();
   Scalar zeta_std = std::numeric_limits<Scalar>::quiet_NaN();    ///< NaN when ζ is known
   Scalar offset_std = std::numeric_limits<Scalar>::quiet_NaN();  ///< NaN when the offset is known
+  /// Driven mode only: the bound on the input damping β (rad/s) when the model
+  /// estimates it (NaN when declared), and whether it does (DampingFit::automatic
+  /// decides by its rule at the truth).
+  Scalar input_damping_std = std::numeric_limits<Scalar>::quiet_NaN();
+  bool input_damping_estimated = false;
 };
 
 /// Largest condition number of the column-equilibrated Jacobian for which
@@ -125,6 +131,9 @@ struct DrivenModeTruth {
   Scalar wn = 0, zeta = 0;
   Scalar scale = 1, offset = 0;
   Scalar initial_position = 0, initial_velocity = 0;  ///< r(t_0), r'(t_0⁺)
+  /// The true β / (2ζωn) in [0, 1] when the fit estimates β (DampingFit
+  /// estimated or automatic); unset: that of options.damping.
+  std::optional<Scalar> input_damping_fraction;
 };
 
 /// CRLB of the parameters identify() fits with `options` (which parameters are
@@ -132,9 +141,15 @@ struct DrivenModeTruth {
 /// sampled at `times` with white Gaussian noise σ, the trolley at `trolley`:
 /// σ²(JᵀJ)⁻¹ with J the exact Jacobian at the truth. wn_std, zeta_std (NaN when
 /// ζ is known) and offset_std (NaN when known) of the full model, so every
-/// nuisance parameter fitted costs what it costs.
+/// nuisance parameter fitted costs what it costs. options.damping_fit:
+/// declared, the model with options.damping's β (the variance of that model;
+/// a β that differs from the truth's adds a bias, not in the bound); estimated,
+/// β one more parameter at truth.input_damping_fraction; automatic, the bound of
+/// the model identify()'s rule picks at the truth (estimated if its bound on β is
+/// ≤ ζωn, else the midpoint).
 /// @throws std::invalid_argument as identify() on bad arrays, on a truth outside
-///   ωn > 0, 0 ≤ ζ < 1, on σ not finite and > 0, or a singular Fisher information.
+///   ωn > 0, 0 ≤ ζ < 1, a fraction outside [0, 1], on σ not finite and > 0, or a
+///   singular Fisher information.
 template <typename Scalar>
 CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const std::vector<Scalar>& trolley,
                                         const IdentifyOptions<Scalar>& options, const DrivenModeTruth<Scalar>& truth,
@@ -147,45 +162,70 @@ CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const 
   validate::finite(who, "offset", truth.offset);
   validate::finite(who, "initial_position", truth.initial_position);
   validate::finite(who, "initial_velocity", truth.initial_velocity);
+  if (truth.input_damping_fraction &&
+      !(*truth.input_damping_fraction >= Scalar(0) && *truth.input_damping_fraction <= Scalar(1)))
+    validate::fail(who, "input_damping_fraction", "be in [0, 1]", static_cast<double>(*truth.input_damping_fraction));
   validate_identify_options(who, options);
   const detail::ModeLog<Scalar> log = detail::checked_log<Scalar>(who, times, nullptr, trolley, options);
   const std::size_t n = log.t.size();
   using Problem = detail::DrivenModeProblem<Scalar>;
   using Real = typename Problem::Real;
   std::vector<Real> h(n), velocity(n);
-  const Problem fit(log.t.data(), log.y.data(), log.xi.data(), n, h.data(), velocity.data(), nullptr, options);
-  if (n < static_cast<std::size_t>(fit.parameters()) + 1)
-    throw std::invalid_argument(std::string(who) + ": " + std::to_string(fit.parameters()) +
-                                " parameters need more than " + std::to_string(n) + " samples");
+  Problem fit(log.t.data(), log.y.data(), log.xi.data(), n, h.data(), velocity.data(), nullptr, options);
   using Vec = typename Problem::Vec;
   using Mat = typename Problem::Mat;
   Vec nonlinear(fit.nonlinear());
   nonlinear(0) = Real(truth.wn);
   if (!fit.damping_held()) nonlinear(1) = Real(truth.zeta);
-  const auto linear =
-      fit.linear_for(Real(truth.scale), Real(truth.initial_position), Real(truth.initial_velocity), Real(truth.offset));
-  typename Problem::Gram gram;
-  fit.responses(nonlinear(0), fit.damping_held() ? fit.held_damping() : nonlinear(1), gram);
-  fit.derivatives(nonlinear, linear, gram);
-  Mat normal;
-  Vec gradient;
-  fit.full(gram, linear, normal, gradient);
-  IdentifyResult<Scalar> r;
-  fit.fill(r, fit.full_parameters(nonlinear, linear), normal, Real(0), n);
-  if (r.status == IdentifyStatus::no_excitation)
-    throw std::invalid_argument(std::string(who) +
-                                ": the Fisher information is singular: these samples and this trolley motion do not "
-                                "tell the fitted parameters apart");
-  // fill() scaled the covariance by the residual variance (0 here): redo with σ²
-  const int p = fit.parameters();
-  Eigen::LDLT<Mat> ldlt(normal);
-  const Mat cov = ldlt.solve(Mat::Identity(p, p)) * Real(sigma * sigma);
-  CramerRaoBound<Scalar> b;
-  using std::sqrt;
-  b.wn_std = Scalar(sqrt(cov(0, 0)));
-  if (!fit.damping_held()) b.zeta_std = Scalar(sqrt(cov(1, 1)));
-  if (!options.offset_known) b.offset_std = Scalar(sqrt(cov(p - 1, p - 1)));
-  return b;
+  const Real fraction = truth.input_damping_fraction ? Real(*truth.input_damping_fraction)
+                                                     : input_damping_fraction<Real>(options.damping);
+  const Real beta = Real(2) * fraction * Real(truth.zeta) * Real(truth.wn);
+  // the bound of the model as `fit` is set (β declared or estimated)
+  const auto bound = [&]() {
+    if (n < static_cast<std::size_t>(fit.parameters()) + 1)
+      throw std::invalid_argument(std::string(who) + ": " + std::to_string(fit.parameters()) +
+                                  " parameters need more than " + std::to_string(n) + " samples");
+    const auto linear = fit.linear_for(Real(truth.scale), Real(truth.initial_position), Real(truth.initial_velocity),
+                                       Real(truth.offset), beta);
+    typename Problem::Gram gram;
+    fit.responses(nonlinear(0), fit.damping_held() ? fit.held_damping() : nonlinear(1), gram);
+    fit.derivatives(nonlinear, linear, gram);
+    Mat normal;
+    Vec gradient;
+    fit.full(gram, linear, normal, gradient);
+    const int p = fit.parameters();
+    Mat cov;
+    if (!normal.allFinite() || !fit.covariance(normal, Real(sigma * sigma), cov))
+      throw std::invalid_argument(std::string(who) +
+                                  ": the Fisher information is singular: these samples and this trolley motion do not "
+                                  "tell the fitted parameters apart");
+    CramerRaoBound<Scalar> b;
+    using std::sqrt;
+    b.wn_std = Scalar(sqrt(cov(0, 0)));
+    if (!fit.damping_held()) b.zeta_std = Scalar(sqrt(cov(1, 1)));
+    if (!options.offset_known)
+      b.offset_std =
+          Scalar(sqrt(cov(p - (fit.input_damping_estimated() ? 2 : 1), p - (fit.input_damping_estimated() ? 2 : 1))));
+    if (fit.input_damping_estimated()) {
+      // β = (g·β)/g (delta method, as identify())
+      const Real g = Real(truth.scale);
+      Vec a = Vec::Zero(p);
+      a(p - 1) = Real(1) / g;
+      if (!options.scale_known) a(fit.nonlinear()) = -beta / g;
+      b.input_damping_std = Scalar(sqrt(std::max(Real(a.dot(cov * a)), Real(0))));
+      b.input_damping_estimated = true;
+    }
+    return b;
+  };
+  if (options.damping_fit != DampingFit::automatic) return bound();
+  fit.set_input_damping_estimated(true);
+  try {
+    const CramerRaoBound<Scalar> free = bound();
+    if (free.input_damping_std <= truth.zeta * truth.wn) return free;
+  } catch (const std::invalid_argument&) {  // β not identifiable at all: the midpoint
+  }
+  fit.set_input_damping_estimated(false);  // the midpoint (DrivenModeProblem with automatic)
+  return bound();
 }
 
 }  // namespace swayless

@@ -25,8 +25,9 @@
 ///    absolute payload position when the stamp is exact);
 ///  - on a RigPlant the drive executes the shaper's velocity_at(t) exactly: a
 ///    piecewise-linear velocity (with a declared drive_acceleration every change
-///    is a ramp of ramp_time() τ) whose breaks (pre_roll, pre_roll + τ, every
-///    switch and switch + τ) the rig's integrator steps onto. A RigPlant whose
+///    is a ramp: the first step of first_ramp_time() τ0, every switch of
+///    ramp_time() τ) whose breaks (pre_roll, pre_roll + τ0, every switch and
+///    switch + τ) the rig's integrator steps onto. A RigPlant whose
 ///    drive_acceleration was not declared to the shaper ramps every commanded
 ///    step at its limit (the trolley then lags the command; PiecewiseLinearVelocity
 ///    ::command). After a fault the drive stops at its limit. The rig may swing
@@ -263,7 +264,7 @@ class RigDrive {
   void follow(const RealTimeShaper<Scalar>& shaper) {
     const Scalar tau = shaper.ramp_time(), pre = shaper.config().pre_roll;
     std::vector<Scalar> breaks{pre};
-    if (tau > Scalar(0)) breaks.push_back(pre + tau);
+    if (tau > Scalar(0)) breaks.push_back(pre + shaper.first_ramp_time());
     const ShaperPhase p = shaper.phase();
     if (p == ShaperPhase::shaping || p == ShaperPhase::finished)
       for (const Scalar s : shaper.switch_times()) {
@@ -432,6 +433,10 @@ ManeuverResult<Scalar> run_maneuver(Drive& drive, const ShaperConfig<Scalar>& co
       break;
     }
   }
+  // the drive ended the schedule at end_time() while the last stamp, jittered,
+  // came just before it: the shaper's own clock reaches the end there
+  if (completed && shaper.phase() == ShaperPhase::shaping)
+    (void)shaper.update(shaper.end_time(), std::numeric_limits<Scalar>::quiet_NaN());
   r.lock = shaper.lock_info();
   r.phase = shaper.phase();
   if (shaper.fault() == ShaperFault::none && shaper.lock_info().locked) {
