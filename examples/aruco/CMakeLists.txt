@@ -35,6 +35,24 @@ if(TARGET Catch2::Catch2)
   target_link_libraries(example_aruco_tracker_tests PRIVATE swayless_aruco swayless_warnings
                         swayless_example_catch_main)
   add_test(NAME example_aruco_tracker COMMAND example_aruco_tracker_tests)
+  # The independent renderer (camera_sim.hpp) against the exact pixel-area integral,
+  # and the tracker on its frames: pixel locking, lens distortion, refinement statuses.
+  add_executable(example_aruco_camera_sim_tests test_camera_sim.cpp)
+  target_link_libraries(example_aruco_camera_sim_tests PRIVATE swayless_aruco swayless_warnings
+                        swayless_example_catch_main)
+  add_test(NAME example_aruco_camera_sim COMMAND example_aruco_camera_sim_tests)
+endif()
+
+# Pixel-locking curve (error against sub-pixel phase, corners vs refined) as CSV, for
+# scripts/plot_pixel_locking.py.
+add_executable(aruco_pixel_locking pixel_locking.cpp)
+target_link_libraries(aruco_pixel_locking PRIVATE swayless_aruco swayless_warnings)
+
+# Per-frame cost: detection + tracking of one 848×100 frame (Google Benchmark).
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(aruco_frame_bench aruco_frame_bench.cpp)
+  target_link_libraries(aruco_frame_bench PRIVATE swayless_aruco swayless_warnings benchmark::benchmark)
 endif()
 
 find_package(CLI11 CONFIG QUIET)
@@ -49,6 +67,29 @@ if(TARGET CLI11::CLI11)
   add_test(NAME example_aruco_replay_files
     COMMAND ${CMAKE_COMMAND} -DREPLAY=$<TARGET_FILE:aruco_replay> -DDIR=${_replay_dir}
             -P ${CMAKE_CURRENT_SOURCE_DIR}/run_replay_files.cmake)
+  # Frames from the independent renderer (aruco_render), replayed as a new user would
+  # (--window 0.35,0.6 --estimate-zeta): the issue-9 targets on the tracker's rms
+  # error and on ω̂ through the camera path (ωn = 4.273 rad/s, ζ = 0.01).
+  add_executable(aruco_render aruco_render.cpp)
+  target_link_libraries(aruco_render PRIVATE swayless_aruco swayless_example_cli swayless_warnings)
+  foreach(_case "clean|0.002|" "camera_like|0.005|--camera-like" "distorted|0.002|--k1=-0.08"
+          "distorted_camera_like|0.005|--camera-like --k1=-0.08")
+    string(REPLACE "|" ";" _parts "${_case}")
+    list(GET _parts 0 _name)
+    list(GET _parts 1 _tol)
+    list(GET _parts 2 _flags)
+    add_test(NAME example_aruco_independent_${_name}
+      COMMAND ${CMAKE_COMMAND} -DRENDER=$<TARGET_FILE:aruco_render> -DREPLAY=$<TARGET_FILE:aruco_replay>
+              -DDIR=${CMAKE_CURRENT_BINARY_DIR}/independent_${_name} "-DFLAGS=${_flags}" -DTOL=${_tol}
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/run_independent.cmake)
+  endforeach()
+  # The same targets with the corner centre alone (--refinement none) must fail:
+  # the check can tell the two trackers apart.
+  add_test(NAME example_aruco_independent_corners_fail
+    COMMAND ${CMAKE_COMMAND} -DRENDER=$<TARGET_FILE:aruco_render> -DREPLAY=$<TARGET_FILE:aruco_replay>
+            -DDIR=${CMAKE_CURRENT_BINARY_DIR}/independent_corners -DFLAGS= -DTOL=0.002 "-DEXTRA=--refinement=none"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/run_independent.cmake)
+  set_tests_properties(example_aruco_independent_corners_fail PROPERTIES WILL_FAIL TRUE)
 else()
   message(STATUS "examples/aruco: CLI11 not found; skipping aruco_replay")
 endif()

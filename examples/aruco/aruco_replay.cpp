@@ -7,6 +7,8 @@
 //   aruco_replay --save DIR               # ... and write it (frame_NNNNN.png + sequence.csv)
 //   aruco_replay --load DIR               # replay a saved or recorded sequence
 //   aruco_replay --expect-wn 4.273 --tolerance 0.03   # exit 1 if |ω̂n/ωn − 1| > 3 %
+//   aruco_replay --load DIR --json        # the results as one JSON object on stdout
+//   aruco_replay --load DIR --k1 -0.08    # the camera's lens distortion, given to the tracker
 //
 // The synthetic sequence renders the marker where swayless::LinearModePlant puts the
 // payload (relative to the trolley) under the shaper's first step K·v_max, with the
@@ -16,6 +18,11 @@
 // --estimator, --sample-rate: the synthetic frame rate) are those of
 // examples/common/shaper_options.hpp; the damping is known to be 0 unless
 // --known-damping or --estimate-zeta says otherwise.
+// --refinement none|ecc picks the tracker's centre (corners only, or aligned: the
+// default); --max-rms-mm fails the run (exit 1) if the tracker's rms error against
+// the truth column is larger. --json keys: frames, missed, tracker.{rms_mm, max_mm,
+// rms_px, refined, fallback}, locked, estimate.{wn, zeta, wn_std, zeta_std, wn_error}
+// (wn_error: relative, against --expect-wn or the synthetic truth).
 // Exit codes: 0 ok, 1 identification outside the tolerance (or no lock), 2 bad input.
 
 #include <CLI/CLI.hpp>
@@ -57,6 +64,10 @@ struct Options {
   std::string save_dir, load_dir;
   std::optional<double> expect_wn;
   double tolerance = 0.03;
+  LensDistortion distortion;
+  std::string refinement = "ecc";
+  bool json = false;
+  std::optional<double> max_rms_mm;
 };
 
 [[noreturn]] void fail(const std::string& message) { examples::exit_with_bad_input("aruco_replay", message); }
@@ -182,13 +193,26 @@ int main(int argc, char** argv) {
   app.add_option("--load", o.load_dir, "replay frames from this directory instead of synthesizing");
   app.add_option("--expect-wn", o.expect_wn, "exit 1 unless the identified wn is within --tolerance of this");
   app.add_option("--tolerance", o.tolerance, "relative tolerance for --expect-wn");
+  app.add_option("--k1", o.distortion.k1, "the camera's radial distortion k1 (OpenCV's model), for the tracker");
+  app.add_option("--k2", o.distortion.k2, "radial distortion k2");
+  app.add_option("--p1", o.distortion.p1, "tangential distortion p1");
+  app.add_option("--p2", o.distortion.p2, "tangential distortion p2");
+  app.add_option("--k3", o.distortion.k3, "radial distortion k3");
+  app.add_option("--refinement", o.refinement, "tracker centre: ecc (aligned marker region, default) or none (corners)")
+      ->check(CLI::IsMember({"ecc", "none"}));
+  app.add_flag("--json", o.json, "print the results as one JSON object");
+  app.add_option("--max-rms-mm", o.max_rms_mm, "exit 1 if the tracker's rms error against the truth exceeds this");
   if (const auto code = examples::parse_command_line(app, argc, argv, "aruco_replay")) return *code;
   if (!o.load_dir.empty() && !o.save_dir.empty()) fail("--save and --load exclude each other");
+  if (o.load_dir.empty() && !o.distortion.none())
+    fail("--k1/--k2/--p1/--p2/--k3 need --load (the synthetic sequence has no lens distortion)");
 
   TrackerConfig tc;
   tc.plane.depth_mm = o.depth_mm;
   tc.plane.rest_offset_mm = o.rest_offset_mm;
   tc.marker_side_mm = o.side_mm;
+  tc.camera.distortion = o.distortion;
+  tc.refinement = o.refinement == "none" ? Refinement::none : Refinement::ecc_translation;
 
   // The tracker, the shaper and the plant check their values and name them.
   ShaperConfig<double> sc;
@@ -220,7 +244,7 @@ int main(int argc, char** argv) {
   // --- the loop of Algorithm 1 ---------------------------------------------------
   std::optional<double> rest;  // tracker reading at rest (first detected frame)
   double command = shaper->first_step_velocity();
-  long frames = 0, missed = 0;
+  long frames = 0, missed = 0, refined = 0, fallback = 0;
   double err2 = 0, err_max = 0;
   long err_n = 0;
   const double t_limit = sc.window_end + 1.0;
@@ -240,6 +264,8 @@ int main(int argc, char** argv) {
         fail("frame " + std::to_string(frames - 1) + ": " + describe_image_problem(f->image, tc.camera));
       continue;
     }
+    if (obs.refine == RefineStatus::converged) ++refined;
+    if (obs.refine == RefineStatus::not_converged) ++fallback;
     if (!rest) rest = obs.relative_mm;
     if (f->truth) {
       const double e = (obs.relative_mm - *rest) - *f->truth;  // truth is 0 at rest
@@ -251,20 +277,50 @@ int main(int argc, char** argv) {
     command = shaper->update(f->t, x).velocity;
   }
 
+  const double rms = err_n > 0 ? std::sqrt(err2 / err_n) : 0;
+  const LockInfo<double>& lock = shaper->lock_info();
+  const double wn_std = std::isfinite(lock.refined.wn_std) ? lock.refined.wn_std : lock.identified.wn_std;
+  const double zeta_std = std::isfinite(lock.refined.zeta_std) ? lock.refined.zeta_std : lock.identified.zeta_std;
+  std::optional<double> truth_wn = o.expect_wn;
+  if (o.load_dir.empty()) truth_wn = o.wn;
+  int code = 0;
+  if (o.expect_wn && (!lock.locked || !(std::abs(lock.estimate.wn / *o.expect_wn - 1) <= o.tolerance))) code = 1;
+  if (o.max_rms_mm && (err_n == 0 || !(rms <= *o.max_rms_mm))) code = 1;
+  if (!lock.locked || shaper->fault() != ShaperFault::none) code = 1;
+  if (o.json) {
+    auto num = [](double v) {
+      if (!std::isfinite(v)) return std::string("null");
+      char b[40];
+      std::snprintf(b, sizeof b, "%.10g", v);
+      return std::string(b);
+    };
+    const double px = pixels_of_mm(1.0, tc.camera, tc.plane);
+    std::cout << "{\"frames\": " << frames << ", \"missed\": " << missed
+              << ", \"tracker\": {\"rms_mm\": " << (err_n ? num(rms) : "null")
+              << ", \"max_mm\": " << (err_n ? num(err_max) : "null")
+              << ", \"rms_px\": " << (err_n ? num(rms * px) : "null") << ", \"refined\": " << refined
+              << ", \"fallback\": " << fallback << ", \"refinement\": \"" << o.refinement
+              << "\"}, \"locked\": " << (lock.locked ? "true" : "false");
+    if (lock.locked)
+      std::cout << ", \"estimate\": {\"wn\": " << num(lock.estimate.wn) << ", \"zeta\": " << num(lock.estimate.zeta)
+                << ", \"wn_std\": " << num(wn_std) << ", \"zeta_std\": " << num(zeta_std)
+                << ", \"zeta_known\": " << (sc.known_damping ? "true" : "false")
+                << ", \"wn_error\": " << (truth_wn ? num(lock.estimate.wn / *truth_wn - 1) : "null") << "}";
+    std::cout << ", \"fault\": \"" << to_string(shaper->fault()) << "\", \"exit_code\": " << code << "}\n";
+    return code;
+  }
   std::cout.setf(std::ios::fixed);
   std::cout.precision(4);
   std::cout << "frames " << frames << " (" << missed << " without a detected marker)";
-  if (err_n > 0)
-    std::cout << ", tracker error vs truth: rms " << std::sqrt(err2 / err_n) << " mm, max " << err_max << " mm";
-  std::cout << "\n";
-  const LockInfo<double>& lock = shaper->lock_info();
+  if (err_n > 0) std::cout << ", tracker error vs truth: rms " << rms << " mm, max " << err_max << " mm";
+  std::cout << "; refined " << refined << ", fell back to the corners " << fallback << "\n";
   if (!lock.locked) {
     std::cout << "no lock: the sequence ended before the identification window did\n";
     return 1;
   }
   std::cout << "locked at t = " << lock.time << " s: wn = " << lock.estimate.wn
             << " rad/s, zeta = " << lock.estimate.zeta << (sc.known_damping ? " (assumed)" : "") << ", condition "
-            << lock.estimate.condition << "\n";
+            << lock.estimate.condition << ", std(wn) " << wn_std << " rad/s\n";
   if (shaper->fault() != ShaperFault::none) {
     std::cout << "shaper fault: " << to_string(shaper->fault()) << "\n";
     return 1;
@@ -279,7 +335,6 @@ int main(int argc, char** argv) {
   for (const StepSegment& s : to_step_segments(profile)) steps += s.steps;
   std::cout << "stepper: " << steps << " steps in " << profile.switch_times().size()
             << " segments (400 steps/rev, 40 mm/rev)\n";
-  int code = 0;
   if (o.load_dir.empty()) {
     const double rel = lock.estimate.wn / o.wn - 1;
     const double res = residual_amplitude(LinearModePlant<double>(o.wn, o.zeta), profile);
@@ -292,7 +347,9 @@ int main(int argc, char** argv) {
     const bool ok = std::abs(rel) <= o.tolerance;
     std::cout << (ok ? "PASS" : "FAIL") << ": identified wn within " << 100 * o.tolerance << " % of " << *o.expect_wn
               << " (" << 100 * rel << " %)\n";
-    if (!ok) code = 1;
   }
+  if (o.max_rms_mm)
+    std::cout << (err_n > 0 && rms <= *o.max_rms_mm ? "PASS" : "FAIL") << ": tracker rms " << rms << " mm (limit "
+              << *o.max_rms_mm << " mm)\n";
   return code;
 }

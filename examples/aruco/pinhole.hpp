@@ -32,8 +32,34 @@
 
 namespace swayless::aruco {
 
-/// Pinhole intrinsics of the (rectified, distortion-free) image. Defaults: the
-/// RealSense D435i left IR imager at 848×100 (paper, section III).
+/// Lens distortion in OpenCV's model (the order of cv::undistortPoints' distCoeffs,
+/// which is also rs2_intrinsics::coeffs' Brown–Conrady order): a normalized point
+/// (x, y) = ((u − c_x)/f_x, (v − c_y)/f_y), r² = x² + y², is imaged at
+///
+///     x_d = x·(1 + k1 r² + k2 r⁴ + k3 r⁶) + 2 p1 x y + p2 (r² + 2x²)
+///     y_d = y·(1 + k1 r² + k2 r⁴ + k3 r⁶) + p1 (r² + 2y²) + 2 p2 x y
+///
+/// All zero (the default, and the RealSense IR streams): no distortion.
+struct LensDistortion {
+  double k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;
+
+  bool none() const noexcept { return k1 == 0 && k2 == 0 && p1 == 0 && p2 == 0 && k3 == 0; }
+
+  /// @throws std::invalid_argument naming the bad value.
+  void validate() const {
+    const double c[5] = {k1, k2, p1, p2, k3};
+    const char* names[5] = {"k1", "k2", "p1", "p2", "k3"};
+    for (int i = 0; i < 5; ++i)
+      if (!std::isfinite(c[i]))
+        throw std::invalid_argument(std::string("LensDistortion: ") + names[i] + " must be finite, got " +
+                                    std::to_string(c[i]));
+  }
+};
+
+/// Pinhole intrinsics of the image, and its lens distortion (zero: a rectified,
+/// distortion-free image; otherwise MarkerTracker undistorts the measured centre
+/// before the pinhole model below, which works on undistorted coordinates).
+/// Defaults: the RealSense D435i left IR imager at 848×100 (paper, section III).
 struct CameraIntrinsics {
   double fx = 427.3;  ///< px
   double fy = 427.3;  ///< px
@@ -41,6 +67,7 @@ struct CameraIntrinsics {
   double cy = 43.8;   ///< px, principal point row
   int width = 848;    ///< image size the intrinsics belong to
   int height = 100;
+  LensDistortion distortion;  ///< OpenCV's model; zero for the rig's IR stream
 
   /// @throws std::invalid_argument naming the bad value.
   void validate() const {
@@ -53,6 +80,7 @@ struct CameraIntrinsics {
     if (!(height > 0)) bad("height must be positive", height);
     if (!std::isfinite(cx) || cx < 0 || cx > width) bad("cx must lie inside the image width", cx);
     if (!std::isfinite(cy) || cy < 0 || cy > height) bad("cy must lie inside the image height", cy);
+    distortion.validate();
   }
 };
 
@@ -72,6 +100,8 @@ struct MarkerPlane {
       throw std::invalid_argument("MarkerPlane: axis_sign must be +1 or -1, got " + std::to_string(axis_sign));
   }
 };
+
+/// The functions below take undistorted image coordinates.
 
 /// Camera-frame X (mm) of image column u on the marker plane: (u − c_x)·Z/f_x.
 inline double camera_x_mm(double u, const CameraIntrinsics& k, const MarkerPlane& p) noexcept {

@@ -38,6 +38,15 @@ RealSenseIrCamera::RealSenseIrCamera(const IrStreamConfig& config) {
     out.ppx = k.ppx;
     out.ppy = k.ppy;
     for (int i = 0; i < 5; ++i) out.coeffs[static_cast<std::size_t>(i)] = k.coeffs[i];
+    switch (k.model) {
+      case RS2_DISTORTION_NONE: out.model = DistortionModel::none; break;
+      case RS2_DISTORTION_MODIFIED_BROWN_CONRADY: out.model = DistortionModel::modified_brown_conrady; break;
+      case RS2_DISTORTION_INVERSE_BROWN_CONRADY: out.model = DistortionModel::inverse_brown_conrady; break;
+      case RS2_DISTORTION_FTHETA: out.model = DistortionModel::ftheta; break;
+      case RS2_DISTORTION_BROWN_CONRADY: out.model = DistortionModel::brown_conrady; break;
+      case RS2_DISTORTION_KANNALA_BRANDT4: out.model = DistortionModel::kannala_brandt4; break;
+      default: out.model = DistortionModel::kannala_brandt4; break;  // a newer model: refused as not OpenCV's
+    }
   } catch (const rs2::error& e) {
     throw std::runtime_error("RealSenseIrCamera: cannot start infrared stream " + std::to_string(config.ir_index) +
                              " at " + std::to_string(config.width) + "x" + std::to_string(config.height) + " Y8 " +

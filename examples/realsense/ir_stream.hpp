@@ -45,11 +45,34 @@ struct IrStreamConfig {
   }
 };
 
-/// Mirrors rs2_intrinsics (Brown–Conrady coefficients; zero for the rectified IR streams).
+/// Mirrors rs2_distortion.
+enum class DistortionModel {
+  none,                    ///< RS2_DISTORTION_NONE
+  modified_brown_conrady,  ///< RS2_DISTORTION_MODIFIED_BROWN_CONRADY
+  inverse_brown_conrady,   ///< RS2_DISTORTION_INVERSE_BROWN_CONRADY (maps distorted → undistorted)
+  ftheta,                  ///< RS2_DISTORTION_FTHETA
+  brown_conrady,           ///< RS2_DISTORTION_BROWN_CONRADY (OpenCV's model)
+  kannala_brandt4,         ///< RS2_DISTORTION_KANNALA_BRANDT4
+};
+
+inline const char* to_string(DistortionModel m) noexcept {
+  switch (m) {
+    case DistortionModel::none: return "none";
+    case DistortionModel::modified_brown_conrady: return "modified Brown-Conrady";
+    case DistortionModel::inverse_brown_conrady: return "inverse Brown-Conrady";
+    case DistortionModel::ftheta: return "F-theta";
+    case DistortionModel::brown_conrady: return "Brown-Conrady";
+    case DistortionModel::kannala_brandt4: return "Kannala-Brandt4";
+  }
+  return "unknown";
+}
+
+/// Mirrors rs2_intrinsics (the IR streams: Brown–Conrady with zero coefficients).
 struct IrIntrinsics {
   int width = 848, height = 100;
   double fx = 427.3, fy = 427.3, ppx = 422.4, ppy = 43.8;
-  std::array<double, 5> coeffs{};
+  DistortionModel model = DistortionModel::brown_conrady;
+  std::array<double, 5> coeffs{};  ///< k1, k2, p1, p2, k3 for the Brown–Conrady models
 
   bool distortion_free() const noexcept {
     for (double c : coeffs)
@@ -58,8 +81,15 @@ struct IrIntrinsics {
   }
 };
 
-/// For the marker tracker (which assumes a distortion-free image, as the IR streams are).
-/// @throws std::invalid_argument if the intrinsics are not usable.
+/// For the marker tracker: the intrinsics and the lens distortion in OpenCV's model,
+/// which MarkerTracker removes from the measured centre (cv::undistortPoints).
+/// Brown–Conrady is OpenCV's model, coefficient for coefficient. Modified
+/// Brown–Conrady (librealsense applies the tangential terms to the radially scaled
+/// point) is passed on as Brown–Conrady: the two differ by terms of order
+/// k·p·r³, below 1e-3 px for the D4xx's coefficients near the image centre.
+/// @throws std::invalid_argument if the intrinsics are not usable, or the stream has
+///         a non-zero distortion in a model that is not Brown–Conrady (inverse
+///         Brown–Conrady, F-theta, Kannala–Brandt).
 inline aruco::CameraIntrinsics to_camera_intrinsics(const IrIntrinsics& k) {
   aruco::CameraIntrinsics c;
   c.fx = k.fx;
@@ -68,10 +98,18 @@ inline aruco::CameraIntrinsics to_camera_intrinsics(const IrIntrinsics& k) {
   c.cy = k.ppy;
   c.width = k.width;
   c.height = k.height;
+  if (!k.distortion_free()) {
+    if (k.model != DistortionModel::brown_conrady && k.model != DistortionModel::modified_brown_conrady)
+      throw std::invalid_argument(std::string("to_camera_intrinsics: the stream's lens distortion model must be "
+                                              "Brown-Conrady or modified Brown-Conrady (OpenCV's), got ") +
+                                  to_string(k.model) + " (coeffs[0] = " + std::to_string(k.coeffs[0]) + ")");
+    c.distortion.k1 = k.coeffs[0];
+    c.distortion.k2 = k.coeffs[1];
+    c.distortion.p1 = k.coeffs[2];
+    c.distortion.p2 = k.coeffs[3];
+    c.distortion.k3 = k.coeffs[4];
+  }
   c.validate();
-  if (!k.distortion_free())
-    throw std::invalid_argument("to_camera_intrinsics: the stream has lens distortion (coeffs[0] = " +
-                                std::to_string(k.coeffs[0]) + "); the tracker needs a rectified stream");
   return c;
 }
 

@@ -42,11 +42,41 @@ TEST_CASE("realsense: validation names the value", "[realsense]") {
   CHECK_THROWS_AS(c.validate(), std::invalid_argument);
   IrIntrinsics k;
   k.coeffs[0] = 0.1;
-  CHECK_THROWS_WITH(to_camera_intrinsics(k), Contains("distortion"));
+  k.model = DistortionModel::inverse_brown_conrady;
+  CHECK_THROWS_WITH(to_camera_intrinsics(k), Contains("distortion") && Contains("inverse Brown-Conrady"));
+  k.model = DistortionModel::kannala_brandt4;
+  CHECK_THROWS_WITH(to_camera_intrinsics(k), Contains("Kannala-Brandt4"));
+  k.model = DistortionModel::none;  // coefficients with "no" model: refused too
+  CHECK_THROWS_WITH(to_camera_intrinsics(k), Contains("none"));
+  k = IrIntrinsics{};
+  k.coeffs[1] = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH(to_camera_intrinsics(k), Contains("k2"));
   k = IrIntrinsics{};
   k.fx = 0;
   CHECK_THROWS_WITH(to_camera_intrinsics(k), Contains("fx"));
   CHECK_THROWS_WITH(FrameClock(0), Contains("fps"));
+}
+
+TEST_CASE("realsense: a Brown-Conrady stream's distortion goes to the tracker", "[realsense]") {
+  IrIntrinsics k;
+  k.model = DistortionModel::brown_conrady;
+  k.coeffs = {-0.08, 0.01, 0.001, -0.002, 0.003};
+  for (DistortionModel m : {DistortionModel::brown_conrady, DistortionModel::modified_brown_conrady}) {
+    k.model = m;
+    const auto cam = to_camera_intrinsics(k);
+    CHECK(cam.distortion.k1 == -0.08);
+    CHECK(cam.distortion.k2 == 0.01);
+    CHECK(cam.distortion.p1 == 0.001);
+    CHECK(cam.distortion.p2 == -0.002);
+    CHECK(cam.distortion.k3 == 0.003);
+    CHECK_FALSE(cam.distortion.none());
+  }
+  // A zero-coefficient stream is distortion-free whatever its model says.
+  for (DistortionModel m : {DistortionModel::none, DistortionModel::inverse_brown_conrady, DistortionModel::ftheta}) {
+    IrIntrinsics z;
+    z.model = m;
+    CHECK(to_camera_intrinsics(z).distortion.none());
+  }
 }
 
 TEST_CASE("FrameClock: ms stamps to seconds since the first frame", "[realsense]") {
