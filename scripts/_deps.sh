@@ -7,7 +7,9 @@ set -euo pipefail
 SWAYLESS_CORE_PACKAGES=(build-essential cmake libeigen3-dev libcli11-dev nlohmann-json3-dev)
 # clang + its runtime libraries (libFuzzer, ASan, UBSan) for scripts/fuzz
 SWAYLESS_FUZZ_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" catch2 clang libclang-rt-14-dev)
-SWAYLESS_ALL_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" catch2 libbenchmark-dev
+# avr-gcc + avr-libc build the stepper firmware (examples/stepper/firmware), simavr runs it
+SWAYLESS_FIRMWARE_PACKAGES=(gcc-avr avr-libc simavr libsimavr-dev)
+SWAYLESS_ALL_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" "${SWAYLESS_FIRMWARE_PACKAGES[@]}" catch2 libbenchmark-dev
   pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-matplotlib
   python3-setuptools python3-venv python3-pip python3-dev libopencv-contrib-dev
   valgrind clang libclang-rt-14-dev)

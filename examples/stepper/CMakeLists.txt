@@ -47,3 +47,7 @@ target_link_libraries(example_stepper_pty_tests PRIVATE swayless_stepper swayles
                       swayless_example_catch_main Threads::Threads)
 add_test(NAME example_stepper_serial_pty COMMAND example_stepper_pty_tests)
 set_tests_properties(example_stepper_serial_pty PROPERTIES TIMEOUT 30)
+
+# ---- the drive's firmware: its C core on the host (StepperSim) and, with gcc-avr and
+# libsimavr, the ATmega328P image under simavr (firmware/CMakeLists.txt) -------------------
+add_subdirectory(firmware)

@@ -18,6 +18,12 @@
 /// max_step_rate, a bad geometry or limit) throws std::invalid_argument before anything
 /// is sent.
 ///
+/// The firmware (stepper/firmware/) runs a watchdog: during a move, 200 ms without
+/// a valid line brings the trolley to rest (query() then reports state 4). The host
+/// must therefore send a heartbeat, query(), at least every ~50 ms while the trolley
+/// moves, and an attempt must time out well inside 200 ms: ack_timeout defaults to
+/// 50 ms (with 2 retries a lost reply costs ≤ 150 ms).
+///
 /// Latency budget on the rig: the schedule is 7 lines of ≤ 30 bytes; at 115200 baud
 /// with per-line acks that is a few ms, well inside T̂1 − t_lock (≈ 0.14 s).
 
@@ -38,7 +44,8 @@ namespace swayless::stepper {
 struct LinkConfig {
   StepperGeometry geometry;  ///< 400 steps/rev, 40 mm/rev (10 steps/mm)
   DriveLimits limits;
-  std::chrono::milliseconds ack_timeout{200};
+  /// per attempt; < 200 ms / (retries + 1) so that retries never trip the device's watchdog
+  std::chrono::milliseconds ack_timeout{50};
   int retries = 2;
 };
 
@@ -48,8 +55,7 @@ class StepperLink {
   StepperLink(LineTransport& transport, const LinkConfig& config = {}) : io_(transport), config_(config) {
     constexpr const char* who = "StepperLink";
     // start() converts with the geometry before send_schedule's to_step_segments would check it.
-    swayless::validate::positive(who, "steps_per_rev", config_.geometry.steps_per_rev);
-    swayless::validate::positive(who, "distance_per_rev", config_.geometry.distance_per_rev);
+    swayless::validate::stepper_geometry(who, config_.geometry);
     validate(config_.limits, who);
     swayless::validate::count_in_range(who, "retries", config_.retries, 0, 10);
     swayless::validate::positive(who, "ack_timeout (ms)", static_cast<double>(config_.ack_timeout.count()));
@@ -98,7 +104,7 @@ class StepperLink {
     return end.message.args.at(1);
   }
 
-  /// Q: the device's (t_us, position, state).
+  /// Q: the device's (t_us, position, state). Also the heartbeat of a move (file comment).
   Message query() {
     const std::string line = encode_query(next_seq());
     return transact(line, 'P');

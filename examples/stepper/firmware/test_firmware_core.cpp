@@ -1,0 +1,346 @@
+// The firmware's C core (swl1_device.c) on the host: the same replies as the protocol's
+// reference receiver (DeviceModel) for every line of the fuzz corpus and ~40 000 random
+// lines, and the rig's move through StepperLink over the simulated wire (StepperSim):
+// 6000 steps, each pulse and each switch against the schedule swayless computed, the
+// watchdog's stop, and 1 % of the bytes corrupted or dropped.
+#include <dirent.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "stepper/firmware/drive_scenarios.hpp"
+#include "stepper/protocol.hpp"
+#include "stepper/stepper_sim.hpp"
+
+using namespace swayless::stepper;
+
+namespace {
+
+swl1_limits core_limits(const DriveLimits& l) {
+  swl1_limits c = swl1_default_limits();
+  c.max_millisteps_per_s = static_cast<std::uint32_t>(l.max_millisteps_per_s());
+  c.max_segment_us = static_cast<std::uint32_t>(l.max_segment_us);
+  c.max_segments = static_cast<std::uint8_t>(l.max_segments);
+  c.watchdog_us = 0;  // DeviceModel has none
+  c.min_step_interval_us = 1000000000u / c.max_millisteps_per_s - 25;
+  return c;
+}
+
+/// The C core and DeviceModel side by side on one line stream.
+class Twin {
+ public:
+  explicit Twin(const DriveLimits& limits) : model_(limits) {
+    const swl1_limits c = core_limits(limits);
+    REQUIRE(swl1_init(&core_, &c) == 0);
+  }
+
+  /// Advances both by dt µs; `dense`: tick the core every 25 µs (else in big strides).
+  void advance(std::uint64_t dt, bool dense) {
+    const std::uint64_t end = now_ + dt;
+    const std::uint64_t stride = dense ? 25 : 600000000ULL;  // 10 min: the 32-bit µs clock never wraps unseen
+    while (now_ < end) {
+      now_ = std::min(end, now_ + stride);
+      swl1_tick(&core_, static_cast<std::uint32_t>(now_));
+    }
+  }
+
+  /// Sends bytes (lines split at '\n'; a last one without it is ended) to both; returns
+  /// false if the replies differ.
+  bool send(const std::string& bytes, bool compare_position, std::string* why) {
+    for (std::size_t i = 0; i < bytes.size();) {
+      const std::size_t nl = bytes.find('\n', i);
+      const std::size_t end = nl == std::string::npos ? bytes.size() : nl + 1;
+      if (!send_line(bytes.substr(i, end - i), compare_position, why)) return false;
+      i = end;
+    }
+    return bytes.empty() ? send_line("", compare_position, why) : true;
+  }
+
+  std::string last_reply;  ///< DeviceModel's reply to the last line
+  std::size_t lines = 0, queries = 0, schedules_taken = 0, segments_taken = 0;
+  std::int64_t worst_position_offset = 0;
+
+ private:
+  bool send_line(const std::string& line, bool compare_position, std::string* why) {
+    const bool was_idle = model_.state() == DeviceModel::State::idle;
+    const std::int64_t device_t = was_idle ? 0 : static_cast<std::int64_t>(now_ - clock_start_);
+    const std::string expected = model_.handle(line, device_t);
+    last_reply = expected;
+    std::string got;
+    char reply[SWL1_MAX_REPLY];
+    for (char c : line) {
+      if (swl1_receive_byte(&core_, static_cast<std::uint8_t>(c), static_cast<std::uint32_t>(now_), reply) != 0)
+        got += reply;
+    }
+    if (line.empty() || line.back() != '\n')
+      if (swl1_receive_byte(&core_, '\n', static_cast<std::uint32_t>(now_), reply) != 0) got += reply;
+    if (was_idle && model_.state() != DeviceModel::State::idle) clock_start_ = now_;
+    ++lines;
+    if (!line.empty() && expected.rfind("A ", 0) == 0) {
+      if (line[0] == 'E') ++schedules_taken;
+      if (line[0] == 'S') ++segments_taken;
+    }
+    if (got == expected) return true;
+    const ParseResult e = parse_line(expected), g = parse_line(got);
+    if (e.ok() && g.ok() && e.message.command == 'P' && g.message.command == 'P' && e.message.seq == g.message.seq &&
+        e.message.args[0] == g.message.args[0] && e.message.args[2] == g.message.args[2]) {
+      ++queries;
+      const std::int64_t off = std::abs(e.message.args[1] - g.message.args[1]);
+      worst_position_offset = std::max(worst_position_offset, off);
+      if (!compare_position || off <= 1) return true;
+    }
+    *why = "line '" + line + "': DeviceModel '" + expected + "', firmware core '" + got + "'";
+    return false;
+  }
+
+  DeviceModel model_;
+  swl1_device core_{};
+  std::uint64_t now_ = 0, clock_start_ = 0;
+};
+
+std::string framed_any(const std::string& body) {
+  static const char hex[] = "0123456789ABCDEF";
+  const std::uint16_t c = checksum(body);
+  std::string line = body + '*';
+  for (int shift = 12; shift >= 0; shift -= 4) line += hex[(c >> shift) & 15];
+  return line + '\n';
+}
+
+DriveLimits small_limits() {
+  DriveLimits l;
+  l.max_step_rate = 1000;
+  l.max_segment_us = 10000000;
+  l.max_segments = 3;
+  return l;
+}
+
+}  // namespace
+
+TEST_CASE("firmware core: the same replies as DeviceModel on the fuzz corpus", "[stepper][firmware]") {
+  DIR* dir = opendir(SWL1_FUZZ_CORPUS);
+  REQUIRE(dir != nullptr);
+  std::vector<std::string> files;
+  while (dirent* e = readdir(dir))
+    if (e->d_name[0] != '.') files.push_back(std::string(SWL1_FUZZ_CORPUS) + "/" + e->d_name);
+  closedir(dir);
+  REQUIRE(files.size() >= 5);
+  std::size_t lines = 0;
+  for (const std::string& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string input = ss.str();
+    for (const DriveLimits& limits : {DriveLimits{}, small_limits()}) {
+      Twin twin(limits);
+      std::size_t i = 0;
+      while (i < input.size()) {  // fuzz_swl1.cpp's input format
+        const std::size_t nl = input.find('\n', i);
+        const std::size_t end = nl == std::string::npos ? input.size() : nl + 1;
+        std::string piece = input.substr(i, end - i);
+        i = end;
+        if (!piece.empty() && piece[0] == '@') {
+          std::uint64_t dt = 0;
+          for (char c : piece.substr(1)) {
+            if (c < '0' || c > '9') break;
+            dt = std::min<std::uint64_t>(dt * 10 + static_cast<std::uint64_t>(c - '0'), std::uint64_t{1} << 40);
+          }
+          twin.advance(dt, dt <= 200000);
+          continue;
+        }
+        if (!piece.empty() && piece[0] == '#') {
+          std::string body = piece.substr(1);
+          if (!body.empty() && body.back() == '\n') body.pop_back();
+          piece = framed_any(body);
+        }
+        std::string why;
+        const bool same = twin.send(piece, false, &why);
+        INFO(f << ": " << why);
+        REQUIRE(same);
+      }
+      lines += twin.lines;
+    }
+  }
+  std::printf("firmware core vs DeviceModel: %zu corpus lines, identical replies\n", lines);
+}
+
+TEST_CASE("firmware core: the same replies as DeviceModel on random sessions", "[stepper][firmware]") {
+  std::mt19937_64 rng(20261212);
+  auto uniform = [&](std::int64_t a, std::int64_t b) { return std::uniform_int_distribution<std::int64_t>(a, b)(rng); };
+  std::size_t lines = 0, queries = 0, schedules = 0, segments = 0;
+  std::int64_t worst = 0;
+  for (int session = 0; session < 200; ++session) {
+    const DriveLimits limits = session % 3 == 2 ? small_limits() : DriveLimits{};
+    const std::int64_t max_milli = limits.max_millisteps_per_s();
+    Twin twin(limits);
+    std::uint32_t seq = 0;
+    std::int64_t seg_index = 0, seg_end = 0, seg_total = 0, v_rate = 0;  // what DeviceModel accepted
+    std::string previous;
+    for (int k = 0; k < 200; ++k) {
+      // mostly short gaps, so that a schedule can still take over from the V it follows
+      twin.advance(static_cast<std::uint64_t>(uniform(0, 3) == 0 ? uniform(0, 40000) : uniform(0, 2000)), true);
+      const int pick = static_cast<int>(uniform(0, 99));
+      std::uint32_t s = ++seq;
+      if (uniform(0, 19) == 0) s = static_cast<std::uint32_t>(uniform(0, seq));  // stale or 0
+      std::string line;
+      char kind = 0;
+      std::int64_t steps = 0, end = 0;
+      if (pick < 6) {
+        line = encode_zero(s);
+        seq = s;
+      } else if (pick < 18) {
+        line = encode_velocity(
+            s, uniform(0, 3) == 0 ? uniform(-max_milli - 2, max_milli + 2) : uniform(-max_milli / 2, max_milli / 2));
+      } else if (pick < 55) {  // a segment: mostly at the running V's rate, so that E can take over
+        const std::int64_t dur = uniform(1, 400000);
+        const std::int64_t most = max_milli * dur / 1000000000;
+        steps = uniform(0, 2) != 0 ? v_rate * dur / 1000000000 + uniform(-1, 1) : uniform(-most, most);
+        if (uniform(0, 9) == 0) steps = most + uniform(0, 2);
+        std::int64_t index = seg_index;
+        if (uniform(0, 14) == 0) index += uniform(-1, 1);
+        end = seg_end + dur;
+        line = encode_segment(s, index, end, steps);
+        kind = 'S';
+      } else if (pick < 68) {
+        line = encode_end(s, seg_index + (uniform(0, 9) == 0 ? 1 : 0), seg_total + (uniform(0, 9) == 0 ? 1 : 0));
+      } else if (pick < 74) {
+        line = encode_stop(s);
+      } else if (pick < 90) {
+        line = encode_query(s);
+      } else if (pick < 95 && !previous.empty()) {
+        line = previous;  // a retry
+      } else {            // a damaged line: a byte changed, dropped, doubled, or the line cut
+        line = previous.empty() ? encode_query(s) : previous;
+        const std::size_t at = static_cast<std::size_t>(uniform(0, static_cast<std::int64_t>(line.size()) - 1));
+        switch (uniform(0, 3)) {
+          case 0: line[at] = static_cast<char>(uniform(0, 255)); break;
+          case 1: line.erase(at, 1); break;
+          case 2: line.insert(at, 1, line[at]); break;
+          default: line.resize(at); break;
+        }
+      }
+      if (line == previous || (kind == 0 && pick >= 90)) kind = 'R';
+      std::string why;
+      const bool same = twin.send(line, true, &why);
+      INFO("session " << session << " line " << k << ": " << why);
+      REQUIRE(same);
+      previous = line;
+      if (twin.last_reply.rfind("A ", 0) == 0 && kind != 'R') {  // follow what the model executed
+        if (line[0] == 'Z' || line[0] == 'X') seg_index = seg_end = seg_total = v_rate = 0;
+        if (line[0] == 'V') v_rate = parse_line(line).message.args[0], seg_index = seg_end = seg_total = 0;
+        if (kind == 'S') ++seg_index, seg_end = end, seg_total += steps;
+        if (line[0] == 'E') seg_index = seg_end = seg_total = 0;
+      }
+    }
+    lines += twin.lines;
+    queries += twin.queries;
+    schedules += twin.schedules_taken;
+    segments += twin.segments_taken;
+    worst = std::max(worst, twin.worst_position_offset);
+  }
+  std::printf(
+      "firmware core vs DeviceModel: %zu random lines, identical replies (%zu segments and %zu schedules "
+      "accepted; %zu replies to Q with positions apart, by at most %lld step)\n",
+      lines, segments, schedules, queries, static_cast<long long>(worst));
+  CHECK(schedules > 20);  // the sessions reach the schedule
+}
+
+TEST_CASE("firmware core: long lines are discarded up to their newline", "[stepper][firmware]") {
+  Twin twin{DriveLimits{}};
+  const std::string longest =
+      encode_segment(4294967295u, -1000000000000000000LL, -1000000000000000000LL, -1000000000000000000LL);
+  CHECK(longest.size() == 81);  // the longest line: 80 bytes and its '\n'
+  for (const std::string& line : {std::string(200, '7') + "\n", encode_zero(1), longest, longest.substr(0, 79) + "\r\n",
+                                  longest.substr(0, 80) + "\r\n", std::string(81, 'A') + "\r\n",
+                                  std::string(80, 'A') + "\r\r\n", std::string("\n"), encode_query(2)}) {
+    std::string why;
+    const bool same = twin.send(line, true, &why);
+    INFO(why);
+    CHECK(same);
+  }
+}
+
+TEST_CASE("StepperSim: the rig's move, pulse by pulse", "[stepper][firmware]") {
+  StepperSim drive;
+  REQUIRE(drive.ok());
+  const stepper_scenario::RigRun run = stepper_scenario::run_rig(drive);
+  INFO(run.reason);
+  REQUIRE(run.completed);
+  const stepper_scenario::Timing m = stepper_scenario::measure(run);
+  std::printf(
+      "StepperSim rig: %zu steps (pins %lld), worst pulse error %.1f us, worst switch error %.1f us, "
+      "min interval %.1f us\n",
+      m.steps, static_cast<long long>(run.pin_position), m.worst_step_error_us, m.worst_switch_error_us,
+      m.min_interval_us);
+  CHECK(m.steps == 6000);
+  CHECK(run.pin_position == 6000);
+  CHECK(run.total == 6000);
+  CHECK(run.final_query->args[1] == 6000);
+  REQUIRE(m.switch_error_us.size() == 5);
+  CHECK(m.worst_switch_error_us < 100);
+  CHECK(m.worst_step_error_us <= StepperSim::tick_us + 1);  // the tick's quantisation
+  for (std::size_t k = 0; k < m.segment_rate.size(); ++k)
+    CHECK(m.segment_rate[k] == Approx(m.wire_rate[k]).epsilon(1e-3));
+  CHECK(m.min_interval_us >= 1e6 / 2400.0 * (1 - 1e-3) - StepperSim::tick_us);  // never above v_max
+}
+
+TEST_CASE("StepperSim: the watchdog brings a silent host's move to rest", "[stepper][firmware]") {
+  StepperSim drive;
+  stepper_scenario::RigOptions o;
+  o.silent_after_s = 1.1;  // in segment 1, at 1800 steps/s
+  o.end_s = 2.0;
+  const stepper_scenario::RigRun run = stepper_scenario::run_rig(drive, o);
+  REQUIRE(run.final_query);
+  REQUIRE(!run.steps.empty());
+  const double rate = 1324 / 0.735219;  // segment 1's steps/s
+  const double decel = 10000;           // steps/s², swl1_default_limits
+  const double stop_us = run.steps.back().t_us - run.last_frame_us;
+  const double bound_us = 200e3 + rate / decel * 1e6;
+  std::size_t ramp_steps = 0;
+  for (const StepEvent& s : run.steps)
+    if (s.t_us > run.last_frame_us + 200e3) ++ramp_steps;
+  std::printf(
+      "StepperSim watchdog: last line at %.1f ms, at rest %.1f ms later (bound 200 + %.1f ms), "
+      "%zu steps on the ramp (v^2/2a = %.1f), state %lld, position %lld = pins %lld\n",
+      (run.last_frame_us - run.t0_us) * 1e-3, stop_us * 1e-3, rate / decel * 1e3, ramp_steps, rate * rate / (2 * decel),
+      static_cast<long long>(run.final_query->args[2]), static_cast<long long>(run.final_query->args[1]),
+      static_cast<long long>(run.pin_position));
+  CHECK(run.final_query->args[2] == SWL1_STATE_WATCHDOG);
+  CHECK(run.final_query->args[1] == run.pin_position);
+  CHECK(stop_us <= bound_us + 1e3);
+  CHECK(stop_us > 200e3);
+  CHECK(std::abs(static_cast<double>(ramp_steps) - rate * rate / (2 * decel)) <= 2);
+}
+
+TEST_CASE("StepperSim: 1 % of the bytes corrupted or dropped", "[stepper][firmware]") {
+  int completed = 0, stopped = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    StepperSim drive;
+    drive.set_noise({0.005, 0.005, seed});
+    const stepper_scenario::RigRun run = stepper_scenario::run_rig(drive);
+    INFO("seed " << seed << ": " << run.reason);
+    // at rest at the end: no pulse in the last 300 ms
+    REQUIRE(!run.steps.empty());
+    CHECK(run.steps.back().t_us < drive.now_us() - 300e3);
+    if (run.completed) {
+      ++completed;
+      CHECK(run.pin_position == 6000);  // no step lost
+      CHECK(run.steps.size() == 6000);
+    } else {
+      ++stopped;
+      CHECK(!run.reason.empty());
+      if (run.final_query) CHECK(run.final_query->args[1] == run.pin_position);
+    }
+    const stepper_scenario::Timing m = stepper_scenario::measure(run);
+    CHECK(m.min_interval_us >= 1e6 / 3000.0 - StepperSim::tick_us);  // never above max_step_rate
+  }
+  std::printf(
+      "StepperSim with 1%% byte errors: %d of 20 runs completed (6000 steps), %d stopped at rest with a reason\n",
+      completed, stopped);
+}
