@@ -199,7 +199,7 @@ struct ShaperConfig {
   /// which is the estimate with EstimatorKind::pointwise and the fallback otherwise.
   /// The default ends at 0.6 s: with 1 mm camera noise (ωn = 4.273, ζ = 0.01,
   /// 200 seeds; examples/python/window_choice.py) a lock at 0.45 s leaves a p90
-  /// residual swing of 5.6 mm, at 0.6 s 0.66 mm (more of the first swing in the
+  /// residual swing of 5.6 mm, at 0.6 s 0.70 mm (more of the first swing in the
   /// fit), for 0.15 s more of the first step.
   Scalar window_start = Scalar(0.35);
   Scalar window_end = Scalar(0.6);
