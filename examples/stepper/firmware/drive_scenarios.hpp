@@ -177,4 +177,25 @@ inline Timing measure(const RigRun& run) {
   return m;
 }
 
+/// The watchdog stop of a run whose host fell silent in segment 1 (1324 steps over
+/// 0.735219 s of the rig schedule): when the last step came after the last line, the
+/// bound (200 ms + one deceleration at swl1_default_limits' 10 000 steps/s²), and the
+/// steps on the ramp against v²/2a.
+struct WatchdogStop {
+  double rate = 1324 / 0.735219;  ///< segment 1's steps/s
+  double decel = 10000;           ///< steps/s²
+  double stop_us = 0, bound_us = 0, expected_ramp_steps = 0;
+  std::size_t ramp_steps = 0;
+};
+
+inline WatchdogStop watchdog_stop(const RigRun& run) {
+  WatchdogStop w;
+  w.stop_us = run.steps.back().t_us - run.last_frame_us;
+  w.bound_us = 200e3 + w.rate / w.decel * 1e6;
+  w.expected_ramp_steps = w.rate * w.rate / (2 * w.decel);
+  for (const StepEvent& s : run.steps)
+    if (s.t_us > run.last_frame_us + 200e3) ++w.ramp_steps;
+  return w;
+}
+
 }  // namespace stepper_scenario

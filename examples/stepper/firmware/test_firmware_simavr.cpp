@@ -52,24 +52,18 @@ TEST_CASE("firmware under simavr: the watchdog stops a silent host's move", "[st
   const stepper_scenario::RigRun run = stepper_scenario::run_rig(drive, o);
   REQUIRE(run.final_query);
   REQUIRE(!run.steps.empty());
-  const double rate = 1324 / 0.735219;  // segment 1's steps/s
-  const double decel = 10000;           // steps/s², swl1_default_limits
-  const double stop_us = run.steps.back().t_us - run.last_frame_us;
-  const double bound_us = 200e3 + rate / decel * 1e6;
-  std::size_t ramp_steps = 0;
-  for (const StepEvent& s : run.steps)
-    if (s.t_us > run.last_frame_us + 200e3) ++ramp_steps;
+  const stepper_scenario::WatchdogStop w = stepper_scenario::watchdog_stop(run);
   std::printf(
       "simavr watchdog: last line at %.1f ms, last step %.1f ms later (bound 200 + %.1f ms), %zu steps on "
       "the ramp (v^2/2a = %.1f), state %lld, position %lld = pins %lld\n",
-      (run.last_frame_us - run.t0_us) * 1e-3, stop_us * 1e-3, rate / decel * 1e3, ramp_steps, rate * rate / (2 * decel),
-      static_cast<long long>(run.final_query->args[2]), static_cast<long long>(run.final_query->args[1]),
-      static_cast<long long>(run.pin_position));
+      (run.last_frame_us - run.t0_us) * 1e-3, w.stop_us * 1e-3, w.rate / w.decel * 1e3, w.ramp_steps,
+      w.expected_ramp_steps, static_cast<long long>(run.final_query->args[2]),
+      static_cast<long long>(run.final_query->args[1]), static_cast<long long>(run.pin_position));
   CHECK(run.final_query->args[2] == 4);
   CHECK(run.final_query->args[1] == run.pin_position);
-  CHECK(stop_us > 200e3);
-  CHECK(stop_us <= bound_us + 1e3);
-  CHECK(std::abs(static_cast<double>(ramp_steps) - rate * rate / (2 * decel)) <= 2);
+  CHECK(w.stop_us > 200e3);
+  CHECK(w.stop_us <= w.bound_us + 1e3);
+  CHECK(std::abs(static_cast<double>(w.ramp_steps) - w.expected_ramp_steps) <= 2);
 }
 
 TEST_CASE("firmware under simavr: 1 % of the serial bytes corrupted or dropped",
