@@ -126,14 +126,41 @@ bool accept_damping(Scalar& zeta) noexcept {
   return zeta >= Scalar(0) && zeta < Scalar(1);
 }
 
+namespace detail {
+/// condition_number_2x2 for entries whose squares overflow: the entries scaled by
+/// the largest first (the condition number is scale-invariant). Kept out of line:
+/// it never runs on ordinary data, and inlined it slowed the per-sample solve by half.
+template <typename Scalar>
+#if defined(__GNUC__)
+__attribute__((noinline, cold))
+#endif
+Scalar
+condition_number_2x2_scaled(Scalar a, Scalar b, Scalar c, Scalar d) noexcept {
+  using std::abs;
+  using std::isfinite;
+  using std::sqrt;
+  const Scalar m = std::max(std::max(abs(a), abs(b)), std::max(abs(c), abs(d)));
+  if (!isfinite(m) || !(m > Scalar(0))) return std::numeric_limits<Scalar>::infinity();
+  a /= m;
+  b /= m;
+  c /= m;
+  d /= m;
+  const Scalar det = abs(a * d - b * c);
+  if (!(det > Scalar(0))) return std::numeric_limits<Scalar>::infinity();
+  const Scalar s = a * a + b * b + c * c + d * d;
+  const Scalar disc = s * s - Scalar(4) * det * det;
+  const Scalar root = disc > Scalar(0) ? sqrt(disc) : Scalar(0);
+  return (s + root) / (Scalar(2) * det);
+}
+}  // namespace detail
+
 /// 2-norm condition number of [[a, b], [c, d]] from its singular values
 /// (σ²max,min = (s ± √(s² − 4 det²))/2, s = Frobenius norm²). ∞ if singular.
-/// Entries so large that s or det² overflow (a long run of huge samples) are
-/// scaled by the largest first: the condition number is scale-invariant; never NaN.
+/// Entries so large that s² overflows (a long run of huge samples) are scaled
+/// first (detail::condition_number_2x2_scaled): the result is never NaN.
 template <typename Scalar>
 Scalar condition_number_2x2(Scalar a, Scalar b, Scalar c, Scalar d, Scalar determinant) noexcept {
   using std::abs;
-  using std::isfinite;
   using std::sqrt;
   const Scalar det = abs(determinant);
   if (!(det > Scalar(0))) return std::numeric_limits<Scalar>::infinity();
@@ -141,16 +168,9 @@ Scalar condition_number_2x2(Scalar a, Scalar b, Scalar c, Scalar d, Scalar deter
   const Scalar disc = s * s - Scalar(4) * det * det;
   const Scalar root = disc > Scalar(0) ? sqrt(disc) : Scalar(0);
   const Scalar condition = (s + root) / (Scalar(2) * det);
-  if (isfinite(s * s) && isfinite(det * det) && !std::isnan(condition)) return condition;
-  const Scalar m = std::max(std::max(abs(a), abs(b)), std::max(abs(c), abs(d)));
-  if (!isfinite(m) || !(m > Scalar(0))) return std::numeric_limits<Scalar>::infinity();
-  const Scalar as = a / m, bs = b / m, cs = c / m, ds = d / m;
-  const Scalar det_scaled = abs(as * ds - bs * cs);
-  if (!(det_scaled > Scalar(0))) return std::numeric_limits<Scalar>::infinity();
-  const Scalar s_scaled = as * as + bs * bs + cs * cs + ds * ds;
-  const Scalar disc_scaled = s_scaled * s_scaled - Scalar(4) * det_scaled * det_scaled;
-  const Scalar root_scaled = disc_scaled > Scalar(0) ? sqrt(disc_scaled) : Scalar(0);
-  return (s_scaled + root_scaled) / (Scalar(2) * det_scaled);
+  // s² ≥ 4 det²: only an overflow of s² (or of s) makes the result non-finite
+  if (condition < std::numeric_limits<Scalar>::infinity()) return condition;
+  return detail::condition_number_2x2_scaled(a, b, c, d);
 }
 
 /// The same, computing the determinant a·d − b·c.
