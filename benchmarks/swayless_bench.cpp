@@ -450,6 +450,26 @@ void report_latency(benchmark::State& state, const std::vector<double>& us) {
   state.counters["max_us"] = *std::max_element(us.begin(), us.end());
 }
 
+/// Runs call(i) once per iteration (i = 0, 1, …), timing each call with
+/// steady_clock for report_latency(); returns the last call's result.
+template <typename Call>
+auto timed_calls(benchmark::State& state, Call call) {
+  std::vector<double> us;
+  us.reserve(1 << 16);
+  std::size_t i = 0;
+  decltype(call(std::size_t(0))) r{};
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    r = call(i);
+    const auto stop = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(r);
+    if (us.size() < us.capacity()) us.push_back(std::chrono::duration<double, std::micro>(stop - start).count());
+    ++i;
+  }
+  report_latency(state, us);
+  return r;
+}
+
 }  // namespace
 
 /// refine_identify: ModeIdentifier::fit() as the shaper calls it at the lock
@@ -463,20 +483,10 @@ void refine_identify(benchmark::State& state) {
     ids.emplace_back(l.t.size());
     for (std::size_t k = 0; k < l.t.size(); ++k) ids.back().push(l.t[k], l.y[k], l.xi[k]);
   }
-  std::vector<double> us;
-  us.reserve(1 << 16);
-  std::size_t i = 0;
-  swayless::IdentifyResult<double> r;
-  for (auto _ : state) {
+  const swayless::IdentifyResult<double> r = timed_calls(state, [&](std::size_t i) {
     const double hint = 4.273 * (1 + 0.05 * std::sin(static_cast<double>(i)));
-    const auto start = std::chrono::steady_clock::now();
-    r = ids[i % ids.size()].fit(d.options, hint);
-    const auto stop = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(r);
-    if (us.size() < us.capacity()) us.push_back(std::chrono::duration<double, std::micro>(stop - start).count());
-    ++i;
-  }
-  report_latency(state, us);
+    return ids[i % ids.size()].fit(d.options, hint);
+  });
   state.counters["wn"] = r.wn;
   state.counters["iterations"] = r.iterations;
   state.counters["samples"] = static_cast<double>(r.samples);
@@ -486,20 +496,10 @@ BENCHMARK(refine_identify)->ArgName("case")->DenseRange(0, 2)->Unit(benchmark::k
 /// identify(): the offline call on the same logs (validation, copies, no hint).
 void identify_log(benchmark::State& state) {
   const DrivenLogs& d = DrivenLogs::get(static_cast<int>(state.range(0)));
-  std::vector<double> us;
-  us.reserve(1 << 16);
-  std::size_t i = 0;
-  swayless::IdentifyResult<double> r;
-  for (auto _ : state) {
+  const swayless::IdentifyResult<double> r = timed_calls(state, [&](std::size_t i) {
     const auto& l = d.logs[i % d.logs.size()];
-    const auto start = std::chrono::steady_clock::now();
-    r = swayless::identify(l.t, l.y, l.xi, d.options);
-    const auto stop = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(r);
-    if (us.size() < us.capacity()) us.push_back(std::chrono::duration<double, std::micro>(stop - start).count());
-    ++i;
-  }
-  report_latency(state, us);
+    return swayless::identify(l.t, l.y, l.xi, d.options);
+  });
   state.counters["wn"] = r.wn;
   state.counters["iterations"] = r.iterations;
 }
