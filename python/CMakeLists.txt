@@ -86,6 +86,23 @@ add_test(NAME python_example_window_choice
   WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 set_tests_properties(python_example_window_choice PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 600)
 
+# examples/python/*.ipynb, executed top to bottom by nbclient in a fresh ipykernel that
+# runs this interpreter (their asserts are the test); a notebook committed with outputs
+# fails. Executed copies go to <build>/notebooks. Without nbclient/ipykernel the runner
+# exits 77 and ctest reports the test as skipped.
+execute_process(COMMAND "${Python_EXECUTABLE}" -c "import nbclient, nbformat, ipykernel"
+                RESULT_VARIABLE _swayless_notebook_deps OUTPUT_QUIET ERROR_QUIET)
+if(NOT _swayless_notebook_deps EQUAL 0)
+  message(STATUS "swayless: example_notebooks will be skipped: ${Python_EXECUTABLE} lacks nbclient/nbformat/ipykernel "
+                 "(Debian: python3-nbclient python3-ipykernel python3-nbformat)")
+endif()
+add_test(NAME example_notebooks
+  COMMAND "${Python_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/examples/python/run_notebooks.py"
+          --timeout 120 --outdir "${PROJECT_BINARY_DIR}/notebooks"
+  WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+set_tests_properties(example_notebooks PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 600
+                     SKIP_RETURN_CODE 77)
+
 # Every ```python block of README.md, docs/*.md, python/README.md and examples/*/README.md
 # runs, and the ```json crane_driver block of docs/guide.md matches the driver (tests/docs/).
 add_test(NAME python_doc_snippets
