@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Shared by scripts/demo, scripts/test and scripts/fuzz: installs the Debian packages swayless
 # needs (when run as root) or names exactly what is missing (otherwise).
-# Usage: source scripts/_deps.sh; swayless_ensure_deps [core|fuzz|all]
+# Usage: source scripts/_deps.sh; swayless_ensure_deps [core|demo|fuzz|all]
 set -euo pipefail
 
 SWAYLESS_CORE_PACKAGES=(build-essential cmake libeigen3-dev libcli11-dev nlohmann-json3-dev)
@@ -9,8 +9,11 @@ SWAYLESS_CORE_PACKAGES=(build-essential cmake libeigen3-dev libcli11-dev nlohman
 SWAYLESS_FUZZ_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" catch2 clang libclang-rt-14-dev)
 # avr-gcc + avr-libc build the stepper firmware (examples/stepper/firmware), simavr runs it
 SWAYLESS_FIRMWARE_PACKAGES=(gcc-avr avr-libc simavr libsimavr-dev)
+# scripts/demo: the whole chain (OpenCV's aruco renders and tracks the frames) and its figures
+SWAYLESS_DEMO_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" libopencv-contrib-dev python3-numpy python3-matplotlib)
 SWAYLESS_ALL_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" "${SWAYLESS_FIRMWARE_PACKAGES[@]}" catch2 libbenchmark-dev
   pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-matplotlib
+  python3-nbclient python3-ipykernel python3-nbformat
   python3-setuptools python3-venv python3-pip python3-dev libopencv-contrib-dev
   valgrind clang libclang-rt-14-dev)
 
@@ -20,6 +23,7 @@ swayless_ensure_deps() {
   case "$which" in
     core) want=("${SWAYLESS_CORE_PACKAGES[@]}") ;;
     fuzz) want=("${SWAYLESS_FUZZ_PACKAGES[@]}") ;;
+    demo) want=("${SWAYLESS_DEMO_PACKAGES[@]}") ;;
     *) want=("${SWAYLESS_ALL_PACKAGES[@]}") ;;
   esac
   for p in "${want[@]}"; do

@@ -435,6 +435,54 @@ TEST_CASE("an already swinging payload: the move cancels the swing it had and th
   }
 }
 
+TEST_CASE("command_latency: no switch earlier than the lock plus the latency", "[shaper][rig][swing]") {
+  // A swinging payload's acceleration switches come as early as the lock allows (the
+  // first one 0.25 ms after it at phase 0 here): with a latency they move, the swing
+  // is still cancelled on the Lagrangian rig, and the move still ends on target.
+  const double wn = 4.273, g = 9810;
+  const RigParameters<double> p =
+      with_first_mode_damping(RigParameters<double>::single_pendulum(g / (wn * wn)), 0.01, RigDamping::absolute);
+  for (const double latency : {0.0, 0.05, 0.12}) {
+    for (const double phase : {0.0, 1.6, 3.1, 4.7}) {
+      CAPTURE(latency, phase);
+      ShaperConfig<double> c = rig_config();
+      c.pre_roll = 0.5;
+      c.initial_state = InitialStatePolicy::estimate;
+      c.command_latency = latency;
+      RigPlant<double> plant(p);
+      plant.swing(6, phase);
+      ManeuverOptions<double> o;
+      o.encoder = true;
+      const ManeuverResult<double> r = simulate_maneuver(plant, c, o);
+      REQUIRE(r.phase == ShaperPhase::finished);
+      CHECK(r.lock.swing_cancelled);
+      REQUIRE(!r.switch_times.empty());
+      CHECK(r.switch_times.front() >= r.lock.time + latency);
+      CHECK(r.final_trolley_position == Approx(600).margin(1e-6));
+      CHECK(r.wrong_sign_commands == 0);
+      CHECK(r.max_abs_command <= 240.0);
+      CHECK(r.mode_residual[0] <= 1e-2 * rig_pulse_first_mode(plant, c));
+    }
+  }
+  // The paper's path: a lock at 0.7 s plus 0.05 s passes T̂ = 0.735 s, so the delays
+  // are postponed by a period (the late-lock rule), where without it they are not;
+  // the swing is cancelled either way.
+  for (const double latency : {0.0, 0.05}) {
+    ShaperConfig<double> c;
+    c.window_end = 0.7;
+    c.distance = 1500;  // long enough for the postponed filter (2 T̂ more)
+    c.command_latency = latency;
+    const ManeuverResult<double> r = simulate_maneuver(LinearModePlant<double>(4.273, 0.01), c);
+    REQUIRE(r.phase == ShaperPhase::finished);
+    CHECK(r.lock.extra_periods == (latency > 0 ? 1 : 0));
+    CHECK(r.switch_times.front() >= r.lock.time + latency);
+    CHECK(r.residual_amplitude <= 1e-6);  // mm, noise-free on eq. 15
+  }
+  ShaperConfig<double> bad;
+  bad.command_latency = -0.01;
+  CHECK_THROWS_WITH(RealTimeShaper<double>(bad), Catch::Contains("command_latency") && Catch::Contains("-0.01"));
+}
+
 TEST_CASE("a filter designed for a payload at rest leaves an initial swing swinging", "[shaper][rig][swing]") {
   // the reference the previous case improves on: the same swing, the paper's design
   ShaperConfig<double> c = rig_config();

@@ -11,6 +11,11 @@
 //                               (Refinement::none; window around the last position)
 //   BM_aruco_frame_opencv_full  baseline: cv::aruco::detectMarkers with OpenCV's
 //                               default parameters on the full frame
+//   BM_frame_to_command         end to end, frame → command: track() and
+//                               RealTimeShaper::update(t, trolley + reading, trolley)
+//                               over 1.2 s maneuvers (the identification, the lock
+//                               at 0.6 s with its refined fit, the shaping); max_us
+//                               is the lock's frame
 //
 // Each reports the median (Google Benchmark's own repetitions aside) through the
 // counters p50_us, p99_us and max_us over every frame timed with steady_clock.
@@ -19,8 +24,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <opencv2/aruco.hpp>
 #include <opencv2/core.hpp>
+#include <swayless/shaper.hpp>
 #include <vector>
 
 #include "aruco/camera_sim.hpp"
@@ -109,10 +116,63 @@ void BM_aruco_frame_opencv_full(benchmark::State& state) {
   report(state, us);
 }
 
+/// The first 1.2 s of the rig's move as the camera sees it: the trolley at
+/// K·v_max = 60 mm/s from t = 0 and the payload's swing relative to it (eq. 15 at
+/// ζ = 0.01 from rest), the marker 55 mm beside the camera.
+const std::vector<cv::Mat>& maneuver_frames() {
+  static const std::vector<cv::Mat> f = [] {
+    cv::setNumThreads(1);
+    CameraSimulator sim(camera_like(), 11);
+    const double wn = 4.273, z = 0.01, V = 60, wd = wn * std::sqrt(1 - z * z);
+    std::vector<cv::Mat> out;
+    for (int k = 0; k < 360; ++k)
+      out.push_back(sim.render(
+          k / 300.0, [&](double s) { return s <= 0 ? 0.0 : -V / wd * std::exp(-z * wn * s) * std::sin(wd * s); }));
+    return out;
+  }();
+  return f;
+}
+
+void BM_frame_to_command(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const std::vector<cv::Mat>& f = maneuver_frames();
+  TrackerConfig tc;
+  tc.plane.rest_offset_mm = 0;  // not calibrated: the shaper fits the offset
+  swayless::ShaperConfig<double> config;
+  config.offset_known = false;
+  std::vector<double> us;
+  us.reserve(1 << 16);
+  long locks = 0;
+  std::size_t k = 0;
+  auto tracker = std::make_unique<MarkerTracker>(tc);
+  auto shaper = std::make_unique<swayless::RealTimeShaper<double>>(config);
+  for (auto _ : state) {
+    const double t = static_cast<double>(k) / 300.0, trolley = 60.0 * t;
+    const auto t0 = std::chrono::steady_clock::now();
+    const MarkerObservation o = tracker->track(f[k]);
+    const double x = o.detected() ? trolley + o.relative_mm : std::nan("");
+    const swayless::ShaperCommand<double> c = shaper->update(t, x, trolley);
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(c.velocity);
+    if (us.size() < us.capacity()) us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    if (++k == f.size()) {  // a new maneuver (not timed)
+      state.PauseTiming();
+      locks += shaper->phase() == swayless::ShaperPhase::shaping;
+      k = 0;
+      tracker = std::make_unique<MarkerTracker>(tc);
+      shaper = std::make_unique<swayless::RealTimeShaper<double>>(config);
+      state.ResumeTiming();
+    }
+  }
+  state.counters["locked"] = static_cast<double>(locks);
+  report(state, us);
+}
+
 BENCHMARK(BM_aruco_frame_tracker)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_aruco_frame_detect_roi)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_aruco_frame_corners)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_aruco_frame_opencv_full)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_frame_to_command)->Unit(benchmark::kMicrosecond);
 }  // namespace
 
 BENCHMARK_MAIN();

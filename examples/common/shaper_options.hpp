@@ -83,6 +83,7 @@ inline constexpr FlagName shaper_flag_names[] = {
     {"damping ratio zeta", "--zeta"},
     {"drive_acceleration", "--drive-accel"},
     {"pre_roll (s)", "--pre-roll"},
+    {"command_latency (s)", "--command-latency"},
 };
 
 /// A library error in the CLI's words: "--flag: <message>" when the message
@@ -170,6 +171,10 @@ class ShaperOptions {
                    "S seconds (a slower drive ramps every change over v_max/accel)")
         ->check(non_empty)
         ->capture_default_str();
+    app.add_option("--command-latency", command_latency_,
+                   "s from the lock until the drive can execute a switch (the schedule's transmission); no switch "
+                   "is scheduled earlier (default 0; 0.05 with crane_driver --stepper sim)")
+        ->check(non_empty);
     app.add_flag("--scale-unknown", scale_unknown_,
                  "the measurement's gain is unknown and estimated with the mode (arbitrary units, or the payload's "
                  "share of the first mode on a hook-and-payload rig)");
@@ -193,6 +198,7 @@ class ShaperOptions {
          {InitialStatePolicy::rest, InitialStatePolicy::estimate, InitialStatePolicy::detect})
       if (initial_state_ == to_string(p)) c.initial_state = p;
     c.scale_known = !scale_unknown_;
+    c.command_latency = command_latency_.value_or(c.command_latency);
     RealTimeShaper<double>{c};  // the library's checks, before the window is used below
     // the fit keeps every sample from the shaper's start: the pre-roll's too
     if (c.estimator == EstimatorKind::refined) c.capacity = fit_buffer(c.pre_roll, c.window_end);
@@ -200,6 +206,7 @@ class ShaperOptions {
   }
 
   double sample_rate() const noexcept { return sample_rate_; }
+  bool command_latency_given() const noexcept { return command_latency_.has_value(); }
 
  private:
   /// fit_samples_for at --sample-rate for the pre-roll and the window; its error names the flags.
@@ -223,6 +230,7 @@ class ShaperOptions {
   std::string damping_ = to_string(ShaperConfig<double>{}.damping);
   std::string initial_state_ = to_string(ShaperConfig<double>{}.initial_state);
   bool scale_unknown_ = false;
+  std::optional<double> command_latency_;
   double sample_rate_ = 300;  // Hz, the paper's camera
 };
 

@@ -30,9 +30,11 @@
 //   2  bad input: an invalid flag value or an infeasible or unsimulable request;
 //      one line on stderr naming the flag and the value (after a deprecation
 //      warning if an old flag name was used), nothing on stdout
-//   3  the shaper faulted at run time (e.g. the estimate was too uncertain): the
-//      report (or JSON, shaper.fault = the fault's identifier) on stdout says
-//      why; the simulated trolley stopped where it was
+//   3  the shaper faulted at run time (e.g. the estimate was too uncertain), or
+//      with --stepper sim the move stopped before its end (a line the drive did
+//      not acknowledge): the report (or JSON, shaper.fault = the fault's
+//      identifier, chain.stop_reason) on stdout says why; the simulated trolley
+//      stopped where it was
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -54,6 +56,10 @@
 
 #include "common/cli.hpp"
 #include "common/shaper_options.hpp"
+#ifdef SWAYLESS_CRANE_DRIVER_FULL_CHAIN
+#include "crane_driver/full_chain.hpp"
+#endif
+#include <fstream>
 
 namespace {
 
@@ -79,7 +85,16 @@ struct Options {
   double frame_drop = 0;                 // probability a frame is lost
   double jitter = 0;                     // s, +- uniform time stamp error
   std::optional<std::string> encoder;    // on|off; unset: on for the rig plants
+  // the rig in the loop (full_chain.hpp)
+  std::string camera = "none";   // synthetic | none
+  std::string stepper = "none";  // sim | none
+  double wire_error = 0;         // probability a serial byte is corrupted or dropped
+  std::optional<std::string> log_path;
+  std::optional<std::string> plot_dir;
+  std::optional<std::string> input;  // replay a --log file
 };
+
+bool full_chain(const Options& o) { return o.camera != "none" || o.stepper != "none"; }
 
 /// The paper's rig (L = 0.53 m).
 constexpr double paper_wn = 4.273;
@@ -266,6 +281,269 @@ void check_rig_flags(const Options& o, const swayless::ShaperConfig<double>& con
     fail("--rig-damping " + o.rig_damping + plants + " has absolute damping (air drag, eq. 15)");
 }
 
+/// The per-frame log of --log: one CSV row per sample the shaper was given.
+void write_log(const std::string& path, const swayless::ManeuverResult<double>& r) {
+  std::ofstream f(path);
+  if (!f) fail("--log " + path + ": cannot open the file for writing");
+  f << "t_s,measured_mm,wn_estimate_rad_s,command_mm_s,trolley_mm,payload_mm\n";
+  f.precision(10);
+  const auto& tr = r.trace;
+  for (std::size_t k = 0; k < tr.t.size(); ++k) {
+    f << tr.t[k] << ',';
+    if (std::isfinite(tr.measured[k])) f << tr.measured[k];
+    f << ',';
+    if (std::isfinite(tr.wn[k])) f << tr.wn[k];
+    f << ',' << tr.command[k] << ',' << tr.trolley[k] << ',' << tr.payload[k] << '\n';
+  }
+  if (!f) fail("--log " + path + ": write failed");
+}
+
+/// A simulated IMU on the payload after the move (--plot; the paper's Fig. 8): its
+/// horizontal acceleration (mm/s², the velocity's change over 1 ms) at `rate` Hz for
+/// `duration` s from when `plant` has come to rest under `motion` (a velocity
+/// staircase from the plant's start: level k until times[k], then 0).
+template <typename Plant>
+std::vector<double> imu_after_move(Plant plant, const swayless::Profile<double>& motion, double rate = 48,
+                                   double duration = 10) {
+  using namespace swayless;
+  const double end = motion.duration();
+  advance_along(plant, end, motion.switch_times(), [&](double t) { return motion.velocity(t); });
+  std::vector<double> a;
+  const double h = 1.0 / rate, d = 1e-3;
+  for (int i = 0; i < static_cast<int>(duration * rate); ++i) {
+    const double v0 = plant.payload_velocity();
+    plant.advance(d, 0.0);
+    a.push_back((plant.payload_velocity() - v0) / d);
+    plant.advance(h - d, 0.0);
+  }
+  return a;
+}
+
+/// The staircase from the shaper's start (its pre-roll at 0, the first step, the switches).
+swayless::Profile<double> executed_staircase(const swayless::ManeuverResult<double>& r,
+                                             const swayless::ShaperConfig<double>& config) {
+  std::vector<double> times, levels;
+  if (config.pre_roll > 0) {
+    times.push_back(config.pre_roll);
+    levels.push_back(0.0);
+  }
+  times.insert(times.end(), r.switch_times.begin(), r.switch_times.end());
+  levels.insert(levels.end(), r.velocities.begin(), r.velocities.end());
+  return swayless::Profile<double>(times, levels);
+}
+
+/// --plot DIR: the log, the IMU after the shaped move and after the unshaped pulse
+/// (the pulse from the pre-roll on, on the same plant), then plot_run.py's figures.
+template <typename Plant>
+nlohmann::json write_plots(const std::string& dir, const Plant& plant, const swayless::ManeuverResult<double>& r,
+                           const swayless::ShaperConfig<double>& config, const std::vector<double>& shaped_imu,
+                           const nlohmann::json& report) {
+  using namespace swayless;
+  const double tf = validate::move_time("crane_driver", config.distance, config.v_max);
+  const double v = config.distance > 0 ? config.v_max : -config.v_max;
+  const std::vector<double> pulse_imu =
+      imu_after_move(plant, config.pre_roll > 0 ? Profile<double>({config.pre_roll, config.pre_roll + tf}, {0.0, v})
+                                                : Profile<double>({tf}, {v}));
+  const std::string run_csv = dir + "/run.csv", imu_csv = dir + "/after_move.csv";
+  write_log(run_csv, r);
+  std::ofstream f(imu_csv);
+  if (!f) fail("--plot " + dir + ": cannot write " + imu_csv + " (does the directory exist?)");
+  f << "t_s,shaped_accel_mm_s2,pulse_accel_mm_s2\n";
+  f.precision(10);
+  for (std::size_t i = 0; i < pulse_imu.size(); ++i)
+    f << static_cast<double>(i) / 48.0 << ',' << (i < shaped_imu.size() ? shaped_imu[i] : 0.0) << ',' << pulse_imu[i]
+      << '\n';
+  if (!f) fail("--plot " + dir + ": write failed");
+  f.close();
+  const std::string json_path = dir + "/run.json";  // the report so far: the truth and the lock, for the figures
+  std::ofstream(json_path) << report.dump(2) << "\n";
+  nlohmann::json out = {{"dir", dir}, {"log", run_csv}, {"imu", imu_csv}, {"report", json_path}, {"figures", nullptr}};
+#ifdef SWAYLESS_CRANE_DRIVER_PLOT_SCRIPT
+  const std::string command = std::string("'") + SWAYLESS_CRANE_DRIVER_PYTHON + "' '" +
+                              SWAYLESS_CRANE_DRIVER_PLOT_SCRIPT + "' '" + dir + "' >&2";
+  if (std::system(command.c_str()) == 0)
+    out["figures"] = {dir + "/maneuver.png", dir + "/estimate.png", dir + "/residual.png", dir + "/spectrum.png"};
+  else
+    std::cerr << "crane_driver: --plot: the figures were not drawn (" << command
+              << " failed; it needs python3-matplotlib); the CSV files are written\n";
+#endif
+  return out;
+}
+
+/// --input FILE: the identification and the design again on a recorded log (the CSV of
+/// --log / --plot: t_s, measured_mm, trolley_mm; other columns are ignored), the
+/// shaper's flags as given and the offset unknown (a camera's mounting offset is):
+/// every row up to the lock through update(t, x, trolley).
+nlohmann::json replay(const Options& o) {
+  using namespace swayless;
+  const std::string& path = *o.input;
+  std::ifstream f(path);
+  if (!f) fail("--input " + path + ": cannot open the file");
+  std::string line;
+  if (!std::getline(f, line)) fail("--input " + path + ": empty file (a CSV with a header line is expected)");
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) header.push_back(c);
+  }
+  auto column = [&](const char* name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) fail("--input " + path + ": no column '" + name + "' in the header line '" + line + "'");
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t ct = column("t_s"), cx = column("measured_mm"), ci = column("trolley_mm");
+  ShaperConfig<double> config = o.shaper.config();
+  config.offset_known = false;
+  RealTimeShaper<double> shaper(config);
+  std::size_t rows = 0;
+  double last_t = 0;
+  for (std::size_t number = 2; std::getline(f, line); ++number) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    if (line.back() == ',') cells.emplace_back();
+    auto value = [&](std::size_t i, bool may_be_empty) {
+      if (i >= cells.size()) fail("--input " + path + ": line " + std::to_string(number) + " has too few columns");
+      if (cells[i].empty() && may_be_empty) return std::numeric_limits<double>::quiet_NaN();  // a lost frame
+      char* end = nullptr;
+      const double v = std::strtod(cells[i].c_str(), &end);
+      if (cells[i].empty() || *end != '\0')
+        fail("--input " + path + ": line " + std::to_string(number) + ", column '" + header[i] + "': '" + cells[i] +
+             "' is not a number");
+      return v;
+    };
+    const double t = value(ct, false), x = value(cx, true), trolley = value(ci, false);
+    ++rows;
+    last_t = t;
+    const ShaperCommand<double> cmd = shaper.update(t, x, trolley);
+    if (cmd.phase != ShaperPhase::identifying) break;
+  }
+  if (shaper.phase() == ShaperPhase::identifying)
+    fail("--input " + path + ": the log ends at t = " + show_number(last_t) + " s (" + std::to_string(rows) +
+         " rows), before the identification window's end " + show_number(config.pre_roll + config.window_end) +
+         " s: no lock");
+  const LockInfo<double>& lk = shaper.lock_info();
+  const ModeEstimate<double>& e = lk.estimate;
+  nlohmann::json j;
+  j["input"] = {{"file", path}, {"rows_used", rows}};
+  j["estimate"] = {{"wn", num(e.wn)},
+                   {"zeta", num(e.zeta)},
+                   {"t_lock", lk.time},
+                   {"status", to_string(e.status)},
+                   {"estimator", to_string(lk.used)},
+                   {"wn_std", lk.used == EstimatorKind::refined ? num(lk.refined.wn_std) : nlohmann::json(nullptr)},
+                   {"driven_model", lk.driven_model}};
+  j["shaper"] = {{"phase", to_string(shaper.phase())},
+                 {"fault", to_string(lk.fault)},
+                 {"fault_message", lk.fault == ShaperFault::none ? "" : describe(lk.fault)}};
+  j["filter"] = nullptr;
+  j["profile"] = nullptr;
+  if (lk.fault == ShaperFault::none) {
+    j["filter"] = {{"K", lk.filter.K}, {"T", lk.filter.T}, {"A1", lk.filter.A1}, {"A2", lk.filter.A2}};
+    j["profile"] = {{"switch_times", std::vector<double>(shaper.switch_times().begin(), shaper.switch_times().end())},
+                    {"velocities", std::vector<double>(shaper.velocities().begin(), shaper.velocities().end())}};
+  }
+  return j;
+}
+
+/// The staircase of a report's `profile`, one row per switch.
+void print_profile(std::ostringstream& s, const nlohmann::json& profile) {
+  s << "profile:   switch time [s]   velocity [mm/s]\n";
+  for (std::size_t i = 0; i < profile["switch_times"].size(); ++i) {
+    char row[96];
+    std::snprintf(row, sizeof row, "           %10.4f        %9.3f\n", profile["switch_times"][i].get<double>(),
+                  profile["velocities"][i].get<double>());
+    s << row;
+  }
+}
+
+void print_replay(const nlohmann::json& j) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(4);
+  const auto& e = j["estimate"];
+  s << "swayless crane driver — replay of " << j["input"]["file"].get<std::string>() << " ("
+    << j["input"]["rows_used"].get<std::size_t>() << " rows up to the lock)\n";
+  s << "identified at t = " << e["t_lock"].get<double>() << " s: ";
+  if (e["wn"].is_null())
+    s << "no valid estimate (" << e["status"].get<std::string>() << ")\n";
+  else
+    s << "wn = " << e["wn"].get<double>() << " rad/s, zeta = " << e["zeta"].get<double>() << " ["
+      << e["estimator"].get<std::string>() << "]\n";
+  if (j["shaper"]["fault"].get<std::string>() != "none") {
+    s << "SHAPER FAULT: " << j["shaper"]["fault_message"].get<std::string>() << "\n";
+  } else {
+    print_profile(s, j["profile"]);
+  }
+  std::cout << s.str();
+}
+
+/// The whole chain (full_chain.hpp) for --camera synthetic / --stepper sim.
+template <typename Plant>
+swayless::ManeuverResult<double> run_chain(const Plant& plant, swayless::ShaperConfig<double>& config, const Options& o,
+                                           nlohmann::json& chain, std::vector<double>& imu) {
+#ifdef SWAYLESS_CRANE_DRIVER_FULL_CHAIN
+  using namespace swayless::examples;
+  if (o.stepper != "sim")
+    fail("--camera " + o.camera + " needs --stepper sim (the camera in the loop drives the simulated stepper)");
+  if (o.camera == "synthetic" && o.noise != 0)
+    fail("--noise " + show_number(o.noise) +
+         " with --camera synthetic: the rendered frames have their own sensor noise (use --camera none for --noise)");
+  if (o.outliers != 0) fail("--outliers " + show_number(o.outliers) + " needs --camera none --stepper none");
+  if (o.encoder && *o.encoder == "off")
+    fail("--encoder off with --stepper sim: the shaper reads the stepper's step count");
+  if (o.camera == "synthetic") config.offset_known = false;  // the tracker is not calibrated
+  // the schedule crosses the serial line after the lock: 8 lines and their acks take
+  // ≈ 35 ms at 115200 baud, a few retries of a corrupted line (10 ms each) fit in 50 ms
+  if (!o.shaper.command_latency_given()) config.command_latency = 0.05;
+  FullChainOptions co;
+  co.camera = o.camera == "synthetic";
+  co.noise = o.noise;
+  co.offset = o.offset.value_or(0.0);
+  co.sample_rate = o.shaper.sample_rate();
+  co.frame_drop = o.frame_drop;
+  co.timestamp_jitter = o.jitter;
+  co.wire_error = o.wire_error;
+  co.seed = o.seed;
+  FullChainReport rep;
+  swayless::ManeuverResult<double> r = run_full_chain(plant, config, co, rep);
+  imu = rep.imu_after_move;
+  chain = {{"camera", o.camera},
+           {"stepper", o.stepper},
+           {"pty", rep.pty_name},
+           {"pty_bytes", rep.pty_bytes},
+           {"step_time_s", rep.step_time},
+           {"frames", rep.frames},
+           {"frames_tracked", rep.frames_tracked},
+           {"frames_lost", rep.frames_lost},
+           {"detections", rep.detections},
+           {"tracker_offset_mm", num(rep.tracker_mean_error)},
+           {"tracker_rms_error_mm", num(rep.tracker_rms_error)},
+           {"wire_error", o.wire_error},
+           {"link_lines", rep.link_lines},
+           {"link_retries", rep.link_retries},
+           {"heartbeats_failed", rep.heartbeats_failed},
+           {"pulses", rep.pulses},
+           {"pin_steps", rep.pin_steps},
+           {"scheduled_steps", rep.scheduled_steps},
+           {"device_state", rep.device_state},
+           {"watchdog_stops", rep.watchdog_stops},
+           {"completed", rep.stop_reason.empty()},
+           {"stop_reason", rep.stop_reason}};
+  return r;
+#else
+  (void)plant;
+  (void)config;
+  (void)chain;
+  (void)imu;
+  fail("--camera " + o.camera + " --stepper " + o.stepper +
+       ": this crane_driver was built without OpenCV (aruco) or a POSIX pty; only --camera none --stepper none");
+#endif
+}
+
 /// Runs the maneuver on `plant` (which has validated --wn and --zeta); the
 /// shaper's config is validated by the library before the checks of what only
 /// the simulation needs.
@@ -287,7 +565,12 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
   mo.timestamp_jitter = o.jitter;
   mo.encoder = o.encoder ? *o.encoder == "on" : rig_plant(o);
   mo.record = true;  // the samples of the fit, for its Cramér–Rao bound
-  const ManeuverResult<double> r = simulate_maneuver(plant, config, mo);
+  if (!full_chain(o) && o.wire_error != 0)
+    fail("--wire-error " + show_number(o.wire_error) + " needs --stepper sim (the serial line in the loop)");
+  nlohmann::json chain = nullptr;
+  std::vector<double> chain_imu;
+  const ManeuverResult<double> r =
+      full_chain(o) ? run_chain(plant, config, o, chain, chain_imu) : simulate_maneuver(plant, config, mo);
   const PulseResidual pulse_res = pulse_residual(plant, config);
   const double pulse_residual = pulse_res.amplitude;
   const double ramp_time = RealTimeShaper<double>(config).ramp_time();
@@ -332,6 +615,7 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
   js["damping"] = to_string(config.damping);
   js["pre_roll"] = config.pre_roll;
   js["initial_state"] = to_string(config.initial_state);
+  js["command_latency"] = config.command_latency;
   if (r.lock.fault == ShaperFault::none && !r.switch_times.empty()) {
     j["filter"] = {{"K", r.lock.filter.K}, {"T", r.lock.filter.T}, {"A1", r.lock.filter.A1}, {"A2", r.lock.filter.A2}};
     j["profile"] = {{"switch_times", r.switch_times}, {"velocities", r.velocities}};
@@ -406,6 +690,17 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
                    {"pulse_second_mode_mm", num(pulse_res.second)},
                    {"first_mode_reduction_percent", num(reduction(r.mode_residual[0], pulse_res.first))},
                    {"second_mode_reduction_percent", num(reduction(r.mode_residual[1], pulse_res.second))}};
+  j["chain"] = chain;
+  if (o.log_path) write_log(*o.log_path, r);
+  j["plots"] = nullptr;
+  if (o.plot_dir) {
+    if (r.switch_times.empty())
+      std::cerr << "crane_driver: --plot: no schedule (the shaper faulted); only the log is written\n";
+    std::vector<double> shaped =
+        r.switch_times.empty() ? std::vector<double>{} : imu_after_move(plant, executed_staircase(r, config));
+    if (!chain_imu.empty()) shaped = chain_imu;
+    j["plots"] = write_plots(*o.plot_dir, plant, r, config, shaped, j);
+  }
   const LockInfo<double>& lk = r.lock;
   j["lock"] = {{"driven_model", lk.driven_model},     {"swing_estimated", lk.swing_estimated},
                {"initial_swing", lk.initial_swing},   {"swing_cancelled", lk.swing_cancelled},
@@ -475,14 +770,8 @@ void print_human(const nlohmann::json& j) {
       << " s, A1 = " << f["A1"].get<double>();
     if (sh["extra_periods"].get<int>() > 0)
       s << "  (identification ended after T: delays postponed by " << sh["extra_periods"].get<int>() << " period(s))";
-    s << "\nprofile:   switch time [s]   velocity [mm/s]\n";
-    const auto& pr = j["profile"];
-    for (std::size_t i = 0; i < pr["switch_times"].size(); ++i) {
-      char line[96];
-      std::snprintf(line, sizeof line, "           %10.4f        %9.3f\n", pr["switch_times"][i].get<double>(),
-                    pr["velocities"][i].get<double>());
-      s << line;
-    }
+    s << "\n";
+    print_profile(s, j["profile"]);
   }
   s << "final trolley position: " << j["final_position"].get<double>() << " mm (move time "
     << j["move_time"].get<double>() << " s)\n";
@@ -501,6 +790,34 @@ void print_human(const nlohmann::json& j) {
   }
   if (j["samples"]["frame_drop"].get<double>() > 0)
     s << "camera: " << j["samples"]["dropped_frames"].get<int>() << " frames dropped\n";
+  const auto& c = j["chain"];
+  if (!c.is_null()) {
+    s << "chain: camera " << c["camera"].get<std::string>() << ", stepper " << c["stepper"].get<std::string>()
+      << " over " << c["pty"].get<std::string>() << " (" << c["pty_bytes"].get<std::uint64_t>() << " bytes, "
+      << c["link_lines"].get<std::size_t>() << " lines, " << c["link_retries"].get<std::size_t>() << " retries)\n";
+    if (c["camera"].get<std::string>() == "synthetic")
+      s << "  frames: " << c["frames_tracked"].get<std::size_t>() << " of " << c["frames"].get<std::size_t>()
+        << " tracked (detector on " << c["detections"].get<std::size_t>() << "), tracker error "
+        << (c["tracker_rms_error_mm"].is_null() ? std::string("n/a")
+                                                : show_number(c["tracker_rms_error_mm"].get<double>()))
+        << " mm rms about an offset of "
+        << (c["tracker_offset_mm"].is_null() ? std::string("n/a") : show_number(c["tracker_offset_mm"].get<double>()))
+        << " mm (unknown to the shaper)\n";
+    s << "  stepper: " << c["pin_steps"].get<std::int64_t>() << " steps on the pins (schedule "
+      << c["scheduled_steps"].get<std::int64_t>() << ")"
+      << (c["completed"].get<bool>() ? std::string(", move completed")
+                                     : ", STOPPED: " + c["stop_reason"].get<std::string>())
+      << "\n";
+  }
+  const auto& pl = j["plots"];
+  if (!pl.is_null()) {
+    s << "log: " << pl["log"].get<std::string>() << ", IMU after the move: " << pl["imu"].get<std::string>() << "\n";
+    if (!pl["figures"].is_null()) {
+      s << "figures:";
+      for (const auto& f : pl["figures"]) s << " " << f.get<std::string>();
+      s << "\n";
+    }
+  }
   std::cout << s.str();
 }
 
@@ -564,9 +881,42 @@ int main(int argc, char** argv) {
   app.add_option("--encoder", o.encoder,
                  "feed the shaper the simulated trolley position (default: on for double and single, off otherwise)")
       ->check(CLI::IsMember({"on", "off"}));
+  app.add_option("--camera", o.camera,
+                 "the camera in the loop: synthetic (rendered 848x100 IR frames of the marker, tracked by "
+                 "MarkerTracker; scripts/demo's default) or none (the exact swing plus --noise)")
+      ->check(CLI::IsMember({"synthetic", "none"}))
+      ->capture_default_str();
+  app.add_option("--stepper", o.stepper,
+                 "the drive in the loop: sim (SWL1 over a pseudo-terminal to the stepper firmware's C core; "
+                 "scripts/demo's default) or none (the trolley follows the shaper's commands exactly)")
+      ->check(CLI::IsMember({"sim", "none"}))
+      ->capture_default_str();
+  number("--wire-error", o.wire_error,
+         "with --stepper sim: probability that a serial byte is corrupted (half) or dropped (half), in [0, 1)")
+      ->capture_default_str();
+  app.add_option("--log", o.log_path,
+                 "write one CSV row per frame (time, measurement, estimate, command, trolley, payload)")
+      ->check(non_empty);
+  app.add_option("--plot", o.plot_dir,
+                 "write DIR/run.csv (as --log), DIR/after_move.csv (a 48 Hz IMU on the payload for 10 s after the "
+                 "shaped move and after the unshaped pulse) and the figures maneuver, estimate, residual and "
+                 "spectrum (.png, by plot_run.py) into the existing directory DIR")
+      ->check(non_empty);
+  app.add_option("--input", o.input,
+                 "replay a recorded log (the CSV of --log: t_s, measured_mm, trolley_mm): identify and design again "
+                 "with the shaper's flags, the offset unknown; no crane is simulated")
+      ->check(non_empty);
   app.add_flag("--json", o.json, "print one JSON object instead of the report");
   if (const auto code = swayless::examples::parse_command_line(app, argc, argv, "crane_driver")) return *code;
   try {
+    if (o.input) {
+      const nlohmann::json j = replay(o);
+      if (o.json)
+        std::cout << j.dump(2) << "\n";
+      else
+        print_replay(j);
+      return j["shaper"]["fault"].get<std::string>() == "none" ? 0 : exit_shaper_fault;
+    }
     // The plants, the shaper and the simulation check every value and name it.
     using namespace swayless;
     const double default_wn =
@@ -603,7 +953,8 @@ int main(int argc, char** argv) {
       std::cout << j.dump(2) << "\n";
     else
       print_human(j);
-    return j["shaper"]["fault"].get<std::string>() == "none" ? 0 : exit_shaper_fault;
+    const bool stopped = !j["chain"].is_null() && !j["chain"]["completed"].get<bool>();
+    return j["shaper"]["fault"].get<std::string>() == "none" && !stopped ? 0 : exit_shaper_fault;
   } catch (const std::invalid_argument& e) {
     fail(swayless::examples::flag_message(e.what(), simulation_flag_names));
   } catch (const std::exception& e) {

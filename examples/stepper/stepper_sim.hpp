@@ -63,7 +63,7 @@ class SimulatedDrive : public LineTransport {
     double t = std::max(now_us(), host_wire_free_us_);
     for (char c : line) {
       t += byte_us_;
-      std::uint8_t b = static_cast<std::uint8_t>(c);
+      std::uint8_t b = carry(static_cast<std::uint8_t>(c), true);
       if (!pass(b)) continue;
       to_device_.push_back({b, t});
     }
@@ -112,6 +112,7 @@ class SimulatedDrive : public LineTransport {
   /// A byte the device sent, arriving at the host at t_us.
   void device_sent(std::uint8_t byte, double t_us) {
     if (partial_.empty()) reply_start_us_ = t_us;
+    byte = carry(byte, false);
     if (!pass(byte)) return;
     if (byte == '\n') {
       last_reply_start_us_ = reply_start_us_;
@@ -126,6 +127,10 @@ class SimulatedDrive : public LineTransport {
     steps_.push_back({t_us, direction});
     pin_position_ += direction;
   }
+
+  /// The medium every byte crosses (host → device if to_device), before the wire's
+  /// noise: here none; PtyStepperSim (pty_tunnel.hpp) sends it through a pseudo-terminal.
+  virtual std::uint8_t carry(std::uint8_t byte, bool /*to_device*/) { return byte; }
 
   std::deque<TimedByte> to_device_;
 
@@ -168,6 +173,13 @@ class StepperSim : public SimulatedDrive {
   }
   bool ok() const noexcept { return ok_; }
   double now_us() const override { return static_cast<double>(now_); }
+  /// Every change of the reference's velocity (swl1_reference_rate) with its time: the
+  /// motion of a trolley that follows the reference smoothly (a plant model's input).
+  struct RateChange {
+    double t_us = 0;
+    double steps_per_s = 0;
+  };
+  const std::vector<RateChange>& rate_changes() const noexcept { return rate_changes_; }
   const swl1_device& device() const noexcept { return device_; }
 
  protected:
@@ -189,6 +201,7 @@ class StepperSim : public SimulatedDrive {
         double t = std::max(static_cast<double>(now_), tx_free_us_);
         for (std::size_t i = 0; i < n; ++i) tx_.push_back({static_cast<std::uint8_t>(reply[i]), t += byte_us()});
         tx_free_us_ = t;
+        note_rate();
       }
       while (!tx_.empty() && arrival_tx() <= now_) {
         device_sent(tx_.front().byte, tx_.front().t_us);
@@ -209,6 +222,7 @@ class StepperSim : public SimulatedDrive {
             step_at_ = now_ + lookahead_ticks * tick_us;
           }
         }
+        note_rate();
       }
     }
   }
@@ -216,6 +230,18 @@ class StepperSim : public SimulatedDrive {
  private:
   static std::uint64_t arrival(const TimedByte& b) { return static_cast<std::uint64_t>(std::ceil(b.t_us)); }
   std::uint64_t arrival_tx() const { return static_cast<std::uint64_t>(std::ceil(tx_.front().t_us)); }
+  /// Logs a change of the reference's velocity at the time it happened: its `since`
+  /// (a knot, V's start) if that is after the previous check, else now.
+  void note_rate() {
+    std::uint32_t since = 0;
+    const std::uint32_t now32 = static_cast<std::uint32_t>(now_);
+    const double r = 1e-3 * static_cast<double>(swl1_reference_rate(&device_, now32, &since));
+    if (rate_changes_.empty() ? r != 0 : r != rate_changes_.back().steps_per_s) {
+      const double at = static_cast<double>(static_cast<std::uint32_t>(device_.clock_start + since));
+      rate_changes_.push_back({std::clamp(at, last_note_us_, static_cast<double>(now_)), r});
+    }
+    last_note_us_ = static_cast<double>(now_);
+  }
 
   swl1_device device_{};
   bool ok_ = false;
@@ -225,6 +251,8 @@ class StepperSim : public SimulatedDrive {
   std::uint64_t step_at_ = 0;
   std::deque<TimedByte> tx_;
   double tx_free_us_ = 0;
+  std::vector<RateChange> rate_changes_;
+  double last_note_us_ = 0;
 };
 
 }  // namespace swayless::stepper

@@ -262,6 +262,12 @@ struct ShaperConfig {
   /// The default 0.5 s keeps the sharp first ramp where the rest of the move can
   /// still cancel it (on the default move with ωn = 4.273 rad/s it can up to τ ≈ 1.07 s).
   Scalar sharp_first_ramp_up_to = Scalar(0.5);
+  /// Time, s, from the lock until the drive can execute a new switch: the schedule's
+  /// transmission (a serial link: lines, acks, retries). No switch is scheduled
+  /// earlier than lock + command_latency (the acceleration phase's switches of a
+  /// swinging payload or a sharp first ramp; the paper's T̂1 and the late-lock
+  /// rule). ≥ 0; 0: a drive in the same process.
+  Scalar command_latency = Scalar(0);
   /// Where the damping acts (driven_mode.hpp): absolute is eq. 15; relative
   /// (rope, pivot) is β = 0; midpoint when not known.
   DampingMechanism damping = DampingMechanism::absolute;
@@ -534,6 +540,8 @@ class RealTimeShaper {
                " s must last longer than the identification window)",
            c.window_end);
     if (c.drive_acceleration) validate::positive(who, "drive_acceleration", *c.drive_acceleration);
+    if (!(c.command_latency >= Scalar(0)) || !isfinite(c.command_latency))
+      validate::fail(who, "command_latency (s)", "be finite and >= 0", static_cast<double>(c.command_latency));
     if (!(c.sharp_first_ramp_up_to >= Scalar(0)))
       validate::fail(who, "sharp_first_ramp_up_to", "be >= 0 s (+inf: always)",
                      static_cast<double>(c.sharp_first_ramp_up_to));
@@ -834,8 +842,10 @@ class RealTimeShaper {
     TdfDesign<Scalar> d = try_design_tdf(est.wn, est.zeta, config_.K);
     if (!d.ok()) return fail(ShaperFault::design_failed);
     // a swing to cancel, or a first ramp of its own: the acceleration phase is designed
-    if (lock_.swing_estimated || first_ramp_time_ != ramp_time_) return design_for_swing(t, d.filter);
-    const Scalar s = t - config_.pre_roll;  // from the step
+    // the earliest switch the drive can still execute
+    const Scalar earliest = t + config_.command_latency;
+    if (lock_.swing_estimated || first_ramp_time_ != ramp_time_) return design_for_swing(earliest, d.filter);
+    const Scalar s = earliest - config_.pre_roll;  // from the step
     int m = 0;
     if (!(d.filter.delays()[1] > s)) {  // the paper's failure case: T̂ already past
       if (config_.late_lock == LateLockPolicy::stop) return fail(ShaperFault::late_first_switch);

@@ -155,6 +155,43 @@ static uint32_t running_rate(const swl1_device* d) {
   return 0;
 }
 
+/* The reference's velocity at now_us (millisteps/s, signed) and the device clock since
+ * which it holds (*since): what a motor that follows the reference smoothly (not step by
+ * step) moves at; 0 while it holds. Between ticks the running segment may have ended
+ * before the tick loaded the next: the segment is found from the clock, so the change is
+ * at the knot end_us exactly (also when the tick, which decides steps ahead, has loaded it
+ * early). For host-side plant models (crane_driver's closed loop);
+ * the firmware does not use it. */
+int32_t swl1_reference_rate(const swl1_device* d, uint32_t now_us, uint32_t* since) {
+  const uint32_t t = device_clock(d, now_us);
+  uint8_t i;
+  *since = 0;
+  if (d->state == SWL1_STATE_IDLE || d->clock_held) return 0;
+  switch (d->mode) {
+    case MODE_VELOCITY: *since = d->velocity_t0; return d->velocity_rate;
+    case MODE_SEGMENT:
+      i = d->segment_index; /* the tick runs ahead of now_us (it decides steps early) */
+      while (i > 0 && i <= d->segment_count && d->segments[i - 1].end_us >= t) --i;
+      while (i < d->segment_count && d->segments[i].end_us < t) ++i;
+      if (i > 0) *since = d->segments[i - 1].end_us;
+      if (i >= d->segment_count) return 0;
+      return d->segments[i].steps < 0 ? -(int32_t)d->segments[i].rate_milli : (int32_t)d->segments[i].rate_milli;
+    case MODE_RAMP: *since = d->last_tick_t; return d->direction < 0 ? -(int32_t)d->ramp_rate : (int32_t)d->ramp_rate;
+    default:
+      /* a finished schedule: the tick holds from the last crossing, half a step before
+       * the last knot, which the reference reaches at its rate */
+      if (d->state == SWL1_STATE_SCHEDULE && d->segment_count > 0) {
+        const swl1_segment* last = &d->segments[d->segment_count - 1];
+        if (t < last->end_us && last->steps != 0) {
+          *since = d->segment_count > 1 ? d->segments[d->segment_count - 2].end_us : 0;
+          return last->steps < 0 ? -(int32_t)last->rate_milli : (int32_t)last->rate_milli;
+        }
+        *since = last->end_us;
+      }
+      return 0;
+  }
+}
+
 static void start_ramp(swl1_device* d, uint32_t t) {
   const uint32_t rate = running_rate(d);
   /* the phase the piece had reached: a step is due in (next − t) µs at `rate` nanosteps/µs */

@@ -168,6 +168,10 @@ static inline int swl1_tick_due(const swl1_device* device, uint32_t now_us) {
 /* Steps issued since Z (read atomically by the caller on an 8-bit machine). */
 int32_t swl1_position(const swl1_device* device);
 uint8_t swl1_state(const swl1_device* device);
+/* The reference's velocity at now_us, millisteps/s (signed; 0 while it holds): the running
+ * V, segment (found from the clock, so it changes at the knot) or watchdog ramp; *since is
+ * the device clock from which it holds. Host-side plant models use it; the firmware does not. */
+int32_t swl1_reference_rate(const swl1_device* device, uint32_t now_us, uint32_t* since);
 
 /* CRC-16/CCITT-FALSE (protocol.hpp's checksum). */
 uint16_t swl1_checksum(const char* bytes, size_t length);

@@ -5,6 +5,7 @@
 // watchdog's stop, and 1 % of the bytes corrupted or dropped.
 #include <dirent.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
@@ -337,4 +338,41 @@ TEST_CASE("StepperSim: 1 % of the bytes corrupted or dropped", "[stepper][firmwa
   std::printf(
       "StepperSim with 1%% byte errors: %d of 20 runs completed (6000 steps), %d stopped at rest with a reason\n",
       completed, stopped);
+}
+
+TEST_CASE("StepperSim: the reference's velocity changes at the schedule's knots", "[stepper][firmware]") {
+  // swl1_reference_rate (what crane_driver's closed loop moves its trolley by) against the
+  // schedule swayless computed: after E took over, every change is at a knot end_us (to
+  // the µs) with the knot's rate, and the integral of the velocity is the move's steps.
+  StepperSim drive;
+  REQUIRE(drive.ok());
+  const stepper_scenario::RigRun run = stepper_scenario::run_rig(drive);
+  INFO(run.reason);
+  REQUIRE(run.completed);
+  const auto& changes = drive.rate_changes();
+  REQUIRE(changes.size() >= 3);
+  CHECK(changes.front().t_us == Approx(run.t0_us).margin(1.0));  // V: the clock start
+  CHECK(changes.back().steps_per_s == 0);                        // at rest at the end
+  double position = 0;
+  for (std::size_t k = 0; k + 1 < changes.size(); ++k) {
+    position += changes[k].steps_per_s * (changes[k + 1].t_us - changes[k].t_us) * 1e-6;
+  }
+  std::printf("StepperSim reference: %zu velocity changes, integral %.6f steps (pins %lld)\n", changes.size(), position,
+              static_cast<long long>(run.pin_position));
+  CHECK(position == Approx(6000).margin(0.2));  // V's reference may differ from segment 0's by < 1 step at E
+  const std::vector<WireSegment> wire =
+      to_wire_segments(swayless::to_step_segments(stepper_test::rig_profile()), DriveLimits{});
+  std::size_t matched = 0;
+  for (std::size_t k = 1; k < wire.size(); ++k) {  // the switches after segment 0
+    const double knot = run.t0_us + static_cast<double>(wire[k - 1].end_us);
+    const auto it = std::find_if(changes.begin(), changes.end(),
+                                 [&](const StepperSim::RateChange& c) { return std::abs(c.t_us - knot) <= 1.0; });
+    INFO("knot " << k << " at " << knot << " us");
+    REQUIRE(it != changes.end());
+    const double rate =
+        static_cast<double>(wire[k].steps) * 1e6 / static_cast<double>(wire[k].end_us - wire[k - 1].end_us);
+    CHECK(it->steps_per_s == Approx(rate).epsilon(1e-6));
+    ++matched;
+  }
+  CHECK(matched == wire.size() - 1);
 }
