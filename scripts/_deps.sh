@@ -11,7 +11,11 @@ SWAYLESS_FUZZ_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" catch2 clang libclang-rt-
 SWAYLESS_FIRMWARE_PACKAGES=(gcc-avr avr-libc simavr libsimavr-dev)
 # scripts/demo: the whole chain (OpenCV's aruco renders and tracks the frames) and its figures
 SWAYLESS_DEMO_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" libopencv-contrib-dev python3-numpy python3-matplotlib)
-SWAYLESS_ALL_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" "${SWAYLESS_FIRMWARE_PACKAGES[@]}" catch2 libbenchmark-dev
+# the Cortex-M4F cross compiler with newlib and its libstdc++ build the core for a controller
+# (examples/mcu), QEMU runs it (the mps2-an386 machine)
+SWAYLESS_MCU_PACKAGES=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
+SWAYLESS_ALL_PACKAGES=("${SWAYLESS_CORE_PACKAGES[@]}" "${SWAYLESS_FIRMWARE_PACKAGES[@]}" "${SWAYLESS_MCU_PACKAGES[@]}"
+  catch2 libbenchmark-dev
   pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-matplotlib
   python3-nbclient python3-ipykernel python3-nbformat
   python3-setuptools python3-venv python3-pip python3-dev libopencv-contrib-dev

@@ -1446,8 +1446,8 @@ template <typename Scalar>
 ModeLog<Scalar> checked_log(const char* who, const std::vector<Scalar>& times, const std::vector<Scalar>* relative,
                             const std::vector<Scalar>& trolley, const IdentifyOptions<Scalar>& options) {
   if (trolley.size() != times.size())
-    throw std::invalid_argument(std::string(who) + ": times and trolley must have the same length, got " +
-                                std::to_string(times.size()) + " and " + std::to_string(trolley.size()));
+    SWAYLESS_THROW(std::invalid_argument, std::string(who) + ": times and trolley must have the same length, got " +
+                                              std::to_string(times.size()) + " and " + std::to_string(trolley.size()));
   ModeLog<Scalar> log;
   log.t.reserve(times.size());
   log.y.reserve(times.size());
@@ -1486,8 +1486,8 @@ IdentifyResult<Scalar> identify(const std::vector<Scalar>& times, const std::vec
                                 const std::vector<Scalar>& trolley, const IdentifyOptions<Scalar>& options = {}) {
   constexpr const char* who = "identify";
   if (relative.size() != times.size())
-    throw std::invalid_argument(std::string(who) + ": times and relative must have the same length, got " +
-                                std::to_string(times.size()) + " and " + std::to_string(relative.size()));
+    SWAYLESS_THROW(std::invalid_argument, std::string(who) + ": times and relative must have the same length, got " +
+                                              std::to_string(times.size()) + " and " + std::to_string(relative.size()));
   validate_identify_options(who, options);
   const detail::ModeLog<Scalar> log = detail::checked_log(who, times, &relative, trolley, options);
   const int p = (options.known_damping ? 1 : 2) + (options.scale_known ? 0 : 1) +
@@ -1495,9 +1495,10 @@ IdentifyResult<Scalar> identify(const std::vector<Scalar>& times, const std::vec
                 (options.damping_fit == DampingFit::estimated ? 1 : 0);
   const std::size_t needed = static_cast<std::size_t>(p) + 2;
   if (log.t.size() < needed)
-    throw std::invalid_argument(std::string(who) + ": " + std::to_string(p) + " parameters need at least " +
-                                std::to_string(needed) + " samples" + (options.window ? " inside the window" : "") +
-                                ", got " + std::to_string(log.t.size()));
+    SWAYLESS_THROW(std::invalid_argument, std::string(who) + ": " + std::to_string(p) + " parameters need at least " +
+                                              std::to_string(needed) + " samples" +
+                                              (options.window ? " inside the window" : "") + ", got " +
+                                              std::to_string(log.t.size()));
   ModeIdentifier<Scalar> identifier(log.t.size(), detail::unchecked);
   for (std::size_t k = 0; k < log.t.size(); ++k) identifier.push(log.t[k], log.y[k], log.xi[k]);
   IdentifyOptions<Scalar> all = options;

@@ -37,17 +37,17 @@ class Profile {
       : switch_times_(std::move(switch_times)), velocities_(std::move(velocities)) {
     using std::isfinite;
     if (switch_times_.empty() || switch_times_.size() != velocities_.size())
-      throw std::invalid_argument("Profile: need as many velocities as switch times (got " +
-                                  std::to_string(switch_times_.size()) + " switch times, " +
-                                  std::to_string(velocities_.size()) + " velocities)");
+      SWAYLESS_THROW(std::invalid_argument, "Profile: need as many velocities as switch times (got " +
+                                                std::to_string(switch_times_.size()) + " switch times, " +
+                                                std::to_string(velocities_.size()) + " velocities)");
     Scalar previous = 0;
     for (std::size_t i = 0; i < switch_times_.size(); ++i) {
       if (!isfinite(switch_times_[i]) || !(switch_times_[i] > previous))
-        throw std::invalid_argument("Profile: switch times must be finite and strictly increasing from > 0; switch " +
-                                    std::to_string(i) + " is " +
-                                    detail::show_number(static_cast<double>(switch_times_[i])));
+        SWAYLESS_THROW(std::invalid_argument,
+                       "Profile: switch times must be finite and strictly increasing from > 0; switch " +
+                           std::to_string(i) + " is " + detail::show_number(static_cast<double>(switch_times_[i])));
       if (!isfinite(velocities_[i]))
-        throw std::invalid_argument("Profile: velocity " + std::to_string(i) + " is not finite");
+        SWAYLESS_THROW(std::invalid_argument, "Profile: velocity " + std::to_string(i) + " is not finite");
       previous = switch_times_[i];
     }
   }
@@ -142,7 +142,7 @@ Profile<Scalar> staircase(const TimeDelayFilter<Scalar>& filter, Scalar distance
     msg.precision(6);
     msg << "staircase: pulse time t_f = |distance| / v_max = " << tf << " s must exceed the filter length T2 = " << d[2]
         << " s (2T for T = " << filter.T << " s); lengthen the move or lower v_max below " << std::abs(distance) / d[2];
-    throw std::invalid_argument(msg.str());
+    SWAYLESS_THROW(std::invalid_argument, msg.str());
   }
   const auto sw = staircase_switches(filter, tf, distance > 0 ? v_max : -v_max);
   if (!switches_increasing(sw)) {
@@ -150,7 +150,7 @@ Profile<Scalar> staircase(const TimeDelayFilter<Scalar>& filter, Scalar distance
     msg.precision(10);
     msg << "staircase: the switch times t_f + T1 and t_f + T2 cannot be told apart from t_f = " << tf
         << " s in this floating-point type (T = " << filter.T << " s); the move is too long for its filter";
-    throw std::invalid_argument(msg.str());
+    SWAYLESS_THROW(std::invalid_argument, msg.str());
   }
   return Profile<Scalar>({sw.switch_times.begin(), sw.switch_times.end()},
                          {sw.velocities.begin(), sw.velocities.end()});

@@ -74,9 +74,16 @@ inline constexpr std::size_t max_refined_capacity = std::size_t(1) << 20;
 
 /// The uncertainty gate std(ωn)/ωn ≤ max_relative_std must be > 0; +inf disables it.
 template <typename Scalar>
-void validate_relative_std_gate(const char* who, Scalar max_relative_std) {
+validate::Status check_relative_std_gate(const char* who, Scalar max_relative_std) {
   if (!(max_relative_std > Scalar(0)))
-    validate::fail(who, "max_relative_std", "be > 0 (inf disables the gate)", static_cast<double>(max_relative_std));
+    return {validate::message(who, "max_relative_std", "be > 0 (inf disables the gate)",
+                              static_cast<double>(max_relative_std))};
+  return {};
+}
+/// @throws std::invalid_argument unless max_relative_std > 0.
+template <typename Scalar>
+void validate_relative_std_gate(const char* who, Scalar max_relative_std) {
+  validate::require(check_relative_std_gate(who, max_relative_std), who, "max_relative_std");
 }
 
 /// A refined estimate. status: valid; damping_out_of_range (ζ̂ < 0 or ≥ 1, the

@@ -297,17 +297,18 @@ std::size_t fit_samples_for(Scalar window_end, Scalar rate) {
   using std::ceil;
   using std::isfinite;
   if (!isfinite(rate) || !(rate > Scalar(0)))
-    throw std::invalid_argument("fit_samples_for: the sample rate must be positive and finite, got " +
-                                show_number(static_cast<double>(rate)));
+    SWAYLESS_THROW(std::invalid_argument, "fit_samples_for: the sample rate must be positive and finite, got " +
+                                              show_number(static_cast<double>(rate)));
   if (!isfinite(window_end) || !(window_end > Scalar(0)))
-    throw std::invalid_argument("fit_samples_for: window_end must be positive and finite, got " +
-                                show_number(static_cast<double>(window_end)));
+    SWAYLESS_THROW(std::invalid_argument, "fit_samples_for: window_end must be positive and finite, got " +
+                                              show_number(static_cast<double>(window_end)));
   const double needed = ceil(static_cast<double>(window_end) * static_cast<double>(rate) * 1.01) + 16.0;
   if (!(needed <= static_cast<double>(max_refined_capacity)))
-    throw std::invalid_argument("fit_samples_for: a window ending at " + show_number(static_cast<double>(window_end)) +
-                                " s at " + show_number(static_cast<double>(rate)) + " Hz puts " + show_number(needed) +
-                                " samples in the refined fit, more than its capacity of " +
-                                std::to_string(max_refined_capacity) + " (lower the rate or end the window earlier)");
+    SWAYLESS_THROW(std::invalid_argument,
+                   "fit_samples_for: a window ending at " + show_number(static_cast<double>(window_end)) + " s at " +
+                       show_number(static_cast<double>(rate)) + " Hz puts " + show_number(needed) +
+                       " samples in the refined fit, more than its capacity of " +
+                       std::to_string(max_refined_capacity) + " (lower the rate or end the window earlier)");
   return needed < 4096.0 ? std::size_t(4096) : static_cast<std::size_t>(needed);
 }
 
@@ -353,12 +354,16 @@ struct LockInfo {
 };
 
 template <typename Scalar>
+struct ShaperOrError;
+
+template <typename Scalar>
 class RealTimeShaper {
  public:
   using Config = ShaperConfig<Scalar>;
   static constexpr std::size_t switch_count = 5;
 
-  /// @throws std::invalid_argument naming the bad value.
+  /// @throws std::invalid_argument naming the bad value (check_config(); create()
+  ///         does not throw).
   explicit RealTimeShaper(const Config& config)
       : config_(validated(config)), refined_(refined_options(config_)), identifier_(config_.capacity) {
     reset();
@@ -493,8 +498,8 @@ class RealTimeShaper {
   /// @throws std::logic_error if the shaper has not locked successfully.
   Profile<Scalar> schedule() const {
     if (!lock_.locked || lock_.fault != ShaperFault::none)
-      throw std::logic_error("RealTimeShaper::schedule: no schedule (phase " + std::string(to_string(phase_)) +
-                             ", fault: " + describe(lock_.fault) + ")");
+      SWAYLESS_THROW(std::logic_error, "RealTimeShaper::schedule: no schedule (phase " +
+                                           std::string(to_string(phase_)) + ", fault: " + describe(lock_.fault) + ")");
     std::vector<Scalar> times, levels;
     if (config_.pre_roll > Scalar(0)) {
       times.push_back(config_.pre_roll);
@@ -510,63 +515,93 @@ class RealTimeShaper {
   Scalar signed_v_max() const noexcept { return config_.distance > Scalar(0) ? config_.v_max : -config_.v_max; }
 
   static Config validated(const Config& c) {
-    using detail::show_number;
-    using std::isfinite;
-    constexpr const char* who = "RealTimeShaper";
-    const auto fail = [](const std::string& what, const std::string& rule, Scalar value) {
-      validate::fail("RealTimeShaper", what, rule, static_cast<double>(value));
-    };
-    if (!isfinite(c.K) || !(c.K > Scalar(0)) || c.K > Scalar(1))
-      fail("first-step gain K", "be in (0, 1] (K = 0 gives no motion to identify from)", c.K);
-    const Scalar tf = validate::move_time(who, c.distance, c.v_max);
-    validate::nonnegative(who, "window_start", c.window_start);
-    if (!isfinite(c.window_end) || !(c.window_end > c.window_start))
-      fail("window_end", "be after window_start = " + show_number(static_cast<double>(c.window_start)), c.window_end);
-    if (c.known_damping) validate::damping_ratio(who, "known damping ratio", *c.known_damping);
-    validate::count_in_range(who, "max_extra_periods", c.max_extra_periods, 0, max_extra_periods_limit);
-    validate::count_in_range(who, "capacity", static_cast<long long>(c.capacity), 8,
-                             static_cast<long long>(max_refined_capacity));
-    validate::finite(who, "outlier_threshold", c.outlier_threshold);
-    validate_relative_std_gate(who, c.max_relative_std);
-    validate::positive(who, "sample_timeout (s)", c.sample_timeout);
-    validate::count_in_range(who, "max_consecutive_rejected", static_cast<long long>(c.max_consecutive_rejected), 1,
-                             std::numeric_limits<int>::max());
-    if (!isfinite(c.identification_travel_limit) || !(c.identification_travel_limit > Scalar(0)) ||
-        c.identification_travel_limit > Scalar(1))
-      fail("identification_travel_limit", "be in (0, 1]", c.identification_travel_limit);
-    if (!(tf > c.window_end))
-      fail("window_end",
-           "end before the move does (t_f = |distance| / v_max = " + show_number(static_cast<double>(tf)) +
-               " s must last longer than the identification window)",
-           c.window_end);
-    if (c.drive_acceleration) validate::positive(who, "drive_acceleration", *c.drive_acceleration);
-    if (!(c.command_latency >= Scalar(0)) || !isfinite(c.command_latency))
-      validate::fail(who, "command_latency (s)", "be finite and >= 0", static_cast<double>(c.command_latency));
-    if (!(c.sharp_first_ramp_up_to >= Scalar(0)))
-      validate::fail(who, "sharp_first_ramp_up_to", "be >= 0 s (+inf: always)",
-                     static_cast<double>(c.sharp_first_ramp_up_to));
-    if (c.damping != DampingMechanism::absolute && c.damping != DampingMechanism::relative &&
-        c.damping != DampingMechanism::midpoint)
-      fail("damping", "be absolute, relative or midpoint", Scalar(static_cast<int>(c.damping)));
-    validate::nonnegative(who, "pre_roll (s)", c.pre_roll);
-    if (c.initial_state != InitialStatePolicy::rest && c.initial_state != InitialStatePolicy::estimate &&
-        c.initial_state != InitialStatePolicy::detect)
-      fail("initial_state", "be rest, estimate or detect", Scalar(static_cast<int>(c.initial_state)));
-    if (c.initial_state != InitialStatePolicy::rest && !(c.pre_roll > Scalar(0)))
-      fail("pre_roll (s)",
-           std::string("be > 0 when initial_state is ") + to_string(c.initial_state) +
-               " (a swing estimated from the move alone is nearly collinear with the natural frequency)",
-           c.pre_roll);
-    const Scalar travel = c.window_end * c.K * c.v_max, allowed = c.identification_travel_limit * tf * c.v_max;
-    if (!(travel < allowed))
-      fail("window_end",
-           "come before the first step travels identification_travel_limit * |distance| = " +
-               show_number(static_cast<double>(allowed)) + " (it travels " + show_number(static_cast<double>(travel)) +
-               "); shorten the window, lower K, or raise the limit",
-           c.window_end);
+    const validate::Status s = check_config(c);
+    validate::require(s, "RealTimeShaper", "config");
     return c;
   }
 
+ public:
+  /// The constructor's checks, reported instead of thrown: an ok Status, or the
+  /// message the constructor's std::invalid_argument would carry. A config that
+  /// passes constructs without error (also the estimators the shaper holds), so
+  /// a build without exceptions that checks first never reaches fatal_error().
+  /// May allocate (argument names beyond std::string's small buffer, a failed
+  /// check's message): a start-up call, not one for the control loop.
+  static validate::Status check_config(const Config& c) {
+    using detail::show_number;
+    using std::abs;
+    using std::isfinite;
+    constexpr const char* who = "RealTimeShaper";
+    const auto failed = [](const std::string& what, const std::string& rule, Scalar value) {
+      return validate::Status{validate::message("RealTimeShaper", what, rule, static_cast<double>(value))};
+    };
+    validate::Status s;
+    if (!isfinite(c.K) || !(c.K > Scalar(0)) || c.K > Scalar(1))
+      return failed("first-step gain K", "be in (0, 1] (K = 0 gives no motion to identify from)", c.K);
+    if (!(s = validate::check::positive(who, "v_max", c.v_max))) return s;
+    if (!(s = validate::check::nonzero(who, "distance", c.distance))) return s;
+    const Scalar tf = abs(c.distance) / c.v_max;  // validate::move_time()
+    if (!(s = validate::check::nonnegative(who, "window_start", c.window_start))) return s;
+    if (!isfinite(c.window_end) || !(c.window_end > c.window_start))
+      return failed("window_end", "be after window_start = " + show_number(static_cast<double>(c.window_start)),
+                    c.window_end);
+    if (c.known_damping && !(s = validate::check::damping_ratio(who, "known damping ratio", *c.known_damping)))
+      return s;
+    if (!(s = validate::check::count_in_range(who, "max_extra_periods", c.max_extra_periods, 0,
+                                              max_extra_periods_limit)))
+      return s;
+    if (!(s = validate::check::count_in_range(who, "capacity", static_cast<long long>(c.capacity), 8,
+                                              static_cast<long long>(max_refined_capacity))))
+      return s;
+    if (!(s = validate::check::finite(who, "outlier_threshold", c.outlier_threshold))) return s;
+    if (!(s = check_relative_std_gate(who, c.max_relative_std))) return s;
+    if (!(s = validate::check::positive(who, "sample_timeout (s)", c.sample_timeout))) return s;
+    if (!(s = validate::check::count_in_range(who, "max_consecutive_rejected",
+                                              static_cast<long long>(c.max_consecutive_rejected), 1,
+                                              std::numeric_limits<int>::max())))
+      return s;
+    if (!isfinite(c.identification_travel_limit) || !(c.identification_travel_limit > Scalar(0)) ||
+        c.identification_travel_limit > Scalar(1))
+      return failed("identification_travel_limit", "be in (0, 1]", c.identification_travel_limit);
+    if (!(tf > c.window_end))
+      return failed("window_end",
+                    "end before the move does (t_f = |distance| / v_max = " + show_number(static_cast<double>(tf)) +
+                        " s must last longer than the identification window)",
+                    c.window_end);
+    if (c.drive_acceleration && !(s = validate::check::positive(who, "drive_acceleration", *c.drive_acceleration)))
+      return s;
+    if (!(c.command_latency >= Scalar(0)) || !isfinite(c.command_latency))
+      return failed("command_latency (s)", "be finite and >= 0", c.command_latency);
+    if (!(c.sharp_first_ramp_up_to >= Scalar(0)))
+      return failed("sharp_first_ramp_up_to", "be >= 0 s (+inf: always)", c.sharp_first_ramp_up_to);
+    if (c.damping != DampingMechanism::absolute && c.damping != DampingMechanism::relative &&
+        c.damping != DampingMechanism::midpoint)
+      return failed("damping", "be absolute, relative or midpoint", Scalar(static_cast<int>(c.damping)));
+    if (!(s = validate::check::nonnegative(who, "pre_roll (s)", c.pre_roll))) return s;
+    if (c.initial_state != InitialStatePolicy::rest && c.initial_state != InitialStatePolicy::estimate &&
+        c.initial_state != InitialStatePolicy::detect)
+      return failed("initial_state", "be rest, estimate or detect", Scalar(static_cast<int>(c.initial_state)));
+    if (c.initial_state != InitialStatePolicy::rest && !(c.pre_roll > Scalar(0)))
+      return failed("pre_roll (s)",
+                    std::string("be > 0 when initial_state is ") + to_string(c.initial_state) +
+                        " (a swing estimated from the move alone is nearly collinear with the natural frequency)",
+                    c.pre_roll);
+    const Scalar travel = c.window_end * c.K * c.v_max, allowed = c.identification_travel_limit * tf * c.v_max;
+    if (!(travel < allowed))
+      return failed("window_end",
+                    "come before the first step travels identification_travel_limit * |distance| = " +
+                        show_number(static_cast<double>(allowed)) + " (it travels " +
+                        show_number(static_cast<double>(travel)) + "); shorten the window, lower K, or raise the limit",
+                    c.window_end);
+    // what the estimators the shaper holds check beyond the above (K·v_max may underflow to 0)
+    return validate::check::nonzero("RefinedEstimator", "step magnitude", refined_options(c).magnitude);
+  }
+
+  /// Construction that cannot throw: the shaper, or (status not ok) no shaper
+  /// and the message the constructor would throw (check_config()).
+  static ShaperOrError<Scalar> create(const Config& config);
+
+ private:
   static RefinedOptions<Scalar> refined_options(const Config& c) {
     RefinedOptions<Scalar> o;
     o.magnitude = c.K * (c.distance > 0 ? c.v_max : -c.v_max);
@@ -953,5 +988,21 @@ class RealTimeShaper {
   std::array<Scalar, switch_count> velocities_{};
   Scalar last_velocity_ = 0;
 };
+
+/// What RealTimeShaper::create() returns: a shaper, or why there is none.
+template <typename Scalar>
+struct ShaperOrError {
+  std::optional<RealTimeShaper<Scalar>> shaper;  ///< set iff status is ok
+  validate::Status status;                       ///< the constructor's message when the config is rejected
+  explicit operator bool() const noexcept { return shaper.has_value(); }
+};
+
+template <typename Scalar>
+ShaperOrError<Scalar> RealTimeShaper<Scalar>::create(const Config& config) {
+  ShaperOrError<Scalar> r;
+  r.status = check_config(config);
+  if (r.status.ok()) r.shaper.emplace(config);
+  return r;
+}
 
 }  // namespace swayless

@@ -155,15 +155,16 @@ void require_velocity_step_model(const char* who, Scalar wn, Scalar zeta, Scalar
   using std::isfinite;
   const auto num = [](Scalar v) { return detail::show_number(static_cast<double>(v)); };
   if (!isfinite(wn) || !(wn > Scalar(0)))
-    throw std::invalid_argument(std::string(who) + ": wn must be finite and > 0, got " + num(wn));
+    SWAYLESS_THROW(std::invalid_argument, std::string(who) + ": wn must be finite and > 0, got " + num(wn));
   if (!isfinite(zeta) || !(abs(zeta) < Scalar(1)))
-    throw std::invalid_argument(std::string(who) + ": zeta must be finite with |zeta| < 1, got " + num(zeta));
+    SWAYLESS_THROW(std::invalid_argument, std::string(who) + ": zeta must be finite with |zeta| < 1, got " + num(zeta));
   if (!isfinite(V))
-    throw std::invalid_argument(std::string(who) + ": the step magnitude V must be finite, got " + num(V));
+    SWAYLESS_THROW(std::invalid_argument, std::string(who) + ": the step magnitude V must be finite, got " + num(V));
   if (!VelocityStepModel<Scalar>(wn, zeta, V).representable())
-    throw std::invalid_argument(std::string(who) + ": the closed-form response is not representable for wn = " +
-                                num(wn) + ", zeta = " + num(zeta) + ", V = " + num(V) +
-                                ": its coefficients (~V/wn^2, V/(wn sqrt(1-zeta^2))) overflow the floating-point type");
+    SWAYLESS_THROW(std::invalid_argument,
+                   std::string(who) + ": the closed-form response is not representable for wn = " + num(wn) +
+                       ", zeta = " + num(zeta) + ", V = " + num(V) +
+                       ": its coefficients (~V/wn^2, V/(wn sqrt(1-zeta^2))) overflow the floating-point type");
 }
 
 /// Velocity-step response of eq. 15-16 from rest at one time (see file comment).

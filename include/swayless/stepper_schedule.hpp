@@ -50,8 +50,8 @@ inline void check_step_count(double steps, const std::string& where) {
   using std::isfinite;
   constexpr double max_steps = 4.0e18;
   if (!isfinite(steps) || std::abs(steps) > max_steps)
-    throw std::invalid_argument("to_step_segments: the profile reaches " + detail::show_number(steps) + " steps " +
-                                where + ", beyond the +-4e18 a step counter holds");
+    SWAYLESS_THROW(std::invalid_argument, "to_step_segments: the profile reaches " + detail::show_number(steps) +
+                                              " steps " + where + ", beyond the +-4e18 a step counter holds");
 }
 }  // namespace detail
 
@@ -182,9 +182,10 @@ std::vector<StepSegment> to_step_segments(const RampedProfile<Scalar>& profile, 
     const double m = std::max(1.0, std::min(std::max(by_rate, by_duration), by_length));
     total += m;
     if (!(total <= 1e7))
-      throw std::invalid_argument("to_step_segments: the ramps need more than 1e7 segments at max_rate_change = " +
-                                  detail::show_number(options.max_rate_change) +
-                                  " steps/s and min_duration = " + detail::show_number(options.min_duration) + " s");
+      SWAYLESS_THROW(std::invalid_argument,
+                     "to_step_segments: the ramps need more than 1e7 segments at max_rate_change = " +
+                         detail::show_number(options.max_rate_change) +
+                         " steps/s and min_duration = " + detail::show_number(options.min_duration) + " s");
     cuts[p] = static_cast<std::size_t>(m);
   }
   std::vector<StepSegment> out;

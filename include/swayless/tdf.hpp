@@ -209,7 +209,7 @@ TimeDelayFilter<Scalar> design_tdf(Scalar wn, Scalar zeta, Scalar K, int extra_p
       break;
     case DesignStatus::ok: break;
   }
-  throw std::invalid_argument(msg.str());
+  SWAYLESS_THROW(std::invalid_argument, msg.str());
 }
 
 }  // namespace swayless

@@ -9,13 +9,42 @@
 /// All of them throw std::invalid_argument; none is used on the per-sample path
 /// (which is noexcept and rejects bad samples by status instead). Adapters and
 /// bindings call the library and translate its exception; they do not repeat
-/// these checks.
+/// these checks. validate::check::* are the same rules reporting a Status
+/// instead (RealTimeShaper::check_config() and create() build on them).
+///
+/// Without exceptions (-fno-exceptions, detected from __cpp_exceptions, or
+/// SWAYLESS_NO_EXCEPTIONS defined to 1): every place that would throw calls
+/// fatal_error() instead, which calls the handler set by set_fatal_handler()
+/// and then std::abort(); it formats no message (no heap, no iostreams). A
+/// controller validates its configuration through the Status forms at start-up
+/// and so never reaches it (docs/architecture.md, "Without exceptions").
 
 #include <cmath>
 #include <cstddef>
-#include <sstream>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
+
+#ifndef SWAYLESS_NO_EXCEPTIONS
+#if defined(__cpp_exceptions) || defined(__EXCEPTIONS) || defined(_CPPUNWIND)
+#define SWAYLESS_NO_EXCEPTIONS 0
+#else
+#define SWAYLESS_NO_EXCEPTIONS 1
+#endif
+#endif
+
+#define SWAYLESS_STRINGIFY_(x) #x
+#define SWAYLESS_STRINGIFY(x) SWAYLESS_STRINGIFY_(x)
+/// `throw exception(message)`; without exceptions fatal_error() naming the file and
+/// line (the message is not evaluated, sizeof only marks its names used: no
+/// formatting, no heap).
+#if SWAYLESS_NO_EXCEPTIONS
+#define SWAYLESS_THROW(exception, ...) \
+  ((void)sizeof(__VA_ARGS__), ::swayless::fatal_error(__FILE__ ":" SWAYLESS_STRINGIFY(__LINE__), #exception))
+#else
+#define SWAYLESS_THROW(exception, ...) throw exception(__VA_ARGS__)
+#endif
 
 namespace swayless {
 
@@ -23,76 +52,182 @@ namespace swayless {
 template <typename Scalar>
 inline constexpr Scalar pi = Scalar(3.141592653589793238462643383279502884L);
 
+/// Called where the library would throw when it is built without exceptions:
+/// `where` names the function (or file:line), `what` the argument (or the
+/// exception's type). It must not return (fatal_error() aborts if it does).
+using FatalHandler = void (*)(const char* where, const char* what);
+
 namespace detail {
+inline void abort_handler(const char*, const char*) { std::abort(); }
+inline FatalHandler fatal_handler = abort_handler;
+
 /// A number as a person would write it: 10 significant digits, 1e-9 stays 1e-9
-/// (std::to_string prints it as 0.000000).
+/// (std::to_string prints it as 0.000000). "%.10g" is what std::ostream with
+/// precision 10 prints ([facet.num.put.virtuals]), without the iostreams.
 inline std::string show_number(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
+  char text[32];
+  std::snprintf(text, sizeof text, "%.10g", v);
+  return text;
 }
 }  // namespace detail
 
+/// The handler fatal_error() calls (the default aborts at once); returns the previous one.
+inline FatalHandler set_fatal_handler(FatalHandler handler) noexcept {
+  const FatalHandler previous = detail::fatal_handler;
+  detail::fatal_handler = handler ? handler : detail::abort_handler;
+  return previous;
+}
+
+/// Without exceptions, what the library does instead of throwing: the handler, then std::abort().
+[[noreturn]] inline void fatal_error(const char* where, const char* what) noexcept {
+  detail::fatal_handler(where, what);
+  std::abort();
+}
+
 namespace validate {
+
+/// The outcome of a check that does not throw: ok, or the message the throwing
+/// form would carry (an ok Status holds an empty string: no allocation).
+struct Status {
+  std::string message;  ///< empty: ok
+  bool ok() const noexcept { return message.empty(); }
+  explicit operator bool() const noexcept { return ok(); }
+};
+
+/// "<who>: <what> must <rule>, got <value>"
+inline std::string message(const char* who, const std::string& what, const std::string& rule, double value) {
+  return std::string(who) + ": " + what + " must " + rule + ", got " + detail::show_number(value);
+}
+
+/// Throws std::invalid_argument(status.message) unless status is ok (without
+/// exceptions: fatal_error(who, what)).
+inline void require(const Status& status, const char* who, const std::string& what) {
+  if (status.ok()) return;
+#if SWAYLESS_NO_EXCEPTIONS
+  fatal_error(who, what.c_str());
+#else
+  (void)who;
+  (void)what;
+  SWAYLESS_THROW(std::invalid_argument, status.message);
+#endif
+}
 
 /// "<who>: <what> must <rule>, got <value>"
 [[noreturn]] inline void fail(const char* who, const std::string& what, const std::string& rule, double value) {
-  throw std::invalid_argument(std::string(who) + ": " + what + " must " + rule + ", got " + detail::show_number(value));
+#if SWAYLESS_NO_EXCEPTIONS
+  (void)rule;
+  (void)value;
+  fatal_error(who, what.c_str());
+#else
+  SWAYLESS_THROW(std::invalid_argument, message(who, what, rule, value));
+#endif
 }
+
+/// The rules below, reporting instead of throwing.
+namespace check {
+
+template <typename Scalar>
+Status finite(const char* who, const std::string& what, Scalar v) {
+  using std::isfinite;
+  if (!isfinite(v)) return {message(who, what, "be finite", static_cast<double>(v))};
+  return {};
+}
+
+/// finite and > 0
+template <typename Scalar>
+Status positive(const char* who, const std::string& what, Scalar v) {
+  using std::isfinite;
+  if (!isfinite(v) || !(v > Scalar(0))) return {message(who, what, "be positive and finite", static_cast<double>(v))};
+  return {};
+}
+
+/// finite and ≥ 0
+template <typename Scalar>
+Status nonnegative(const char* who, const std::string& what, Scalar v) {
+  using std::isfinite;
+  if (!isfinite(v) || !(v >= Scalar(0))) return {message(who, what, "be >= 0 and finite", static_cast<double>(v))};
+  return {};
+}
+
+/// finite and ≠ 0 (a signed magnitude: a step, a distance)
+template <typename Scalar>
+Status nonzero(const char* who, const std::string& what, Scalar v) {
+  using std::isfinite;
+  if (!isfinite(v) || v == Scalar(0)) return {message(who, what, "be finite and non-zero", static_cast<double>(v))};
+  return {};
+}
+
+/// A damping ratio the filter and the plants accept: finite, 0 ≤ ζ < 1 (an
+/// underdamped or undamped mode).
+template <typename Scalar>
+Status damping_ratio(const char* who, const std::string& what, Scalar zeta) {
+  using std::isfinite;
+  if (!isfinite(zeta) || zeta < Scalar(0) || !(zeta < Scalar(1)))
+    return {message(who, what, "be in [0, 1)", static_cast<double>(zeta))};
+  return {};
+}
+
+/// lo ≤ v ≤ hi (and finite)
+template <typename Scalar>
+Status in_closed_range(const char* who, const std::string& what, Scalar v, Scalar lo, Scalar hi) {
+  using std::isfinite;
+  if (!isfinite(v) || !(v >= lo) || !(v <= hi))
+    return {message(who, what,
+                    "be in [" + detail::show_number(static_cast<double>(lo)) + ", " +
+                        detail::show_number(static_cast<double>(hi)) + "]",
+                    static_cast<double>(v))};
+  return {};
+}
+
+/// A count (capacity, iterations, …) in [lo, hi].
+inline Status count_in_range(const char* who, const std::string& what, long long v, long long lo, long long hi) {
+  if (v < lo || v > hi)
+    return {std::string(who) + ": " + what + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+            "], got " + std::to_string(v)};
+  return {};
+}
+
+}  // namespace check
 
 template <typename Scalar>
 void finite(const char* who, const std::string& what, Scalar v) {
-  using std::isfinite;
-  if (!isfinite(v)) fail(who, what, "be finite", static_cast<double>(v));
+  require(check::finite(who, what, v), who, what);
 }
 
 /// finite and > 0
 template <typename Scalar>
 void positive(const char* who, const std::string& what, Scalar v) {
-  using std::isfinite;
-  if (!isfinite(v) || !(v > Scalar(0))) fail(who, what, "be positive and finite", static_cast<double>(v));
+  require(check::positive(who, what, v), who, what);
 }
 
 /// finite and ≥ 0
 template <typename Scalar>
 void nonnegative(const char* who, const std::string& what, Scalar v) {
-  using std::isfinite;
-  if (!isfinite(v) || !(v >= Scalar(0))) fail(who, what, "be >= 0 and finite", static_cast<double>(v));
+  require(check::nonnegative(who, what, v), who, what);
 }
 
 /// finite and ≠ 0 (a signed magnitude: a step, a distance)
 template <typename Scalar>
 void nonzero(const char* who, const std::string& what, Scalar v) {
-  using std::isfinite;
-  if (!isfinite(v) || v == Scalar(0)) fail(who, what, "be finite and non-zero", static_cast<double>(v));
+  require(check::nonzero(who, what, v), who, what);
 }
 
 /// A damping ratio the filter and the plants accept: finite, 0 ≤ ζ < 1 (an
 /// underdamped or undamped mode).
 template <typename Scalar>
 void damping_ratio(const char* who, const std::string& what, Scalar zeta) {
-  using std::isfinite;
-  if (!isfinite(zeta) || zeta < Scalar(0) || !(zeta < Scalar(1)))
-    fail(who, what, "be in [0, 1)", static_cast<double>(zeta));
+  require(check::damping_ratio(who, what, zeta), who, what);
 }
 
 /// lo ≤ v ≤ hi (and finite)
 template <typename Scalar>
 void in_closed_range(const char* who, const std::string& what, Scalar v, Scalar lo, Scalar hi) {
-  using std::isfinite;
-  if (!isfinite(v) || !(v >= lo) || !(v <= hi))
-    fail(who, what,
-         "be in [" + detail::show_number(static_cast<double>(lo)) + ", " +
-             detail::show_number(static_cast<double>(hi)) + "]",
-         static_cast<double>(v));
+  require(check::in_closed_range(who, what, v, lo, hi), who, what);
 }
 
 /// A count (capacity, iterations, …) in [lo, hi].
 inline void count_in_range(const char* who, const std::string& what, long long v, long long lo, long long hi) {
-  if (v < lo || v > hi)
-    throw std::invalid_argument(std::string(who) + ": " + what + " must be in [" + std::to_string(lo) + ", " +
-                                std::to_string(hi) + "], got " + std::to_string(v));
+  require(check::count_in_range(who, what, v, lo, hi), who, what);
 }
 
 /// The pulse time of a rest-to-rest move at full speed, t_f = |distance| / v_max

@@ -1,0 +1,184 @@
+// RealTimeShaper::create() / check_config() and the Status forms of validate.hpp: the
+// construction that cannot throw (for builds without exceptions, examples/mcu) reports
+// exactly what the throwing constructor says.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "swayless/shaper.hpp"
+#include "test_helpers.hpp"
+
+using namespace swayless;
+
+namespace {
+template <typename F>
+std::string thrown_message(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+template <typename Scalar>
+using Mutation = std::pair<const char*, std::function<void(ShaperConfig<Scalar>&)>>;
+
+template <typename Scalar>
+std::vector<Mutation<Scalar>> bad_configs() {
+  using C = ShaperConfig<Scalar>;
+  const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN(), inf = std::numeric_limits<Scalar>::infinity();
+  return {
+      {"K = 0", [](C& c) { c.K = 0; }},
+      {"K > 1", [](C& c) { c.K = Scalar(1.5); }},
+      {"v_max < 0", [](C& c) { c.v_max = -1; }},
+      {"v_max NaN", [nan](C& c) { c.v_max = nan; }},
+      {"distance 0", [](C& c) { c.distance = 0; }},
+      {"window_start < 0", [](C& c) { c.window_start = Scalar(-0.1); }},
+      {"window_end before window_start", [](C& c) { c.window_end = Scalar(0.2); }},
+      {"known damping 1", [](C& c) { c.known_damping = Scalar(1); }},
+      {"max_extra_periods -1", [](C& c) { c.max_extra_periods = -1; }},
+      {"capacity 7", [](C& c) { c.capacity = 7; }},
+      {"outlier_threshold inf", [inf](C& c) { c.outlier_threshold = inf; }},
+      {"max_relative_std 0", [](C& c) { c.max_relative_std = 0; }},
+      {"sample_timeout 0", [](C& c) { c.sample_timeout = 0; }},
+      {"max_consecutive_rejected 0", [](C& c) { c.max_consecutive_rejected = 0; }},
+      {"identification_travel_limit 2", [](C& c) { c.identification_travel_limit = 2; }},
+      {"a move shorter than the window", [](C& c) { c.distance = Scalar(100); }},
+      {"drive_acceleration 0", [](C& c) { c.drive_acceleration = Scalar(0); }},
+      {"sharp_first_ramp_up_to NaN", [nan](C& c) { c.sharp_first_ramp_up_to = nan; }},
+      {"damping 7", [](C& c) { c.damping = static_cast<DampingMechanism>(7); }},
+      {"pre_roll < 0", [](C& c) { c.pre_roll = Scalar(-1); }},
+      {"initial_state 9", [](C& c) { c.initial_state = static_cast<InitialStatePolicy>(9); }},
+      {"initial_state estimate without a pre-roll", [](C& c) { c.initial_state = InitialStatePolicy::estimate; }},
+      {"the first step travels past the limit", [](C& c) { c.identification_travel_limit = Scalar(0.05); }},
+  };
+}
+
+template <typename Scalar>
+void check_reports_the_constructors_message() {
+  for (const auto& [name, mutate] : bad_configs<Scalar>()) {
+    CAPTURE(name);
+    ShaperConfig<Scalar> c;
+    mutate(c);
+    const std::string thrown = thrown_message([&] { RealTimeShaper<Scalar> s(c); });
+    REQUIRE(!thrown.empty());
+    CHECK_THAT(thrown, Catch::StartsWith("RealTimeShaper: "));
+    const validate::Status status = RealTimeShaper<Scalar>::check_config(c);
+    CHECK_FALSE(status.ok());
+    CHECK(status.message == thrown);
+    const ShaperOrError<Scalar> made = RealTimeShaper<Scalar>::create(c);
+    CHECK_FALSE(made);
+    CHECK_FALSE(made.shaper.has_value());
+    CHECK(made.status.message == thrown);
+  }
+}
+}  // namespace
+
+TEST_CASE("create() and check_config() report what the constructor throws", "[shaper][factory]") {
+  check_reports_the_constructors_message<double>();
+  check_reports_the_constructors_message<float>();
+}
+
+TEST_CASE("check_config() covers the estimators the shaper holds (K v_max underflowing to 0)", "[shaper][factory]") {
+  // Every field is valid alone, but the refined estimator's step K·v_max is 0 in float.
+  ShaperConfig<float> c;
+  c.K = 1e-30f;
+  c.v_max = 1e-20f;
+  REQUIRE(c.K * c.v_max == 0.0f);
+  RefinedOptions<float> o;
+  o.magnitude = 0.0f;
+  const std::string estimators = thrown_message([&] { RefinedEstimator<float> r(o); });
+  REQUIRE(!estimators.empty());
+  CHECK(thrown_message([&] { RealTimeShaper<float> s(c); }) == estimators);
+  CHECK(RealTimeShaper<float>::check_config(c).message == estimators);
+  CHECK_FALSE(RealTimeShaper<float>::create(c));
+}
+
+TEST_CASE("create() of a valid config gives the shaper the constructor gives", "[shaper][factory]") {
+  ShaperConfig<double> c;
+  c.window_end = 0.45;
+  const validate::Status ok = RealTimeShaper<double>::check_config(c);
+  CHECK(ok.ok());
+  CHECK(ok.message.empty());
+  ShaperOrError<double> made = RealTimeShaper<double>::create(c);
+  REQUIRE(made);
+  REQUIRE(made.status.ok());
+  RealTimeShaper<double> constructed(c);
+  RealTimeShaper<double>& created = *made.shaper;
+  // the analytic response of eq. 15 to the first step (tests/test_helpers.hpp), 300 Hz
+  const double wn = 4.273, zeta = 0.01, V = constructed.first_step_velocity();
+  for (int k = 0; k < 400; ++k) {
+    const double t = k / 300.0, x = swayless_test::velocity_step_response(t, wn, zeta, V);
+    const auto a = constructed.update(t, x), b = created.update(t, x);
+    REQUIRE(a.velocity == b.velocity);
+    REQUIRE(a.phase == b.phase);
+  }
+  REQUIRE(created.phase() == ShaperPhase::shaping);
+  CHECK(created.switch_times() == constructed.switch_times());
+  CHECK(created.lock_info().estimate.wn == Approx(wn).epsilon(1e-6));
+}
+
+TEST_CASE("validate::check forms carry the throwing forms' messages", "[validate][factory]") {
+  const char* who = "who";
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto same = [](const validate::Status& s, const std::string& thrown) {
+    CHECK_FALSE(s.ok());
+    CHECK(s.message == thrown);
+    CHECK_FALSE(thrown.empty());
+  };
+  same(validate::check::finite(who, "x", nan), thrown_message([&] { validate::finite(who, "x", nan); }));
+  same(validate::check::positive(who, "x", 0.0), thrown_message([&] { validate::positive(who, "x", 0.0); }));
+  same(validate::check::nonnegative(who, "x", -1e-9), thrown_message([&] { validate::nonnegative(who, "x", -1e-9); }));
+  same(validate::check::nonzero(who, "x", 0.0f), thrown_message([&] { validate::nonzero(who, "x", 0.0f); }));
+  same(validate::check::damping_ratio(who, "zeta", 1.0),
+       thrown_message([&] { validate::damping_ratio(who, "zeta", 1.0); }));
+  same(validate::check::in_closed_range(who, "f", 2.0, 0.0, 1.0),
+       thrown_message([&] { validate::in_closed_range(who, "f", 2.0, 0.0, 1.0); }));
+  same(validate::check::count_in_range(who, "n", 9, 1, 8),
+       thrown_message([&] { validate::count_in_range(who, "n", 9, 1, 8); }));
+  CHECK(validate::check::positive(who, "x", 1.0).ok());
+  CHECK(validate::check::count_in_range(who, "n", 8, 1, 8).ok());
+  CHECK(thrown_message([&] { validate::positive(who, "x", -2.5); }) == "who: x must be positive and finite, got -2.5");
+}
+
+TEST_CASE("show_number prints what std::ostream with precision 10 prints", "[validate]") {
+  // it formats with snprintf("%.10g") (no iostreams on a microcontroller); the stream is the reference
+  const double values[] = {0.0,
+                           -0.0,
+                           1.0,
+                           0.1,
+                           1.0 / 3.0,
+                           1e-9,
+                           2.5e-7,
+                           123456789012.0,
+                           1e300,
+                           -1e-300,
+                           4.273,
+                           600.0,
+                           1e10,
+                           9999999999.5,
+                           5e-324,
+                           std::numeric_limits<double>::infinity(),
+                           -std::numeric_limits<double>::infinity(),
+                           std::numeric_limits<double>::quiet_NaN()};
+  for (const double v : values) {
+    std::ostringstream s;
+    s.precision(10);
+    s << v;
+    CAPTURE(s.str());
+    CHECK(detail::show_number(v) == s.str());
+  }
+}
+
+TEST_CASE("set_fatal_handler returns the previous handler; null restores the default", "[validate][factory]") {
+  const auto mine = +[](const char*, const char*) {};
+  const FatalHandler original = set_fatal_handler(mine);
+  CHECK(set_fatal_handler(nullptr) == mine);
+  CHECK(set_fatal_handler(original) == original);  // null installed the default, which is the original
+}
