@@ -621,21 +621,10 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
     j["profile"] = {{"switch_times", r.switch_times}, {"velocities", r.velocities}};
     // What the stepper link would be sent (400 steps/rev, 40 mm/rev): the
     // schedule from the start (the pre-roll at 0), ramped as the drive executes it.
-    std::vector<StepSegment> segments;
-    if (config.pre_roll > 0 || ramp_time > 0) {
-      std::vector<double> times, levels;
-      if (config.pre_roll > 0) {
-        times.push_back(config.pre_roll);
-        levels.push_back(0.0);
-      }
-      times.insert(times.end(), r.switch_times.begin(), r.switch_times.end());
-      levels.insert(levels.end(), r.velocities.begin(), r.velocities.end());
-      Profile<double> schedule(times, levels);
-      segments = ramp_time > 0 ? to_step_segments(RampedProfile<double>(schedule, ramp_time, first_ramp_time))
-                               : to_step_segments(schedule);
-    } else {
-      segments = to_step_segments(Profile<double>(r.switch_times, r.velocities));
-    }
+    const Profile<double> schedule = executed_staircase(r, config);
+    const std::vector<StepSegment> segments =
+        ramp_time > 0 ? to_step_segments(RampedProfile<double>(schedule, ramp_time, first_ramp_time))
+                      : to_step_segments(schedule);
     std::int64_t steps = 0;
     for (const auto& s : segments) steps += s.steps;
     j["stepper"] = {{"total_steps", steps},
