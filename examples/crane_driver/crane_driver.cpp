@@ -56,6 +56,7 @@
 
 #include "common/cli.hpp"
 #include "common/shaper_options.hpp"
+#include "crane_driver/payload_imu.hpp"
 #ifdef SWAYLESS_CRANE_DRIVER_FULL_CHAIN
 #include "crane_driver/full_chain.hpp"
 #endif
@@ -298,25 +299,15 @@ void write_log(const std::string& path, const swayless::ManeuverResult<double>& 
   if (!f) fail("--log " + path + ": write failed");
 }
 
-/// A simulated IMU on the payload after the move (--plot; the paper's Fig. 8): its
-/// horizontal acceleration (mm/s², the velocity's change over 1 ms) at `rate` Hz for
-/// `duration` s from when `plant` has come to rest under `motion` (a velocity
-/// staircase from the plant's start: level k until times[k], then 0).
+/// The payload IMU (payload_imu.hpp) from when `plant` has come to rest under `motion`
+/// (a velocity staircase from the plant's start: level k until times[k], then 0).
 template <typename Plant>
 std::vector<double> imu_after_move(Plant plant, const swayless::Profile<double>& motion, double rate = 48,
                                    double duration = 10) {
   using namespace swayless;
   const double end = motion.duration();
   advance_along(plant, end, motion.switch_times(), [&](double t) { return motion.velocity(t); });
-  std::vector<double> a;
-  const double h = 1.0 / rate, d = 1e-3;
-  for (int i = 0; i < static_cast<int>(duration * rate); ++i) {
-    const double v0 = plant.payload_velocity();
-    plant.advance(d, 0.0);
-    a.push_back((plant.payload_velocity() - v0) / d);
-    plant.advance(h - d, 0.0);
-  }
-  return a;
+  return examples::sample_payload_imu(plant, rate, duration);
 }
 
 /// The staircase from the shaper's start (its pre-roll at 0, the first step, the switches).

@@ -32,6 +32,7 @@
 
 #include "aruco/camera_sim.hpp"
 #include "aruco/marker_tracker.hpp"
+#include "crane_driver/payload_imu.hpp"
 #include "stepper/link.hpp"
 #include "stepper/pty_tunnel.hpp"
 
@@ -358,12 +359,7 @@ ManeuverResult<double> run_full_chain(Plant plant, const ShaperConfig<double>& c
   r.final_payload_position = plant.payload_position();
   {
     Plant copy = plant;
-    for (int i = 0; i < 480; ++i) {
-      const double v0 = copy.payload_velocity();
-      copy.advance(1e-3, 0.0);
-      report.imu_after_move.push_back((copy.payload_velocity() - v0) / 1e-3);
-      copy.advance(1.0 / 48 - 1e-3, 0.0);
-    }
+    report.imu_after_move = sample_payload_imu(copy);
   }
   detail::measure_residual(plant, r, completed && report.stop_reason.empty());
   report.pin_steps = device.pin_position();
