@@ -384,6 +384,9 @@ namespace {
 ///     a swing of 6 mm watched for 0.2 s, then a drive ramping at 2000 mm/s²,
 ///     sample times jittered by ±0.3 ms;
 ///  2: as 1 with outlier rejection (4.5 robust σ) and two ±20 mm glitches per log.
+///  3: the logs of 0 with SecondMode::automatic (the shaper's default): the
+///     two-mode fit is tried and rejected on these one-mode logs, its price;
+///  4: the logs of 0 with SecondMode::on.
 struct DrivenLogs {
   struct Log {
     std::vector<double> t, y, xi;
@@ -392,8 +395,14 @@ struct DrivenLogs {
   swayless::IdentifyOptions<double> options;
 
   static const DrivenLogs& get(int variant) {
-    static const DrivenLogs d[3] = {make(0), make(1), make(2)};
+    static const DrivenLogs d[5] = {make(0), make(1), make(2),
+                                    with_second_mode(make(0), swayless::SecondMode::automatic),
+                                    with_second_mode(make(0), swayless::SecondMode::on)};
     return d[variant];
+  }
+  static DrivenLogs with_second_mode(DrivenLogs d, swayless::SecondMode m) {
+    d.options.second_mode = m;
+    return d;
   }
   static DrivenLogs make(int variant) {
     DrivenLogs d;
@@ -491,7 +500,7 @@ void refine_identify(benchmark::State& state) {
   state.counters["iterations"] = r.iterations;
   state.counters["samples"] = static_cast<double>(r.samples);
 }
-BENCHMARK(refine_identify)->ArgName("case")->DenseRange(0, 2)->Unit(benchmark::kMicrosecond)->Apply(common);
+BENCHMARK(refine_identify)->ArgName("case")->DenseRange(0, 4)->Unit(benchmark::kMicrosecond)->Apply(common);
 
 /// identify(): the offline call on the same logs (validation, copies, no hint).
 void identify_log(benchmark::State& state) {
@@ -503,6 +512,6 @@ void identify_log(benchmark::State& state) {
   state.counters["wn"] = r.wn;
   state.counters["iterations"] = r.iterations;
 }
-BENCHMARK(identify_log)->ArgName("case")->DenseRange(0, 2)->Unit(benchmark::kMicrosecond)->Apply(common);
+BENCHMARK(identify_log)->ArgName("case")->DenseRange(0, 4)->Unit(benchmark::kMicrosecond)->Apply(common);
 
 BENCHMARK_MAIN();

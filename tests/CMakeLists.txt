@@ -3,7 +3,7 @@ find_package(Catch2 2 REQUIRED)
 add_executable(swayless_tests
   main.cpp alloc_counter.cpp test_integrals.cpp test_estimator.cpp test_tdf.cpp test_profile.cpp
   test_shaper.cpp test_plant_analysis.cpp test_spectrum.cpp test_maneuver.cpp test_refined.cpp test_reliability.cpp
-  test_identify.cpp test_rig.cpp test_shaper_rig.cpp test_shaper_factory.cpp)
+  test_identify.cpp test_rig.cpp test_shaper_rig.cpp test_shaper_factory.cpp test_second_mode.cpp)
 target_link_libraries(swayless_tests PRIVATE swayless::swayless swayless_warnings Catch2::Catch2)
 add_test(NAME cpp_unit_tests COMMAND swayless_tests --order rand --rng-seed 1)
 

@@ -55,6 +55,8 @@ std::vector<Mutation<Scalar>> bad_configs() {
       {"damping 7", [](C& c) { c.damping = static_cast<DampingMechanism>(7); }},
       {"pre_roll < 0", [](C& c) { c.pre_roll = Scalar(-1); }},
       {"initial_state 9", [](C& c) { c.initial_state = static_cast<InitialStatePolicy>(9); }},
+      {"second_mode 5", [](C& c) { c.second_mode = static_cast<SecondMode>(5); }},
+      {"command_latency < 0", [](C& c) { c.command_latency = Scalar(-0.01); }},
       {"initial_state estimate without a pre-roll", [](C& c) { c.initial_state = InitialStatePolicy::estimate; }},
       {"the first step travels past the limit", [](C& c) { c.identification_travel_limit = Scalar(0.05); }},
   };

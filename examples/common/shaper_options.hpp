@@ -178,6 +178,12 @@ class ShaperOptions {
     app.add_flag("--scale-unknown", scale_unknown_,
                  "the measurement's gain is unknown and estimated with the mode (arbitrary units, or the payload's "
                  "share of the first mode on a hook-and-payload rig)");
+    app.add_option("--second-mode", second_mode_,
+                   "a second mode of the same input in the lock-time fit (a hook-and-payload rig): off, on, "
+                   "automatic (fitted where the log resolves it and it explains significantly more)")
+        ->check(
+            CLI::IsMember({to_string(SecondMode::off), to_string(SecondMode::on), to_string(SecondMode::automatic)}))
+        ->capture_default_str();
   }
 
   /// The ShaperConfig of the parsed options, as the library accepts it: RealTimeShaper
@@ -199,6 +205,8 @@ class ShaperOptions {
       if (initial_state_ == to_string(p)) c.initial_state = p;
     c.scale_known = !scale_unknown_;
     c.command_latency = command_latency_.value_or(c.command_latency);
+    for (const SecondMode m : {SecondMode::off, SecondMode::on, SecondMode::automatic})
+      if (second_mode_ == to_string(m)) c.second_mode = m;
     RealTimeShaper<double>{c};  // the library's checks, before the window is used below
     // the fit keeps every sample from the shaper's start: the pre-roll's too
     if (c.estimator == EstimatorKind::refined) c.capacity = fit_buffer(c.pre_roll, c.window_end);
@@ -231,6 +239,7 @@ class ShaperOptions {
   std::string initial_state_ = to_string(ShaperConfig<double>{}.initial_state);
   bool scale_unknown_ = false;
   std::optional<double> command_latency_;
+  std::string second_mode_ = to_string(ShaperConfig<double>{}.second_mode);
   double sample_rate_ = 300;  // Hz, the paper's camera
 };
 

@@ -141,6 +141,7 @@ struct PlantInfo {
   double wn_undamped = 0;   ///< the rig's undamped ω1 (= wn for linear and pendulum)
   double requested_wn = 0;  ///< --wn (or its default), as the messages name it
   std::optional<double> second_wn, second_zeta;
+  double participation = 1;  ///< Γ1, the first mode's share of the payload's response (rig.hpp)
 };
 
 /// What the simulation can represent: the camera (and the pendulum's
@@ -249,9 +250,13 @@ double driven_crlb(const Plant& plant, const swayless::ManeuverResult<double>& r
   io.offset_known = config.offset_known;
   io.scale_known = config.scale_known;
   io.known_damping = config.known_damping;
+  // the model the shaper's fit chose: two modes if its automatic test picked them
+  io.second_mode = r.lock.identified.second_mode ? SecondMode::on : SecondMode::off;
   DrivenModeTruth<double> truth;
   truth.wn = info.wn;
   truth.zeta = info.zeta;
+  truth.second_wn = info.second_wn;
+  truth.participation = info.participation;
   truth.offset = o.offset.value_or(0.0);
   std::tie(truth.initial_position, truth.initial_velocity) = initial_swing_state(plant);
   try {
@@ -595,6 +600,16 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
                          {"zeta", num(rf.zeta)},
                          {"samples", rf.samples}};
   je["wn_error_percent"] = num(100.0 * (e.wn - info.wn) / info.wn);
+  const auto& id = r.lock.identified;
+  je["second_mode"] = {{"setting", to_string(config.second_mode)},
+                       {"fitted", r.lock.driven_model && id.second_mode},
+                       {"wn", id.second_mode ? num(id.second_wn) : nlohmann::json(nullptr)},
+                       {"wn_std", id.second_mode ? num(id.second_wn_std) : nlohmann::json(nullptr)},
+                       {"participation", num(id.participation)},
+                       {"participation_std", num(id.participation_std)},
+                       {"true_participation", info.participation},
+                       {"statistic", num(id.second_mode_statistic)},
+                       {"p_value", num(id.second_mode_p_value)}};
   const double crlb = driven_crlb(plant, r, config, o, info);
   je["crlb_wn_std"] = num(crlb);
   je["crlb_wn_percent"] = num(100.0 * crlb / info.wn);
@@ -918,6 +933,7 @@ int main(int argc, char** argv) {
       if (lin.mode_count() > 1) {
         info.second_wn = std::hypot(lin.decay_rate(1), lin.damped_frequency(1));
         info.second_zeta = lin.damping_ratio(1);
+        info.participation = lin.participation(0);
       }
       j = run(plant, o, info);
     } else if (o.plant == "pendulum") {

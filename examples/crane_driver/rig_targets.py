@@ -1,7 +1,7 @@
 """Issue 12's target table: the crane driver on realistic rigs, 20 seeds per row.
 
 Usage:
-    rig_targets.py CRANE_DRIVER [--seeds N] [--out FILE.md] [--json FILE] [--only REGEX] [--check]
+    rig_targets.py CRANE_DRIVER [--seeds N] [--out FILE.md] [--json FILE] [--only REGEX] [--extra FLAGS] [--check]
 
 Every row runs `crane_driver --json` with the issue's conditions -- sigma = 0.5 mm
 camera noise, 300 Hz, 2 % dropped frames, +-0.3 ms time stamp jitter, an unknown
@@ -25,7 +25,8 @@ payload (`double`, a second mode at 4.6 times the first):
      with --pre-roll 0.5 --initial-state detect (and the pre-rolls 0.3 and 1.0)
   E  all of the above at once with a 60 Hz camera: beta = 0 not declared
      (default damping and midpoint), 800 mm/s^2 declared, a 6 mm swing at the four
-     phases, --pre-roll 0.5 --initial-state detect
+     phases, --pre-roll 1.0 --initial-state detect (with 0.5 s the swing's phase
+     pi/2 leaves a bound of 11-19 %: see docs/real_rigs.md)
 
 --check (the ctest): runs only the rows that the full 20-seed run met
 (MET_IN_FULL_RUN below), with --seeds seeds (20 with SWAYLESS_TEST_FULL=1), and fails unless their medians meet
@@ -72,6 +73,7 @@ MET_IN_FULL_RUN = (
     "B double midpoint",
     "C single 2000",
     "C single 800",
+    "B double midpoint scale-unknown",
     "D single pre-roll 0.5 phase 0",
     "D single pre-roll 0.5 phase pi",
     "D single pre-roll 0.5 phase 3pi/2",
@@ -89,13 +91,19 @@ MET_IN_FULL_RUN = (
     "D double pre-roll 1.0 phase pi",
     "D double pre-roll 1.0 phase 3pi/2",
     "E single default phase 0",
+    "E single default phase pi/2",
+    "E single default phase pi",
     "E single default phase 3pi/2",
     "E double default phase 0",
+    "E double default phase pi/2",
+    "E double default phase pi",
     "E double default phase 3pi/2",
     "E single midpoint phase 0",
+    "E single midpoint phase pi/2",
     "E single midpoint phase pi",
     "E single midpoint phase 3pi/2",
     "E double midpoint phase 0",
+    "E double midpoint phase pi/2",
     "E double midpoint phase pi",
     "E double midpoint phase 3pi/2",
 )
@@ -128,7 +136,7 @@ def rows():
         for plant in ("single", "double"):
             for name, phase in PHASES:
                 flags = ("--plant", plant, "--sample-rate", "60", "--rig-damping", "relative", "--drive-accel", "800",
-                         "--initial-swing", "6", "--swing-phase", phase, "--pre-roll", "0.5",
+                         "--initial-swing", "6", "--swing-phase", phase, "--pre-roll", "1.0",
                          "--initial-state", "detect")
                 if damping == "midpoint":
                     flags += ("--damping", "midpoint")
@@ -136,7 +144,29 @@ def rows():
     return out
 
 
-def run_row(driver, flags, seeds):
+def with_extra(flags, extra):
+    """The row's flags with `extra` appended; an option named in `extra` replaces the row's."""
+    extra = list(extra)
+    named = {}
+    i = 0
+    while i < len(extra):
+        has_value = i + 1 < len(extra) and not extra[i + 1].startswith("--")
+        named[extra[i]] = has_value
+        i += 2 if has_value else 1
+    out = []
+    i = 0
+    flags = list(flags)
+    while i < len(flags):
+        if flags[i] in named:
+            i += 2 if named[flags[i]] else 1
+            continue
+        out.append(flags[i])
+        i += 1
+    return (*out, *extra)
+
+
+def run_row(driver, flags, seeds, extra=()):
+    flags = with_extra(flags, extra)
     runs = []
     for seed in range(1, seeds + 1):
         # the row's flags replace the common ones they name (--sample-rate 60)
@@ -236,6 +266,9 @@ def main():
     ap.add_argument("--out", help="write the markdown table here (default: stdout)")
     ap.add_argument("--json", help="write the row summaries as JSON here")
     ap.add_argument("--only", help="run only the rows whose name matches this regular expression")
+    ap.add_argument("--extra", default="",
+                    help="flags appended to every row's, replacing the row's own of the same name "
+                         "(a study: e.g. --extra='--second-mode off')")
     ap.add_argument("--check", action="store_true",
                     help="run only MET_IN_FULL_RUN and fail unless they meet the targets (the ctest)")
     args = ap.parse_args()
@@ -253,7 +286,7 @@ def main():
         selected = [r for r in selected if re.search(args.only, r[1])]
     summaries = []
     for cls, name, flags in selected:
-        s = summarise(cls, name, flags, run_row(args.driver, flags, args.seeds))
+        s = summarise(cls, name, flags, run_row(args.driver, flags, args.seeds, args.extra.split()))
         summaries.append(s)
         print(f"{name}: wn error {fmt(s['wn_error_median'])} % (worst {fmt(s['wn_error_worst'])}), reduction "
               f"{fmt(s['reduction_median'])} % (worst {fmt(s['reduction_worst'])}), CRLB {fmt(s['crlb_median'])} %, "

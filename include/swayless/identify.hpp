@@ -64,6 +64,48 @@
 /// keeps the midpoint: a long log with several moves, or a rich motion, carries
 /// β; a short window after one step does not (σβ ≈ 13 ζωn at σ = 0.5 mm).
 ///
+/// A second mode (IdentifyOptions::second_mode). On a hook-and-payload rig
+/// (sim/rig.hpp) the payload's displacement relative to the trolley is
+/// Γ1 r1 + Γ2 r2, r_k the unit driven mode of (ω_k, ζ_k) under the same trolley
+/// input, Γ1 + Γ2 = 1 (a velocity jump: r' = −Δv) and Γ1 ≈ 1.05 on the example
+/// rig: the one-mode fit with the gain held at 1 is then biased (−5.6 % on ω̂n),
+/// and with the gain free its CRLB grows from 1.40 % to 2.61 % (σ 0.5 mm, 300 Hz,
+/// 0.6 s). The two-mode model
+///   y = g (Γ1 r1 + (1 − Γ1) r2) + free responses of both modes + o
+/// is affine in Γ1 for fixed modes (y − r2 = Γ1 (r1 − r2) + …), so Γ1 is one
+/// more linear parameter of the variable projection (with the gain free, gΓ1
+/// and gΓ2 are two); the free responses are two per mode with the initial state
+/// estimated. Non-linear: (ω1[, ζ1], ω2). ζ2 is held at ζ1 ω1 / ω2 (the
+/// modes decay alike: exact for air drag, whose damping is proportional to the
+/// mass matrix, and the input damping β = 2fζ1ω1 is then that of both modes); the
+/// log does not carry ζ2: Γ2 r2 is ~0.6 mm of a 20 rad/s mode over 0.6 s, whose
+/// decay at any plausible ζ2 (≤ 0.05) changes it by less than the noise. The
+/// second mode's content in the first 0.1–0.2 s after the step is what pins Γ1.
+/// The fit starts from the one-mode fit: a grid of ω2 from 1.5 ω̂1 to 25 periods
+/// over the span or 0.45 of the Nyquist rate (steps as above) with (ω1, ζ1) at
+/// the one-mode solution, then Levenberg–Marquardt from its two lowest minima
+/// on the same kept samples (outliers as the one-mode fit marked them). Its
+/// covariance is s²(JᵀJ)⁻¹ of all its parameters, ζ̂1 < 0 clamped as above.
+/// automatic: a test of whether the one-mode ω̂1 is biased (Hausman's): under
+/// a single mode both fits are consistent and the one-mode fit is efficient, so
+/// d = ω̂1,two − ω̂1,one has variance σ²two − σ²one and d²/(σ²two − σ²one) is χ²₁;
+/// the two-mode fit is the result when that is significant at 5 %
+/// (second_mode_significance), it lowers the cost and the second mode is
+/// resolved, Γ̂1 − 1 ≥ 2.326 std(Γ̂1) (its share nonzero, one-sided at 1 %)
+/// and Γ̂1 − 1 ≥ 0.01 (second_mode_min_share: a share that matters; on
+/// noise-free logs the statistical tests flag any model error, an integrator's
+/// 2e-4), else the one-mode fit is returned unchanged. One-sided because a
+/// hook-and-payload pendulum's
+/// second mode always enters with Γ2 < 0 (Γ1 > 1: Γ1 = 1.0003 to 1.5 over
+/// l1 ∈ [100, 1000] mm, l2 ∈ [10, 1000] mm, m1 / m2 ∈ [0.03, 3], computed from
+/// RigLinearisation's formula); on the single pendulum of rig_targets.py the
+/// two-sided test picked a spurious mode (Γ̂1 ≈ 0.96, near ω2 = 1.5 ω1) in 2 of
+/// 20 seeds, with ω̂1 errors up to 7 %; one-sided in none, but without the
+/// resolution condition in one seed of 20 at 60 Hz (Γ̂1 = 1.15 ± 0.17). It targets what the shaper needs (ω̂1), not the
+/// residual alone: after one step the one-mode fit absorbs much of the second mode into ω̂1 and ζ̂1, and a
+/// likelihood-ratio test with a look-elsewhere correction over ω2 detected the example rig in 7 of 20 seeds
+/// (rig_targets.py, A double).
+///
 /// Cost. No n × p matrix: every point costs one or two sweeps over the samples
 /// that accumulate the Gram matrix of the responses (and of the model's two
 /// derivatives) sample by sample; the grid sweeps eight frequencies at once; the
@@ -117,6 +159,22 @@ inline const char* to_string(DampingFit f) noexcept {
   return "unknown";
 }
 
+/// Whether the fit models a second mode (see "A second mode" in the file comment).
+enum class SecondMode {
+  off,        ///< one mode: the model above
+  on,         ///< two modes, y = g (Γ1 r1 + (1 − Γ1) r2) + o (one mode if the two-mode fit fails)
+  automatic,  ///< two modes where the log resolves a second one that explains significantly more, else one
+};
+
+inline const char* to_string(SecondMode m) noexcept {
+  switch (m) {
+    case SecondMode::off: return "off";
+    case SecondMode::on: return "on";
+    case SecondMode::automatic: return "automatic";
+  }
+  return "unknown";
+}
+
 template <typename Scalar>
 struct IdentifyOptions {
   DampingMechanism damping = DampingMechanism::midpoint;  ///< β; midpoint when not known (driven_mode.hpp)
@@ -137,6 +195,9 @@ struct IdentifyOptions {
   /// samples with |residual| > outlier_threshold · 1.4826 · median |residual| are
   /// dropped and the fit repeated, at most three rounds (as refined_estimator.hpp).
   Scalar outlier_threshold = Scalar(0);
+  /// A second mode of the same input (a hook-and-payload rig): off (the model
+  /// above), on, or automatic (the file comment's test).
+  SecondMode second_mode = SecondMode::off;
 };
 
 enum class IdentifyStatus {
@@ -188,6 +249,19 @@ struct IdentifyResult {
   Scalar unclamped_input_damping = nan;
   bool input_damping_estimated = false;  ///< the result is the free-β fit (estimated, or chosen by automatic)
   bool input_damping_clamped = false;    ///< β̂ outside [0, 2ζ̂ω̂n] was projected onto it; wn_std widened
+  /// The two-mode model (IdentifyOptions::second_mode) was fitted and is the
+  /// result: wn, zeta and their stds are the first mode's, initial_position and
+  /// initial_velocity its free response (in units of its unit-gain response).
+  bool second_mode = false;
+  Scalar second_wn = nan, second_wn_std = nan;  ///< ω̂2 and its std (two-mode fit)
+  Scalar second_zeta = nan;                     ///< ζ2 = ζ̂1 ω̂1 / ω̂2, held (the first mode's decay rate)
+  /// Γ1, the first mode's share of the unit response (Γ2 = 1 − Γ1), and its std:
+  /// 1 / 0 for the one-mode fit.
+  Scalar participation = 1, participation_std = 0;
+  /// SecondMode::automatic: the test statistic (ω̂1,two − ω̂1,one)² / (σ²two − σ²one)
+  /// (file comment, "A second mode") and its χ²₁ p-value (NaN when the two-mode
+  /// fit was not tried or failed).
+  Scalar second_mode_statistic = nan, second_mode_p_value = nan;
   IdentifyStatus status = IdentifyStatus::not_converged;
   bool valid() const noexcept { return status == IdentifyStatus::valid; }
 };
@@ -1111,6 +1185,413 @@ class DrivenModeProblem {
   LinVec last_c_;
 };
 
+/// Upper tail of the χ² distribution with k ≥ 1 degrees of freedom at x
+/// (closed form for integer k: a finite sum, with erfc for odd k).
+template <typename Real>
+Real chi_square_tail(Real x, int k) noexcept {
+  using std::erfc;
+  using std::exp;
+  using std::sqrt;
+  if (!(x > Real(0))) return Real(1);
+  const Real half = x / Real(2);
+  Real sum = 0;
+  if (k % 2 == 0) {
+    Real term = exp(-half);
+    for (int j = 0; j < k / 2; ++j) {
+      sum += term;
+      term *= half / Real(j + 1);
+    }
+  } else {
+    sum = erfc(sqrt(half));
+    Real term = Real(2) * sqrt(half / pi<Real>) * exp(-half);  // (x/2)^{1/2} e^{−x/2} / Γ(3/2)
+    for (int j = 0; j < (k - 1) / 2; ++j) {
+      sum += term;
+      term *= half / (Real(j) + Real(1.5));
+    }
+  }
+  return std::min(std::max(sum, Real(0)), Real(1));
+}
+
+/// The least-squares problem of the two-mode fit (file comment, "A second
+/// mode") over one window, on caller-owned buffers (no allocation). Non-linear
+/// θ = (ω1, [ζ1], ω2) with ζ2 = ζ1 ω1 / ω2 held (equal decay rates); linear c =
+/// ([Γ1] or [g Γ1, g Γ2], [the free responses' coefficients of both modes], [o]).
+/// A point costs two sweeps in dual numbers (the first mode's kept in `store`,
+/// 9 values per sample, and reused while (ω1, ζ1) do not change) that accumulate
+/// the Gram matrix of the 20 signals s = (u1, ∂u1, u2, ∂u2, 1, y), u = (f, φr, φv)
+/// and ∂ their derivatives in (ω, ζ) of that mode; every product the fit needs
+/// (the linear solve, JᵀJ, Jᵀr, the cost) is a quadratic form in it.
+template <typename Scalar>
+class TwoModeProblem {
+ public:
+  using Real = IdentifyReal<Scalar>;
+  static constexpr int signals = 20, max_linear = 7, max_parameters = 10;
+  using D = Dual<Real, 2>;
+  using Gram = Eigen::Matrix<Real, signals, signals>;
+  using Signal = Eigen::Matrix<Real, signals, 1>;
+  using Columns = Eigen::Matrix<Real, signals, Eigen::Dynamic, 0, signals, max_parameters>;
+  using Mat = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, 0, max_parameters, max_parameters>;
+  using Vec = Eigen::Matrix<Real, Eigen::Dynamic, 1, 0, max_parameters, 1>;
+  using NlMat = IdMat<Real>;
+  using NlVec = IdVec<Real>;
+  using LinMat = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, 0, max_linear, max_linear>;
+  using LinVec = Eigen::Matrix<Real, Eigen::Dynamic, 1, 0, max_linear, 1>;
+
+  /// t, y, xi: the window's m samples; h, velocity (m − 1) filled here; keep
+  /// (may be null); store: 9 m values. beta_fraction: β / (2ζωn) of both modes;
+  /// w2_max: the largest ω2 of the domain.
+  TwoModeProblem(const Scalar* t, const Scalar* y, const Scalar* xi, std::size_t m, Real* h, Real* velocity,
+                 const unsigned char* keep, Real* store, const IdentifyOptions<Scalar>& o, Real beta_fraction,
+                 Real w2_max) noexcept
+      : y_(y),
+        m_(m),
+        h_(h),
+        velocity_(velocity),
+        keep_(keep),
+        store_(store),
+        fraction_(beta_fraction),
+        w2_max_(w2_max) {
+    using std::abs;
+    fit_scale_ = !o.scale_known;
+    fit_state_ = o.initial_state == InitialState::estimate;
+    fit_offset_ = !o.offset_known;
+    if (o.known_damping) zeta_held_ = Real(*o.known_damping);
+    nonlinear_ = zeta_held_ ? 2 : 3;
+    q_ = (fit_scale_ ? 2 : 1) + (fit_state_ ? 4 : 0) + (fit_offset_ ? 1 : 0);
+    initial_velocity_ = Real(o.initial_trolley_velocity);
+    for (std::size_t k = 0; k + 1 < m; ++k) {
+      h_[k] = Real(t[k + 1]) - Real(t[k]);
+      velocity_[k] = (Real(xi[k + 1]) - Real(xi[k])) / h_[k];
+    }
+    const Real largest_time = m > 0 ? std::max(abs(Real(t[0])), abs(Real(t[m - 1]))) : Real(0);
+    span_ = m > 0 ? Real(t[m - 1]) - Real(t[0]) : Real(0);
+    same_ = Real(4) * std::numeric_limits<Scalar>::epsilon() * largest_time;
+  }
+
+  int parameters() const noexcept { return nonlinear_ + q_; }
+  int nonlinear() const noexcept { return nonlinear_; }
+  bool damping_held() const noexcept { return zeta_held_.has_value(); }
+  Real zeta1(const NlVec& th) const noexcept { return zeta_held_ ? *zeta_held_ : th(1); }
+  Real wn2(const NlVec& th) const noexcept { return th(nonlinear_ - 1); }
+  Real zeta2(const NlVec& th) const noexcept { return zeta1(th) * th(0) / wn2(th); }
+
+  /// ω1 > 0, −0.9 < ζ1 < 0.99, 1.2 ω1 < ω2 < w2_max, a growth below e^max_growth.
+  bool in_domain(const NlVec& th) const noexcept {
+    using std::isfinite;
+    const Real z = zeta1(th), w1 = th(0), w2 = wn2(th);
+    return w1 > Real(0) && isfinite(w1) && isfinite(w2) && z > Real(-0.9) && z < Real(0.99) && w2 > Real(1.2) * w1 &&
+           w2 < w2_max_ && -z * w1 * span_ < max_growth;
+  }
+
+  /// The Gram matrix of the signals at θ (two sweeps; the first mode's reused
+  /// from `store` if (ω1, ζ1) are those of the last call).
+  void gram(const NlVec& th, Gram& g) noexcept {
+    const Real w1 = th(0), z1 = zeta1(th), w2 = wn2(th), z2 = zeta2(th);
+    if (!(stored_w1_ == w1 && stored_z1_ == z1)) {
+      sweep_driven_mode(h_, velocity_, m_, D::variable(w1, 0), D::variable(z1, 1), fraction_, initial_velocity_, same_,
+                        [&](std::size_t k, const D& f, const D& a, const D& b) {
+                          Real* s = store_ + 9 * k;
+                          s[0] = f.v;
+                          s[1] = a.v;
+                          s[2] = b.v;
+                          s[3] = f.d[0];
+                          s[4] = f.d[1];
+                          s[5] = a.d[0];
+                          s[6] = a.d[1];
+                          s[7] = b.d[0];
+                          s[8] = b.d[1];
+                        });
+      stored_w1_ = w1;
+      stored_z1_ = z1;
+    }
+    g.setZero();
+    Signal s;
+    sweep_driven_mode(h_, velocity_, m_, D::variable(w2, 0), D::variable(z2, 1), fraction_, initial_velocity_, same_,
+                      [&](std::size_t k, const D& f, const D& a, const D& b) {
+                        if (keep_ && !keep_[k]) return;
+                        for (int i = 0; i < 9; ++i) s(i) = store_[9 * k + static_cast<std::size_t>(i)];
+                        s(F2) = f.v;
+                        s(A2) = a.v;
+                        s(B2) = b.v;
+                        s(F2 + 3) = f.d[0];
+                        s(F2 + 4) = f.d[1];
+                        s(F2 + 5) = a.d[0];
+                        s(F2 + 6) = a.d[1];
+                        s(F2 + 7) = b.d[0];
+                        s(F2 + 8) = b.d[1];
+                        s(One) = 1;
+                        s(Y) = Real(y_[k]);
+                        g.template selfadjointView<Eigen::Upper>().rankUpdate(s);
+                      });
+    for (int i = 1; i < signals; ++i)
+      for (int j = 0; j < i; ++j) g(i, j) = g(j, i);
+  }
+
+  /// The linear parameters at their optimum for the Gram matrix g; returns the cost.
+  Real solve_linear(const Gram& g, LinVec& c) const noexcept {
+    using std::isfinite;
+    using std::sqrt;
+    Columns l;
+    linear_columns(l);
+    const Signal target = unit(Y) - fixed();
+    const Real tt = target.dot(g * target);
+    LinMat a = l.transpose() * g * l;
+    LinVec rhs = l.transpose() * (g * target), scale(q_);
+    for (int i = 0; i < q_; ++i) scale(i) = a(i, i) > Real(0) ? Real(1) / sqrt(a(i, i)) : Real(0);
+    a = scale.asDiagonal() * a * scale.asDiagonal();
+    rhs = scale.cwiseProduct(rhs);
+    const Eigen::LDLT<LinMat> ldlt(a);
+    const LinVec u = ldlt.solve(rhs);
+    c = scale.cwiseProduct(u);
+    const Real cost = tt - rhs.dot(u);
+    return isfinite(cost) && c.allFinite() ? std::max(cost, Real(0)) : std::numeric_limits<Real>::infinity();
+  }
+
+  /// JᵀJ (p × p, θ then c) and Jᵀr at θ, c from the Gram matrix; returns Σ r².
+  Real full(const Gram& g, const NlVec& th, const LinVec& c, Mat& normal, Vec& gradient) const noexcept {
+    using std::isfinite;
+    Columns j(signals, parameters()), l;
+    derivative_columns(th, c, j);
+    linear_columns(l);
+    j.rightCols(q_) = l;
+    const Signal r = unit(Y) - model(c);
+    normal = j.transpose() * g * j;
+    gradient = j.transpose() * (g * r);
+    const Real cost = r.dot(g * r);
+    return isfinite(cost) && normal.allFinite() && gradient.allFinite() ? std::max(cost, Real(0))
+                                                                        : std::numeric_limits<Real>::infinity();
+  }
+
+  /// One Levenberg–Marquardt pass on θ (variable projection, Kaufman's step:
+  /// the Schur complement of the full normal matrix). Keeps c and the Gram matrix.
+  Real pass(const NlVec& th, NlMat& normal, NlVec& gradient) noexcept {
+    gram(th, last_gram_);
+    const Real cost = solve_linear(last_gram_, last_c_);
+    if (!(cost < std::numeric_limits<Real>::infinity())) return cost;
+    Mat n_full;
+    Vec g_full;
+    full(last_gram_, th, last_c_, n_full, g_full);
+    const int n = nonlinear_;
+    normal = n_full.topLeftCorner(n, n);
+    gradient = g_full.head(n);
+    LinMat b = n_full.bottomRightCorner(q_, q_);
+    LinVec scale(q_);
+    using std::sqrt;
+    for (int i = 0; i < q_; ++i) scale(i) = b(i, i) > Real(0) ? Real(1) / sqrt(b(i, i)) : Real(0);
+    b = scale.asDiagonal() * b * scale.asDiagonal();
+    const Eigen::LDLT<LinMat> ldlt(b);
+    for (int j = 0; j < n; ++j) {
+      const LinVec sj = ldlt.solve(LinVec(scale.cwiseProduct(n_full.block(n, j, q_, 1))));
+      for (int l = 0; l < n; ++l) normal(j, l) -= scale.cwiseProduct(n_full.block(n, l, q_, 1)).dot(sj);
+    }
+    return normal.allFinite() && gradient.allFinite() ? cost : std::numeric_limits<Real>::infinity();
+  }
+  /// The cost at θ with c at its optimum (one pass without the derivatives' use).
+  Real projected_cost(const NlVec& th) noexcept {
+    gram(th, last_gram_);
+    return solve_linear(last_gram_, last_c_);
+  }
+  const Gram& last_gram() const noexcept { return last_gram_; }
+  const LinVec& last_linear() const noexcept { return last_c_; }
+
+  /// Σ r² over the kept samples from the residuals themselves (the Gram
+  /// matrix's cost cancels digits when the fit is close).
+  Real residual_cost(const NlVec& th, const LinVec& c) noexcept {
+    Gram unused;
+    gram(th, unused);  // the first mode into store
+    const Signal k = model(c);
+    Real cost = 0;
+    sweep_driven_mode(h_, velocity_, m_, wn2(th), zeta2(th), fraction_, initial_velocity_, same_,
+                      [&](std::size_t i, Real f, Real a, Real b) {
+                        if (keep_ && !keep_[i]) return;
+                        const Real* s = store_ + 9 * i;
+                        const Real r = Real(y_[i]) - (k(F1) * s[0] + k(A1) * s[1] + k(B1) * s[2] + k(F2) * f +
+                                                      k(A2) * a + k(B2) * b + k(One));
+                        cost += r * r;
+                      });
+    using std::isfinite;
+    return isfinite(cost) ? cost : std::numeric_limits<Real>::infinity();
+  }
+
+  /// σ²(JᵀJ)⁻¹ from the column-equilibrated normal matrix; false when singular.
+  bool covariance(const Mat& normal, Real s2, Mat& cov) const noexcept {
+    using std::sqrt;
+    const int p = parameters();
+    Vec scale(p);
+    for (int i = 0; i < p; ++i) scale(i) = normal(i, i) > Real(0) ? Real(1) / sqrt(normal(i, i)) : Real(0);
+    const Mat scaled = scale.asDiagonal() * normal * scale.asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<Mat> eig(scaled);
+    const Real smallest = eig.eigenvalues().minCoeff(), largest = eig.eigenvalues().maxCoeff();
+    if (eig.info() != Eigen::Success || !(scale.minCoeff() > Real(0)) || !(smallest > Real(1e-14) * largest))
+      return false;
+    cov = scale.asDiagonal() * eig.eigenvectors() * eig.eigenvalues().cwiseInverse().asDiagonal() *
+          eig.eigenvectors().transpose() * scale.asDiagonal() * s2;
+    return true;
+  }
+
+  /// The linear parameters for given values (for the Cramér–Rao bound): the
+  /// gain g, Γ1, each mode's free response (r(t_0), r'(t_0⁺) of its unit-gain
+  /// response), the offset.
+  LinVec linear_for(Real scale, Real participation, Real r1, Real v1, Real r2, Real v2, Real offset) const noexcept {
+    LinVec c(q_);
+    int i = 0;
+    const Real k1 = scale * participation, k2 = scale * (Real(1) - participation);
+    if (fit_scale_) {
+      c(i++) = k1;
+      c(i++) = k2;
+    } else {
+      c(i++) = participation;
+    }
+    if (fit_state_) {
+      c(i++) = k1 * r1;
+      c(i++) = k1 * v1;
+      c(i++) = k2 * r2;
+      c(i++) = k2 * v2;
+    }
+    if (fit_offset_) c(i++) = offset;
+    return c;
+  }
+
+  /// Fills the result from θ, c and the full normal matrix there; `kept` samples.
+  void fill(IdentifyResult<Scalar>& r, const NlVec& th, const LinVec& c, const Mat& normal, Real cost,
+            std::size_t kept) const noexcept {
+    using std::sqrt;
+    const int p = parameters(), n = nonlinear_;
+    r.samples = kept;
+    r.parameters = p;
+    r.second_mode = true;
+    const Real w1 = th(0), z1 = zeta1(th);
+    r.wn = Scalar(w1);
+    r.zeta = Scalar(z1);
+    r.second_wn = Scalar(wn2(th));
+    r.second_zeta = Scalar(zeta2(th));
+    const Real noise = sqrt(std::max(cost, Real(0)) / (Real(kept) - Real(p)));
+    r.noise_std = Scalar(noise);
+    Mat cov;
+    if (!covariance(normal, noise * noise, cov)) {
+      r.status = IdentifyStatus::no_excitation;
+      return;
+    }
+    const Real wn_std = sqrt(cov(0, 0));
+    r.wn_std = Scalar(wn_std);
+    r.second_wn_std = Scalar(sqrt(cov(n - 1, n - 1)));
+    r.zeta_std = Scalar(zeta_held_ ? Real(0) : sqrt(cov(1, 1)));
+    r.wn_zeta_correlation = Scalar(zeta_held_ ? Real(0) : cov(0, 1) / (wn_std * sqrt(cov(1, 1))));
+    const Signal k = model(c);
+    int i = n;
+    if (fit_scale_) {
+      // g = c0 + c1, Γ1 = c0 / g (delta method)
+      const Real g = c(0) + c(1);
+      Vec a = Vec::Zero(p), b = Vec::Zero(p);
+      a(i) = a(i + 1) = 1;
+      b(i) = Real(1) / g - c(0) / (g * g);
+      b(i + 1) = -c(0) / (g * g);
+      r.scale = Scalar(g);
+      r.scale_std = Scalar(sqrt(std::max(Real(a.dot(cov * a)), Real(0))));
+      r.participation = Scalar(c(0) / g);
+      r.participation_std = Scalar(sqrt(std::max(Real(b.dot(cov * b)), Real(0))));
+      i += 2;
+    } else {
+      r.participation = Scalar(c(0));
+      r.participation_std = Scalar(sqrt(cov(i, i)));
+      i += 1;
+    }
+    if (fit_state_) {
+      r.initial_position = Scalar(k(A1) / k(F1));
+      r.initial_velocity = Scalar(k(B1) / k(F1));
+      i += 4;
+    }
+    if (fit_offset_) {
+      r.offset = Scalar(c(c.size() - 1));
+      r.offset_std = Scalar(sqrt(cov(i, i)));
+    }
+    r.unclamped_zeta = r.zeta;
+    r.unclamped_wn_std = r.wn_std;
+    r.input_damping_estimated = false;
+    r.input_damping_fraction = Scalar(fraction_);
+    r.input_damping_fraction_std = Scalar(0);
+    r.input_damping = Scalar(Real(2) * fraction_ * z1 * w1);
+    r.input_damping_std = Scalar(0);
+    r.unclamped_input_damping = r.input_damping;
+    using std::isfinite;
+    if (!(w1 > Real(0)) || !isfinite(wn_std))
+      r.status = IdentifyStatus::not_converged;
+    else if (!(z1 < Real(1)))
+      r.status = IdentifyStatus::damping_out_of_range;
+    else
+      r.status = IdentifyStatus::valid;
+  }
+
+ private:
+  /// Indices of the signals: mode 1's (f, φr, φv) then their (∂ω, ∂ζ) pairs, the same for mode 2, 1, y.
+  enum : int { F1 = 0, A1 = 1, B1 = 2, F2 = 9, A2 = 10, B2 = 11, One = 18, Y = 19 };
+  static constexpr Real max_growth = Real(9.2);
+
+  static Signal unit(int i) noexcept {
+    Signal e = Signal::Zero();
+    e(i) = 1;
+    return e;
+  }
+  /// The part of the model without a linear parameter: Γ2 = 1 − Γ1 of f2, as f2 − Γ1 f2.
+  Signal fixed() const noexcept { return fit_scale_ ? Signal(Signal::Zero()) : unit(F2); }
+  void linear_columns(Columns& l) const noexcept {
+    l.setZero(signals, q_);
+    int i = 0;
+    if (fit_scale_) {
+      l(F1, i++) = 1;
+      l(F2, i++) = 1;
+    } else {
+      l(F1, i) = 1;
+      l(F2, i++) = -1;
+    }
+    if (fit_state_) {
+      l(A1, i++) = 1;
+      l(B1, i++) = 1;
+      l(A2, i++) = 1;
+      l(B2, i++) = 1;
+    }
+    if (fit_offset_) l(One, i++) = 1;
+  }
+  /// The model as weights of the signals (its coefficients of f1, φr1, …, 1).
+  Signal model(const LinVec& c) const noexcept {
+    Columns l;
+    linear_columns(l);
+    return fixed() + l * c;
+  }
+  /// ∂model/∂θ as weights of the signals, into the first nonlinear_ columns of j:
+  /// mode 2 through ζ2 = ζ1 ω1 / ω2 too.
+  void derivative_columns(const NlVec& th, const LinVec& c, Columns& j) const noexcept {
+    const Signal k = model(c);
+    const Real w1 = th(0), z1 = zeta1(th), w2 = wn2(th), z2 = zeta2(th);
+    Signal d1w = Signal::Zero(), d1z = Signal::Zero(), d2w = Signal::Zero(), d2z = Signal::Zero();
+    for (int u = 0; u < 3; ++u) {  // f, φr, φv: ∂ω at 3 + 2u, ∂ζ at 4 + 2u
+      d1w(3 + 2 * u) = k(F1 + u);
+      d1z(4 + 2 * u) = k(F1 + u);
+      d2w(F2 + 3 + 2 * u) = k(F2 + u);
+      d2z(F2 + 4 + 2 * u) = k(F2 + u);
+    }
+    int i = 0;
+    j.col(i++) = d1w + (z1 / w2) * d2z;
+    if (!zeta_held_) j.col(i++) = d1z + (w1 / w2) * d2z;
+    j.col(i) = d2w - (z2 / w2) * d2z;
+  }
+
+  const Scalar* y_;
+  std::size_t m_;
+  Real* h_;
+  Real* velocity_;
+  const unsigned char* keep_;
+  Real* store_;
+  Real fraction_, w2_max_;
+  bool fit_scale_ = false, fit_state_ = false, fit_offset_ = false;
+  std::optional<Real> zeta_held_;
+  int nonlinear_ = 3, q_ = 1;
+  Real initial_velocity_ = 0, same_ = 0, span_ = 0;
+  Real stored_w1_ = std::numeric_limits<Real>::quiet_NaN(), stored_z1_ = std::numeric_limits<Real>::quiet_NaN();
+  Gram last_gram_ = Gram::Zero();
+  LinVec last_c_;
+};
+
 }  // namespace detail
 
 /// The fit of identify() on samples pushed one at a time, for the control loop:
@@ -1136,6 +1617,7 @@ class ModeIdentifier {
         scratch_(capacity_),
         exp_re_(capacity_),
         exp_im_(capacity_),
+        modes_(9 * capacity_),
         keep_(capacity_) {}
 
   void clear() noexcept { n_ = 0; }
@@ -1166,6 +1648,165 @@ class ModeIdentifier {
   /// @param wn_hint an extra Levenberg–Marquardt start (e.g. the pointwise eq. 21 estimate)
   IdentifyResult<Scalar> fit(const IdentifyOptions<Scalar>& options,
                              std::optional<Scalar> wn_hint = std::nullopt) noexcept {
+    IdentifyResult<Scalar> one = fit_one_mode(options, wn_hint);
+    if (options.second_mode == SecondMode::off || !one.valid()) return one;
+    IdentifyResult<Scalar> two = fit_two_modes(options, one);
+    if (!two.valid()) return one;
+    if (options.second_mode == SecondMode::on) return two;
+    // automatic: the test of the file comment on the difference of the two ω̂1
+    using std::isfinite;
+    const Real one_std = Real(one.unclamped_wn_std), two_std = Real(two.unclamped_wn_std);
+    const Real difference = Real(two.wn) - Real(one.wn);
+    // var(ω̂1,two − ω̂1,one) = σ²two − σ²one when the one-mode fit is efficient
+    // (H0); floored at a tenth of σ²two where the two are estimated alike
+    const Real variance = std::max(two_std * two_std - one_std * one_std, Real(0.1) * two_std * two_std);
+    const Real statistic = difference * difference / variance;
+    const Real p_value = detail::chi_square_tail(statistic, 1);
+    one.second_mode_statistic = two.second_mode_statistic = Scalar(statistic);
+    one.second_mode_p_value = two.second_mode_p_value = Scalar(p_value);
+    one.iterations = two.iterations;
+    const Real cost_one = Real(one.noise_std) * Real(one.noise_std) * (Real(one.samples) - Real(one.parameters));
+    const Real cost_two = Real(two.noise_std) * Real(two.noise_std) * (Real(two.samples) - Real(two.parameters));
+    // one-sided: a pendulum's second mode enters with Γ2 < 0 (file comment),
+    // and it must be resolved: Γ̂1 − 1 significant at the same level
+    const Real share = Real(two.participation) - Real(1);  // −Γ2
+    const bool resolved =
+        share >= second_mode_resolution_z * Real(two.participation_std) && share >= Real(second_mode_min_share);
+    return isfinite(statistic) && p_value <= second_mode_significance && cost_two < cost_one && resolved ? two : one;
+  }
+
+  /// The automatic second mode's level: the two-mode fit is kept when the
+  /// one-mode ω̂1 differs from it significantly at this level (file comment).
+  /// 5 %, not 1 %: both fits are consistent on a single pendulum, so a false
+  /// pick costs scatter only, a missed one a bias (−5.6 % on the example rig;
+  /// at 1 % it missed 3 of 20 seeds there, p = 0.010 and 0.016 among them); the
+  /// share's resolution below, at 1 %, is what keeps a single pendulum's fit.
+  static constexpr double second_mode_significance = 5e-2;
+  /// The one-sided normal quantile at 1 %: Γ̂1 − 1 ≥ this · std(Γ̂1).
+  static constexpr double second_mode_resolution_z = 2.3263478740408408;
+  /// ... and |Γ̂2| ≥ this: a smaller share biases the one-mode ω̂1 by about as
+  /// much (−5.6 % for Γ2 = −0.049 on the example rig), below any target; on
+  /// noise-free logs the tests above flag any model error (an integrator's).
+  static constexpr double second_mode_min_share = 0.01;
+
+ private:
+  /// The two-mode fit (file comment, "A second mode") from the one-mode fit
+  /// `one` on the same window and kept samples: a grid of ω2 above 1.5 ω̂1 with
+  /// (ω1, ζ1) at the one-mode fit's, Levenberg–Marquardt on (ω1[, ζ1], ω2) from
+  /// its two lowest local minima, the lowest cost wins.
+  IdentifyResult<Scalar> fit_two_modes(const IdentifyOptions<Scalar>& options,
+                                       const IdentifyResult<Scalar>& one) noexcept {
+    using Problem = detail::TwoModeProblem<Scalar>;
+    using NlVec = typename Problem::NlVec;
+    using NlMat = typename Problem::NlMat;
+    using std::isfinite;
+    IdentifyResult<Scalar> two;
+    std::size_t first = 0, last = n_;
+    window_range(options, first, last);
+    const std::size_t m = last - first;
+    if (m < 2) return two;
+    const Real span = Real(t_[last - 1]) - Real(t_[first]);
+    const Real mean_h = span / Real(m - 1);
+    const Real w2_max = Real(0.5) * pi<Real> / mean_h;  // half the Nyquist rate
+    Real fraction = Real(0.5);                          // the midpoint, or the one-mode fit's β̂
+    if (options.damping_fit == DampingFit::declared)
+      fraction = input_damping_fraction<Real>(options.damping);
+    else if (one.input_damping_estimated && isfinite(one.input_damping_fraction))
+      fraction = Real(one.input_damping_fraction);
+    Problem problem(t_.data() + first, y_.data() + first, xi_.data() + first, m, h_.data(), velocity_.data(),
+                    keep_.data(), modes_.data(), options, fraction, w2_max);
+    const int p = problem.parameters(), nl = problem.nonlinear();
+    two.parameters = p;
+    two.samples = one.samples;
+    if (one.samples < static_cast<std::size_t>(p) + 3) {
+      two.status = IdentifyStatus::too_short;
+      return two;
+    }
+    NlVec theta(nl);
+    theta(0) = Real(one.wn);
+    if (nl == 3) theta(1) = Real(one.unclamped_zeta);
+    // the grid of ω2 (steps of max(π/(4T), 5 %)), its two lowest local minima
+    const Real lo = Real(1.5) * Real(one.wn), hi = std::min(Real(2) * pi<Real> * Real(25) / span, Real(0.9) * w2_max);
+    std::array<Real, max_grid> w2{}, cost{};
+    std::size_t size = 0;
+    for (Real w = lo; w <= hi && size < max_grid; w += std::max(pi<Real> / (Real(4) * span), Real(0.05) * w)) {
+      theta(nl - 1) = w;
+      w2[size] = w;
+      cost[size++] = problem.in_domain(theta) ? problem.projected_cost(theta) : std::numeric_limits<Real>::infinity();
+    }
+    std::array<std::size_t, 2> minima{};
+    std::size_t found = 0;
+    for (std::size_t i = 0; i < size; ++i) {
+      const bool left = i == 0 || cost[i] <= cost[i - 1];
+      const bool right = i + 1 == size || cost[i] <= cost[i + 1];
+      if (!(left && right && isfinite(cost[i]))) continue;
+      if (found < 2) {
+        minima[found++] = i;
+      } else if (cost[i] < cost[minima[1]]) {
+        minima[1] = i;
+      }
+      if (found == 2 && cost[minima[1]] < cost[minima[0]]) std::swap(minima[0], minima[1]);
+    }
+    LevenbergMarquardtSettings<Real> settings;
+    settings.step_tolerance = Real(1e-8);
+    settings.cost_tolerance = Real(1e-10);
+    settings.max_iterations = std::max(options.max_iterations, 1);
+    const auto evaluate = [&](const NlVec& th, NlMat& nm, NlVec& gr) { return problem.pass(th, nm, gr); };
+    const auto in_domain = [&](const NlVec& th) { return problem.in_domain(th); };
+    NlVec best_theta;
+    typename Problem::LinVec best_c;
+    Real best_cost = std::numeric_limits<Real>::infinity();
+    int iterations = one.iterations;
+    for (std::size_t j = 0; j < found; ++j) {
+      NlVec th(nl);
+      th.head(nl - 1) = theta.head(nl - 1);
+      th(nl - 1) = w2[minima[j]];
+      NlMat normal(nl, nl);
+      NlVec gradient(nl);
+      Real c = 0;
+      iterations += levenberg_marquardt(th, normal, gradient, c, evaluate, in_domain, settings);
+      if (!isfinite(c)) continue;
+      const typename Problem::LinVec at = problem.last_linear();
+      c = problem.residual_cost(th, at);
+      if (c < best_cost) {
+        best_cost = c;
+        best_theta = th;
+        best_c = at;
+      }
+    }
+    two.iterations = iterations;
+    if (!isfinite(best_cost)) return two;
+    typename Problem::Gram g;
+    problem.gram(best_theta, g);
+    typename Problem::Mat normal;
+    typename Problem::Vec gradient;
+    problem.full(g, best_theta, best_c, normal, gradient);
+    problem.fill(two, best_theta, best_c, normal, best_cost, one.samples);
+    two.outliers = one.outliers;
+    two.iterations = iterations;
+    if (!problem.damping_held() && two.valid() && two.zeta < Scalar(0)) {
+      two.wn_std =
+          clamped_damping_wn_std<Scalar>(two.unclamped_wn_std, two.zeta, two.zeta_std, two.wn_zeta_correlation);
+      two.zeta = Scalar(0);
+      two.second_zeta = Scalar(0);
+      two.damping_clamped = true;
+      two.input_damping = Scalar(0);
+    }
+    return two;
+  }
+
+  /// The window's range [first, last) of the stored samples.
+  void window_range(const IdentifyOptions<Scalar>& options, std::size_t& first, std::size_t& last) const noexcept {
+    first = 0;
+    last = n_;
+    if (options.window) {
+      while (first < n_ && !(t_[first] >= options.window->first)) ++first;
+      last = first;
+      while (last < n_ && t_[last] <= options.window->second) ++last;
+    }
+  }
+
+  IdentifyResult<Scalar> fit_one_mode(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
     using Problem = detail::DrivenModeProblem<Scalar>;
     using Vec = typename Problem::Vec;
     using Mat = typename Problem::Mat;
@@ -1174,11 +1815,7 @@ class ModeIdentifier {
     IdentifyResult<Scalar> best;
     // the window: a contiguous range of the stored samples
     std::size_t first = 0, last = n_;
-    if (options.window) {
-      while (first < n_ && !(t_[first] >= options.window->first)) ++first;
-      last = first;
-      while (last < n_ && t_[last] <= options.window->second) ++last;
-    }
+    window_range(options, first, last);
     const std::size_t m = last - first;
     std::size_t measured = 0;  // input-only samples (NaN relative) are never fitted
     for (std::size_t k = 0; k < m; ++k) {
@@ -1358,7 +1995,6 @@ class ModeIdentifier {
     return best;
   }
 
- private:
   /// Grid of ωn for the start values (file comment): from 0.1 period over the
   /// span T to 25 periods or half the Nyquist rate of the mean sampling interval,
   /// steps of max(π/(4T), 5 %): at most max_grid points.
@@ -1404,6 +2040,7 @@ class ModeIdentifier {
   std::size_t capacity_ = 0, n_ = 0;
   std::vector<Scalar> t_, y_, xi_;
   std::vector<Real> h_, velocity_, residual_, scratch_, exp_re_, exp_im_;
+  std::vector<Real> modes_;  ///< the two-mode fit's first-mode sweep, 9 per sample
   std::vector<unsigned char> keep_;
   std::array<Real, max_grid> grid_{}, grid_cost_{};
 };
@@ -1418,6 +2055,10 @@ void validate_identify_options(const char* who, const IdentifyOptions<Scalar>& o
       options.damping_fit != DampingFit::automatic)
     validate::fail(who, "damping_fit", "be declared, estimated or automatic",
                    static_cast<double>(static_cast<int>(options.damping_fit)));
+  if (options.second_mode != SecondMode::off && options.second_mode != SecondMode::on &&
+      options.second_mode != SecondMode::automatic)
+    validate::fail(who, "second_mode", "be off, on or automatic",
+                   static_cast<double>(static_cast<int>(options.second_mode)));
   if (options.known_damping) validate::damping_ratio(who, "known damping ratio", *options.known_damping);
   validate::finite(who, "initial_trolley_velocity", options.initial_trolley_velocity);
   validate::count_in_range(who, "max_iterations", options.max_iterations, 1, 100000);

@@ -284,6 +284,13 @@ struct ShaperConfig {
   /// example rig, a −5.6 % bias of ω̂ with the gain held at 1; docs/real_rigs.md).
   /// Widens the scatter of ω̂; uses the driven-mode fit.
   bool scale_known = true;
+  /// A second mode of the same input in the driven-mode fit
+  /// (IdentifyOptions::second_mode): on a hook-and-payload rig the payload
+  /// follows Γ1 r1 + (1 − Γ1) r2, and the one-mode fit with the gain held at 1 is
+  /// biased by Γ1 ≠ 1 (−5.6 % on the example rig). automatic fits it only where
+  /// the log resolves it and it explains significantly more (identify.hpp, "A
+  /// second mode"); a single pendulum keeps the one-mode fit.
+  SecondMode second_mode = SecondMode::automatic;
 };
 
 /// The refined fit's buffer (ShaperConfig::capacity) that holds every sample
@@ -581,6 +588,8 @@ class RealTimeShaper {
     if (c.initial_state != InitialStatePolicy::rest && c.initial_state != InitialStatePolicy::estimate &&
         c.initial_state != InitialStatePolicy::detect)
       return failed("initial_state", "be rest, estimate or detect", Scalar(static_cast<int>(c.initial_state)));
+    if (c.second_mode != SecondMode::off && c.second_mode != SecondMode::on && c.second_mode != SecondMode::automatic)
+      return failed("second_mode", "be off, on or automatic", Scalar(static_cast<int>(c.second_mode)));
     if (c.initial_state != InitialStatePolicy::rest && !(c.pre_roll > Scalar(0)))
       return failed("pre_roll (s)",
                     std::string("be > 0 when initial_state is ") + to_string(c.initial_state) +
@@ -760,6 +769,7 @@ class RealTimeShaper {
     o.scale_known = config_.scale_known;
     o.known_damping = config_.known_damping;
     o.outlier_threshold = config_.outlier_threshold;
+    o.second_mode = config_.second_mode;
     std::optional<Scalar> hint;
     if (candidate_.valid()) hint = candidate_.wn;
     IdentifyResult<Scalar> r;

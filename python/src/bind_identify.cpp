@@ -176,6 +176,12 @@ max_iterations : int, default 100
 outlier_threshold : float, default 0.0
     Outlier rejection in robust standard deviations (1.4826 * median |residual|);
     <= 0 turns it off.
+second_mode : {'off', 'on', 'automatic'}, default 'off'
+    A second mode of the same input (a hook-and-payload rig: the payload follows
+    Gamma1 r1 + (1 - Gamma1) r2): 'on' fits it (Gamma1 and the second mode's
+    frequency, its damping held at the first mode's decay rate); 'automatic'
+    keeps it only where the one-mode wn is significantly biased (1 %) and the
+    second mode's share is resolved, else the one-mode fit unchanged.
 
 Returns
 -------
@@ -319,6 +325,17 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
              "beta was fitted (damping='estimate', or chosen by 'auto')"),
       member("input_damping_clamped", &IdResult::input_damping_clamped,
              "the fitted beta was outside [0, 2 zeta wn] and projected onto it; wn_std widened"),
+      member("second_mode", &IdResult::second_mode,
+             "the two-mode model (second_mode='on', or chosen by 'automatic') is the result"),
+      member("second_wn", &IdResult::second_wn, "the second mode's natural frequency, rad/s (NaN: one mode)"),
+      member("second_wn_std", &IdResult::second_wn_std, "its standard deviation, rad/s"),
+      member("second_zeta", &IdResult::second_zeta, "the second mode's damping ratio, held at zeta wn / second_wn"),
+      member("participation", &IdResult::participation,
+             "Gamma1, the first mode's share of the payload's response (1 for one mode)"),
+      member("participation_std", &IdResult::participation_std, "its standard deviation (0 for one mode)"),
+      member("second_mode_statistic", &IdResult::second_mode_statistic,
+             "second_mode='automatic': (wn two - wn one)^2 / (var two - var one), chi-square with 1 dof"),
+      member("second_mode_p_value", &IdResult::second_mode_p_value, "its p-value (NaN: not tested)"),
       computed(
           "status", [](const IdResult& r) { return std::string(swayless::to_string(r.status)); },
           [](IdResult& r, const py::handle& h) { r.status = parse_status(h); },
@@ -334,7 +351,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       [](const ArrayLike& t_obj, const ArrayLike& relative_obj, const ArrayLike& trolley_obj, const py::object& damping,
          const py::object& initial_state, bool offset_known, bool scale_known, std::optional<double> known_damping,
          double initial_trolley_velocity, std::optional<std::pair<double, double>> window, int max_iterations,
-         double outlier_threshold) {
+         double outlier_threshold, const py::object& second_mode) {
         const DoubleArray t_arr = vector_arg(t_obj.obj, "t");
         const std::vector<double> t(t_arr.data(), t_arr.data() + t_arr.shape(0));
         const std::vector<double> relative = log_array(relative_obj, "relative", &t_arr, "t");
@@ -343,6 +360,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
                                        initial_trolley_velocity, window, "identify");
         o.max_iterations = max_iterations;
         o.outlier_threshold = outlier_threshold;
+        o.second_mode = parse_second_mode(second_mode);
         py::gil_scoped_release release;
         // validates the rest; std::invalid_argument -> ValueError
         return swayless::identify(t, relative, trolley, o);
@@ -353,7 +371,8 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       py::arg("offset_known") = defaults.offset_known, py::arg("scale_known") = defaults.scale_known,
       py::arg("known_damping") = py::none(), py::arg("initial_trolley_velocity") = defaults.initial_trolley_velocity,
       py::arg("window") = py::none(), py::arg("max_iterations") = defaults.max_iterations,
-      py::arg("outlier_threshold") = defaults.outlier_threshold, identify_doc);
+      py::arg("outlier_threshold") = defaults.outlier_threshold,
+      py::arg("second_mode") = py::str(swayless::to_string(defaults.second_mode)), identify_doc);
 
   // ---- identify_cramer_rao_bound() ------------------------------------------------------
   m.def(

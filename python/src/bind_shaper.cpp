@@ -117,6 +117,16 @@ sharp_first_ramp_up_to : float, default 0.5
     (K * v_max / drive_acceleration, a sharper step to identify from) only while
     the common ramp time v_max / drive_acceleration is at most this many
     seconds; a slower drive ramps every change over the common time. >= 0.
+second_mode : {"off", "on", "automatic"}, default "automatic"
+    A second mode of the same input in the lock-time fit (a hook-and-payload
+    rig, where the payload follows Gamma1 r1 + (1 - Gamma1) r2 and the one-mode
+    fit with the gain held at 1 is biased by Gamma1 != 1): "automatic" fits it
+    only where the one-mode estimate is significantly biased (1 %) and the
+    second mode's share is resolved, else the one-mode fit (a single pendulum).
+command_latency : float, default 0.0
+    s from a sample to the drive executing a command sent then (the host's
+    cycle, the serial line, the drive's own buffer): the rest of the move is
+    designed with no switch earlier than the lock plus this. >= 0.
 
 Raises
 ------
@@ -184,6 +194,8 @@ swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
   c.initial_state = parse_initial_state_policy(k.initial_state);
   c.scale_known = k.scale_known;
   c.sharp_first_ramp_up_to = k.sharp_first_ramp_up_to;
+  c.second_mode = parse_second_mode(k.second_mode);
+  c.command_latency = k.command_latency;
   return c;
 }
 
@@ -501,6 +513,12 @@ RuntimeError
       .def_property_readonly(
           "scale_known", [](const Shaper& s) { return s.config().scale_known; },
           "False: the measurement's gain is estimated with the mode")
+      .def_property_readonly(
+          "second_mode", [](const Shaper& s) { return std::string(swayless::to_string(s.config().second_mode)); },
+          "'off', 'on' or 'automatic': a second mode in the lock-time fit")
+      .def_property_readonly(
+          "command_latency", [](const Shaper& s) { return s.config().command_latency; },
+          "s: no switch is scheduled earlier than the lock plus this")
       .def_property_readonly(
           "first_ramp_time", [](const Shaper& s) { return s.first_ramp_time(); },
           "s the first step ramps over (0 for an ideal drive)")

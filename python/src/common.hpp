@@ -384,6 +384,12 @@ inline swayless::InitialStatePolicy parse_initial_state_policy(const py::handle&
                                            {"estimate", InitialStatePolicy::estimate},
                                            {"detect", InitialStatePolicy::detect}});
 }
+/// "off", "on" or "automatic" (strings only). @throws TypeError / ValueError
+inline swayless::SecondMode parse_second_mode(const py::handle& h) {
+  using swayless::SecondMode;
+  return parse_choice<SecondMode>(
+      h, "second_mode", {{"off", SecondMode::off}, {"on", SecondMode::on}, {"automatic", SecondMode::automatic}});
+}
 /// "refined" or "pointwise" (strings only). @throws TypeError / ValueError
 swayless::EstimatorKind parse_estimator(const py::handle& h);
 
@@ -421,6 +427,8 @@ struct ShaperKwargs {
   py::object initial_state;
   bool scale_known;
   double sharp_first_ramp_up_to;
+  py::object second_mode;
+  double command_latency;
 };
 
 /// The pybind11 arguments of ShaperKwargs, in its order, with ShaperConfig<double>'s
@@ -440,7 +448,9 @@ inline auto shaper_kwargs_args(const py::object& capacity_default, const py::obj
       py::arg("identification_travel_limit") = d.identification_travel_limit,
       py::arg("drive_acceleration") = py::none(), py::arg("damping") = py::str(swayless::to_string(d.damping)),
       py::arg("pre_roll") = d.pre_roll, py::arg("initial_state") = py::str(swayless::to_string(d.initial_state)),
-      py::arg("scale_known") = d.scale_known, py::arg("sharp_first_ramp_up_to") = d.sharp_first_ramp_up_to);
+      py::arg("scale_known") = d.scale_known, py::arg("sharp_first_ramp_up_to") = d.sharp_first_ramp_up_to,
+      py::arg("second_mode") = py::str(swayless::to_string(d.second_mode)),
+      py::arg("command_latency") = d.command_latency);
 }
 
 /// f(head..., ShaperKwargs) as a function of (head..., the ShaperKwargs fields),
@@ -454,7 +464,8 @@ auto taking_shaper_kwargs(F f) {
           const py::object& estimator, std::optional<bool> offset_known, std::optional<long long> capacity,
           double outlier_threshold, double max_relative_std, double sample_timeout, long long max_consecutive_rejected,
           double identification_travel_limit, std::optional<double> drive_acceleration, const py::object& damping,
-          double pre_roll, const py::object& initial_state, bool scale_known, double sharp_first_ramp_up_to) {
+          double pre_roll, const py::object& initial_state, bool scale_known, double sharp_first_ramp_up_to,
+          const py::object& second_mode, double command_latency) {
         return f(std::forward<Head>(head)..., ShaperKwargs{K,
                                                            v_max,
                                                            distance,
@@ -475,7 +486,9 @@ auto taking_shaper_kwargs(F f) {
                                                            pre_roll,
                                                            initial_state,
                                                            scale_known,
-                                                           sharp_first_ramp_up_to});
+                                                           sharp_first_ramp_up_to,
+                                                           second_mode,
+                                                           command_latency});
       };
 }
 

@@ -20,6 +20,7 @@ _DampingName = Literal["absolute", "relative", "midpoint"]
 _IdentifyDampingName = Literal["auto", "estimate", "absolute", "relative", "midpoint"]
 _InitialStatePolicyName = Literal["rest", "estimate", "detect"]
 _InitialStateName = Literal["rest", "estimate"]
+_SecondModeName = Literal["off", "on", "automatic"]
 
 class _IntEnum:
     name: str
@@ -353,6 +354,22 @@ class IdentifyResult(_Value):
     @property
     def input_damping_clamped(self) -> bool: ...
     @property
+    def second_mode(self) -> bool: ...
+    @property
+    def second_wn(self) -> float: ...
+    @property
+    def second_wn_std(self) -> float: ...
+    @property
+    def second_zeta(self) -> float: ...
+    @property
+    def participation(self) -> float: ...
+    @property
+    def participation_std(self) -> float: ...
+    @property
+    def second_mode_statistic(self) -> float: ...
+    @property
+    def second_mode_p_value(self) -> float: ...
+    @property
     def status(self) -> Literal["valid", "no_excitation", "not_converged", "damping_out_of_range", "too_short"]: ...
     @property
     def valid(self) -> bool: ...
@@ -371,6 +388,7 @@ def identify(
     window: Optional[Tuple[float, float]] = None,
     max_iterations: int = 100,
     outlier_threshold: float = 0.0,
+    second_mode: _SecondModeName = "off",
 ) -> IdentifyResult: ...
 def identify_cramer_rao_bound(
     t: npt.ArrayLike,
@@ -526,6 +544,8 @@ class Shaper:
         initial_state: _InitialStatePolicyName = "rest",
         scale_known: bool = True,
         sharp_first_ramp_up_to: float = 0.5,
+        second_mode: _SecondModeName = "automatic",
+        command_latency: float = 0.0,
     ) -> None: ...
     def update(self, t: float, x: float, trolley: Optional[float] = None) -> Tuple[float, ShaperPhase]: ...
     def run(
@@ -609,6 +629,10 @@ class Shaper:
     def initial_state(self) -> _InitialStatePolicyName: ...
     @property
     def scale_known(self) -> bool: ...
+    @property
+    def second_mode(self) -> _SecondModeName: ...
+    @property
+    def command_latency(self) -> float: ...
     @property
     def first_ramp_time(self) -> float: ...
 
@@ -745,6 +769,8 @@ def simulate_maneuver(
     initial_state: _InitialStatePolicyName = "rest",
     scale_known: bool = True,
     sharp_first_ramp_up_to: float = 0.5,
+    second_mode: _SecondModeName = "automatic",
+    command_latency: float = 0.0,
 ) -> ManeuverResult: ...
 def residual_amplitude(
     plant: Union[LinearModePlant, PendulumPlant], profile: Profile, observe: float = 0.0, dt: float = 5e-4

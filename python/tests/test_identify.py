@@ -228,7 +228,8 @@ FIELDS = {
     "initial_position", "initial_velocity", "noise_std", "samples", "parameters", "iterations", "damping_clamped",
     "status", "outliers", "unclamped_zeta", "unclamped_wn_std", "input_damping", "input_damping_std",
     "input_damping_fraction", "input_damping_fraction_std", "unclamped_input_damping", "input_damping_estimated",
-    "input_damping_clamped",
+    "input_damping_clamped", "second_mode", "second_wn", "second_wn_std", "second_zeta", "participation",
+    "participation_std", "second_mode_statistic", "second_mode_p_value",
 }
 
 
@@ -253,11 +254,14 @@ def test_result_repr_eq_pickle_to_dict():
         hash(res)
     d = res.to_dict()
     assert set(d) == FIELDS
-    assert json.loads(json.dumps(d)) == d  # plain values, status as its identifier
+    back_d = json.loads(json.dumps(d))  # plain values, status as its identifier; NaN: not fitted
+    assert set(back_d) == set(d)
+    for k, v in d.items():
+        assert back_d[k] == v or (math.isnan(v) and math.isnan(back_d[k])), k
     assert d["status"] == "valid" and isinstance(d["samples"], int)
     assert d["parameters"] == 5  # wn, zeta, r(t0), r'(t0), offset
     for k, v in d.items():
-        assert v == getattr(res, k)
+        assert v == getattr(res, k) or (math.isnan(v) and math.isnan(getattr(res, k))), k
     with pytest.raises(AttributeError):
         res.wn = 1.0  # read-only
 

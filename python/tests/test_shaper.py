@@ -276,6 +276,23 @@ def test_real_rig_keywords_are_validated(kw, words):
         assert w in str(e.value)
 
 
+def test_command_latency_keeps_every_switch_after_the_lock_plus_the_latency():
+    # The rig's default move: T^ = 2 pi / 4.273 / sqrt(1 - 0.01^2) = 1.4705 s; the
+    # window ends at 0.6 s, so the TDF's first switch (T^/2 = 0.735 s) comes after
+    # lock + 0.05 s, not after lock + 0.2 s: that latency postpones it by a period.
+    for latency, extra in ((0.0, 0), (0.05, 0), (0.2, 1)):
+        r = swayless.simulate_maneuver("linear", 4.273, 0.01, sample_rate=300.0, window=(0.35, 0.6),
+                                       distance=1500.0, command_latency=latency)
+        assert r.phase == P.finished
+        assert r.switch_times[0] >= r.lock.time + latency
+        assert r.lock.extra_periods == extra
+        assert r.residual_amplitude < 1e-6
+    assert swayless.Shaper(command_latency=0.05).command_latency == 0.05
+    assert swayless.Shaper().command_latency == 0.0
+    with pytest.raises(ValueError, match=r"command_latency.*-0\.01"):
+        swayless.Shaper(command_latency=-0.01)
+
+
 def test_ramped_drive_and_relative_damping_are_identified_exactly():
     sh = swayless.Shaper(drive_acceleration=2000.0, damping="relative")
     assert _rig_until_lock(sh, beta_fraction=0.0) == P.shaping

@@ -134,6 +134,13 @@ struct DrivenModeTruth {
   /// The true β / (2ζωn) in [0, 1] when the fit estimates β (DampingFit
   /// estimated or automatic); unset: that of options.damping.
   std::optional<Scalar> input_damping_fraction;
+  /// A second mode (a hook-and-payload rig): ω2 (its ζ2 = ζ ωn / ω2, the
+  /// first mode's decay rate, as the two-mode fit holds it), the first mode's
+  /// share Γ1 (Γ2 = 1 − Γ1) and the second mode's free response. Used by the
+  /// bound when options.second_mode is not off.
+  std::optional<Scalar> second_wn;
+  Scalar participation = 1;
+  Scalar second_initial_position = 0, second_initial_velocity = 0;
 };
 
 /// CRLB of the parameters identify() fits with `options` (which parameters are
@@ -168,6 +175,43 @@ CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const 
   validate_identify_options(who, options);
   const detail::ModeLog<Scalar> log = detail::checked_log<Scalar>(who, times, nullptr, trolley, options);
   const std::size_t n = log.t.size();
+  if (options.second_mode != SecondMode::off && truth.second_wn) {
+    // the two-mode model (identify.hpp, "A second mode") at the truth, β of options.damping
+    validate::positive(who, "second_wn", *truth.second_wn);
+    validate::finite(who, "participation", truth.participation);
+    using Two = detail::TwoModeProblem<Scalar>;
+    using Real = typename Two::Real;
+    std::vector<Real> h(n), velocity(n), store(9 * n);
+    const Real fraction = truth.input_damping_fraction ? Real(*truth.input_damping_fraction)
+                                                       : input_damping_fraction<Real>(options.damping);
+    Two fit(log.t.data(), log.y.data(), log.xi.data(), n, h.data(), velocity.data(), nullptr, store.data(), options,
+            fraction, std::numeric_limits<Real>::infinity());
+    if (n < static_cast<std::size_t>(fit.parameters()) + 1)
+      throw std::invalid_argument(std::string(who) + ": " + std::to_string(fit.parameters()) +
+                                  " parameters need more than " + std::to_string(n) + " samples");
+    typename Two::NlVec th(fit.nonlinear());
+    th(0) = Real(truth.wn);
+    if (!fit.damping_held()) th(1) = Real(truth.zeta);
+    th(fit.nonlinear() - 1) = Real(*truth.second_wn);
+    const auto c = fit.linear_for(Real(truth.scale), Real(truth.participation), Real(truth.initial_position),
+                                  Real(truth.initial_velocity), Real(truth.second_initial_position),
+                                  Real(truth.second_initial_velocity), Real(truth.offset));
+    typename Two::Gram g;
+    fit.gram(th, g);
+    typename Two::Mat normal, cov;
+    typename Two::Vec gradient;
+    fit.full(g, th, c, normal, gradient);
+    if (!normal.allFinite() || !fit.covariance(normal, Real(sigma * sigma), cov))
+      throw std::invalid_argument(std::string(who) +
+                                  ": the Fisher information of the two-mode model is singular: these samples and this "
+                                  "trolley motion do not tell its parameters apart");
+    CramerRaoBound<Scalar> b;
+    using std::sqrt;
+    b.wn_std = Scalar(sqrt(cov(0, 0)));
+    if (!fit.damping_held()) b.zeta_std = Scalar(sqrt(cov(1, 1)));
+    if (!options.offset_known) b.offset_std = Scalar(sqrt(cov(fit.parameters() - 1, fit.parameters() - 1)));
+    return b;
+  }
   using Problem = detail::DrivenModeProblem<Scalar>;
   using Real = typename Problem::Real;
   std::vector<Real> h(n), velocity(n);

@@ -238,6 +238,20 @@ class RigLinearisation {
   /// displacement l1 θ1 + l2 θ2 is 1 mm.
   Vector2 mode_shape(int k) const noexcept { return valid(k) ? shape_[k] : Vector2::Zero(); }
 
+  /// The share Γ_k of mode k in the payload's response to the trolley's
+  /// acceleration (undamped modes): r = Σ Γ_k q_k with q_k'' + ω_k² q_k = −ẍ, so
+  /// Γ_k = φ_kᵀ b / (φ_kᵀ M0 φ_k), φ_k the mode shape of mode_shape() and
+  /// b = (M l1, m2 l2) the input. Γ1 + Γ2 = 1 (a velocity jump moves both masses
+  /// with the trolley's old speed: r' jumps by −Δv); a single pendulum: {1, 0}.
+  Scalar participation(int k) const noexcept {
+    if (!valid(k)) return Scalar(0);
+    if (modes_ == 1) return Scalar(1);
+    const Scalar m2 = p_.payload_mass, M = p_.hook_mass + m2;
+    const Vector2 b(M * p_.cable_length, m2 * p_.sling_length);
+    const Vector2& phi = shape_[k];
+    return phi.dot(b) / phi.dot(mass_matrix() * phi);
+  }
+
   /// M0, K and C of the file comment (2×2; a single pendulum's in the top-left entry).
   Matrix2 mass_matrix() const noexcept {
     const Scalar l1 = p_.cable_length, l2 = p_.sling_length, m2 = p_.single() ? Scalar(0) : p_.payload_mass;
