@@ -41,6 +41,7 @@
 
 #include "aruco/marker_tracker.hpp"
 #include "aruco/pinhole.hpp"
+#include "aruco/recorded_sequence.hpp"
 #include "aruco/synthetic_frames.hpp"
 #include "common/cli.hpp"
 #include "common/shaper_options.hpp"
@@ -124,51 +125,28 @@ class SyntheticSequence : public Sequence {
   long k_ = 0;
 };
 
+/// A saved or recorded sequence (aruco/recorded_sequence.hpp); its errors exit 2.
 class DirectorySequence : public Sequence {
  public:
-  explicit DirectorySequence(const std::string& dir) : dir_(dir) {
-    std::ifstream in(dir + "/sequence.csv");
-    if (!in) fail("cannot read '" + dir + "/sequence.csv'");
-    std::string line;
-    std::getline(in, line);  // header
-    while (std::getline(in, line)) {
-      if (line.empty()) continue;
-      std::istringstream s(line);
-      Row r;
-      char comma = 0;
-      if (!(s >> r.frame >> comma >> r.t >> comma >> r.trolley)) fail("bad line in sequence.csv: '" + line + "'");
-      double truth = 0;
-      if (s >> comma >> truth) r.truth = truth;
-      rows_.push_back(r);
-    }
-    if (rows_.empty()) fail("'" + dir + "/sequence.csv' has no frames");
-  }
+  explicit DirectorySequence(const std::string& dir) : recorded_(dir) {}
   std::optional<Frame> next(double) override {
-    if (i_ >= rows_.size()) return std::nullopt;
-    const Row& r = rows_[i_++];
+    if (i_ >= recorded_.size()) return std::nullopt;
+    const RecordedFrame& r = recorded_.rows()[i_];
     Frame f;
     f.t = r.t;
     f.trolley = r.trolley;
     f.truth = r.truth;
-    const std::string path = dir_ + "/" + frame_name(r.frame);
-    f.image = cv::imread(path, cv::IMREAD_UNCHANGED);
-    if (f.image.empty()) fail("cannot read frame '" + path + "'");
+    try {
+      f.image = recorded_.image(i_);
+    } catch (const std::invalid_argument& e) {
+      fail(e.what());
+    }
+    ++i_;
     return f;
-  }
-  static std::string frame_name(long k) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "frame_%05ld.png", k);
-    return buf;
   }
 
  private:
-  struct Row {
-    long frame = 0;
-    double t = 0, trolley = 0;
-    std::optional<double> truth;
-  };
-  std::string dir_;
-  std::vector<Row> rows_;
+  RecordedSequence recorded_;
   std::size_t i_ = 0;
 };
 
@@ -252,7 +230,7 @@ int main(int argc, char** argv) {
     std::optional<Frame> f = seq->next(command);
     if (!f || f->t > t_limit) break;
     if (!o.save_dir.empty()) {
-      const std::string name = DirectorySequence::frame_name(frames);
+      const std::string name = RecordedSequence::frame_name(frames);
       if (!cv::imwrite(o.save_dir + "/" + name, f->image)) fail("cannot write '" + o.save_dir + "/" + name + "'");
       csv << frames << ',' << f->t << ',' << f->trolley << ',' << f->truth.value_or(0.0) << '\n';
     }

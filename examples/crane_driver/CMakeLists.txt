@@ -19,6 +19,37 @@ if(SWAYLESS_EXAMPLE_OPENCV_FOUND AND UNIX)
 else()
   message(STATUS "examples/crane_driver: OpenCV (aruco) or POSIX missing; crane_driver without --camera synthetic")
 endif()
+# --stepper /dev/ttyX: the host on a real serial port (stepper/serial_port.cpp, termios).
+if(UNIX)
+  target_sources(crane_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../stepper/serial_port.cpp)
+  target_compile_definitions(crane_driver PRIVATE SWAYLESS_CRANE_DRIVER_SERIAL=1)
+  # A DeviceModel (stepper/protocol.hpp) on a pseudo-terminal in wall-clock time: the
+  # drive the --stepper PATH test talks to.
+  add_executable(swl1_pty_device swl1_pty_device.cpp)
+  target_link_libraries(swl1_pty_device PRIVATE swayless::swayless swayless_warnings)
+  target_include_directories(swl1_pty_device PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+endif()
+# hardware.hpp (the travel limits, the lines of --dry-run): unit tests (Catch2 v2).
+find_package(Catch2 2 QUIET)
+if(TARGET Catch2::Catch2)
+  if(NOT TARGET swayless_example_catch_main)
+    add_library(swayless_example_catch_main OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/../aruco/catch_main.cpp)
+    target_link_libraries(swayless_example_catch_main PUBLIC Catch2::Catch2)
+  endif()
+  add_executable(example_crane_driver_hardware_tests test_hardware.cpp)
+  target_include_directories(example_crane_driver_hardware_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+  target_link_libraries(example_crane_driver_hardware_tests PRIVATE swayless::swayless swayless_warnings
+                        swayless_example_catch_main)
+  add_test(NAME example_crane_driver_hardware_unit COMMAND example_crane_driver_hardware_tests)
+endif()
+# --camera realsense: the SDK (not in Debian); without it the mode is a clear refusal.
+# With it (and OpenCV, a POSIX serial port) crane_driver links examples/realsense's adapter
+# (the target swayless_realsense, defined there).
+find_package(realsense2 QUIET)
+if(realsense2_FOUND AND SWAYLESS_CRANE_DRIVER_FULL_CHAIN)
+  target_compile_definitions(crane_driver PRIVATE SWAYLESS_CRANE_DRIVER_REALSENSE=1)
+  target_link_libraries(crane_driver PRIVATE swayless_realsense)
+endif()
 
 # Example tests: the default run must meet the issue's targets; errors exit 2.
 find_program(SWAYLESS_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
@@ -53,4 +84,19 @@ if(SWAYLESS_CRANE_DRIVER_FULL_CHAIN)
   add_test(NAME example_crane_driver_full_chain
     COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_full_chain.py $<TARGET_FILE:crane_driver>)
   set_tests_properties(example_crane_driver_full_chain PROPERTIES TIMEOUT 900)
+  # --camera video:DIR (test_modes.py video): a sequence saved by aruco_replay --save and
+  # one rendered by aruco_render, replayed open loop; the recorded-input errors (exit 2).
+  add_test(NAME example_crane_driver_video
+    COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_modes.py video $<TARGET_FILE:crane_driver>
+            --replay $<TARGET_FILE:aruco_replay> --render $<TARGET_FILE:aruco_render>
+            --dir ${CMAKE_CURRENT_BINARY_DIR}/video_sequences)
+  set_tests_properties(example_crane_driver_video PROPERTIES TIMEOUT 300)
+endif()
+# The hardware modes (test_modes.py hardware): --dry-run, the travel limits, --camera
+# realsense's refusal, and --stepper PATH against swl1_pty_device over a pseudo-terminal.
+if(UNIX)
+  add_test(NAME example_crane_driver_hardware
+    COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_modes.py hardware $<TARGET_FILE:crane_driver>
+            --device $<TARGET_FILE:swl1_pty_device>)
+  set_tests_properties(example_crane_driver_hardware PROPERTIES TIMEOUT 120)
 endif()

@@ -6,6 +6,9 @@
 //   crane_driver --json                # one JSON object on stdout
 //   crane_driver --plant pendulum --noise 0.5 --seed 3
 //   crane_driver --plant double --drive-accel 800 --initial-swing 6 --pre-roll 0.5 --initial-state detect
+//   crane_driver --camera video:DIR --json             # a recorded sequence, open loop
+//   crane_driver --stepper /dev/ttyUSB0 --dry-run --travel-min -10 --travel-max 700
+//   crane_driver --stepper /dev/ttyUSB0 --travel-min -10 --travel-max 700
 //
 // Units: mm, s, rad/s.
 //
@@ -23,6 +26,26 @@
 // --assume-zeta and --rate are their old names. --drive-accel is both the
 // simulated drive's limit and what the shaper is told.
 //
+// The camera and the drive (docs/guide.md, "The whole rig in the loop"):
+//   --camera none          the exact swing plus --noise (default)
+//   --camera synthetic     rendered 848x100 IR frames tracked by MarkerTracker (full_chain.hpp; needs --stepper sim)
+//   --camera video:DIR     a recorded sequence (DIR/frame_NNNNN.png + DIR/sequence.csv, as aruco_replay --save and
+//                          aruco_render write it) through MarkerTracker and the shaper, open loop: the run stops at
+//                          the lock and reports the identification and the schedule (video_replay.hpp); the
+//                          crane's flags (--wn, --noise, --plant, ...) are refused
+//   --camera realsense     the D435i's IR stream (with --stepper /dev/ttyX: the live rig, serial_host.hpp); a build
+//                          without librealsense refuses it (exit 2)
+//   --stepper none         the trolley follows the shaper's commands exactly (default)
+//   --stepper sim          SWL1 over a pseudo-terminal to the stepper firmware's C core, in simulated time
+//   --stepper /dev/ttyX    the real drive: SWL1 at 115200 baud in wall-clock time (serial_host.hpp), the crane
+//                          simulated (--camera none) or the live camera (--camera realsense)
+//   --dry-run              print the SWL1 lines the host would send (Z, V at the step, the schedule at the lock)
+//                          and open no port (with --stepper PATH or none, --camera none or video:DIR)
+// The hardware modes (--stepper /dev/ttyX, --dry-run) need --travel-min MM --travel-max MM (mm from where the
+// trolley stands at the start): the start, the target and the whole shaped profile must lie within them
+// (hardware.hpp), else exit 2 with the values; they refuse --drive-accel (the firmware runs velocity steps) and
+// default --command-latency to 0.05 s (the schedule crosses the line after the lock).
+//
 // Exit codes:
 //   0  the maneuver ran and the shaped move finished (also --help)
 //   1  internal error: an exception the driver does not expect (a bug), one
@@ -31,10 +54,10 @@
 //      one line on stderr naming the flag and the value (after a deprecation
 //      warning if an old flag name was used), nothing on stdout
 //   3  the shaper faulted at run time (e.g. the estimate was too uncertain), or
-//      with --stepper sim the move stopped before its end (a line the drive did
-//      not acknowledge): the report (or JSON, shaper.fault = the fault's
-//      identifier, chain.stop_reason) on stdout says why; the simulated trolley
-//      stopped where it was
+//      with --stepper sim or /dev/ttyX the move stopped before its end (a line
+//      the drive did not acknowledge): the report (or JSON, shaper.fault = the
+//      fault's identifier, chain.stop_reason / host.stop_reason) on stdout says
+//      why; the trolley stopped where it was
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -50,15 +73,21 @@
 #include <sstream>
 #include <string>
 #include <swayless/swayless.hpp>
+#include <system_error>
 #include <tuple>
 #include <utility>
 #include <vector>
 
 #include "common/cli.hpp"
 #include "common/shaper_options.hpp"
+#include "crane_driver/hardware.hpp"
 #include "crane_driver/payload_imu.hpp"
 #ifdef SWAYLESS_CRANE_DRIVER_FULL_CHAIN
 #include "crane_driver/full_chain.hpp"
+#include "crane_driver/video_replay.hpp"
+#endif
+#ifdef SWAYLESS_CRANE_DRIVER_SERIAL
+#include "crane_driver/serial_host.hpp"
 #endif
 #include <fstream>
 
@@ -87,15 +116,25 @@ struct Options {
   double jitter = 0;                     // s, +- uniform time stamp error
   std::optional<std::string> encoder;    // on|off; unset: on for the rig plants
   // the rig in the loop (full_chain.hpp)
-  std::string camera = "none";   // synthetic | none
-  std::string stepper = "none";  // sim | none
-  double wire_error = 0;         // probability a serial byte is corrupted or dropped
+  std::string camera = "none";                   // synthetic | none | video:DIR | realsense
+  std::string stepper = "none";                  // sim | none | a serial device's path
+  bool dry_run = false;                          // print the SWL1 lines a hardware host would send, open no port
+  std::optional<double> travel_min, travel_max;  // mm from the trolley's position at the start
+  double wire_error = 0;                         // probability a serial byte is corrupted or dropped
   std::optional<std::string> log_path;
   std::optional<std::string> plot_dir;
   std::optional<std::string> input;  // replay a --log file
 };
 
-bool full_chain(const Options& o) { return o.camera != "none" || o.stepper != "none"; }
+/// --camera video:DIR: a recorded sequence, open loop.
+bool video_camera(const Options& o) { return o.camera.rfind("video:", 0) == 0; }
+std::string video_dir(const Options& o) { return o.camera.substr(6); }
+/// --stepper PATH: a real drive on a serial port.
+bool serial_stepper(const Options& o) { return o.stepper != "sim" && o.stepper != "none"; }
+/// The modes that would move (or show the lines for) a real trolley: travel limits needed.
+bool hardware_mode(const Options& o) { return o.dry_run || serial_stepper(o); }
+/// The simulated chain of full_chain.hpp (rendered frames and/or the simulated stepper).
+bool full_chain(const Options& o) { return o.camera == "synthetic" || o.stepper == "sim"; }
 
 /// The paper's rig (L = 0.53 m).
 constexpr double paper_wn = 4.273;
@@ -133,6 +172,15 @@ const CLI::Validator non_negative_integer(
       return std::string();
     },
     "", "NON_NEGATIVE_INTEGER");
+
+/// --camera: synthetic, none, realsense or video:DIR (DIR not empty).
+const CLI::Validator camera_source(
+    [](std::string& s) -> std::string {
+      if (s == "synthetic" || s == "none" || s == "realsense") return std::string();
+      if (s.rfind("video:", 0) == 0 && s.size() > 6) return std::string();
+      return "must be synthetic, none, video:DIR or realsense, got '" + s + "'";
+    },
+    "synthetic|none|video:DIR|realsense", "CAMERA_SOURCE");
 
 /// The simulated crane's first mode as the shaper models it (ωn = |λ|, ζ) and,
 /// for the rig, its second mode.
@@ -285,6 +333,180 @@ void check_rig_flags(const Options& o, const swayless::ShaperConfig<double>& con
   if (o.initial_swing != 0) fail("--initial-swing " + show_number(o.initial_swing) + plants + " starts at rest");
   if (o.rig_damping != "absolute")
     fail("--rig-damping " + o.rig_damping + plants + " has absolute damping (air drag, eq. 15)");
+}
+
+/// The --camera and --stepper modes that exist and go together, and the flags each
+/// takes, before anything runs (`app` tells which flags were given).
+void check_modes(const Options& o, const CLI::App& app) {
+  if (o.camera == "realsense") {
+#if defined(SWAYLESS_CRANE_DRIVER_REALSENSE) && defined(SWAYLESS_CRANE_DRIVER_SERIAL)
+    if (!serial_stepper(o) || o.dry_run)
+      fail("--camera realsense needs --stepper /dev/ttyX without --dry-run (got --stepper " + o.stepper +
+           (o.dry_run ? " --dry-run" : "") +
+           "): the live payload swings only when the real trolley moves; replay a recording with --camera video:DIR");
+#else
+    fail(
+        "--camera realsense: crane_driver was built without librealsense (CMake's find_package(realsense2) found no "
+        "SDK; Intel's librealsense2 is not packaged by Debian: install it and rebuild), or replay recorded frames "
+        "with --camera video:DIR");
+#endif
+  }
+  if (!hardware_mode(o) && (o.travel_min || o.travel_max))
+    fail("--travel-min/--travel-max limit a real trolley: they need --stepper PATH or --dry-run (got --stepper " +
+         o.stepper + ")");
+  if (o.dry_run && o.stepper == "sim")
+    fail(
+        "--dry-run with --stepper sim: the simulated stepper moves nothing real; --dry-run prints what the host would "
+        "send to a real drive (--stepper PATH, or --stepper none)");
+  if (o.input && (video_camera(o) || hardware_mode(o)))
+    fail("--input " + *o.input + " replays a log (no camera, no stepper): drop --camera " + o.camera +
+         (hardware_mode(o) ? " and --stepper/--dry-run" : ""));
+  if (video_camera(o) || o.camera == "realsense")
+    for (const char* flag :
+         {"--wn", "--zeta", "--noise", "--seed", "--offset", "--outliers", "--plant", "--initial-swing",
+          "--swing-phase", "--rig-damping", "--frame-drop", "--jitter", "--encoder", "--wire-error", "--log", "--plot"})
+      if (app.count(flag) > 0)
+        fail(std::string(flag) + " with --camera " + o.camera + ": the flag sets up the simulated crane, and " +
+             (o.camera == "realsense" ? "the live camera" : "a recorded sequence") + " replaces it");
+  if (video_camera(o)) {
+    if (o.stepper == "sim")
+      fail("--camera " + o.camera +
+           " is open loop (the recording does not respond to the commands): --stepper sim cannot follow it; use "
+           "--stepper none, or --stepper PATH --dry-run for the lines a drive would get");
+    if (serial_stepper(o) && !o.dry_run)
+      fail("--camera " + o.camera + " with --stepper " + o.stepper +
+           ": a recording cannot close the loop of a real drive; add --dry-run to print the lines it would get");
+  }
+  if (hardware_mode(o)) {
+    const std::string mode = "--stepper " + o.stepper + (o.dry_run ? " --dry-run" : "");
+    auto shown = [](const std::optional<double>& v) { return v ? show_number(*v) : std::string("(not given)"); };
+    if (!o.travel_min || !o.travel_max)
+      fail(mode +
+           " needs explicit travel limits --travel-min MM --travel-max MM (the trolley's safe range, mm from "
+           "where it stands at the start), got --travel-min " +
+           shown(o.travel_min) + " --travel-max " + shown(o.travel_max));
+    if (!(std::isfinite(*o.travel_min) && std::isfinite(*o.travel_max) && *o.travel_min < *o.travel_max))
+      fail("--travel-min " + show_number(*o.travel_min) + " --travel-max " + show_number(*o.travel_max) +
+           ": the limits must be finite numbers with --travel-min < --travel-max");
+    const swayless::examples::TravelLimits limits{*o.travel_min, *o.travel_max};
+    if (!limits.contains(0))
+      fail("the start, 0 mm (the limits are from where the trolley stands at the start), is outside " +
+           limits.describe());
+    if (o.camera == "synthetic")
+      fail("--camera synthetic with " + mode +
+           ": the rendered frames follow the simulated trolley (--stepper sim); use --camera none or video:DIR");
+    if (o.wire_error != 0)
+      fail("--wire-error " + show_number(o.wire_error) + " needs --stepper sim (the simulated serial line)");
+  }
+}
+
+/// The hardware modes' checks on the move itself, before anything would be sent: the
+/// target within the travel limits, and no ramped drive (the firmware executes velocity
+/// steps).
+void check_travel(const Options& o, const swayless::ShaperConfig<double>& config) {
+  const swayless::examples::TravelLimits limits{*o.travel_min, *o.travel_max};
+  if (config.drive_acceleration)
+    fail("--drive-accel " + show_number(*config.drive_acceleration) + " with --stepper " + o.stepper +
+         ": the firmware executes velocity steps from a buffer of 32 segments, fewer than a ramped schedule needs");
+  if (!limits.contains(config.distance))
+    fail("--distance " + show_number(config.distance) + ": the target is outside " + limits.describe() +
+         " (mm from where the trolley stands at the start)");
+  // The identification step up to the lock, K·v_max·window_end, stays between the start
+  // and the target: RealTimeShaper requires window_end < t_f = |distance| / v_max and K <= 1.
+  // The schedule is checked at the lock (check_profile_travel, serial_host.hpp).
+}
+
+/// The whole shaped profile (the pre-roll, the first step, the schedule) within the limits.
+void check_profile_travel(const Options& o, const std::vector<double>& switch_times,
+                          const std::vector<double>& velocities, double pre_roll) {
+  using namespace swayless::examples;
+  if (switch_times.empty()) return;
+  const TravelLimits limits{*o.travel_min, *o.travel_max};
+  if (const auto bad = travel_violation(
+          limits, staircase_from_start(schedule_from_step(switch_times, velocities, pre_roll), pre_roll),
+          "the shaped profile"))
+    fail(*bad);
+}
+
+nlohmann::json host_lines_json(const std::vector<swayless::examples::HostLine>& lines) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& l : lines) {
+    std::string text = l.line;
+    while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+    a.push_back({{"t_s", l.t}, {"event", l.event}, {"line", text}});
+  }
+  return a;
+}
+
+/// --dry-run: the SWL1 lines the host would send for this maneuver (hardware.hpp), no port.
+nlohmann::json dry_run_json(const Options& o, const swayless::ShaperConfig<double>& config,
+                            const swayless::LockInfo<double>& lk, const std::vector<double>& switch_times,
+                            const std::vector<double>& velocities) {
+  using namespace swayless;
+  using namespace swayless::examples;
+  std::optional<Profile<double>> from_step;
+  if (!switch_times.empty()) from_step = schedule_from_step(switch_times, velocities, config.pre_roll);
+  std::optional<double> t_lock;
+  if (lk.locked) t_lock = lk.time;
+  std::vector<HostLine> lines =
+      maneuver_lines(RealTimeShaper<double>(config).first_step_velocity(), config.pre_roll, t_lock, from_step);
+  if (lk.locked && lk.fault != ShaperFault::none) lines.push_back({lk.time, "stop", stepper::encode_stop(3)});
+  StaircaseExtent e;
+  if (from_step) e = staircase_extent(staircase_from_start(*from_step, config.pre_roll));
+  return {{"mode", "dry-run"},
+          {"port", serial_stepper(o) ? nlohmann::json(o.stepper) : nlohmann::json(nullptr)},
+          {"port_opened", false},
+          {"travel_min", *o.travel_min},
+          {"travel_max", *o.travel_max},
+          {"profile_min_mm", e.min},
+          {"profile_max_mm", e.max},
+          {"heartbeat_s", 0.03},
+          {"lines", host_lines_json(lines)}};
+}
+
+/// The lock and the schedule of a run without a simulated comparison (--camera
+/// video:DIR, --stepper PATH): estimate, lock, shaper, filter, profile, schedule.
+nlohmann::json shaped_schedule_json(const swayless::LockInfo<double>& lk, swayless::ShaperPhase phase,
+                                    const std::vector<double>& switch_times, const std::vector<double>& velocities,
+                                    const swayless::ShaperConfig<double>& config) {
+  using namespace swayless;
+  nlohmann::json j;
+  const auto& e = lk.estimate;
+  const bool refined = lk.used == EstimatorKind::refined;
+  j["estimate"] = {{"wn", num(e.wn)},
+                   {"zeta", num(e.zeta)},
+                   {"condition", num(e.condition)},
+                   {"t_lock", lk.time},
+                   {"status", to_string(e.status)},
+                   {"estimator", to_string(lk.used)},
+                   {"damping_assumed", config.known_damping.has_value()},
+                   {"wn_std", refined ? num(lk.refined.wn_std) : nlohmann::json(nullptr)},
+                   {"zeta_std", refined ? num(lk.refined.zeta_std) : nlohmann::json(nullptr)},
+                   {"noise_std", refined ? num(lk.refined.noise_std) : nlohmann::json(nullptr)},
+                   {"offset", refined ? num(lk.refined.offset) : nlohmann::json(nullptr)},
+                   {"samples_used", refined ? lk.refined.samples : 0}};
+  j["lock"] = {
+      {"locked", lk.locked}, {"time", lk.time}, {"driven_model", lk.driven_model}, {"extra_periods", lk.extra_periods}};
+  j["shaper"] = {{"phase", to_string(phase)},
+                 {"fault", to_string(lk.fault)},
+                 {"fault_message", lk.fault == ShaperFault::none ? "" : describe(lk.fault)},
+                 {"pre_roll", config.pre_roll},
+                 {"command_latency", config.command_latency}};
+  j["filter"] = nullptr;
+  j["profile"] = nullptr;
+  j["schedule"] = nullptr;
+  if (lk.fault == ShaperFault::none && !switch_times.empty()) {
+    j["filter"] = {{"K", lk.filter.K}, {"T", lk.filter.T}, {"A1", lk.filter.A1}, {"A2", lk.filter.A2}};
+    j["profile"] = {{"switch_times", switch_times}, {"velocities", velocities}};
+    const Profile<double> from_step = examples::schedule_from_step(switch_times, velocities, config.pre_roll);
+    std::int64_t steps = 0;
+    for (const auto& s : to_step_segments(from_step)) steps += s.steps;
+    j["schedule"] = {{"switch_times_from_step", from_step.switch_times()},
+                     {"velocities", from_step.velocities()},
+                     {"total_steps", steps},
+                     {"final_position", static_cast<double>(steps) / StepperGeometry{}.steps_per_unit()}};
+  }
+  return j;
 }
 
 /// The per-frame log of --log: one CSV row per sample the shaper was given.
@@ -540,6 +762,170 @@ swayless::ManeuverResult<double> run_chain(const Plant& plant, swayless::ShaperC
 #endif
 }
 
+/// --camera video:DIR (video_replay.hpp): the recorded frames through the tracker and the
+/// shaper, open loop, up to the lock; the identification and the schedule it would command.
+nlohmann::json run_video(const Options& o) {
+#ifdef SWAYLESS_CRANE_DRIVER_FULL_CHAIN
+  using namespace swayless;
+  ShaperConfig<double> config = o.shaper.config();
+  config.offset_known = false;  // the tracker is not calibrated: the mounting offset is fitted
+  if (hardware_mode(o) && !o.shaper.command_latency_given()) config.command_latency = 0.05;
+  if (hardware_mode(o)) check_travel(o, config);
+  std::optional<aruco::RecordedSequence> seq;
+  std::optional<RealTimeShaper<double>> shaper_storage;
+  examples::VideoReplayReport rep;
+  try {
+    seq.emplace(video_dir(o));
+    // the refined fit keeps every sample up to the lock: as many as the recording has
+    // (--sample-rate sized the buffer for the simulated camera)
+    if (config.estimator == EstimatorKind::refined) {
+      std::size_t n = 0;
+      for (const aruco::RecordedFrame& row : seq->rows())
+        if (row.t - seq->rows().front().t <= config.pre_roll + config.window_end) ++n;
+      config.capacity = std::max(config.capacity, n + 1);
+    }
+    shaper_storage.emplace(config);
+    rep = examples::replay_recorded_frames(*seq, *shaper_storage);
+  } catch (const std::invalid_argument& e) {
+    fail("--camera " + o.camera + ": " + e.what());
+  }
+  RealTimeShaper<double>& shaper = *shaper_storage;
+  if (shaper.phase() == ShaperPhase::identifying)
+    fail("--camera " + o.camera + ": the sequence ends at t = " + show_number(rep.last_t) + " s (" +
+         std::to_string(rep.frames) + " frames, " + std::to_string(rep.frames_tracked) +
+         " with the marker), before the identification window's end " +
+         show_number(config.pre_roll + config.window_end) + " s: no lock");
+  const LockInfo<double>& lk = shaper.lock_info();
+  std::vector<double> switch_times, velocities;
+  if (lk.fault == ShaperFault::none) {
+    switch_times.assign(shaper.switch_times().begin(), shaper.switch_times().end());
+    velocities.assign(shaper.velocities().begin(), shaper.velocities().end());
+  }
+  nlohmann::json j = shaped_schedule_json(lk, shaper.phase(), switch_times, velocities, config);
+  j["camera"] = {{"source", "video"},
+                 {"dir", video_dir(o)},
+                 {"frames_in_sequence", rep.frames_in_sequence},
+                 {"frames", rep.frames},
+                 {"frames_tracked", rep.frames_tracked},
+                 {"missed", rep.frames - rep.frames_tracked},
+                 {"detections", rep.detections},
+                 {"tracker_offset_mm", num(rep.tracker_mean_error)},
+                 {"tracker_rms_error_mm", num(rep.tracker_rms_error)}};
+  j["open_loop"] = true;
+  j["host"] = nullptr;
+  if (hardware_mode(o)) {
+    check_profile_travel(o, switch_times, velocities, config.pre_roll);
+    j["host"] = dry_run_json(o, config, lk, switch_times, velocities);
+  }
+  return j;
+#else
+  fail("--camera " + o.camera + ": this crane_driver was built without OpenCV (aruco), which reads the frames");
+#endif
+}
+
+#ifdef SWAYLESS_CRANE_DRIVER_SERIAL
+/// The host's report of --stepper PATH.
+nlohmann::json serial_host_json(const Options& o, const swayless::examples::SerialHostOptions& so,
+                                const swayless::examples::SerialHostReport& rep, double max_frame_lateness) {
+  nlohmann::json device = nullptr;
+  if (rep.final_query && rep.final_query->args.size() >= 3) {
+    const auto& a = rep.final_query->args;
+    device = nlohmann::json{{"t_us", a[0]},
+                            {"position_steps", a[1]},
+                            {"position_mm", static_cast<double>(a[1]) / swayless::StepperGeometry{}.steps_per_unit()},
+                            {"state", a[2]}};
+  }
+  return {{"mode", "serial"},
+          {"port", o.stepper},
+          {"baud", so.baud},
+          {"port_opened", true},
+          {"travel_min", *o.travel_min},
+          {"travel_max", *o.travel_max},
+          {"lines", host_lines_json(rep.lines)},
+          {"heartbeats", rep.heartbeats},
+          {"heartbeats_failed", rep.heartbeats_failed},
+          {"retries", rep.retries},
+          {"frames", rep.frames},
+          {"max_frame_lateness_s", num(max_frame_lateness)},
+          {"scheduled_steps", rep.scheduled_steps},
+          {"device", device},
+          {"completed", rep.stop_reason.empty()},
+          {"stop_reason", rep.stop_reason}};
+}
+
+swayless::examples::SerialHostOptions serial_host_options(const Options& o) {
+  swayless::examples::SerialHostOptions so;
+  so.port = o.stepper;
+  so.travel = {*o.travel_min, *o.travel_max};
+  return so;
+}
+
+/// Runs the host on the port; exit 2 if the port cannot be opened or the schedule
+/// leaves the travel limits.
+template <typename Camera>
+swayless::examples::SerialHostReport run_host(Camera& camera, const swayless::ShaperConfig<double>& config,
+                                              const swayless::examples::SerialHostOptions& so, const Options& o,
+                                              swayless::ManeuverResult<double>& r) {
+  swayless::examples::SerialHostReport rep;
+  try {
+    rep = swayless::examples::run_serial_host(camera, config, so, r);
+  } catch (const std::system_error& e) {
+    fail("--stepper " + o.stepper + ": " + e.what());
+  }
+  if (!rep.travel_refusal.empty())
+    fail(rep.travel_refusal + " (at the lock: the host sent X, the trolley stopped where it was)");
+  return rep;
+}
+
+/// --stepper PATH --camera none (serial_host.hpp): the simulated crane, the real drive on the wall clock.
+template <typename Plant>
+nlohmann::json run_serial(const Plant& plant, const swayless::ShaperConfig<double>& config, const Options& o,
+                          const PlantInfo& info) {
+  using namespace swayless;
+  using namespace swayless::examples;
+  const SerialHostOptions so = serial_host_options(o);
+  SimulatedCraneCamera<Plant> camera(plant, o.shaper.sample_rate(), o.noise, o.offset.value_or(0.0), o.seed);
+  ManeuverResult<double> r;
+  const SerialHostReport rep = run_host(camera, config, so, o, r);
+  nlohmann::json j = shaped_schedule_json(r.lock, r.phase, r.switch_times, r.velocities, config);
+  j["plant"] = {{"model", o.plant}, {"wn", info.wn}, {"zeta", info.zeta}};
+  j["estimate"]["wn_error_percent"] = num(100.0 * (r.lock.estimate.wn - info.wn) / info.wn);
+  j["host"] = serial_host_json(o, so, rep, camera.max_lateness());
+  j["open_loop"] = false;
+  return j;
+}
+#endif
+
+#if defined(SWAYLESS_CRANE_DRIVER_REALSENSE) && defined(SWAYLESS_CRANE_DRIVER_SERIAL)
+/// --camera realsense --stepper PATH: the live rig (serial_host.hpp's RealSenseHostCamera).
+nlohmann::json run_realsense(const Options& o) {
+  using namespace swayless;
+  using namespace swayless::examples;
+  ShaperConfig<double> config = o.shaper.config();
+  config.offset_known = false;  // the tracker is not calibrated: the mounting offset is fitted
+  if (!o.shaper.command_latency_given()) config.command_latency = 0.05;
+  (void)RealTimeShaper<double>(config);  // the shaper's flags, checked before the camera starts
+  check_travel(o, config);
+  std::optional<RealSenseHostCamera> camera;
+  try {
+    camera.emplace();
+  } catch (const std::runtime_error& e) {
+    fail(std::string("--camera realsense: ") + e.what());
+  }
+  const SerialHostOptions so = serial_host_options(o);
+  ManeuverResult<double> r;
+  const SerialHostReport rep = run_host(*camera, config, so, o, r);
+  nlohmann::json j = shaped_schedule_json(r.lock, r.phase, r.switch_times, r.velocities, config);
+  j["camera"] = {{"source", "realsense"},
+                 {"frames", rep.frames},
+                 {"frames_tracked", rep.frames_tracked},
+                 {"missed", rep.frames - rep.frames_tracked}};
+  j["host"] = serial_host_json(o, so, rep, std::numeric_limits<double>::quiet_NaN());
+  j["open_loop"] = false;
+  return j;
+}
+#endif
+
 /// Runs the maneuver on `plant` (which has validated --wn and --zeta); the
 /// shaper's config is validated by the library before the checks of what only
 /// the simulation needs.
@@ -551,6 +937,26 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
   check_rig_flags(o, config);
   check_simulable(o, info.requested_wn);
   check_feasible(info, config);
+  if (hardware_mode(o)) {
+    // the schedule crosses the serial line after the lock (as with --stepper sim)
+    if (!o.shaper.command_latency_given()) config.command_latency = 0.05;
+    check_travel(o, config);
+  }
+  if (serial_stepper(o) && !o.dry_run) {
+    const std::string needs =
+        " needs --stepper none or sim (the host on a real drive simulates no more than the swing "
+        "plus --noise and --offset)";
+    if (o.outliers != 0) fail("--outliers " + show_number(o.outliers) + needs);
+    if (o.frame_drop != 0) fail("--frame-drop " + show_number(o.frame_drop) + needs);
+    if (o.jitter != 0) fail("--jitter " + show_number(o.jitter) + needs);
+    if (o.encoder) fail("--encoder " + *o.encoder + needs);
+    if (o.log_path || o.plot_dir) fail(std::string(o.log_path ? "--log" : "--plot") + needs);
+#ifdef SWAYLESS_CRANE_DRIVER_SERIAL
+    return run_serial(plant, config, o, info);
+#else
+    fail("--stepper " + o.stepper + ": this crane_driver was built without POSIX serial ports");
+#endif
+  }
   ManeuverOptions<double> mo;
   mo.sample_rate = o.shaper.sample_rate();
   mo.noise = o.noise;
@@ -686,6 +1092,10 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
                    {"first_mode_reduction_percent", num(reduction(r.mode_residual[0], pulse_res.first))},
                    {"second_mode_reduction_percent", num(reduction(r.mode_residual[1], pulse_res.second))}};
   j["chain"] = chain;
+  if (o.dry_run) {
+    check_profile_travel(o, r.switch_times, r.velocities, config.pre_roll);
+    j["host"] = dry_run_json(o, config, r.lock, r.switch_times, r.velocities);
+  }
   if (o.log_path) write_log(*o.log_path, r);
   j["plots"] = nullptr;
   if (o.plot_dir) {
@@ -717,6 +1127,8 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
   }
   return j;
 }
+
+void print_host(std::ostringstream& s, const nlohmann::json& host);
 
 void print_human(const nlohmann::json& j) {
   std::ostringstream s;
@@ -813,6 +1225,93 @@ void print_human(const nlohmann::json& j) {
       s << "\n";
     }
   }
+  if (j.contains("host")) print_host(s, j["host"]);
+  std::cout << s.str();
+}
+
+/// The host's part of a hardware mode (--dry-run, --stepper PATH): the lines, the drive.
+void print_host(std::ostringstream& s, const nlohmann::json& host) {
+  if (host.is_null()) return;
+  const std::string mode = host["mode"].get<std::string>();
+  const std::string range = "[" + show_number(host["travel_min"].get<double>()) + ", " +
+                            show_number(host["travel_max"].get<double>()) + "] mm";
+  if (mode == "dry-run") {
+    s << "dry run: no port opened"
+      << (host["port"].is_null() ? "" : ", the lines for " + host["port"].get<std::string>()) << " (travel limits "
+      << range << ", the profile spans [" << show_number(host["profile_min_mm"].get<double>()) << ", "
+      << show_number(host["profile_max_mm"].get<double>()) << "] mm; a live host adds a Q every "
+      << show_number(host["heartbeat_s"].get<double>()) << " s while the trolley moves):\n";
+  } else {
+    s << "drive on " << host["port"].get<std::string>() << " at " << host["baud"].get<int>() << " baud (travel limits "
+      << range << "): " << host["heartbeats"].get<std::size_t>() << " heartbeats ("
+      << host["heartbeats_failed"].get<std::size_t>() << " unanswered), " << host["retries"].get<std::size_t>()
+      << " retries";
+    if (!host["max_frame_lateness_s"].is_null())
+      s << ", frames up to " << 1e3 * host["max_frame_lateness_s"].get<double>() << " ms late";
+    s << "\n";
+    const auto& d = host["device"];
+    if (!d.is_null())
+      s << "  the drive: " << d["position_steps"].get<std::int64_t>() << " steps (" << d["position_mm"].get<double>()
+        << " mm), state " << d["state"].get<std::int64_t>() << "\n";
+    s << "  "
+      << (host["completed"].get<bool>() ? std::string("move completed")
+                                        : "STOPPED: " + host["stop_reason"].get<std::string>())
+      << "; the lines sent:\n";
+  }
+  for (const auto& l : host["lines"]) {
+    char row[160];
+    std::snprintf(row, sizeof row, "  t = %8.4f s  %-8s  %s\n", l["t_s"].get<double>(),
+                  l["event"].get<std::string>().c_str(), l["line"].get<std::string>().c_str());
+    s << row;
+  }
+}
+
+/// The report of --camera video:DIR and --stepper PATH (shaped_schedule_json's keys).
+void print_open_run(const nlohmann::json& j) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(4);
+  if (j.contains("camera") && j["camera"]["source"] == "realsense") {
+    const auto& c = j["camera"];
+    s << "swayless crane driver — the D435i's IR stream, the real drive on " << j["host"]["port"].get<std::string>()
+      << ": " << c["frames"].get<std::size_t>() << " frames, " << c["missed"].get<std::size_t>()
+      << " without the marker\n";
+  } else if (j.contains("camera")) {
+    const auto& c = j["camera"];
+    s << "swayless crane driver — recorded sequence " << c["dir"].get<std::string>() << ": "
+      << c["frames"].get<std::size_t>() << " of " << c["frames_in_sequence"].get<std::size_t>()
+      << " frames up to the lock, " << c["missed"].get<std::size_t>()
+      << " without the marker (open loop: the recording did not respond to the commands)\n";
+    if (!c["tracker_rms_error_mm"].is_null())
+      s << "  tracker against the recording's truth: offset " << show_number(c["tracker_offset_mm"].get<double>())
+        << " mm (unknown to the shaper), " << show_number(c["tracker_rms_error_mm"].get<double>()) << " mm rms\n";
+  } else {
+    const auto& p = j["plant"];
+    s << "swayless crane driver — simulated " << p["model"].get<std::string>()
+      << " crane (wn = " << p["wn"].get<double>() << " rad/s), the real drive on "
+      << j["host"]["port"].get<std::string>() << "\n";
+  }
+  const auto& e = j["estimate"];
+  s << "identified at t = " << e["t_lock"].get<double>() << " s: ";
+  if (e["wn"].is_null())
+    s << "no valid estimate (" << e["status"].get<std::string>() << ")\n";
+  else
+    s << "wn = " << e["wn"].get<double>() << " rad/s, zeta = " << e["zeta"].get<double>()
+      << (e["damping_assumed"].get<bool>() ? " (assumed)" : "") << " [" << e["estimator"].get<std::string>() << "]"
+      << (e["wn_std"].is_null() ? std::string() : ", std(wn) = " + show_number(e["wn_std"].get<double>()) + " rad/s")
+      << "\n";
+  const auto& sh = j["shaper"];
+  if (sh["fault"].get<std::string>() != "none") {
+    s << "SHAPER FAULT: " << sh["fault_message"].get<std::string>() << " [" << sh["fault"].get<std::string>() << "]\n";
+  } else {
+    const auto& f = j["filter"];
+    s << "filter: K = " << f["K"].get<double>() << ", T = " << f["T"].get<double>()
+      << " s, A1 = " << f["A1"].get<double>() << "\n";
+    print_profile(s, j["profile"]);
+    s << "schedule: " << j["schedule"]["total_steps"].get<std::int64_t>() << " steps ("
+      << j["schedule"]["final_position"].get<double>() << " mm)\n";
+  }
+  print_host(s, j["host"]);
   std::cout << s.str();
 }
 
@@ -837,8 +1336,8 @@ int main(int argc, char** argv) {
   Options o;
   CLI::App app{
       "swayless crane driver: identify the swing mode during the first step, then shape the rest of the "
-      "move (simulated crane; units mm, s, rad/s). Exit codes: 0 ok, 1 internal error, 2 bad input, "
-      "3 shaper fault."};
+      "move (a simulated crane, a recorded sequence or the live rig; units mm, s, rad/s). Exit codes: 0 ok, "
+      "1 internal error, 2 bad input, 3 shaper fault or a move that did not complete."};
   using swayless::examples::non_empty;
   auto number = [&](const char* flag, auto& target, const char* help) {
     return app.add_option(flag, target, help)->check(non_empty);
@@ -877,15 +1376,27 @@ int main(int argc, char** argv) {
                  "feed the shaper the simulated trolley position (default: on for double and single, off otherwise)")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--camera", o.camera,
-                 "the camera in the loop: synthetic (rendered 848x100 IR frames of the marker, tracked by "
-                 "MarkerTracker; scripts/demo's default) or none (the exact swing plus --noise)")
-      ->check(CLI::IsMember({"synthetic", "none"}))
+                 "the camera: synthetic (rendered 848x100 IR frames of the marker, tracked by MarkerTracker; "
+                 "scripts/demo's default), none (the exact swing plus --noise), video:DIR (a recorded sequence, "
+                 "DIR/frame_NNNNN.png + DIR/sequence.csv as aruco_replay --save writes it, replayed open loop up to "
+                 "the lock: the identification and the schedule it would command) or realsense (the D435i's IR "
+                 "stream, live, with --stepper /dev/ttyX; needs a build with librealsense)")
+      ->check(camera_source)
       ->capture_default_str();
   app.add_option("--stepper", o.stepper,
-                 "the drive in the loop: sim (SWL1 over a pseudo-terminal to the stepper firmware's C core; "
-                 "scripts/demo's default) or none (the trolley follows the shaper's commands exactly)")
-      ->check(CLI::IsMember({"sim", "none"}))
+                 "the drive: sim (SWL1 over a pseudo-terminal to the stepper firmware's C core; scripts/demo's "
+                 "default), none (the trolley follows the shaper's commands exactly) or the path of a serial device "
+                 "(e.g. /dev/ttyUSB0: the real drive, SWL1 at 115200 baud in wall-clock time, the crane simulated with "
+                 "--camera none or the live camera with --camera realsense; needs --travel-min and --travel-max)")
+      ->check(non_empty)
       ->capture_default_str();
+  app.add_flag("--dry-run", o.dry_run,
+               "print the SWL1 lines the host would send (Z, V at the step, the schedule at the lock) and open no "
+               "port; needs --travel-min and --travel-max");
+  number("--travel-min", o.travel_min,
+         "hardware modes (--stepper PATH, --dry-run): the lowest trolley position allowed, mm from where it stands "
+         "at the start; the start, the target and the whole profile must lie within the limits");
+  number("--travel-max", o.travel_max, "hardware modes: the highest trolley position allowed, mm from the start");
   number("--wire-error", o.wire_error,
          "with --stepper sim: probability that a serial byte is corrupted (half) or dropped (half), in [0, 1)")
       ->capture_default_str();
@@ -904,6 +1415,21 @@ int main(int argc, char** argv) {
   app.add_flag("--json", o.json, "print one JSON object instead of the report");
   if (const auto code = swayless::examples::parse_command_line(app, argc, argv, "crane_driver")) return *code;
   try {
+    check_modes(o, app);
+    if (video_camera(o) || o.camera == "realsense") {
+#if defined(SWAYLESS_CRANE_DRIVER_REALSENSE) && defined(SWAYLESS_CRANE_DRIVER_SERIAL)
+      const nlohmann::json j = video_camera(o) ? run_video(o) : run_realsense(o);
+#else
+      const nlohmann::json j = run_video(o);  // check_modes refused realsense
+#endif
+      if (o.json)
+        std::cout << j.dump(2) << "\n";
+      else
+        print_open_run(j);
+      const bool stopped =
+          j["host"].is_object() && j["host"]["mode"] == "serial" && !j["host"]["completed"].get<bool>();
+      return j["shaper"]["fault"].get<std::string>() == "none" && !stopped ? 0 : exit_shaper_fault;
+    }
     if (o.input) {
       const nlohmann::json j = replay(o);
       if (o.json)
@@ -945,10 +1471,17 @@ int main(int argc, char** argv) {
       const LinearModePlant<double> plant(wn, o.zeta);
       j = run(plant, o, PlantInfo{wn, o.zeta, wn, wn, std::nullopt, std::nullopt});
     }
+    const bool serial = j.contains("host") && j["host"]["mode"] == "serial";
     if (o.json)
       std::cout << j.dump(2) << "\n";
+    else if (serial)
+      print_open_run(j);
     else
       print_human(j);
+    if (serial)
+      return j["shaper"]["fault"].get<std::string>() == "none" && j["host"]["completed"].get<bool>()
+                 ? 0
+                 : exit_shaper_fault;
     const bool stopped = !j["chain"].is_null() && !j["chain"]["completed"].get<bool>();
     return j["shaper"]["fault"].get<std::string>() == "none" && !stopped ? 0 : exit_shaper_fault;
   } catch (const std::invalid_argument& e) {
