@@ -84,6 +84,11 @@ if(SWAYLESS_CRANE_DRIVER_FULL_CHAIN)
   add_test(NAME example_crane_driver_full_chain
     COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_full_chain.py $<TARGET_FILE:crane_driver>)
   set_tests_properties(example_crane_driver_full_chain PROPERTIES TIMEOUT 900)
+  # the ramped drive alone (--drive-accel 800 and 2000, camera none: a few seconds): the
+  # firmware executes the ramps, the schedule streamed through its 32-segment buffer
+  add_test(NAME example_crane_driver_full_chain_ramped
+    COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_full_chain.py $<TARGET_FILE:crane_driver> --ramped)
+  set_tests_properties(example_crane_driver_full_chain_ramped PROPERTIES TIMEOUT 120)
   # --camera video:DIR (test_modes.py video): a sequence saved by aruco_replay --save and
   # one rendered by aruco_render, replayed open loop; the recorded-input errors (exit 2).
   add_test(NAME example_crane_driver_video

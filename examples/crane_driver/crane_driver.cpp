@@ -43,8 +43,9 @@
 //                          and open no port (with --stepper PATH or none, --camera none or video:DIR)
 // The hardware modes (--stepper /dev/ttyX, --dry-run) need --travel-min MM --travel-max MM (mm from where the
 // trolley stands at the start): the start, the target and the whole shaped profile must lie within them
-// (hardware.hpp), else exit 2 with the values; they refuse --drive-accel (the firmware runs velocity steps) and
-// default --command-latency to 0.05 s (the schedule crosses the line after the lock).
+// (hardware.hpp), else exit 2 with the values, and default --command-latency to 0.05 s (the schedule crosses
+// the line after the lock). With --drive-accel the firmware executes the ramps: the first step as a few V lines,
+// the ramped schedule streamed through its 32-segment buffer (stepper/README.md).
 //
 // Exit codes:
 //   0  the maneuver ran and the shaped move finished (also --help)
@@ -401,13 +402,9 @@ void check_modes(const Options& o, const CLI::App& app) {
 }
 
 /// The hardware modes' checks on the move itself, before anything would be sent: the
-/// target within the travel limits, and no ramped drive (the firmware executes velocity
-/// steps).
+/// target within the travel limits.
 void check_travel(const Options& o, const swayless::ShaperConfig<double>& config) {
   const swayless::examples::TravelLimits limits{*o.travel_min, *o.travel_max};
-  if (config.drive_acceleration)
-    fail("--drive-accel " + show_number(*config.drive_acceleration) + " with --stepper " + o.stepper +
-         ": the firmware executes velocity steps from a buffer of 32 segments, fewer than a ramped schedule needs");
   if (!limits.contains(config.distance))
     fail("--distance " + show_number(config.distance) + ": the target is outside " + limits.describe() +
          " (mm from where the trolley stands at the start)");
@@ -448,9 +445,12 @@ nlohmann::json dry_run_json(const Options& o, const swayless::ShaperConfig<doubl
   if (!switch_times.empty()) from_step = schedule_from_step(switch_times, velocities, config.pre_roll);
   std::optional<double> t_lock;
   if (lk.locked) t_lock = lk.time;
+  const RealTimeShaper<double> shaper(config);
   std::vector<HostLine> lines =
-      maneuver_lines(RealTimeShaper<double>(config).first_step_velocity(), config.pre_roll, t_lock, from_step);
-  if (lk.locked && lk.fault != ShaperFault::none) lines.push_back({lk.time, "stop", stepper::encode_stop(3)});
+      maneuver_lines(shaper.first_step_velocity(), config.pre_roll, t_lock, from_step, stepper::LinkConfig{},
+                     shaper.ramp_time(), config.drive_acceleration ? shaper.first_ramp_time() : 0.0);
+  if (lk.locked && lk.fault != ShaperFault::none)
+    lines.push_back({lk.time, "stop", stepper::encode_stop(stepper::parse_line(lines.back().line).message.seq + 1)});
   StaircaseExtent e;
   if (from_step) e = staircase_extent(staircase_from_start(*from_step, config.pre_roll));
   return {{"mode", "dry-run"},
@@ -749,6 +749,8 @@ swayless::ManeuverResult<double> run_chain(const Plant& plant, swayless::ShaperC
            {"scheduled_steps", rep.scheduled_steps},
            {"device_state", rep.device_state},
            {"watchdog_stops", rep.watchdog_stops},
+           {"underrun_stops", rep.underrun_stops},
+           {"segments_streamed", rep.segments_streamed},
            {"completed", rep.stop_reason.empty()},
            {"stop_reason", rep.stop_reason}};
   return r;

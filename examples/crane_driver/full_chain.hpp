@@ -18,6 +18,13 @@
 /// shaper fault. A line that is not acknowledged after the link's retries ends the
 /// host's part: it stops talking, and the firmware's watchdog brings the trolley to
 /// rest 200 ms later. Every run therefore completes or stops at rest with a reason.
+///
+/// With a declared drive acceleration (ShaperConfig::drive_acceleration) the drive
+/// executes RampedProfile(schedule, ramp_time, first_ramp_time): the first step's ramp
+/// is a few V lines, each timed to reach the device at a knot of the ramp as
+/// to_step_segments cuts it (so the schedule, which cuts it the same way, takes over
+/// within a fraction of a step), and the ramped schedule is more segments than the
+/// firmware buffers, so it is streamed (StepperLink::pump at every heartbeat).
 
 #include <algorithm>
 #include <cmath>
@@ -28,6 +35,7 @@
 #include <stdexcept>
 #include <string>
 #include <swayless/swayless.hpp>
+#include <type_traits>
 #include <vector>
 
 #include "aruco/camera_sim.hpp"
@@ -65,9 +73,11 @@ struct FullChainReport {
   std::uint64_t pty_bytes = 0;
   std::string pty_name;
   std::string stop_reason;  ///< empty: the move completed
-  int device_state = 0;     ///< Q's state at the end (0 idle, 2 schedule, 3 stopped, 4 watchdog)
+  int device_state = 0;     ///< Q's state at the end (0 idle, 2 schedule, 3 stopped, 4 watchdog, 5 underrun)
   double step_time = 0;     ///< s of simulated time when V reached the device (the step)
   std::uint32_t watchdog_stops = 0;
+  std::uint32_t underrun_stops = 0;   ///< a streamed schedule's segments came too late
+  std::size_t segments_streamed = 0;  ///< S lines sent after E (a streamed schedule)
   /// A 48 Hz IMU on the payload (horizontal acceleration, mm/s², over 1 ms) for 10 s
   /// from when the trolley has come to rest (crane_driver --plot).
   std::vector<double> imu_after_move;
@@ -100,8 +110,8 @@ inline void measure_residual(RigPlant<double>& plant, ManeuverResult<double>& r,
 }  // namespace detail
 
 /// Runs one maneuver through the whole chain (file comment) on `plant` (at rest at
-/// t = 0, or swinging) with the shaper's `config` (no declared drive acceleration:
-/// the firmware executes velocity steps). Fills the same ManeuverResult as
+/// t = 0, or swinging) with the shaper's `config` (with a declared drive acceleration
+/// the firmware executes the ramps, streamed). Fills the same ManeuverResult as
 /// simulate_maneuver, its trace in the shaper's time (0 = its start).
 /// @throws std::invalid_argument on options the chain cannot run;
 ///         std::runtime_error if the pty fails.
@@ -110,11 +120,9 @@ ManeuverResult<double> run_full_chain(Plant plant, const ShaperConfig<double>& c
                                       FullChainReport& report) {
   using namespace swayless::stepper;
   constexpr const char* who = "full chain";
-  if (config.drive_acceleration)
-    throw std::invalid_argument(
-        "--drive-accel " + swayless::detail::show_number(*config.drive_acceleration) +
-        " with --stepper sim: the firmware buffers 32 segments, fewer than a ramped schedule needs (use --stepper "
-        "none for the drive model)");
+  // The trolley follows the firmware's reference, which already has the drive's ramps
+  // (file comment): a rig plant's own drive model would ramp them a second time.
+  if constexpr (std::is_same_v<Plant, RigPlant<double>>) plant.set_drive_acceleration(0.0);
   validate::positive(who, "sample_rate", o.sample_rate);
   if (!(o.wire_error >= 0 && o.wire_error < 1)) validate::fail(who, "wire_error", "be in [0, 1)", o.wire_error);
   if (!(o.frame_drop >= 0 && o.frame_drop < 1)) validate::fail(who, "frame_drop", "be in [0, 1)", o.frame_drop);
@@ -182,7 +190,12 @@ ManeuverResult<double> run_full_chain(Plant plant, const ShaperConfig<double>& c
   // line has to be retried. Where it really started, the host learns as a rig's host
   // would: Q's reply carries the device clock (0 at the step) at the Q's arrival.
   const double v_first = shaper.first_step_velocity();
-  const std::string v_line = encode_velocity(link.last_seq() + 1, millisteps_per_s(v_first, lc.geometry, lc.limits));
+  // The first step as V lines: one, or with a declared drive acceleration the knots of
+  // its ramp (file comment), then its level.
+  const double tau = shaper.ramp_time(), tau0 = shaper.first_ramp_time();
+  const std::vector<RateKnot> first_step = link.first_step_rates(v_first, tau, config.drive_acceleration ? tau0 : 0.0);
+  std::size_t next_ramp_v = 1;
+  const std::string v_line = encode_velocity(link.last_seq() + 1, first_step.front().millisteps_per_s);
   const double v_line_us = static_cast<double>(v_line.size()) * device.byte_us();
   double s0 = std::ceil(device.now_us()) + 1000.0;  // µs: the shaper's start
   const double s_step_planned = std::ceil(s0 + 1e6 * config.pre_roll + v_line_us);
@@ -192,7 +205,7 @@ ManeuverResult<double> run_full_chain(Plant plant, const ShaperConfig<double>& c
   auto send_v = [&] {
     device.advance_to(s_v);
     v_sent = true;
-    if (!transact([&] { link.start(v_first); })) return;
+    if (!transact([&] { link.set_rate(first_step.front().millisteps_per_s); })) return;
     std::optional<Message> p;
     transact([&] { p = link.query(); });
     if (!p) return;
@@ -265,6 +278,17 @@ ManeuverResult<double> run_full_chain(Plant plant, const ShaperConfig<double>& c
         transact([&] { link.stop(); });
       }
     }
+    // the first step's ramp: each V's '\n' at its knot (the step at report.step_time)
+    while (v_sent && link_alive && !stop_sent && next_ramp_v < first_step.size()) {
+      const RateKnot& rv = first_step[next_ramp_v];
+      const double line_us =
+          static_cast<double>(encode_velocity(link.last_seq() + 1, rv.millisteps_per_s).size()) * device.byte_us();
+      const double at = 1e6 * report.step_time + static_cast<double>(rv.t_us) - line_us;
+      if (at > s) break;
+      device.advance_to(std::max(device.now_us(), at));
+      ++next_ramp_v;
+      transact([&] { link.set_rate(rv.millisteps_per_s); });
+    }
     device.advance_to(s);
     // a late heartbeat or schedule may have run the device past s: the plant follows the log
     advance_plant(t);
@@ -319,7 +343,10 @@ ManeuverResult<double> run_full_chain(Plant plant, const ShaperConfig<double>& c
         for (double& x : times) x -= config.pre_roll;
         const Profile<double> from_step(times,
                                         std::vector<double>(shaper.velocities().begin(), shaper.velocities().end()));
-        transact([&] { report.scheduled_steps = link.send_schedule(from_step); });
+        if (config.drive_acceleration)  // the drive's ramps, streamed (file comment)
+          transact([&] { report.scheduled_steps = link.send_schedule(RampedProfile<double>(from_step, tau, tau0)); });
+        else
+          transact([&] { report.scheduled_steps = link.send_schedule(from_step); });
       }
       if (phase == ShaperPhase::faulted && !stop_sent) {
         stop_sent = true;
@@ -331,6 +358,8 @@ ManeuverResult<double> run_full_chain(Plant plant, const ShaperConfig<double>& c
     const bool moving = v_sent && !stop_sent && !(schedule_sent && t > shaper.end_time());
     if (moving && link_alive && t - last_heartbeat >= o.heartbeat) {
       last_heartbeat = t;
+      // a streamed schedule's next segments, as the device frees their slots
+      if (link.pending_segments() > 0) transact([&] { (void)link.pump(); });
       transact([&] { (void)link.query(); }, false);
     }
     const bool host_done = stop_sent || !link_alive || (schedule_sent && t >= shaper.end_time());
@@ -368,6 +397,8 @@ ManeuverResult<double> run_full_chain(Plant plant, const ShaperConfig<double>& c
   report.pty_bytes = device.tunnel().bytes_carried();
   report.device_state = swl1_state(&device.device());
   report.watchdog_stops = device.device().watchdog_stops;
+  report.underrun_stops = device.device().underrun_stops;
+  report.segments_streamed = link.segments_streamed();
   if (report.frames_tracked > 0 && o.camera) {
     const double n = static_cast<double>(report.frames_tracked - 0);
     report.tracker_mean_error = error_sum / n;

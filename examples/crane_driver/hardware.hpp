@@ -89,22 +89,34 @@ class NoTransport final : public stepper::LineTransport {
 /// step (t = pre_roll) and, if the shaper locked at t_lock, the schedule S … E
 /// (`from_step`: switch times from the step, the drive clock's 0), numbered from 1 as a
 /// new StepperLink numbers them. A live host also sends a Q every 30 ms while the
-/// trolley moves, so its schedule lines carry higher sequence numbers.
+/// trolley moves, so its schedule lines carry higher sequence numbers. With
+/// first_ramp_time > 0 (a declared drive acceleration): the first step's ramp as V lines
+/// at its knots (StepperLink::first_step_rates) and the ramped schedule
+/// (RampedProfile(from_step, ramp_time, first_ramp_time)), its lines in the order
+/// StepperLink sends them (a streamed one: E after the first segments, the others after
+/// it, each sent once a slot is free).
 /// @throws std::invalid_argument if a rate exceeds the drive's max_step_rate or the
 ///         schedule does not fit the drive (stepper/protocol.hpp's messages).
 inline std::vector<HostLine> maneuver_lines(double first_step_velocity, double pre_roll,
                                             const std::optional<double>& t_lock,
                                             const std::optional<Profile<double>>& from_step,
-                                            const stepper::LinkConfig& config = {}) {
+                                            const stepper::LinkConfig& config = {}, double ramp_time = 0,
+                                            double first_ramp_time = 0) {
   using namespace swayless::stepper;
+  NoTransport none;
+  const StepperLink encoder(none, config);
   std::vector<HostLine> lines;
   lines.push_back({0.0, "zero", encode_zero(1)});
-  lines.push_back(
-      {pre_roll, "step", encode_velocity(2, millisteps_per_s(first_step_velocity, config.geometry, config.limits))});
+  std::uint32_t seq = 2;
+  for (const RateKnot& k : encoder.first_step_rates(first_step_velocity, ramp_time, first_ramp_time))
+    lines.push_back({pre_roll + 1e-6 * static_cast<double>(k.t_us), "step", encode_velocity(seq++, k.millisteps_per_s)});
   if (t_lock && from_step) {
-    NoTransport none;
-    const StepperLink encoder(none, config);
-    for (std::string& l : encoder.schedule_lines(*from_step, 3)) lines.push_back({*t_lock, "schedule", std::move(l)});
+    const std::vector<std::string> schedule =
+        first_ramp_time > 0
+            ? encoder.schedule_lines(encoder.ramp_segments(RampedProfile<double>(*from_step, ramp_time, first_ramp_time)),
+                                     seq)
+            : encoder.schedule_lines(*from_step, seq);
+    for (const std::string& l : schedule) lines.push_back({*t_lock, "schedule", l});
   }
   return lines;
 }

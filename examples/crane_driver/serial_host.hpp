@@ -20,6 +20,12 @@
 /// StepperLink's ack timeout is 50 ms with 2 retries (stepper/link.hpp): a line not
 /// acknowledged ends the host's part (it stops talking; the firmware's watchdog brings
 /// the trolley to rest within 200 ms).
+///
+/// With a declared drive acceleration the first step's ramp is a few V lines at its
+/// knots (StepperLink::first_step_rates; the host sleeps to each knot's wall-clock time
+/// from the step's), the schedule is the ramped one (RampedProfile; its positions are
+/// moving averages of the staircase's, so the staircase's travel check covers it), and a
+/// schedule longer than the firmware's buffer is streamed: pump() before every heartbeat.
 
 #include <algorithm>
 #include <chrono>
@@ -168,7 +174,11 @@ SerialHostReport run_serial_host(Camera& camera, const ShaperConfig<double>& con
     return ok;
   };
   transact("zero", [&] { link.zero(); });
-  double trolley_v = 0, last_heartbeat = 0;
+  double trolley_v = 0, last_heartbeat = 0, step_at = 0;
+  const double frame_s = 1.0 / camera.rate();
+  const std::vector<RateKnot> first_step = link.first_step_rates(
+      shaper.first_step_velocity(), shaper.ramp_time(), config.drive_acceleration ? shaper.first_ramp_time() : 0.0);
+  std::size_t next_knot = 1;
   bool v_sent = false, schedule_sent = false, stop_sent = false, completed = false;
   const std::size_t max_frames = static_cast<std::size_t>(
       (validate::move_time("serial host", config.distance, config.v_max) * 4 + config.pre_roll + 30) * camera.rate());
@@ -182,7 +192,16 @@ SerialHostReport run_serial_host(Camera& camera, const ShaperConfig<double>& con
     }
     if (!v_sent && f->t >= config.pre_roll - 1e-9) {
       v_sent = true;
-      transact("step", [&] { link.start(shaper.first_step_velocity()); });
+      step_at = now_s();
+      transact("step", [&] { link.set_rate(first_step.front().millisteps_per_s); });
+    }
+    // the first step's ramp: each V at its knot, by the host's clock from the step's V
+    while (v_sent && !stop_sent && next_knot < first_step.size() &&
+           step_at + 1e-6 * static_cast<double>(first_step[next_knot].t_us) < now_s() + frame_s) {
+      const RateKnot k = first_step[next_knot++];
+      std::this_thread::sleep_until(t0 + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(
+                                             step_at + 1e-6 * static_cast<double>(k.t_us))));
+      transact("step", [&] { link.set_rate(k.millisteps_per_s); });
     }
     ++rep.frames;
     double measured = std::numeric_limits<double>::quiet_NaN();
@@ -207,7 +226,13 @@ SerialHostReport run_serial_host(Camera& camera, const ShaperConfig<double>& con
           transact("stop", [&] { link.stop(); });
           break;
         }
-        transact("schedule", [&] { rep.scheduled_steps = link.send_schedule(from_step); });
+        if (config.drive_acceleration)  // the drive's ramps, streamed if longer than its buffer
+          transact("schedule", [&] {
+            rep.scheduled_steps =
+                link.send_schedule(RampedProfile<double>(from_step, shaper.ramp_time(), shaper.first_ramp_time()));
+          });
+        else
+          transact("schedule", [&] { rep.scheduled_steps = link.send_schedule(from_step); });
       }
       if (phase == ShaperPhase::faulted && !stop_sent) {
         stop_sent = true;
@@ -223,6 +248,7 @@ SerialHostReport run_serial_host(Camera& camera, const ShaperConfig<double>& con
     if (v_sent && now_s() - last_heartbeat >= o.heartbeat) {
       last_heartbeat = now_s();
       ++rep.heartbeats;
+      if (link.pending_segments() > 0) transact("schedule", [&] { (void)link.pump(); });
       transact(
           "heartbeat", [&] { (void)link.query(); }, false);
     }

@@ -109,6 +109,8 @@ int main() {
       }
     }
   }
+  // the segments held (of a streamed schedule the last ones; segments_received and
+  // steps_received count them all)
   std::int64_t schedule_steps = 0, schedule_end_us = 0;
   for (const WireSegment& s : device.segments()) {
     schedule_steps += s.steps;
@@ -116,10 +118,12 @@ int main() {
   }
   std::printf(
       "{\"lines\": %zu, \"refused\": %zu, \"queries\": %zu, \"executed\": %zu, \"state\": %d, \"segments\": %zu, "
-      "\"schedule_steps\": %lld, \"position_at_schedule_end\": %lld, \"last_line_us\": %lld}\n",
+      "\"schedule_steps\": %lld, \"position_at_schedule_end\": %lld, \"last_line_us\": %lld, "
+      "\"segments_received\": %zu, \"steps_received\": %lld}\n",
       lines, refused, queries, device.commands_executed(), static_cast<int>(device.state()), device.segments().size(),
       static_cast<long long>(schedule_steps), static_cast<long long>(std::llround(device.reference(schedule_end_us))),
-      static_cast<long long>(last_now));
+      static_cast<long long>(last_now), device.segments_received(),
+      static_cast<long long>(device.steps_received()));
   ::close(slave);
   ::close(master);
   return 0;

@@ -1,6 +1,6 @@
 """The whole rig in the loop (crane_driver --camera synthetic --stepper sim; run by ctest).
 
-Usage: test_full_chain.py PATH_TO_crane_driver [--seeds N]
+Usage: test_full_chain.py PATH_TO_crane_driver [--seeds N] [--ramped]
 
 Through the full chain -- rendered frames, MarkerTracker, the shaper, SWL1 over a
 pseudo-terminal, the firmware's C core, the trolley moved by its reference -- checks
@@ -10,7 +10,9 @@ run 6000 steps on the pins, no command above v_max or of the wrong sign. Then 1 
 serial bytes corrupted or dropped (camera none, 20 seeds): every run completes with
 6000 steps or stops at rest with a reason, never a command above v_max. Then the rig
 plants and frame losses through the chain, --log and its replay (--input), and the
-refusals (exit 2).
+refusals (exit 2). The ramped drive (--drive-accel 800 and 2000: the firmware executes the
+ramps, the longer schedule streamed through its 32 segments) completes with 6000 steps,
+no underrun, the swing cancelled; --ramped runs only that part (camera none: seconds).
 """
 import argparse
 import csv
@@ -24,6 +26,7 @@ import tempfile
 ap = argparse.ArgumentParser()
 ap.add_argument("driver")
 ap.add_argument("--seeds", type=int, default=20 if os.environ.get("SWAYLESS_TEST_FULL") == "1" else 5)
+ap.add_argument("--ramped", action="store_true", help="only the ramped drive through the chain, camera none")
 args = ap.parse_args()
 failures = []
 passed = 0
@@ -53,6 +56,36 @@ def safe_commands(j, what):
     c = j["commands"]
     check(not c["above_v_max"] and not c["wrong_sign"], f"{what}: commands {c}")
 
+
+def ramped(camera, accel, seed=1):
+    """A declared drive acceleration through the chain: the firmware ramps, streamed if long."""
+    j = json_run("--camera", camera, "--stepper", "sim", "--plant", "double", "--drive-accel", accel,
+                 "--seed", str(seed))
+    if j is None:
+        return
+    ch, what = j["chain"], f"--camera {camera} --drive-accel {accel} seed {seed}"
+    check(ch["completed"] and ch["stop_reason"] == "", f"{what}: completed ({ch['stop_reason']})")
+    check(ch["pin_steps"] == 6000 and ch["scheduled_steps"] == 6000,
+          f"{what}: 6000 steps ({ch['pin_steps']} of {ch['scheduled_steps']})")
+    check(ch["underrun_stops"] == 0 and ch["watchdog_stops"] == 0 and ch["device_state"] == 2,
+          f"{what}: no underrun, no watchdog stop, state {ch['device_state']}")
+    if accel == "800":  # about 40 segments: more than the firmware's 32
+        check(ch["segments_streamed"] > 0, f"{what}: the schedule was streamed ({ch['segments_streamed']} after E)")
+    check(abs(j["final_position"] - 600) <= 0.2, f"{what}: trolley at {j['final_position']} mm")
+    check(j["residual"]["first_mode_reduction_percent"] >= 99.0,
+          f"{what}: first-mode reduction {j['residual']['first_mode_reduction_percent']}")
+    check(abs(j["estimate"]["wn_error_percent"]) <= 3.0, f"{what}: wn error {j['estimate']['wn_error_percent']}")
+    safe_commands(j, what)
+    print(f"{what}: wn error {j['estimate']['wn_error_percent']:+.3f} %, first-mode reduction "
+          f"{j['residual']['first_mode_reduction_percent']:.3f} %, {ch['segments_streamed']} segments streamed, "
+          f"{ch['link_lines']} lines")
+
+
+if args.ramped:
+    for accel in ("800", "2000"):
+        ramped("none", accel)
+    print(f"{passed} checks passed, {len(failures)} failed")
+    sys.exit(1 if failures else 0)
 
 # --- scripts/demo's default: the paper's rig through the full chain ---
 errors, reductions = [], []
@@ -117,6 +150,11 @@ check(j["shaper"]["fault"] != "none" and ch["stop_reason"].startswith("shaper: "
 print(f"stops: dead link at {dead_link_at:.2f} mm by the watchdog; shaper fault {j['shaper']['fault']} at "
       f"{j['final_position']:.2f} mm by X")
 
+# --- a ramped drive through the chain (the rendered frames too) ---
+for accel in ("800", "2000"):
+    ramped("none", accel)
+ramped("synthetic", "800")
+
 # --- the rig plants, frame losses and stamp jitter through the chain ---
 for plant in ("single", "double"):
     j = json_run(*CHAIN, "--plant", plant, "--frame-drop", "0.02", "--jitter", "0.0003")
@@ -168,7 +206,6 @@ for bad, needle in ((("--camera", "synthetic", "--stepper", "none"), "--stepper 
                     ((*CHAIN, "--noise", "0.5"), "--noise 0.5"),
                     (("--wire-error", "0.01"), "--wire-error 0.01"),
                     (("--camera", "none", "--stepper", "sim", "--wire-error", "1.5"), "wire_error"),
-                    ((*CHAIN, "--plant", "single", "--drive-accel", "800"), "--drive-accel 800"),
                     (("--camera", "none", "--stepper", "sim", "--encoder", "off"), "--encoder off"),
                     (("--camera", "webcam"), "--camera")):
     p = run(*bad)

@@ -228,7 +228,19 @@ else:
     bad_input(("--travel-min", "-10", "--travel-max", "700"), "need --stepper PATH or --dry-run")
     bad_input(("--stepper", "sim", "--dry-run", *LIMITS), "--dry-run with --stepper sim")
     bad_input(("--camera", "synthetic", "--dry-run", *LIMITS), "--camera synthetic")
-    bad_input(("--plant", "double", "--drive-accel", "800", "--dry-run", *LIMITS), "--drive-accel 800")
+    # a ramped drive: the first step's ramp as V lines, the ramped schedule streamed (E after
+    # the first segments, the rest after it)
+    j = json_run("--plant", "double", "--drive-accel", "800", "--dry-run", *LIMITS)
+    if j:
+        f = [fields(l["line"]) for l in j["host"]["lines"]]
+        steps = [x for x in f if x[0] == "V"]
+        segs = [x for x in f if x[0] == "S"]
+        end = [i for i, x in enumerate(f) if x[0] == "E"]
+        check(len(steps) >= 3 and int(steps[-1][2]) == 600000, f"--drive-accel 800 --dry-run: the ramp's V lines {steps}")
+        check(len(segs) > 32 and len(end) == 1 and int(f[end[0]][2]) == len(segs) and end[0] < len(f) - 1
+              and sum(int(x[4]) for x in segs) == int(f[end[0]][3]) == 6000,
+              f"--drive-accel 800 --dry-run: {len(segs)} S lines, E {f[end[0]] if end else None}")
+        check([int(x[1]) for x in f] == list(range(1, len(f) + 1)), "--drive-accel 800 --dry-run: seqs 1..n")
     # the whole profile: a backwards move whose profile is fine, then limits it leaves
     j = json_run("--dry-run", "--distance", "-600", "--travel-min", "-600", "--travel-max", "0")
     if j:
@@ -272,6 +284,26 @@ else:
         check(events[:2] == ["zero", "step"] and events.count("schedule") == 6, f"serial: events {events}")
     check(d["refused"] == 0 and d["segments"] == 5 and d["schedule_steps"] == 6000
           and d["position_at_schedule_end"] == 6000 and d["state"] == 2, f"device summary {d}")
+
+    # --- the same with a ramped drive: the schedule streamed on the wall clock ---
+    dev = subprocess.Popen([args.device], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        slave = dev.stdout.readline().strip()
+        j = json_run("--stepper", slave, *LIMITS, "--noise", "0.05", "--plant", "double", "--drive-accel", "800",
+                     timeout=60)
+    finally:
+        dev.stdin.close()
+        summary = dev.stdout.readline()
+        dev.wait(timeout=10)
+    d = json.loads(summary)
+    if j:
+        h = j["host"]
+        check(h["completed"] and h["stop_reason"] == "" and h["scheduled_steps"] == 6000 and h["device"]
+              and h["device"]["position_steps"] == 6000 and h["device"]["state"] == 2,
+              f"serial --drive-accel 800: completed at the drive's {h['device']} ({h['stop_reason']})")
+        print(f"--stepper {slave} --drive-accel 800: {len(h['lines'])} lines, {h['retries']} retries; device saw {d}")
+    check(d["segments_received"] > 32 and d["steps_received"] == 6000 and d["state"] == 2,
+          f"serial --drive-accel 800: the device received {d}")
 
 print(f"{passed} checks passed, {len(failures)} failed")
 sys.exit(1 if failures else 0)

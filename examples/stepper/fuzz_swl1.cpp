@@ -129,7 +129,10 @@ class Harness {
         FUZZ_CHECK(r.command == 'P' && r.seq == m.seq && r.args.size() == 3, line);
         FUZZ_CHECK(r.args[0] == (state_before == State::idle ? 0 : dev_.clock(clock_)), line);
         FUZZ_CHECK(r.args[1] == motor_, line);  // the position reported = the steps issued since Z
-        FUZZ_CHECK(r.args[2] == static_cast<std::int64_t>(state_before), line);
+        // a streamed schedule's underrun is decided at the line's time, before the reply
+        FUZZ_CHECK(r.args[2] == static_cast<std::int64_t>(state_before) ||
+                       (state_before == State::schedule && r.args[2] == static_cast<std::int64_t>(State::underrun)),
+                   line);
       } else if (have_last_ && text == last_line_) {
         FUZZ_CHECK(r.command == 'A' && r.seq == m.seq, line);  // a retry: acked, not executed
       } else if (c == 'X' || c == 'Z') {
@@ -164,8 +167,10 @@ class Harness {
       if (executed && (c == 'V' || c == 'S' || c == 'X')) FUZZ_CHECK(dev_.reference(clock_) == ref_before, line);
     }
     FUZZ_CHECK(dev_.commands_executed() == executed_before + (executed ? 1 : 0), line);
-    if (!executed) {  // refused, answered or re-acked: nothing changed
-      FUZZ_CHECK(dev_.state() == state_before && dev_.segments().size() == segments_before, line);
+    if (!executed) {  // refused, answered or re-acked: nothing changed (but an underrun seen)
+      FUZZ_CHECK(dev_.state() == state_before || (state_before == State::schedule && dev_.state() == State::underrun),
+                 line);
+      FUZZ_CHECK(dev_.segments().size() == segments_before, line);
       FUZZ_CHECK(dev_.velocity_millisteps() == rate_before && dev_.reference(clock_) == ref_before, line);
     }
     step_to(executed && in.message.command == 'E' ? 2.0 : 1e-9, line);
@@ -191,7 +196,8 @@ class Harness {
     FUZZ_CHECK(dev_.state() != State::schedule || !segs.empty(), line);
     std::int64_t prev = 0;
     for (std::size_t i = 0; i < segs.size(); ++i) {
-      FUZZ_CHECK(segs[i].index == static_cast<std::int64_t>(i), line);
+      // consecutive (a streamed schedule's finished segments are forgotten)
+      FUZZ_CHECK(segs[i].index == segs[0].index + static_cast<std::int64_t>(i), line);
       FUZZ_CHECK(segs[i].end_us > prev && segs[i].end_us <= limits_.max_segment_us, line);
       FUZZ_CHECK(std::abs(segs[i].rate) <= limits_.max_step_rate, line);
       FUZZ_CHECK(std::abs(static_cast<double>(segs[i].steps)) <=

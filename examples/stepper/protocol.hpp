@@ -28,14 +28,16 @@
 ///                                     segment's rate ≤ max_step_rate
 ///     E <seq> <count> <total_steps>   end of schedule: check count and sum, then follow it (stop
 ///                                     after the last segment); refused (RANGE) if the schedule's
-///                                     position now is more than one step from the running V's
+///                                     position now is more than one step from the running V's.
+///                                     count > max_segments: a streamed schedule (below)
 ///     X <seq>                         stop now, keep the position (while idle: nothing to stop)
 ///     Q <seq>                         query
 /// Device → host
 ///     A <seq>                         done
 ///     N <seq> <reason>                refused: CHECKSUM SYNTAX SEQ RANGE ORDER COUNT FULL STATE
 ///                                     (seq 0: the line was unreadable, or its seq was 0)
-///     P <seq> <t_us> <position> <state>  reply to Q (state: 0 idle, 1 velocity, 2 schedule, 3 stopped)
+///     P <seq> <t_us> <position> <state>  reply to Q (state: 0 idle, 1 velocity, 2 schedule, 3 stopped,
+///                                     4 the firmware's watchdog stop, 5 a streamed schedule's underrun)
 ///
 /// Sequence numbers. The device remembers the last line it executed and `last`, the
 /// newest seq it has executed. For a readable, well-formed line, in this order:
@@ -56,6 +58,24 @@
 /// fraction of a step, and the position at each switch is an exact integer: no
 /// step is lost (swayless::to_step_segments rounds the cumulative position). The
 /// device clock runs from 0 to max_segment_us; past that the reference holds.
+///
+/// Streamed schedules (more segments than the buffer's max_segments, e.g. ramps cut by
+/// to_step_segments(RampedProfile)). Unchanged for count ≤ max_segments. Else:
+///  - E follows 1 … max_segments S lines and announces the whole count and total; RANGE
+///    if count > 65535 or |total| > max_step_rate · max_segment_us; COUNT if the schedule
+///    could not run on from here with what was received (see cleared): the host sends
+///    more S and E again.
+///  - After E the buffer is a ring: S with the next index (ORDER otherwise) takes the slot
+///    of a finished segment (end_us passed and left by the step generator), else N FULL
+///    (the host resends it later); the same checks as any S, and the last one
+///    (index count − 1) is refused COUNT unless the sum of all is E's total.
+///  - A segment is entered only once cleared: received, and followed by received segments
+///    whose knots reach ⌊rate_milli² / (2·decel·1e9)⌋ + 1 steps (stop_steps) beyond its end
+///    in its direction (rate_milli = |steps|·1e9 / duration, integer; decel =
+///    DriveLimits::decel_millisteps_per_s_per_us), or once all are received. Reaching one
+///    that is not (at the last step crossing of the last segment with steps before it) is
+///    an underrun: the reference ramps down from that segment's rate at decel to rest,
+///    within what was received; state 5; S, E and V are refused STATE until X (state 3) or Z.
 
 #include <algorithm>
 #include <array>
@@ -287,7 +307,9 @@ inline std::string encode_nack(std::uint32_t seq, std::string_view reason) {
 struct DriveLimits {
   double max_step_rate = 3000;                 ///< steps/s (the rig: 240 mm/s = 2400 steps/s, plus margin)
   std::int64_t max_segment_us = 3600000000LL;  ///< 1 h: the device clock's range (end_us ≤ this; fits 32 bits)
-  std::size_t max_segments = 32;               ///< the device's schedule buffer
+  std::size_t max_segments = 32;               ///< the device's schedule buffer (a ring for a streamed schedule)
+  /// The device's deceleration when it stops on its own (watchdog, underrun): 10 = 10 000 steps/s².
+  std::int64_t decel_millisteps_per_s_per_us = 10;
 
   /// The V line's bound: |millisteps/s| ≤ round(1000 · max_step_rate).
   std::int64_t max_millisteps_per_s() const noexcept { return std::llround(max_step_rate * 1000); }
@@ -307,7 +329,13 @@ inline void validate(const DriveLimits& limits, const std::string& who) {
   if (limits.max_segments < 1 || limits.max_segments > 65536)
     throw std::invalid_argument(who + ": max_segments must be in [1, 65536], got " +
                                 std::to_string(limits.max_segments));
+  if (limits.decel_millisteps_per_s_per_us < 1 || limits.decel_millisteps_per_s_per_us > 1000000)
+    throw std::invalid_argument(who + ": decel_millisteps_per_s_per_us must be in [1, 1000000], got " +
+                                std::to_string(limits.decel_millisteps_per_s_per_us));
 }
+
+/// The longest schedule E may announce (segment indices are 16 bits on the device).
+inline constexpr std::size_t max_streamed_segments = 65535;
 
 /// steps/s of `steps` spread over duration_us > 0: the same expression on both ends of the
 /// wire, so the device accepts exactly the segments the host's check lets through.
@@ -324,17 +352,24 @@ struct WireSegment {
 };
 
 /// Step segments (swayless::to_step_segments) → wire segments. End times are
-/// rounded to µs from t = 0 (absolute, so rounding does not accumulate).
+/// rounded to µs from t = 0 (absolute, so rounding does not accumulate). With
+/// `streamed`, a schedule longer than the device's buffer is allowed (up to
+/// max_streamed_segments): it is sent while it runs (StepperLink::pump).
 /// @throws std::invalid_argument naming the segment and the value if a rate exceeds
 ///         max_step_rate, a segment vanishes at µs resolution, ends outside the device's
 ///         clock range, or there are too many; or naming a bad limit.
 inline std::vector<WireSegment> to_wire_segments(const std::vector<StepSegment>& segments,
-                                                 const DriveLimits& limits = {}) {
+                                                 const DriveLimits& limits = {}, bool streamed = false) {
   validate(limits, "to_wire_segments");
   if (segments.empty()) throw std::invalid_argument("to_wire_segments: no segments");
-  if (segments.size() > limits.max_segments)
+  if (!streamed && segments.size() > limits.max_segments)
     throw std::invalid_argument("to_wire_segments: " + std::to_string(segments.size()) +
-                                " segments exceed the device's buffer of " + std::to_string(limits.max_segments));
+                                " segments exceed the device's buffer of " + std::to_string(limits.max_segments) +
+                                " (a longer schedule must be streamed)");
+  if (segments.size() > max_streamed_segments)
+    throw std::invalid_argument("to_wire_segments: " + std::to_string(segments.size()) +
+                                " segments exceed the longest schedule the device takes, " +
+                                std::to_string(max_streamed_segments));
   std::vector<WireSegment> out;
   out.reserve(segments.size());
   std::int64_t previous_us = 0;
@@ -381,10 +416,11 @@ inline std::int64_t millisteps_per_s(double velocity, const StepperGeometry& g, 
 /// implements the same logic; the tests use this to check what went over the wire.
 /// Times are µs since the clock start (the first V after Z), clamped to
 /// [0, max_segment_us]; every input is checked against the DriveLimits, and no
-/// input makes any computation overflow.
+/// input makes any computation overflow. Calls to handle() come in time order (a
+/// streamed schedule's underrun is decided from the line's time).
 class DeviceModel {
  public:
-  enum class State { idle = 0, velocity = 1, schedule = 2, done = 3 };
+  enum class State { idle = 0, velocity = 1, schedule = 2, done = 3, underrun = 5 };
 
   /// At most this far (steps) may E move the reference when the schedule takes over.
   static constexpr double max_takeover_steps = 1.0;
@@ -415,6 +451,7 @@ class DeviceModel {
     if (m.args.size() != arity) return encode_nack(m.seq, "SYNTAX");
     if (m.seq == 0) return encode_nack(0, "SEQ");
     const std::int64_t now = state_ == State::idle ? 0 : clock(now_us);
+    check_underrun(now);
     if (m.command == 'Q')
       return encode('P', m.seq, {now, std::llround(reference(now)), static_cast<std::int64_t>(state_)});
     const std::string_view text = strip_terminator(line);
@@ -430,8 +467,19 @@ class DeviceModel {
 
   State state() const noexcept { return state_; }
   const DriveLimits& limits() const noexcept { return limits_; }
+  /// The segments held: all of a schedule that fits the buffer; of a streamed one, those
+  /// not yet finished (at most max_segments; index is the segment's place in the schedule).
   const std::vector<WireSegment>& segments() const noexcept { return segments_; }
   bool schedule_complete() const noexcept { return state_ == State::schedule; }
+  /// E's count (0 before E): more than max_segments for a streamed schedule.
+  std::size_t schedule_count() const noexcept { return schedule_count_; }
+  /// Segments received so far (of a streamed schedule: including the finished ones).
+  std::size_t segments_received() const noexcept { return first_ + segments_.size(); }
+  /// Segments the schedule may enter: received, and followed by enough to stop after them.
+  std::size_t segments_cleared() const noexcept { return cleared_; }
+  /// Σ steps of the segments received since the last V, Z or X (of a streamed schedule:
+  /// including the finished ones).
+  std::int64_t steps_received() const noexcept { return received_total_; }
   /// The running V's rate (0 unless state() is velocity).
   std::int64_t velocity_millisteps() const noexcept { return state_ == State::velocity ? rate_milli_ : 0; }
   std::size_t commands_executed() const noexcept { return executed_; }
@@ -450,17 +498,42 @@ class DeviceModel {
       case State::idle: return 0;
       case State::velocity:
         return p0_ + static_cast<double>(rate_milli_) * static_cast<double>(std::max<std::int64_t>(t - t0_, 0)) * 1e-9;
-      case State::schedule: return schedule_reference(t);
+      case State::schedule: {  // an underrun not yet seen by a line has begun all the same
+        const std::optional<Ramp> r = underrun_at(t);
+        return r ? ramp_reference(*r, t) : schedule_reference(t);
+      }
       case State::done: return held_;
+      case State::underrun: return ramp_reference(under_, t);
     }
     return 0;
   }
 
+  /// Steps the device's deceleration ramp needs to come to rest from rate_milli
+  /// (millisteps/s): at most rate² / (2·decel) (the ramp's sum falls short of the integral),
+  /// plus one. A streamed segment is entered only if the received ones after it reach this
+  /// far beyond its end (the firmware's rule, swl1_device.c).
+  std::int64_t stop_steps(std::uint64_t rate_milli) const noexcept {
+    if (rate_milli == 0) return 0;
+    // rate_milli ≤ 1e9 (max_step_rate ≤ 1e6): the square fits 64 bits
+    const std::uint64_t per = 2 * static_cast<std::uint64_t>(limits_.decel_millisteps_per_s_per_us) * 1000000000ULL;
+    return static_cast<std::int64_t>(rate_milli * rate_milli / per) + 1;
+  }
+
  private:
-  /// The piecewise-linear reference through the buffered segments' knots (t within the clock range).
+  /// Where held segment i (of segments_) starts.
+  std::int64_t start_of(std::size_t i) const noexcept { return i == 0 ? base_end_ : segments_[i - 1].end_us; }
+  /// |steps|·1e9 / duration, as the firmware's integer rate_milli.
+  std::uint64_t rate_milli(std::size_t i) const noexcept {
+    const WireSegment& s = segments_[i];
+    const std::uint64_t n = static_cast<std::uint64_t>(s.steps < 0 ? -s.steps : s.steps);
+    const std::uint64_t d = static_cast<std::uint64_t>(s.end_us - start_of(i));
+    return n / d * 1000000000ULL + n % d * 1000000000ULL / d;  // n % d < d < 2^33: no overflow
+  }
+
+  /// The piecewise-linear reference through the held segments' knots (t within the clock range).
   double schedule_reference(std::int64_t t) const noexcept {
-    std::int64_t start = 0;
-    double p = 0;
+    std::int64_t start = base_end_;
+    double p = static_cast<double>(base_position_);
     for (const WireSegment& s : segments_) {
       if (t < s.end_us) {
         const double f =
@@ -473,18 +546,115 @@ class DeviceModel {
     return p;
   }
 
+  /// An underrun's deceleration ramp: from the last crossing at t_us (a half step before
+  /// `position`) at `rate` steps/s down to rest at the limits' deceleration.
+  struct Ramp {
+    double t_us = 0, position = 0, direction = 1, rate = 0;
+  };
+  double ramp_reference(const Ramp& r, std::int64_t t) const noexcept {
+    const double a = static_cast<double>(limits_.decel_millisteps_per_s_per_us) * 1e3;  // steps/s²
+    const double tau = std::max(0.0, static_cast<double>(t) - r.t_us) * 1e-6;
+    const double travel = tau < r.rate / a ? r.rate * tau - 0.5 * a * tau * tau : r.rate * r.rate / (2 * a);
+    return r.position + r.direction * (travel - 0.5);
+  }
+
+  void clear_schedule() noexcept {
+    segments_.clear();
+    first_ = schedule_count_ = cleared_ = 0;
+    base_end_ = base_position_ = received_total_ = schedule_total_ = 0;
+  }
+
+  /// Advances cleared_ (see stop_steps): once every segment is received, all are.
+  void update_cleared() noexcept {
+    const std::size_t received = segments_received();
+    if (received >= schedule_count_) {
+      cleared_ = received;
+      return;
+    }
+    while (cleared_ < received) {
+      const std::size_t i = cleared_ - first_;
+      const WireSegment& s = segments_[i];
+      if (s.steps != 0) {
+        const std::int64_t need = stop_steps(rate_milli(i));
+        std::int64_t beyond = 0;
+        bool ok = false;
+        for (std::size_t j = i + 1; j < segments_.size() && !ok; ++j) {
+          beyond += segments_[j].steps;
+          ok = (s.steps < 0 ? -beyond : beyond) >= need;
+        }
+        if (!ok) return;
+      }
+      ++cleared_;
+    }
+  }
+
+  /// Whether the schedule has reached segment cleared_ (not cleared, the schedule not
+  /// complete) by t: at the last crossing of the last segment with steps before it
+  /// (segments without steps are passed at once), or at once if there is none.
+  bool underrun_reached(std::int64_t t) const noexcept {
+    if (cleared_ >= schedule_count_) return false;
+    for (std::size_t j = cleared_ - first_; j > 0; --j)
+      if (segments_[j - 1].steps != 0) return underrun_at(t).has_value();
+    return true;
+  }
+  /// The ramp of an underrun that has begun by t (see underrun_reached), if any.
+  std::optional<Ramp> underrun_at(std::int64_t t) const noexcept {
+    if (cleared_ >= schedule_count_) return std::nullopt;
+    for (std::size_t j = cleared_ - first_; j > 0; --j) {
+      const WireSegment& s = segments_[j - 1];
+      if (s.steps == 0) continue;
+      const std::int64_t start = start_of(j - 1), duration = s.end_us - start;
+      const std::int64_t n = s.steps < 0 ? -s.steps : s.steps;
+      if (t < start) return std::nullopt;
+      // the last crossing, at start + (2n − 1)·D / 2n (long double: 2n·D may pass 2^64)
+      if (t < s.end_us && static_cast<long double>(2 * n) * static_cast<long double>(t - start) <
+                              static_cast<long double>(2 * n - 1) * static_cast<long double>(duration))
+        return std::nullopt;
+      std::int64_t p = base_position_;
+      for (std::size_t k = 0; k < j; ++k) p += segments_[k].steps;
+      Ramp r;
+      r.t_us = static_cast<double>(start) +
+               static_cast<double>(2 * n - 1) * static_cast<double>(duration) / static_cast<double>(2 * n);
+      r.position = static_cast<double>(p);
+      r.direction = s.steps < 0 ? -1.0 : 1.0;
+      r.rate = static_cast<double>(rate_milli(j - 1)) * 1e-3;
+      return r;
+    }
+    return std::nullopt;  // nothing with steps before it (E refuses to start so: underrun_reached)
+  }
+
+  void check_underrun(std::int64_t now) {
+    if (state_ != State::schedule) return;
+    if (const std::optional<Ramp> r = underrun_at(now)) {
+      under_ = *r;
+      state_ = State::underrun;
+    }
+  }
+
+  /// Forget the finished segments of a streamed schedule: their slots take new ones.
+  void free_finished(std::int64_t now) {
+    std::size_t n = 0;
+    while (n < segments_.size() && segments_[n].end_us < now) {
+      base_end_ = segments_[n].end_us;
+      base_position_ += segments_[n].steps;
+      ++n;
+    }
+    segments_.erase(segments_.begin(), segments_.begin() + static_cast<std::ptrdiff_t>(n));
+    first_ += n;
+  }
+
   /// nullptr if executed, else the refusal's reason. `now` is within the clock range.
   const char* execute(const Message& m, std::int64_t now) {
     switch (m.command) {
       case 'Z':
         state_ = State::idle;
-        segments_.clear();
+        clear_schedule();
         rate_milli_ = 0;
         p0_ = held_ = 0;
         t0_ = 0;
         return nullptr;
       case 'V':
-        if (state_ == State::schedule) return "STATE";
+        if (state_ == State::schedule || state_ == State::underrun) return "STATE";
         if (m.args[0] < -max_milli_ || m.args[0] > max_milli_) return "RANGE";
         p0_ = reference(now);  // 0 from idle (the clock starts: now = 0); the held position after X
         t0_ = now;
@@ -492,10 +662,14 @@ class DeviceModel {
         state_ = State::velocity;
         return nullptr;
       case 'S': {
-        if (state_ != State::velocity) return "STATE";
-        if (m.args[0] != static_cast<std::int64_t>(segments_.size())) return "ORDER";
+        const std::size_t received = segments_received();
+        // a streamed schedule's later segments, into the slots of finished ones
+        const bool streaming = state_ == State::schedule && received < schedule_count_;
+        if (state_ != State::velocity && !streaming) return "STATE";
+        if (m.args[0] != static_cast<std::int64_t>(received)) return "ORDER";
+        if (streaming) free_finished(now);
         if (segments_.size() >= limits_.max_segments) return "FULL";
-        const std::int64_t prev = segments_.empty() ? 0 : segments_.back().end_us;
+        const std::int64_t prev = segments_.empty() ? base_end_ : segments_.back().end_us;
         const std::int64_t end = m.args[1];
         if (end <= prev || end > limits_.max_segment_us) return "RANGE";
         WireSegment w;
@@ -504,27 +678,50 @@ class DeviceModel {
         w.steps = m.args[2];
         w.rate = segment_rate(w.steps, end - prev);  // 0 ≤ prev < end ≤ max_segment_us: no overflow
         if (!(std::abs(w.rate) <= limits_.max_step_rate)) return "RANGE";
+        // the last one completes the schedule: the sum must be E's (bounded by the rates)
+        if (streaming && received + 1 == schedule_count_ && received_total_ + w.steps != schedule_total_)
+          return "COUNT";
         segments_.push_back(w);
+        received_total_ += w.steps;
+        if (streaming) update_cleared();
         return nullptr;
       }
       case 'E': {
         if (state_ != State::velocity) return "STATE";
-        if (segments_.empty() || m.args[0] != static_cast<std::int64_t>(segments_.size())) return "COUNT";
+        // a schedule longer than the buffer is streamed: its other segments follow E
+        const bool streamed = m.args[0] > static_cast<std::int64_t>(limits_.max_segments);
+        if (segments_.empty() || (!streamed && m.args[0] != static_cast<std::int64_t>(segments_.size())))
+          return "COUNT";
         std::int64_t total = 0;  // bounded by the rate checks; checked all the same
         for (const WireSegment& s : segments_)
           if (__builtin_add_overflow(total, s.steps, &total)) return "RANGE";
-        if (m.args[1] != total) return "COUNT";
+        if (streamed) {
+          // the sum is checked when the last segment arrives; one out of reach never matches
+          const std::int64_t reach = max_milli_ * limits_.max_segment_us / 1000000000;  // ≤ 1e9 · 2^32
+          if (m.args[0] > static_cast<std::int64_t>(max_streamed_segments) || m.args[1] > reach || m.args[1] < -reach)
+            return "RANGE";
+        } else if (m.args[1] != total) {
+          return "COUNT";
+        }
         if (!(std::abs(schedule_reference(now) - reference(now)) <= max_takeover_steps)) return "RANGE";
+        schedule_count_ = static_cast<std::size_t>(m.args[0]);
+        schedule_total_ = m.args[1];
+        received_total_ = total;
+        update_cleared();
+        if (underrun_reached(now)) {  // too few segments to run on from here: the host sends more, then E again
+          schedule_count_ = cleared_ = 0;
+          return "COUNT";
+        }
         state_ = State::schedule;
         return nullptr;
       }
       case 'X':
-        if (state_ == State::velocity || state_ == State::schedule) {
+        if (state_ == State::velocity || state_ == State::schedule || state_ == State::underrun) {
           held_ = reference(now);
           state_ = State::done;
         }
         rate_milli_ = 0;
-        segments_.clear();
+        clear_schedule();
         return nullptr;
     }
     return "SYNTAX";
@@ -533,7 +730,14 @@ class DeviceModel {
   DriveLimits limits_;
   std::int64_t max_milli_ = 0;
   State state_ = State::idle;
-  std::vector<WireSegment> segments_;
+  std::vector<WireSegment> segments_;  ///< held: segments first_ … first_ + size − 1
+  std::size_t first_ = 0;              ///< finished and forgotten before these
+  std::int64_t base_end_ = 0;          ///< end_us of segment first_ − 1 (0 if none)
+  std::int64_t base_position_ = 0;     ///< Σ steps before first_
+  std::size_t schedule_count_ = 0;     ///< E's count
+  std::size_t cleared_ = 0;
+  std::int64_t received_total_ = 0, schedule_total_ = 0;
+  Ramp under_;  ///< the underrun's
   std::int64_t rate_milli_ = 0;  ///< under V: r(t) = p0_ + rate·(t − t0_)
   double p0_ = 0;
   std::int64_t t0_ = 0;

@@ -56,7 +56,7 @@ target_link_libraries(example_stepper_firmware_simavr_tests PRIVATE swayless_swl
                       swayless_warnings swayless_example_catch_main ${SWAYLESS_SIMAVR_LIBRARY})
 target_compile_definitions(example_stepper_firmware_simavr_tests PRIVATE SWL1_FIRMWARE_ELF="${SWL1_ELF}")
 # one ctest per case: each runs seconds of simulated 16 MHz time
-foreach(part rig watchdog corrupt)
+foreach(part rig watchdog corrupt stream underrun)
   add_test(NAME example_stepper_firmware_simavr_${part} COMMAND example_stepper_firmware_simavr_tests "[${part}]")
   set_tests_properties(example_stepper_firmware_simavr_${part} PROPERTIES TIMEOUT 120)
 endforeach()

@@ -198,4 +198,146 @@ inline WatchdogStop watchdog_stop(const RigRun& run) {
   return w;
 }
 
+// ---- a streamed schedule: the rig's move ramped at a drive acceleration ----------------
+
+/// The rig's move at `accel` mm/s² (every velocity change, the first step's too, a ramp
+/// over τ = v_max / accel: RampedProfile keeps the 600 mm), cut into constant-rate
+/// segments (to_step_segments) and delayed by `delay_s` behind a segment without steps,
+/// so that it takes over from a V at rate 0 (the clock's start) whenever E arrives within
+/// the delay: more segments than the device buffers.
+inline std::vector<swayless::StepSegment> ramped_rig_segments(double accel = 800, double delay_s = 0.2) {
+  const auto steps = stepper_test::rig_profile();
+  const double tau = 240.0 / accel;
+  std::vector<swayless::StepSegment> out{{0.0, delay_s, 0, 0.0}};
+  for (swayless::StepSegment s : swayless::to_step_segments(swayless::RampedProfile<double>(steps, tau))) {
+    s.start += delay_s;
+    out.push_back(s);
+  }
+  return out;
+}
+
+struct StreamOptions {
+  double accel = 800;                         ///< mm/s²
+  double heartbeat_s = 0.02;                  ///< a pump() and a Q this often
+  double stop_pumping_s = 1e9;                ///< the host sends no more segments after this (an underrun)
+  double silent_after_s = 1e9;                ///< the host sends nothing at all after this (the watchdog)
+  double end_s = 5.0;                         ///< from the clock start
+  std::chrono::milliseconds ack_timeout{20};  ///< simulated time per attempt
+  int retries = 3;
+};
+
+struct StreamRun {
+  bool completed = false;  ///< the whole schedule sent and the final Q: schedule state at the total
+  std::string reason;
+  double t0_us = -1;                ///< V's '\n' (the clock start)
+  double last_frame_us = -1;        ///< the last line before the host fell silent
+  std::vector<WireSegment> wire;    ///< the schedule
+  std::size_t segments_sent = 0;    ///< … of which the device accepted these (in order)
+  std::int64_t sent_steps = 0;      ///< their steps
+  std::size_t full_refusals = 0;    ///< pumps that found the buffer full
+  std::int64_t total = 0;           ///< E's
+  std::optional<Message> final_query;
+  std::vector<StepEvent> steps;
+  std::int64_t pin_position = 0;
+};
+
+/// Z, V 0 (the clock starts), the streamed schedule's first segments and E, then a pump()
+/// and a Q every heartbeat_s until end_s.
+inline StreamRun run_streamed_rig(SimulatedDrive& drive, const StreamOptions& o = {}) {
+  LinkConfig config;
+  config.ack_timeout = std::chrono::milliseconds(60000);  // wall clock: only a guard (see run_rig)
+  config.retries = o.retries;
+  drive.set_reply_wait(std::chrono::duration_cast<std::chrono::microseconds>(o.ack_timeout));
+  StepperLink link(drive, config);
+  StreamRun run;
+  const std::vector<swayless::StepSegment> segments = ramped_rig_segments(o.accel);
+  run.wire = to_wire_segments(segments, config.limits, true);
+  const double start_us = drive.now_us();
+  auto sent = [&] {
+    const std::size_t n = run.wire.size() - link.pending_segments();
+    run.segments_sent = n;
+    run.sent_steps = 0;
+    for (std::size_t i = 0; i < n; ++i) run.sent_steps += run.wire[i].steps;
+  };
+  try {
+    link.zero();
+    drive.advance_to(drive.now_us() + 5e3);
+    link.set_rate(0);
+    run.t0_us = drive.last_newline_us();
+    drive.advance_to(run.t0_us + 20e3);
+    run.total = link.send_schedule(segments);
+    sent();
+    run.last_frame_us = drive.last_newline_us();
+    while (drive.now_us() < run.t0_us + o.end_s * 1e6) {
+      const double t = drive.now_us() - run.t0_us;
+      if (t < o.silent_after_s * 1e6) {
+        if (t < o.stop_pumping_s * 1e6 && link.pending_segments() > 0) {
+          if (link.pump() > 0) ++run.full_refusals;
+          sent();
+        }
+        try {
+          (void)link.query();
+        } catch (const std::runtime_error&) {
+          // a lost heartbeat: the next follows
+        }
+        run.last_frame_us = drive.last_newline_us();
+      }
+      drive.advance_to(std::min(run.t0_us + o.end_s * 1e6, drive.now_us() + o.heartbeat_s * 1e6));
+    }
+  } catch (const std::runtime_error& e) {
+    run.reason = e.what();
+    drive.advance_to(std::max(drive.now_us(), start_us + o.end_s * 1e6) + 0.3e6);
+  }
+  for (int attempt = 0; attempt < 5 && !run.final_query; ++attempt) {
+    try {
+      run.final_query = link.query();
+    } catch (const std::runtime_error&) {
+    }
+  }
+  run.completed = run.reason.empty() && run.final_query && run.final_query->args.size() == 3 &&
+                  run.final_query->args[2] == 2 && run.final_query->args[1] == run.total &&
+                  run.segments_sent == run.wire.size();
+  if (!run.completed && run.reason.empty())
+    run.reason = run.final_query && run.final_query->args.size() == 3
+                     ? "device state " + std::to_string(run.final_query->args[2])
+                     : "no final reply";
+  run.steps = drive.steps();
+  run.pin_position = drive.pin_position();
+  return run;
+}
+
+/// The pulses of a streamed run against its wire schedule (device clock from t0): every
+/// pulse against its ideal crossing, and each segment's end from its last pulse plus half
+/// its interval against the knot end_us.
+struct StreamTiming {
+  double worst_step_error_us = 0;
+  double worst_knot_error_us = 0;
+  std::size_t knots = 0;  ///< segments with steps, all measured
+  double min_interval_us = 1e18;
+};
+
+inline StreamTiming measure_stream(const StreamRun& run) {
+  StreamTiming m;
+  std::vector<double> t(run.steps.size());
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = run.steps[i].t_us - run.t0_us;
+  for (std::size_t i = 1; i < t.size(); ++i) m.min_interval_us = std::min(m.min_interval_us, t[i] - t[i - 1]);
+  double start = 0;
+  std::size_t n = 0;  // pulses before the segment
+  for (const WireSegment& w : run.wire) {
+    const double d = static_cast<double>(w.end_us) - start;
+    if (w.steps > 0 && n + static_cast<std::size_t>(w.steps) <= t.size()) {
+      for (std::int64_t j = 1; j <= w.steps; ++j) {
+        const double ideal = start + static_cast<double>(2 * j - 1) * d / static_cast<double>(2 * w.steps);
+        m.worst_step_error_us = std::max(m.worst_step_error_us, std::abs(t[n + static_cast<std::size_t>(j) - 1] - ideal));
+      }
+      const double knot = t[n + static_cast<std::size_t>(w.steps) - 1] + 0.5 * d / static_cast<double>(w.steps);
+      m.worst_knot_error_us = std::max(m.worst_knot_error_us, std::abs(knot - static_cast<double>(w.end_us)));
+      ++m.knots;
+    }
+    if (w.steps > 0) n += static_cast<std::size_t>(w.steps);
+    start = static_cast<double>(w.end_us);
+  }
+  return m;
+}
+
 }  // namespace stepper_scenario

@@ -80,14 +80,28 @@ static int32_t round_milli(int64_t x) { return (int32_t)(x >= 0 ? (x + 500) / 10
 
 static uint32_t magnitude32(int32_t v) { return v < 0 ? (uint32_t)(-(int64_t)v) : (uint32_t)v; }
 
+/* The ring (main loop; a division, so not in the tick, which steps its slot instead). Only
+ * segments first … segment_count − 1 are held; slot_of is for those. */
+static uint8_t slot_of(const swl1_device* d, uint16_t k) {
+  return (uint8_t)(((uint16_t)d->first_slot + (uint16_t)(k - d->first)) % d->limits.max_segments);
+}
+static uint8_t next_slot(const swl1_device* d, uint8_t slot) {
+  return (uint8_t)(slot + 1u >= d->limits.max_segments ? 0u : slot + 1u);
+}
+/* Where held segment k starts: the previous one's end (or the base for the oldest). */
+static uint32_t start_of(const swl1_device* d, uint16_t k) {
+  return k == d->first ? d->base_end_us : d->segments[slot_of(d, (uint16_t)(k - 1))].end_us;
+}
+
 /* ---- the reference (main loop) ---------------------------------------------------------- */
 
 static int64_t schedule_reference_milli(const swl1_device* d, uint32_t t) {
-  uint32_t start = 0;
-  int64_t p = 0;
-  uint8_t k;
-  for (k = 0; k < d->segment_count; ++k) {
-    const swl1_segment* s = &d->segments[k];
+  uint32_t start = d->base_end_us;
+  int64_t p = d->base_position;
+  uint16_t k;
+  uint8_t slot = d->first_slot;
+  for (k = d->first; k < d->segment_count; ++k, slot = next_slot(d, slot)) {
+    const swl1_segment* s = &d->segments[slot];
     if (t < s->end_us) {
       const int64_t duration = (int64_t)(s->end_us - start);
       const int64_t moved = (int64_t)s->steps * (int64_t)(t > start ? t - start : 0); /* ≤ 2^31 · 2^32 */
@@ -108,25 +122,35 @@ static int64_t reference_milli(const swl1_device* d, uint32_t t) {
              (int64_t)d->velocity_rate * (int64_t)(t > d->velocity_t0 ? t - d->velocity_t0 : 0) / 1000000;
     case SWL1_STATE_SCHEDULE: return schedule_reference_milli(d, t);
     case SWL1_STATE_STOPPED: return d->held_milli;
-    case SWL1_STATE_WATCHDOG: return (int64_t)read_target(d) * 1000;
+    case SWL1_STATE_WATCHDOG:
+    case SWL1_STATE_UNDERRUN: return (int64_t)read_target(d) * 1000;
     default: return 0;
   }
 }
 
 /* ---- the step generator (tick; also called by the main loop inside a critical section) --- */
 
-/* Start segment k (or the next one with steps) from its beginning: the crossings of
- * steps n over duration D at start + (2j − 1)·D / (2n), j = 1 … n. */
-static void load_segment(swl1_device* d, uint8_t k) {
+/* Start segment k (in `slot`, beginning at `start`), or the next one with steps, from its
+ * beginning: the crossings of steps n over duration D at start + (2j − 1)·D / (2n),
+ * j = 1 … n. Returns 1 (and changes nothing but the index) if that segment is not cleared
+ * although the schedule goes on: an underrun, for the caller to ramp down from. */
+static uint8_t load_segment(swl1_device* d, uint16_t k, uint8_t slot, uint32_t start) {
   const swl1_segment* s;
-  uint32_t n, start;
-  while (k < d->segment_count && d->segments[k].steps == 0) ++k;
-  if (k >= d->segment_count) {
-    d->mode = MODE_HOLD;
-    return;
+  uint32_t n;
+  for (;;) {
+    if (k >= d->cleared) {
+      d->segment_index = k;
+      d->segment_slot = slot;
+      if (k < d->schedule_count) return 1;
+      d->mode = MODE_HOLD; /* the schedule's end */
+      return 0;
+    }
+    if (d->segments[slot].steps != 0) break;
+    start = d->segments[slot].end_us;
+    ++k;
+    slot = next_slot(d, slot);
   }
-  s = &d->segments[k];
-  start = k ? d->segments[k - 1].end_us : 0;
+  s = &d->segments[slot];
   n = magnitude32(s->steps);
   d->denominator = 2 * n;
   d->next_us = start + s->interval_us / 2; /* D / 2n = q/2 + r/2n, D = q·n + r */
@@ -135,8 +159,10 @@ static void load_segment(swl1_device* d, uint8_t k) {
   d->increment_frac = 2 * s->interval_rem;
   d->direction = s->steps < 0 ? -1 : 1;
   d->segment_index = k;
+  d->segment_slot = slot;
   d->segment_done = 0;
   d->mode = MODE_SEGMENT;
+  return 0;
 }
 
 static void advance_crossing(swl1_device* d) {
@@ -151,7 +177,7 @@ static void advance_crossing(swl1_device* d) {
 /* The rate (millisteps/s) of the running piece, for the watchdog's ramp. */
 static uint32_t running_rate(const swl1_device* d) {
   if (d->mode == MODE_VELOCITY) return magnitude32(d->velocity_rate);
-  if (d->mode == MODE_SEGMENT) return d->segments[d->segment_index].rate_milli;
+  if (d->mode == MODE_SEGMENT) return d->segments[d->segment_slot].rate_milli;
   return 0;
 }
 
@@ -164,26 +190,31 @@ static uint32_t running_rate(const swl1_device* d) {
  * the firmware does not use it. */
 int32_t swl1_reference_rate(const swl1_device* d, uint32_t now_us, uint32_t* since) {
   const uint32_t t = device_clock(d, now_us);
-  uint8_t i;
+  uint16_t i;
   *since = 0;
   if (d->state == SWL1_STATE_IDLE || d->clock_held) return 0;
   switch (d->mode) {
     case MODE_VELOCITY: *since = d->velocity_t0; return d->velocity_rate;
-    case MODE_SEGMENT:
+    case MODE_SEGMENT: {
+      const swl1_segment* s;
       i = d->segment_index; /* the tick runs ahead of now_us (it decides steps early) */
-      while (i > 0 && i <= d->segment_count && d->segments[i - 1].end_us >= t) --i;
-      while (i < d->segment_count && d->segments[i].end_us < t) ++i;
-      if (i > 0) *since = d->segments[i - 1].end_us;
+      if (i > d->segment_count) i = d->segment_count;
+      while (i > d->first && start_of(d, i) >= t) --i;
+      while (i < d->segment_count && d->segments[slot_of(d, i)].end_us < t) ++i;
+      *since = start_of(d, i);
       if (i >= d->segment_count) return 0;
-      return d->segments[i].steps < 0 ? -(int32_t)d->segments[i].rate_milli : (int32_t)d->segments[i].rate_milli;
+      s = &d->segments[slot_of(d, i)];
+      return s->steps < 0 ? -(int32_t)s->rate_milli : (int32_t)s->rate_milli;
+    }
     case MODE_RAMP: *since = d->last_tick_t; return d->direction < 0 ? -(int32_t)d->ramp_rate : (int32_t)d->ramp_rate;
     default:
       /* a finished schedule: the tick holds from the last crossing, half a step before
        * the last knot, which the reference reaches at its rate */
-      if (d->state == SWL1_STATE_SCHEDULE && d->segment_count > 0) {
-        const swl1_segment* last = &d->segments[d->segment_count - 1];
+      if (d->state == SWL1_STATE_SCHEDULE && d->segment_count > d->first) {
+        const uint16_t k = (uint16_t)(d->segment_count - 1);
+        const swl1_segment* last = &d->segments[slot_of(d, k)];
         if (t < last->end_us && last->steps != 0) {
-          *since = d->segment_count > 1 ? d->segments[d->segment_count - 2].end_us : 0;
+          *since = start_of(d, k);
           return last->steps < 0 ? -(int32_t)last->rate_milli : (int32_t)last->rate_milli;
         }
         *since = last->end_us;
@@ -192,17 +223,27 @@ int32_t swl1_reference_rate(const swl1_device* d, uint32_t now_us, uint32_t* sin
   }
 }
 
-static void start_ramp(swl1_device* d, uint32_t t) {
+/* Decelerate from `rate` (millisteps/s) in the running direction to rest, a step being
+ * `phase` nanosteps along; Q then reports `state`. */
+static void start_ramp(swl1_device* d, uint32_t t, uint32_t rate, uint32_t phase, uint8_t state) {
+  d->ramp_rate = rate;
+  d->ramp_phase = phase;
+  d->mode = MODE_RAMP;
+  d->state = state;
+  d->last_tick_t = t; /* the ramp integrates from now */
+  if (state == SWL1_STATE_WATCHDOG)
+    ++d->watchdog_stops;
+  else
+    ++d->underrun_stops;
+}
+
+/* The watchdog's stop: the ramp continues the phase the piece had reached (a step is due
+ * in (next − t) µs at `rate` nanosteps/µs). */
+static void start_watchdog_ramp(swl1_device* d, uint32_t t) {
   const uint32_t rate = running_rate(d);
-  /* the phase the piece had reached: a step is due in (next − t) µs at `rate` nanosteps/µs */
   const uint32_t remaining = d->next_us > t ? d->next_us - t : 0;
   const uint64_t left = (uint64_t)remaining * rate;
-  d->ramp_rate = rate;
-  d->ramp_phase = left >= NANOSTEPS_PER_STEP ? 0 : (uint32_t)(NANOSTEPS_PER_STEP - left);
-  d->mode = MODE_RAMP;
-  d->state = SWL1_STATE_WATCHDOG;
-  d->last_tick_t = t; /* the ramp integrates from now */
-  ++d->watchdog_stops;
+  start_ramp(d, t, rate, left >= NANOSTEPS_PER_STEP ? 0 : (uint32_t)(NANOSTEPS_PER_STEP - left), SWL1_STATE_WATCHDOG);
 }
 
 /* The next now_us at which the tick has something to do (see swl1_tick_due), at most 2^30 µs
@@ -269,7 +310,7 @@ uint8_t swl1_tick(swl1_device* d, uint32_t now_us) {
 
   if ((d->mode == MODE_VELOCITY || d->mode == MODE_SEGMENT) && d->limits.watchdog_us != 0 &&
       (int32_t)(now_us - d->last_frame_us) > (int32_t)d->limits.watchdog_us)
-    start_ramp(d, t);
+    start_watchdog_ramp(d, t);
 
   switch (d->mode) {
     case MODE_VELOCITY:
@@ -282,10 +323,15 @@ uint8_t swl1_tick(swl1_device* d, uint32_t now_us) {
       while (d->mode == MODE_SEGMENT && crossings++ < MAX_CROSSINGS_PER_TICK &&
              (t > d->next_us || (t == d->next_us && d->next_frac == 0))) {
         d->target += d->direction;
-        if (++d->segment_done >= (int32_t)magnitude32(d->segments[d->segment_index].steps))
-          load_segment(d, (uint8_t)(d->segment_index + 1));
-        else
+        if (++d->segment_done >= (int32_t)magnitude32(d->segments[d->segment_slot].steps)) {
+          const swl1_segment* done = &d->segments[d->segment_slot];
+          /* an underrun: the reference has just crossed to the segment's last whole step, so
+           * the ramp's first step is a whole step further (phase 0) */
+          if (load_segment(d, (uint16_t)(d->segment_index + 1), next_slot(d, d->segment_slot), done->end_us))
+            start_ramp(d, t, done->rate_milli, 0, SWL1_STATE_UNDERRUN);
+        } else {
           advance_crossing(d);
+        }
       }
       break;
     case MODE_RAMP: {
@@ -464,8 +510,10 @@ static size_t reply_nack(char* out, uint32_t seq, const char* reason) {
 typedef struct piece {
   uint8_t mode;
   int8_t direction;
-  uint8_t segment_index; /* mode segment */
-  uint8_t load_from;     /* 1: start segment `segment_index` (or a later one) from its beginning */
+  uint16_t segment_index; /* mode segment */
+  uint8_t segment_slot;
+  uint32_t segment_start; /* load_from: where segment_index starts */
+  uint8_t load_from;      /* 1: start segment `segment_index` (or a later one) from its beginning */
   int32_t target;
   int32_t segment_done;
   uint32_t next_us, next_frac, denominator, increment_us, increment_frac;
@@ -474,11 +522,13 @@ typedef struct piece {
 static void commit(swl1_device* d, const piece* p) {
   d->target = p->target;
   if (p->load_from) {
-    load_segment(d, p->segment_index);
+    /* E checked that no underrun has been reached (underrun_reached): the segment loaded is cleared */
+    if (load_segment(d, p->segment_index, p->segment_slot, p->segment_start)) d->mode = MODE_HOLD;
   } else {
     d->mode = p->mode;
     d->direction = p->direction;
     d->segment_index = p->segment_index;
+    d->segment_slot = p->segment_slot;
     d->segment_done = p->segment_done;
     d->next_us = p->next_us;
     d->next_frac = p->next_frac;
@@ -498,6 +548,8 @@ static void plan_velocity(const swl1_device* d, int64_t p0_milli, uint32_t t, pi
   p->mode = MODE_HOLD;
   p->direction = d->velocity_rate < 0 ? -1 : 1;
   p->segment_index = 0;
+  p->segment_slot = 0;
+  p->segment_start = 0;
   p->segment_done = 0;
   p->next_us = p->next_frac = p->denominator = p->increment_us = p->increment_frac = 0;
   if (rate == 0 || d->clock_held) return;
@@ -517,20 +569,26 @@ static void plan_velocity(const swl1_device* d, int64_t p0_milli, uint32_t t, pi
   }
 }
 
-/* E accepted at device time t: the schedule takes over from where it is at t. */
+/* E accepted at device time t: the schedule takes over from where it is at t (no segment
+ * has been freed yet: slot k holds segment k). */
 static void plan_take_over(const swl1_device* d, uint32_t t, piece* p) {
   uint32_t start = 0;
   int32_t before = 0;
-  uint8_t m;
+  uint16_t m;
   for (m = 0; m < d->segment_count && t >= d->segments[m].end_us; ++m) {
     before += d->segments[m].steps;
     start = d->segments[m].end_us;
   }
   p->target = before;
   p->load_from = 1;
-  p->segment_index = (uint8_t)(m + 1); /* past the end (or an empty segment m): load_segment holds */
+  /* past the end (or an empty segment m): load_segment goes on from the next one */
+  p->segment_index = (uint16_t)(m + 1);
+  p->segment_slot = (uint8_t)(m + 1 >= d->limits.max_segments ? 0 : m + 1);
+  p->segment_start = m < d->segment_count ? d->segments[m].end_us : start;
   if (m >= d->segment_count) {
     p->segment_index = m;
+    p->segment_slot = (uint8_t)(m >= d->limits.max_segments ? 0 : m);
+    p->segment_start = start;
     return;
   }
   {
@@ -549,6 +607,7 @@ static void plan_take_over(const swl1_device* d, uint32_t t, piece* p) {
     p->mode = MODE_SEGMENT;
     p->direction = s->steps < 0 ? -1 : 1;
     p->segment_index = m;
+    p->segment_slot = (uint8_t)m;
     p->segment_done = (int32_t)j;
     p->denominator = 2 * n;
     p->next_us = start + (uint32_t)(num / (2 * n));
@@ -556,6 +615,110 @@ static void plan_take_over(const swl1_device* d, uint32_t t, piece* p) {
     p->increment_us = s->interval_us;
     p->increment_frac = 2 * s->interval_rem;
   }
+}
+
+/* ---- streamed schedules (main loop) ------------------------------------------------------ */
+
+/* Steps the ramp needs to come to rest from rate_milli: at most rate² / (2·decel) (the
+ * ramp's sum falls short of the integral: it lowers the rate before each advance), + 1. */
+static uint32_t stop_steps(const swl1_device* d, uint32_t rate_milli) {
+  const uint64_t decel = d->limits.decel_millisteps_per_s_per_us;
+  if (rate_milli == 0) return 0;
+  if (decel == 0) return UINT32_MAX; /* no ramp: never enter a segment the host may not follow */
+  return (uint32_t)((uint64_t)rate_milli * rate_milli / (2 * decel * 1000000000ULL)) + 1;
+}
+
+/* Advance `cleared` over the segments received (see the file comment): a segment with
+ * steps needs, among the received segments after it, a knot at least stop_steps beyond
+ * its end in its direction; once all are received, all are. */
+static void update_cleared(swl1_device* d) {
+  uint16_t k = d->cleared;
+  if (d->segment_count >= d->schedule_count) {
+    k = d->segment_count;
+  } else {
+    while (k < d->segment_count) {
+      const swl1_segment* s = &d->segments[slot_of(d, k)];
+      if (s->steps != 0) {
+        /* positions fit 32 bits (swl1_init), so do the sums over held segments */
+        const uint32_t need = stop_steps(d, s->rate_milli);
+        int32_t beyond = 0;
+        uint16_t j;
+        uint8_t slot = slot_of(d, k);
+        int ok = 0;
+        for (j = (uint16_t)(k + 1); j < d->segment_count && !ok; ++j) {
+          int32_t ahead;
+          slot = next_slot(d, slot);
+          beyond += d->segments[slot].steps;
+          ahead = s->steps < 0 ? -beyond : beyond;
+          ok = ahead >= 0 && (uint32_t)ahead >= need;
+        }
+        if (!ok) break;
+      }
+      ++k;
+    }
+  }
+  /* no wake_now: the tick reads `cleared` only at a knot, when it runs anyway (a forced
+   * full tick for every segment line would delay the pulses it decides) */
+  SWL1_CRITICAL_BEGIN();
+  d->cleared = k;
+  SWL1_CRITICAL_END();
+}
+
+/* Whether the running schedule has reached segment `cleared` (not cleared, the schedule
+ * not complete) by device time t: the tick enters it at the last crossing of the last
+ * segment with steps before it (zero-step segments are passed at once), or at E if there
+ * is none. The same rule as DeviceModel's, from the clock alone. */
+static int underrun_reached(const swl1_device* d, uint32_t t) {
+  uint16_t j = d->cleared;
+  if (d->cleared >= d->schedule_count) return 0;
+  while (j > d->first) {
+    const swl1_segment* s = &d->segments[slot_of(d, (uint16_t)(j - 1))];
+    if (s->steps != 0) {
+      const uint32_t start = start_of(d, (uint16_t)(j - 1));
+      const uint64_t n = magnitude32(s->steps), duration = s->end_us - start;
+      if (t >= s->end_us) return 1;
+      if (t < start) return 0;
+      /* the last crossing, at start + (2n − 1)·D / 2n; 2n·(t − start) < 2n·D < 2^64 */
+      return 2 * n * (t - start) >= (2 * n - 1) * duration;
+    }
+    --j;
+  }
+  return 1; /* nothing with steps before it: reached at once */
+}
+
+/* The main loop's side of an underrun (the tick's is load_segment's): from the line's time
+ * alone, so that the replies do not depend on how far the tick has got. */
+static void check_underrun(swl1_device* d, uint32_t t) {
+  if (d->state != SWL1_STATE_SCHEDULE || !underrun_reached(d, t)) return;
+  SWL1_CRITICAL_BEGIN();
+  /* the tick ramps down when it reaches the segment (or has already) */
+  if (d->state == SWL1_STATE_SCHEDULE) d->state = SWL1_STATE_UNDERRUN;
+  SWL1_CRITICAL_END();
+}
+
+/* Free the slots of the segments that have finished by device time t (and that the tick,
+ * which runs ahead of the main loop, has left). */
+static void free_finished(swl1_device* d, uint32_t t) {
+  uint16_t running;
+  SWL1_CRITICAL_BEGIN();
+  running = d->mode == MODE_HOLD ? d->segment_count : d->segment_index;
+  SWL1_CRITICAL_END();
+  while (d->first < d->segment_count && d->first < running) {
+    const swl1_segment* s = &d->segments[d->first_slot];
+    if (!(s->end_us < t)) break;
+    d->base_end_us = s->end_us;
+    d->base_position += s->steps;
+    d->first_slot = next_slot(d, d->first_slot);
+    ++d->first;
+  }
+}
+
+/* Forget the schedule (Z, X). The tick must not be in mode segment. */
+static void clear_schedule(swl1_device* d) {
+  d->segment_count = d->schedule_count = d->cleared = d->first = 0;
+  d->first_slot = 0;
+  d->base_end_us = 0;
+  d->base_position = d->received_total = d->schedule_total = 0;
 }
 
 /* NULL if executed, else the refusal's reason. */
@@ -571,7 +734,7 @@ static const char* execute(swl1_device* d, const message* m, uint32_t now_abs, u
       d->last_step_t = 0u - d->limits.min_step_interval_us; /* the clock restarts at 0 */
       d->wake_now = 1;
       SWL1_CRITICAL_END();
-      d->segment_count = 0;
+      clear_schedule(d);
       d->velocity_rate = 0;
       d->velocity_p0_milli = d->held_milli = 0;
       d->velocity_t0 = 0;
@@ -579,7 +742,7 @@ static const char* execute(swl1_device* d, const message* m, uint32_t now_abs, u
     case 'V': {
       int64_t p0;
       uint8_t state = d->state, mode;
-      if (state == SWL1_STATE_SCHEDULE) return "STATE";
+      if (state == SWL1_STATE_SCHEDULE || state == SWL1_STATE_UNDERRUN) return "STATE";
       SWL1_CRITICAL_BEGIN();
       mode = d->mode;
       SWL1_CRITICAL_END();
@@ -604,36 +767,66 @@ static const char* execute(swl1_device* d, const message* m, uint32_t now_abs, u
       return 0;
     }
     case 'S': {
-      const uint32_t previous = d->segment_count ? d->segments[d->segment_count - 1].end_us : 0;
+      /* while a streamed schedule runs, into the slot of a finished segment */
+      const int streaming = d->state == SWL1_STATE_SCHEDULE && d->segment_count < d->schedule_count;
       const int64_t end = m->args[1], steps = m->args[2];
+      uint32_t previous;
       uint64_t n, duration;
       swl1_segment* s;
-      if (d->state != SWL1_STATE_VELOCITY) return "STATE";
+      if (d->state != SWL1_STATE_VELOCITY && !streaming) return "STATE";
       if (m->args[0] != (int64_t)d->segment_count) return "ORDER";
-      if (d->segment_count >= d->limits.max_segments) return "FULL";
+      if (streaming) free_finished(d, t);
+      if ((uint16_t)(d->segment_count - d->first) >= d->limits.max_segments) return "FULL";
+      previous = d->segment_count > d->first ? d->segments[slot_of(d, (uint16_t)(d->segment_count - 1))].end_us
+                                             : d->base_end_us;
       if (end <= (int64_t)previous || end > (int64_t)d->limits.max_segment_us) return "RANGE";
       if (steps > 2147483647LL || steps < -2147483647LL) return "RANGE";
       n = (uint64_t)(steps < 0 ? -steps : steps);
       duration = (uint64_t)(end - (int64_t)previous);
       if (n * 1000000000ULL > (uint64_t)d->limits.max_millisteps_per_s * duration) return "RANGE";
-      s = &d->segments[d->segment_count];
+      /* the last one completes the schedule: its sum must be E's (bounded by the rates) */
+      if (streaming && d->segment_count + 1u == d->schedule_count && d->received_total + steps != d->schedule_total)
+        return "COUNT";
+      s = &d->segments[slot_of(d, d->segment_count)]; /* a free slot: the tick does not read it */
       s->end_us = (uint32_t)end;
       s->steps = (int32_t)steps;
       s->interval_us = n ? (uint32_t)(duration / n) : 0;
       s->interval_rem = n ? (uint32_t)(duration % n) : 0;
       s->rate_milli = (uint32_t)(n * 1000000000ULL / duration);
+      d->received_total += (int32_t)steps;
+      SWL1_CRITICAL_BEGIN();
       ++d->segment_count; /* the tick reads segments only once E has been accepted */
+      SWL1_CRITICAL_END();
+      if (streaming) update_cleared(d);
       return 0;
     }
     case 'E': {
       int64_t total = 0, difference;
       uint8_t k;
+      /* a schedule longer than the buffer is streamed: S lines follow E */
+      const int streamed = m->args[0] > (int64_t)d->limits.max_segments;
       if (d->state != SWL1_STATE_VELOCITY) return "STATE";
-      if (d->segment_count == 0 || m->args[0] != (int64_t)d->segment_count) return "COUNT";
+      if (d->segment_count == 0 || (!streamed && m->args[0] != (int64_t)d->segment_count)) return "COUNT";
       for (k = 0; k < d->segment_count; ++k) total += d->segments[k].steps; /* ≤ 32 · 2^31 */
-      if (m->args[1] != total) return "COUNT";
+      if (streamed) {
+        /* the sum is checked when the last segment arrives; one out of reach never matches */
+        const int64_t reach =
+            (int64_t)((uint64_t)d->limits.max_millisteps_per_s * d->limits.max_segment_us / 1000000000ULL);
+        if (m->args[0] > (int64_t)SWL1_MAX_SCHEDULE_COUNT || m->args[1] > reach || m->args[1] < -reach) return "RANGE";
+      } else if (m->args[1] != total) {
+        return "COUNT";
+      }
       difference = schedule_reference_milli(d, t) - reference_milli(d, t);
       if (difference > 1000 || difference < -1000) return "RANGE";
+      d->schedule_count = (uint16_t)m->args[0]; /* the tick reads it only in mode segment */
+      d->schedule_total = (int32_t)m->args[1];
+      d->received_total = (int32_t)total;
+      update_cleared(d);
+      if (underrun_reached(d, t)) { /* too few segments to run on from here: the host sends more, then E again */
+        d->schedule_count = 0;
+        d->cleared = 0; /* the tick is in mode velocity: it reads neither */
+        return "COUNT";
+      }
       plan_take_over(d, t, &next);
       SWL1_CRITICAL_BEGIN();
       d->state = SWL1_STATE_SCHEDULE;
@@ -643,7 +836,15 @@ static const char* execute(swl1_device* d, const message* m, uint32_t now_abs, u
     }
     case 'X': {
       const uint8_t state = d->state;
-      if (state == SWL1_STATE_VELOCITY || state == SWL1_STATE_SCHEDULE) {
+      if (state == SWL1_STATE_UNDERRUN) { /* stop the ramp now, where the motor is */
+        SWL1_CRITICAL_BEGIN();
+        d->state = SWL1_STATE_STOPPED;
+        d->mode = MODE_HOLD;
+        d->target = d->position;
+        d->held_milli = (int64_t)d->position * 1000;
+        d->wake_now = 1;
+        SWL1_CRITICAL_END();
+      } else if (state == SWL1_STATE_VELOCITY || state == SWL1_STATE_SCHEDULE) {
         const int64_t held = reference_milli(d, t);
         d->held_milli = held;
         SWL1_CRITICAL_BEGIN();
@@ -660,7 +861,7 @@ static const char* execute(swl1_device* d, const message* m, uint32_t now_abs, u
         SWL1_CRITICAL_END();
       }
       d->velocity_rate = 0;
-      d->segment_count = 0;
+      clear_schedule(d); /* the tick holds or ramps: it reads no segment */
       return 0;
     }
   }
@@ -693,6 +894,7 @@ static size_t handle_line(swl1_device* d, uint32_t now_abs, char* out) {
   if (m.arg_count != arity) return reply_nack(out, m.seq, "SYNTAX");
   if (m.seq == 0) return reply_nack(out, 0, "SEQ");
   t = device_clock(d, now_abs);
+  check_underrun(d, t);
   if (m.command == 'Q') {
     size_t at = append_text(out, 0, "P ");
     at = append_u32(out, at, m.seq);

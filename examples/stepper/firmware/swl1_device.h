@@ -27,7 +27,16 @@
  * Watchdog (an extension of SWL1): during a move (a V with a non-zero rate, or a
  * schedule not yet finished), if no line with a valid CRC has arrived for more than
  * watchdog_us, the drive decelerates to rest at decel (steps/s²) and then holds;
- * Q reports state 4 (SWL1_STATE_WATCHDOG) from then on, until X, Z or a new V. */
+ * Q reports state 4 (SWL1_STATE_WATCHDOG) from then on, until X, Z or a new V.
+ *
+ * Streamed schedules (protocol.hpp): an E whose count exceeds max_segments makes the
+ * buffer a ring of max_segments slots; later S lines fill the slots of finished segments.
+ * The tick enters a segment only once it is *cleared*: received, and followed by received
+ * segments that reach at least its stopping distance (rate² / 2·decel, + 1 step) beyond its
+ * end, so that the deceleration ramp from its rate always ends inside what the host sent.
+ * Reaching a segment that is not cleared is an underrun: the same ramp as the watchdog's
+ * from the rate of the segment just finished, then hold; Q reports state 5
+ * (SWL1_STATE_UNDERRUN) until X (state 3), or Z. */
 #ifndef SWL1_DEVICE_H
 #define SWL1_DEVICE_H
 
@@ -64,13 +73,17 @@ extern "C" {
 #define SWL1_MAX_REPLY 48        /* the longest reply, "P <u32> <t> <pos> <state>*CCCC\n", is 44 */
 #define SWL1_SEGMENT_CAPACITY 32 /* the schedule buffer; limits.max_segments ≤ this */
 
-/* Q's state field: DeviceModel's 0–3, and 4 for a stop by the watchdog. */
+/* The longest streamed schedule (E's count): absolute segment indices are 16 bits. */
+#define SWL1_MAX_SCHEDULE_COUNT 65535u
+
+/* Q's state field: DeviceModel's 0–3 and 5, and 4 for a stop by the watchdog. */
 enum swl1_state {
   SWL1_STATE_IDLE = 0,
   SWL1_STATE_VELOCITY = 1,
   SWL1_STATE_SCHEDULE = 2,
   SWL1_STATE_STOPPED = 3,
-  SWL1_STATE_WATCHDOG = 4
+  SWL1_STATE_WATCHDOG = 4,
+  SWL1_STATE_UNDERRUN = 5 /* a streamed schedule reached a segment it had not been sent in time */
 };
 
 /* swl1_tick's result. */
@@ -83,7 +96,7 @@ typedef struct swl1_limits {
   uint32_t max_segment_us;                /* the device clock's range: end_us ≤ this (1 h) */
   uint32_t watchdog_us;                   /* host silence that stops a move (200 ms); 0: no watchdog */
   uint32_t min_step_interval_us;          /* no two pulses closer: 1e9 / max_millisteps_per_s − one tick (308) */
-  uint32_t decel_millisteps_per_s_per_us; /* the watchdog's deceleration: 10 = 10 000 steps/s² */
+  uint32_t decel_millisteps_per_s_per_us; /* the watchdog's (and underrun's) deceleration: 10 = 10 000 steps/s² */
   uint32_t max_millisteps_per_s; /* |V| ≤ this, every segment's |steps|·1e9 ≤ this·duration_us (3000 steps/s) */
   uint8_t max_segments;          /* 1 … SWL1_SEGMENT_CAPACITY */
 } swl1_limits;
@@ -108,7 +121,7 @@ typedef struct swl1_device {
   uint8_t clock_held;        /* the clock reached max_segment_us */
   int8_t direction;          /* of the running piece: +1 / −1 */
   uint8_t dir_negative;      /* the DIR pin */
-  uint8_t segment_index;     /* the running segment (mode segment) */
+  uint8_t segment_slot;      /* the running segment's slot in the ring (mode segment) */
   uint32_t wake_us;          /* now_us before which swl1_tick has nothing to do (swl1_tick_due) */
   uint32_t clock_start;      /* now_us at the clock start */
   int32_t position;          /* steps issued since Z */
@@ -126,8 +139,18 @@ typedef struct swl1_device {
   uint32_t ramp_phase;  /* nanosteps toward the next step */
   uint32_t last_tick_t; /* device clock of the previous tick (the ramp's) */
   uint32_t watchdog_stops;
-  /* --- the receiver's (main loop only) */
-  uint8_t segment_count; /* read by the tick once E is accepted */
+  uint32_t underrun_stops;
+  uint16_t segment_index; /* the running segment, absolute (read at the knots: kept out of the first 64 bytes) */
+  /* --- the receiver's (main loop only; the tick reads the counts once E is accepted) */
+  uint16_t segment_count;  /* segments received (absolute: first + those held) */
+  uint16_t schedule_count; /* E's count (0 before E) */
+  uint16_t cleared;        /* segments the tick may enter (see the file comment) */
+  uint16_t first;          /* the oldest segment held; those before it are finished and freed */
+  uint8_t first_slot;      /* … its slot */
+  uint32_t base_end_us;    /* end_us of segment first − 1 (0 if first is 0) */
+  int32_t base_position;   /* Σ steps of the segments before first */
+  int32_t received_total;  /* Σ steps of the segments received */
+  int32_t schedule_total;  /* E's total */
   uint8_t line_length;
   uint8_t line_overflow;
   uint8_t last_length;

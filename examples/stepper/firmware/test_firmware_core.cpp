@@ -2,7 +2,9 @@
 // reference receiver (DeviceModel) for every line of the fuzz corpus and ~40 000 random
 // lines, and the rig's move through StepperLink over the simulated wire (StepperSim):
 // 6000 steps, each pulse and each switch against the schedule swayless computed, the
-// watchdog's stop, and 1 % of the bytes corrupted or dropped.
+// watchdog's stop, and 1 % of the bytes corrupted or dropped; streamed schedules (the same
+// replies as DeviceModel through a small ring, the rig's move ramped at 800 mm/s² pulse by
+// pulse, an underrun, the watchdog mid-stream).
 #include <dirent.h>
 
 #include <algorithm>
@@ -63,6 +65,8 @@ class Twin {
     }
     return bytes.empty() ? send_line("", compare_position, why) : true;
   }
+
+  std::uint64_t now() const noexcept { return now_ - clock_start_; }  ///< device clock, µs (once started)
 
   std::string last_reply;  ///< DeviceModel's reply to the last line
   std::size_t lines = 0, queries = 0, schedules_taken = 0, segments_taken = 0;
@@ -375,4 +379,219 @@ TEST_CASE("StepperSim: the reference's velocity changes at the schedule's knots"
     ++matched;
   }
   CHECK(matched == wire.size() - 1);
+}
+
+// ---- streamed schedules ---------------------------------------------------------------------
+
+TEST_CASE("firmware core: a streamed schedule, the same replies as DeviceModel", "[stepper][firmware][stream]") {
+  // A buffer of 6 slots and schedules of 40 segments streamed into it at random moments,
+  // with retries, out-of-order lines and hosts that stop sending (underruns); the 25 µs
+  // ticks of the drive (the freeing of a slot depends on the tick having left it).
+  std::mt19937_64 rng(20261221);
+  auto uniform = [&](std::int64_t a, std::int64_t b) { return std::uniform_int_distribution<std::int64_t>(a, b)(rng); };
+  DriveLimits limits;
+  limits.max_step_rate = 1000;
+  limits.max_segment_us = 100000000;
+  limits.max_segments = 6;
+  std::size_t completed = 0, underruns = 0, fulls = 0, streamed = 0;
+  for (int session = 0; session < 60; ++session) {
+    Twin twin(limits);
+    std::uint32_t seq = 0;
+    std::string why;
+    auto send = [&](const std::string& line) {
+      const bool same = twin.send(line, true, &why);
+      INFO("session " << session << ": " << why);
+      REQUIRE(same);
+      return twin.last_reply;
+    };
+    send(encode_zero(++seq));
+    twin.advance(1000, true);
+    send(encode_velocity(++seq, 0));
+    // a ramp up, a cruise and a ramp down, in segments of 20 … 60 ms
+    std::vector<WireSegment> wire;
+    std::int64_t end = 0, total = 0;
+    const int n = 40;
+    for (int k = 0; k < n; ++k) {
+      const std::int64_t dur = uniform(20000, 60000);
+      const double rate = 600.0 * std::min({1.0, (k + 1) / 8.0, (n - k) / 8.0});
+      WireSegment w;
+      w.index = k;
+      w.end_us = (end += dur);
+      w.steps = k == 0 ? 0 : static_cast<std::int64_t>(rate * static_cast<double>(dur) * 1e-6);
+      total += w.steps;
+      wire.push_back(w);
+    }
+    for (int k = 0; k < 3; ++k) send(encode_segment(++seq, k, wire[k].end_us, wire[k].steps));
+    ++seq;
+    REQUIRE(send(encode_end(seq, n, total)) == encode_ack(seq));
+    const bool starve = session % 3 == 0;  // the host stops sending partway
+    const std::size_t stop_at = starve ? static_cast<std::size_t>(uniform(4, n - 2)) : n;
+    std::size_t next = 3;
+    std::string previous;
+    while (twin.now() < static_cast<std::uint64_t>(end) + 500000) {
+      twin.advance(static_cast<std::uint64_t>(uniform(1000, 12000)), true);
+      const int pick = static_cast<int>(uniform(0, 9));
+      if (pick < 6 && next < stop_at) {
+        std::int64_t index = static_cast<std::int64_t>(next);
+        if (uniform(0, 9) == 0) index += uniform(-1, 1);  // out of order
+        const std::string line = encode_segment(++seq, index, wire[next].end_us, wire[next].steps);
+        const std::string reply = send(line);
+        if (reply == encode_ack(seq) && index == static_cast<std::int64_t>(next)) ++next, ++streamed;
+        if (reply == encode_nack(seq, "FULL")) ++fulls;
+        previous = line;
+      } else if (pick < 7 && !previous.empty()) {
+        // a retry: re-acked if it was executed last, else executed now if it can be
+        const Message m = parse_line(previous).message;
+        if (send(previous) == encode_ack(m.seq) && m.args[0] == static_cast<std::int64_t>(next)) ++next, ++streamed;
+      } else {
+        send(encode_query(++seq));
+      }
+    }
+    const ParseResult q = parse_line(send(encode_query(++seq)));
+    REQUIRE(q.ok());
+    if (q.message.args[2] == static_cast<std::int64_t>(DeviceModel::State::underrun)) {
+      ++underruns;
+      CHECK(starve);
+      CHECK(q.message.args[1] <= total);  // no step beyond what was sent (all positive)
+      // X ends the stop; V is refused until then
+      ++seq;
+      CHECK(send(encode_velocity(seq, 1000)) == encode_nack(seq, "STATE"));
+      ++seq;
+      CHECK(send(encode_stop(seq)) == encode_ack(seq));
+      ++seq;
+      CHECK(send(encode_velocity(seq, 1000)) == encode_ack(seq));
+    } else {
+      CHECK(q.message.args[2] == static_cast<std::int64_t>(DeviceModel::State::schedule));
+      if (!starve) {
+        CHECK(q.message.args[1] == total);
+        ++completed;
+      }
+    }
+  }
+  std::printf(
+      "firmware core vs DeviceModel, streamed: %zu of 40 schedules completed, %zu underruns, %zu segments "
+      "streamed, %zu FULL refusals, identical replies\n",
+      completed, underruns, streamed, fulls);
+  CHECK(completed == 40);
+  CHECK(underruns == 20);
+  CHECK(fulls > 0);
+}
+
+TEST_CASE("StepperSim: a streamed ramped schedule, pulse by pulse", "[stepper][firmware][stream]") {
+  StepperSim drive;
+  REQUIRE(drive.ok());
+  const stepper_scenario::StreamRun run = stepper_scenario::run_streamed_rig(drive);
+  INFO(run.reason);
+  REQUIRE(run.completed);
+  REQUIRE(run.wire.size() > SWL1_SEGMENT_CAPACITY);
+  for (const WireSegment& w : run.wire) REQUIRE(w.steps >= 0);
+  const stepper_scenario::StreamTiming m = stepper_scenario::measure_stream(run);
+  std::printf(
+      "StepperSim streamed 800 mm/s^2: %zu segments (buffer %d), %zu pulses (pins %lld), %zu FULL, worst pulse "
+      "error %.1f us, worst knot error %.1f us over %zu knots\n",
+      run.wire.size(), SWL1_SEGMENT_CAPACITY, run.steps.size(), static_cast<long long>(run.pin_position),
+      run.full_refusals, m.worst_step_error_us, m.worst_knot_error_us, m.knots);
+  CHECK(run.total == 6000);
+  CHECK(run.steps.size() == 6000);
+  CHECK(run.pin_position == 6000);
+  CHECK(run.final_query->args[1] == 6000);
+  CHECK(run.full_refusals > 0);  // the buffer did fill: the stream waited for free slots
+  CHECK(m.worst_step_error_us <= StepperSim::tick_us + 1);
+  CHECK(m.worst_knot_error_us < 100);
+  // swl1_reference_rate (what crane_driver's trolley moves by) through the ring: every
+  // change at a knot with the knot's rate, and its integral the move's steps
+  const auto& changes = drive.rate_changes();
+  double position = 0;
+  for (std::size_t k = 0; k + 1 < changes.size(); ++k)
+    position += changes[k].steps_per_s * (changes[k + 1].t_us - changes[k].t_us) * 1e-6;
+  CHECK(changes.back().steps_per_s == 0);
+  CHECK(position == Approx(6000).margin(0.2));
+  std::size_t matched = 0, same = 0;
+  double start = 0, previous_rate = 0;
+  for (const WireSegment& w : run.wire) {
+    const double rate = static_cast<double>(w.steps) * 1e6 / (static_cast<double>(w.end_us) - start);
+    const double knot = run.t0_us + start;
+    start = static_cast<double>(w.end_us);
+    const bool change = rate != previous_rate;
+    previous_rate = rate;
+    if (w.index == 0) continue;
+    if (!change) {  // a cruise cut into equal segments: no change to see
+      ++same;
+      continue;
+    }
+    const auto it = std::find_if(changes.begin(), changes.end(),
+                                 [&](const StepperSim::RateChange& c) { return std::abs(c.t_us - knot) <= 1.0; });
+    INFO("segment " << w.index << " from " << knot << " us");
+    REQUIRE(it != changes.end());
+    CHECK(it->steps_per_s == Approx(rate).margin(1e-3));  // the firmware's rate: whole millisteps/s
+    ++matched;
+  }
+  CHECK(matched + same == run.wire.size() - 1);
+  std::printf("StepperSim streamed reference: %zu velocity changes (%zu knots without one), integral %.6f steps\n",
+              changes.size(), same, position);
+}
+
+TEST_CASE("StepperSim: a host that stops streaming: the underrun stops at rest", "[stepper][firmware][stream]") {
+  StepperSim drive;
+  stepper_scenario::StreamOptions o;
+  o.stop_pumping_s = 0;  // only what send_schedule sent: a buffer's worth
+  const stepper_scenario::StreamRun run = stepper_scenario::run_streamed_rig(drive, o);
+  REQUIRE(run.final_query);
+  REQUIRE(!run.steps.empty());
+  std::printf(
+      "StepperSim underrun: %zu of %zu segments sent (%lld steps), stopped at %lld = pins %lld, state %lld, last "
+      "pulse %.1f ms before the end\n",
+      run.segments_sent, run.wire.size(), static_cast<long long>(run.sent_steps),
+      static_cast<long long>(run.final_query->args[1]), static_cast<long long>(run.pin_position),
+      static_cast<long long>(run.final_query->args[2]), (drive.now_us() - run.steps.back().t_us) * 1e-3);
+  CHECK(run.final_query->args[2] == SWL1_STATE_UNDERRUN);
+  CHECK(run.final_query->args[1] == run.pin_position);
+  CHECK(run.segments_sent < run.wire.size());
+  CHECK(run.pin_position <= run.sent_steps);  // never beyond what it was told
+  // It went on as long as it could stop inside what it had: through the last segment after
+  // which the segments sent reach its stopping distance (DeviceModel::stop_steps), and
+  // then ramped down from that segment's rate.
+  const DeviceModel rule{DriveLimits{}};
+  std::int64_t end_position = 0, ramp = 0, at = 0;
+  double start = 0;
+  for (std::size_t k = 0; k < run.segments_sent; ++k) {
+    const WireSegment& w = run.wire[k];
+    const std::int64_t need =
+        rule.stop_steps(static_cast<std::uint64_t>(w.steps) * 1000000000ULL / static_cast<std::uint64_t>(w.end_us - start));
+    std::int64_t beyond = 0;
+    bool clear = w.steps == 0;
+    for (std::size_t j = k + 1; j < run.segments_sent && !clear; ++j) clear = (beyond += run.wire[j].steps) >= need;
+    if (!clear) break;
+    at += w.steps;
+    if (w.steps != 0) end_position = at, ramp = need - 1;
+    start = static_cast<double>(w.end_us);
+  }
+  std::printf("StepperSim underrun: cleared up to %lld steps, ramp of at most %lld steps from there\n",
+              static_cast<long long>(end_position), static_cast<long long>(ramp));
+  CHECK(run.pin_position >= end_position + ramp - 3);
+  CHECK(run.pin_position <= end_position + ramp);
+  CHECK(run.steps.back().t_us < drive.now_us() - 0.5e6);  // at rest
+  CHECK(drive.device().underrun_stops == 1);
+  CHECK(drive.device().watchdog_stops == 0);
+  CHECK(stepper_scenario::measure_stream(run).min_interval_us >= 1e6 / 2400.0 * (1 - 1e-3) - StepperSim::tick_us);
+}
+
+TEST_CASE("StepperSim: the watchdog stops a silent host's streamed schedule", "[stepper][firmware][stream]") {
+  StepperSim drive;
+  stepper_scenario::StreamOptions o;
+  o.silent_after_s = 1.3;
+  o.end_s = 2.5;
+  const stepper_scenario::StreamRun run = stepper_scenario::run_streamed_rig(drive, o);
+  REQUIRE(run.final_query);
+  REQUIRE(!run.steps.empty());
+  const double stop_ms = (run.steps.back().t_us - run.last_frame_us) * 1e-3;
+  std::printf("StepperSim streamed, silent host: last line at %.1f ms, last step %.1f ms later, state %lld\n",
+              (run.last_frame_us - run.t0_us) * 1e-3, stop_ms, static_cast<long long>(run.final_query->args[2]));
+  CHECK(run.final_query->args[2] == SWL1_STATE_WATCHDOG);
+  CHECK(run.final_query->args[1] == run.pin_position);
+  CHECK(run.pin_position <= run.sent_steps);
+  CHECK(stop_ms > 200);
+  CHECK(stop_ms <= 200 + 2400.0 / 10000 * 1e3 + 1);  // 200 ms + one deceleration from 2400 steps/s
+  CHECK(drive.device().watchdog_stops == 1);
+  CHECK(drive.device().underrun_stops == 0);
 }

@@ -1,7 +1,8 @@
 // The firmware image itself (SWL1_FIRMWARE_ELF, built by avr-gcc) under simavr, driven by
 // the host's StepperLink: the rig's move pulse by pulse against the schedule swayless
 // computed, the watchdog's stop when the host falls silent, and 1 % of the serial bytes
-// corrupted or dropped.
+// corrupted or dropped; the rig's move ramped at 800 mm/s², streamed through the 32-slot
+// ring, an underrun and the watchdog mid-stream.
 #include <catch2/catch.hpp>
 #include <cstdint>
 #include <cstdio>
@@ -93,4 +94,71 @@ TEST_CASE("firmware under simavr: 1 % of the serial bytes corrupted or dropped",
   }
   std::printf("simavr with 1%% byte errors: %d of %d runs completed, %d stopped at rest with a reason\n", completed,
               seeds, stopped);
+}
+
+TEST_CASE("firmware under simavr: a streamed ramped schedule", "[stepper][firmware][simavr][stream]") {
+  // The rig's move ramped at 800 mm/s²: 50 segments through the 32-slot ring, sent while it
+  // runs; every pulse and every knot against the schedule swayless computed.
+  AvrDrive drive(SWL1_FIRMWARE_ELF);
+  const stepper_scenario::StreamRun run = stepper_scenario::run_streamed_rig(drive);
+  INFO(run.reason);
+  REQUIRE(run.completed);
+  REQUIRE(run.wire.size() > SWL1_SEGMENT_CAPACITY);
+  for (const auto& w : run.wire) REQUIRE(w.steps >= 0);
+  const stepper_scenario::StreamTiming m = stepper_scenario::measure_stream(run);
+  std::printf(
+      "simavr streamed 800 mm/s^2: %zu segments (buffer %d), %zu pulses (pins %lld, device %lld), %zu FULL, worst "
+      "pulse error %.1f us, worst knot error %.1f us over %zu knots, min interval %.1f us; tick ISR longest %llu "
+      "cycles\n",
+      run.wire.size(), SWL1_SEGMENT_CAPACITY, run.steps.size(), static_cast<long long>(run.pin_position),
+      static_cast<long long>(run.final_query->args[1]), run.full_refusals, m.worst_step_error_us,
+      m.worst_knot_error_us, m.knots, m.min_interval_us, static_cast<unsigned long long>(drive.longest_tick_cycles()));
+  CHECK(run.total == 6000);
+  CHECK(run.steps.size() == 6000);
+  CHECK(run.pin_position == 6000);
+  CHECK(run.final_query->args[1] == 6000);
+  CHECK(run.full_refusals > 0);
+  CHECK(m.knots == run.wire.size() - 1);  // all but the leading segment without steps
+  CHECK(m.worst_knot_error_us < 100);
+  CHECK(m.worst_step_error_us < 100);
+  CHECK(m.min_interval_us >= 1e6 / 2400.0 * (1 - 1e-3) - tick_us);
+}
+
+TEST_CASE("firmware under simavr: an underrun stops at rest; the watchdog still stops a silent host",
+          "[stepper][firmware][simavr][underrun]") {
+  {
+    AvrDrive drive(SWL1_FIRMWARE_ELF);
+    stepper_scenario::StreamOptions o;
+    o.stop_pumping_s = 0;  // only what send_schedule sent
+    o.end_s = 3.5;
+    const stepper_scenario::StreamRun run = stepper_scenario::run_streamed_rig(drive, o);
+    REQUIRE(run.final_query);
+    REQUIRE(!run.steps.empty());
+    std::printf("simavr underrun: %zu of %zu segments sent (%lld steps), state %lld at %lld = pins %lld\n",
+                run.segments_sent, run.wire.size(), static_cast<long long>(run.sent_steps),
+                static_cast<long long>(run.final_query->args[2]), static_cast<long long>(run.final_query->args[1]),
+                static_cast<long long>(run.pin_position));
+    CHECK(run.final_query->args[2] == SWL1_STATE_UNDERRUN);
+    CHECK(run.final_query->args[1] == run.pin_position);
+    CHECK(run.segments_sent < run.wire.size());
+    CHECK(run.pin_position <= run.sent_steps);
+    CHECK(run.steps.back().t_us < drive.now_us() - 0.5e6);  // at rest
+  }
+  {
+    AvrDrive drive(SWL1_FIRMWARE_ELF);
+    stepper_scenario::StreamOptions o;
+    o.silent_after_s = 1.3;
+    o.end_s = 2.2;
+    const stepper_scenario::StreamRun run = stepper_scenario::run_streamed_rig(drive, o);
+    REQUIRE(run.final_query);
+    REQUIRE(!run.steps.empty());
+    const double stop_ms = (run.steps.back().t_us - run.last_frame_us) * 1e-3;
+    std::printf("simavr streamed, silent host: last step %.1f ms after the last line, state %lld\n", stop_ms,
+                static_cast<long long>(run.final_query->args[2]));
+    CHECK(run.final_query->args[2] == SWL1_STATE_WATCHDOG);
+    CHECK(run.final_query->args[1] == run.pin_position);
+    CHECK(run.pin_position <= run.sent_steps);
+    CHECK(stop_ms > 200);
+    CHECK(stop_ms <= 200 + 2400.0 / 10000 * 1e3 + 1);
+  }
 }

@@ -935,6 +935,16 @@ class RigPlant {
   Scalar wn() const noexcept { return rig_.linearisation().natural_frequency(0); }
   Scalar zeta() const noexcept { return rig_.linearisation().damping_ratio(0); }
   Scalar drive_acceleration() const noexcept { return accel_; }
+  /// The drive's acceleration limit for the commands from now on (0: an ideal drive);
+  /// e.g. 0 when the commands are already a ramped drive's velocity (a stepper
+  /// firmware that executes the ramps, crane_driver's full chain).
+  /// @throws std::invalid_argument on a negative or NaN value.
+  void set_drive_acceleration(Scalar a) {
+    using std::isnan;
+    if (isnan(a) || a < Scalar(0))
+      validate::fail("RigPlant", "drive_acceleration", "be >= 0 (0: an ideal drive)", static_cast<double>(a));
+    accel_ = a;
+  }
   const PendulumRig<Scalar>& rig() const noexcept { return rig_; }
   const PiecewiseLinearVelocity<Scalar>& motion() const noexcept { return motion_; }
 
