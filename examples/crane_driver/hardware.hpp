@@ -109,12 +109,13 @@ inline std::vector<HostLine> maneuver_lines(double first_step_velocity, double p
   lines.push_back({0.0, "zero", encode_zero(1)});
   std::uint32_t seq = 2;
   for (const RateKnot& k : encoder.first_step_rates(first_step_velocity, ramp_time, first_ramp_time))
-    lines.push_back({pre_roll + 1e-6 * static_cast<double>(k.t_us), "step", encode_velocity(seq++, k.millisteps_per_s)});
+    lines.push_back(
+        {pre_roll + 1e-6 * static_cast<double>(k.t_us), "step", encode_velocity(seq++, k.millisteps_per_s)});
   if (t_lock && from_step) {
     const std::vector<std::string> schedule =
         first_ramp_time > 0
-            ? encoder.schedule_lines(encoder.ramp_segments(RampedProfile<double>(*from_step, ramp_time, first_ramp_time)),
-                                     seq)
+            ? encoder.schedule_lines(
+                  encoder.ramp_segments(RampedProfile<double>(*from_step, ramp_time, first_ramp_time)), seq)
             : encoder.schedule_lines(*from_step, seq);
     for (const std::string& l : schedule) lines.push_back({*t_lock, "schedule", l});
   }

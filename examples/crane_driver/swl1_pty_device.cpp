@@ -122,8 +122,7 @@ int main() {
       "\"segments_received\": %zu, \"steps_received\": %lld}\n",
       lines, refused, queries, device.commands_executed(), static_cast<int>(device.state()), device.segments().size(),
       static_cast<long long>(schedule_steps), static_cast<long long>(std::llround(device.reference(schedule_end_us))),
-      static_cast<long long>(last_now), device.segments_received(),
-      static_cast<long long>(device.steps_received()));
+      static_cast<long long>(last_now), device.segments_received(), static_cast<long long>(device.steps_received()));
   ::close(slave);
   ::close(master);
   return 0;

@@ -102,8 +102,9 @@ class StepperLink {
   /// @throws std::invalid_argument if the rate exceeds max_step_rate.
   void set_rate(std::int64_t millisteps_per_s) {
     if (std::abs(millisteps_per_s) > config_.limits.max_millisteps_per_s())
-      throw std::invalid_argument("StepperLink: V at " + std::to_string(millisteps_per_s) +
-                                  " millisteps/s, above max_step_rate = " + std::to_string(config_.limits.max_step_rate));
+      throw std::invalid_argument(
+          "StepperLink: V at " + std::to_string(millisteps_per_s) +
+          " millisteps/s, above max_step_rate = " + std::to_string(config_.limits.max_step_rate));
     pending_.clear();
     transact(encode_velocity(next_seq(), millisteps_per_s));
   }
@@ -288,8 +289,7 @@ class StepperLink {
           last = "unreadable reply '" + *reply + "' (" + to_string(p.error) + ")";
           continue;
         }
-        if (later && p.message.command == 'N' && p.message.seq == seq && p.message.reason == later)
-          return std::nullopt;
+        if (later && p.message.command == 'N' && p.message.seq == seq && p.message.reason == later) return std::nullopt;
         if (p.message.command == 'N' && (p.message.seq == seq || p.message.seq == 0)) {
           last = "refused: " + *reply;
           break;  // retry

@@ -737,7 +737,7 @@ class DeviceModel {
   std::size_t schedule_count_ = 0;     ///< E's count
   std::size_t cleared_ = 0;
   std::int64_t received_total_ = 0, schedule_total_ = 0;
-  Ramp under_;  ///< the underrun's
+  Ramp under_;                   ///< the underrun's
   std::int64_t rate_milli_ = 0;  ///< under V: r(t) = p0_ + rate·(t − t0_)
   double p0_ = 0;
   std::int64_t t0_ = 0;

@@ -229,13 +229,13 @@ struct StreamOptions {
 struct StreamRun {
   bool completed = false;  ///< the whole schedule sent and the final Q: schedule state at the total
   std::string reason;
-  double t0_us = -1;                ///< V's '\n' (the clock start)
-  double last_frame_us = -1;        ///< the last line before the host fell silent
-  std::vector<WireSegment> wire;    ///< the schedule
-  std::size_t segments_sent = 0;    ///< … of which the device accepted these (in order)
-  std::int64_t sent_steps = 0;      ///< their steps
-  std::size_t full_refusals = 0;    ///< pumps that found the buffer full
-  std::int64_t total = 0;           ///< E's
+  double t0_us = -1;              ///< V's '\n' (the clock start)
+  double last_frame_us = -1;      ///< the last line before the host fell silent
+  std::vector<WireSegment> wire;  ///< the schedule
+  std::size_t segments_sent = 0;  ///< … of which the device accepted these (in order)
+  std::int64_t sent_steps = 0;    ///< their steps
+  std::size_t full_refusals = 0;  ///< pumps that found the buffer full
+  std::int64_t total = 0;         ///< E's
   std::optional<Message> final_query;
   std::vector<StepEvent> steps;
   std::int64_t pin_position = 0;
@@ -328,7 +328,8 @@ inline StreamTiming measure_stream(const StreamRun& run) {
     if (w.steps > 0 && n + static_cast<std::size_t>(w.steps) <= t.size()) {
       for (std::int64_t j = 1; j <= w.steps; ++j) {
         const double ideal = start + static_cast<double>(2 * j - 1) * d / static_cast<double>(2 * w.steps);
-        m.worst_step_error_us = std::max(m.worst_step_error_us, std::abs(t[n + static_cast<std::size_t>(j) - 1] - ideal));
+        m.worst_step_error_us =
+            std::max(m.worst_step_error_us, std::abs(t[n + static_cast<std::size_t>(j) - 1] - ideal));
       }
       const double knot = t[n + static_cast<std::size_t>(w.steps) - 1] + 0.5 * d / static_cast<double>(w.steps);
       m.worst_knot_error_us = std::max(m.worst_knot_error_us, std::abs(knot - static_cast<double>(w.end_us)));

@@ -556,8 +556,8 @@ TEST_CASE("StepperSim: a host that stops streaming: the underrun stops at rest",
   double start = 0;
   for (std::size_t k = 0; k < run.segments_sent; ++k) {
     const WireSegment& w = run.wire[k];
-    const std::int64_t need =
-        rule.stop_steps(static_cast<std::uint64_t>(w.steps) * 1000000000ULL / static_cast<std::uint64_t>(w.end_us - start));
+    const std::int64_t need = rule.stop_steps(static_cast<std::uint64_t>(w.steps) * 1000000000ULL /
+                                              static_cast<std::uint64_t>(w.end_us - start));
     std::int64_t beyond = 0;
     bool clear = w.steps == 0;
     for (std::size_t j = k + 1; j < run.segments_sent && !clear; ++j) clear = (beyond += run.wire[j].steps) >= need;

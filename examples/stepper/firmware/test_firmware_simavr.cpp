@@ -111,8 +111,8 @@ TEST_CASE("firmware under simavr: a streamed ramped schedule", "[stepper][firmwa
       "pulse error %.1f us, worst knot error %.1f us over %zu knots, min interval %.1f us; tick ISR longest %llu "
       "cycles\n",
       run.wire.size(), SWL1_SEGMENT_CAPACITY, run.steps.size(), static_cast<long long>(run.pin_position),
-      static_cast<long long>(run.final_query->args[1]), run.full_refusals, m.worst_step_error_us,
-      m.worst_knot_error_us, m.knots, m.min_interval_us, static_cast<unsigned long long>(drive.longest_tick_cycles()));
+      static_cast<long long>(run.final_query->args[1]), run.full_refusals, m.worst_step_error_us, m.worst_knot_error_us,
+      m.knots, m.min_interval_us, static_cast<unsigned long long>(drive.longest_tick_cycles()));
   CHECK(run.total == 6000);
   CHECK(run.steps.size() == 6000);
   CHECK(run.pin_position == 6000);
