@@ -76,6 +76,21 @@ def crc16(body):  # CRC-16/CCITT-FALSE, independent of protocol.hpp
 assert crc16("123456789") == 0x29B1
 
 
+def on_pty_device(*flags):
+    """crane_driver --stepper SLAVE FLAGS against a fresh swl1_pty_device: (slave, the
+    driver's JSON or None, the device's summary)."""
+    dev = subprocess.Popen([args.device], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        slave = dev.stdout.readline().strip()
+        check(slave.startswith("/dev/"), f"swl1_pty_device: slave {slave!r}")
+        j = json_run("--stepper", slave, *flags, timeout=60)
+    finally:
+        dev.stdin.close()
+        summary = dev.stdout.readline()
+        dev.wait(timeout=10)
+    return slave, j, json.loads(summary)
+
+
 def fields(line):
     body, _, crc = line.partition("*")
     check(len(crc) == 4 and int(crc, 16) == crc16(body), f"line {line!r}: CRC")
@@ -257,16 +272,7 @@ else:
     # --- --stepper PATH: the wall-clock host against a DeviceModel on a pty ---
     bad_input(("--stepper", "/dev/ttyNOPE-swayless", *LIMITS), "/dev/ttyNOPE-swayless", "cannot open")
     bad_input(("--stepper", "/dev/ttyNOPE-swayless", *LIMITS, "--frame-drop", "0.1"), "--frame-drop 0.1")
-    dev = subprocess.Popen([args.device], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    try:
-        slave = dev.stdout.readline().strip()
-        check(slave.startswith("/dev/"), f"swl1_pty_device: slave {slave!r}")
-        j = json_run("--stepper", slave, *LIMITS, "--noise", "0.05", timeout=60)
-    finally:
-        dev.stdin.close()
-        summary = dev.stdout.readline()
-        dev.wait(timeout=10)
-    d = json.loads(summary)
+    slave, j, d = on_pty_device(*LIMITS, "--noise", "0.05")
     if j:
         h = j["host"]
         print(f"--stepper {slave}: wn error {j['estimate']['wn_error_percent']:+.4f} %, {len(h['lines'])} lines, "
@@ -286,16 +292,7 @@ else:
           and d["position_at_schedule_end"] == 6000 and d["state"] == 2, f"device summary {d}")
 
     # --- the same with a ramped drive: the schedule streamed on the wall clock ---
-    dev = subprocess.Popen([args.device], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    try:
-        slave = dev.stdout.readline().strip()
-        j = json_run("--stepper", slave, *LIMITS, "--noise", "0.05", "--plant", "double", "--drive-accel", "800",
-                     timeout=60)
-    finally:
-        dev.stdin.close()
-        summary = dev.stdout.readline()
-        dev.wait(timeout=10)
-    d = json.loads(summary)
+    slave, j, d = on_pty_device(*LIMITS, "--noise", "0.05", "--plant", "double", "--drive-accel", "800")
     if j:
         h = j["host"]
         check(h["completed"] and h["stop_reason"] == "" and h["scheduled_steps"] == 6000 and h["device"]
