@@ -631,13 +631,17 @@ class DeviceModel {
     }
   }
 
-  /// Forget the finished segments of a streamed schedule: their slots take new ones.
-  void free_finished(std::int64_t now) {
+  /// How many held segments of a streamed schedule have finished by now (their slots are free).
+  std::size_t finished_segments(std::int64_t now) const noexcept {
     std::size_t n = 0;
-    while (n < segments_.size() && segments_[n].end_us < now) {
-      base_end_ = segments_[n].end_us;
-      base_position_ += segments_[n].steps;
-      ++n;
+    while (n < segments_.size() && segments_[n].end_us < now) ++n;
+    return n;
+  }
+  /// Forget the first n held segments: their slots take new ones.
+  void forget_segments(std::size_t n) noexcept {
+    for (std::size_t k = 0; k < n; ++k) {
+      base_end_ = segments_[k].end_us;
+      base_position_ += segments_[k].steps;
     }
     segments_.erase(segments_.begin(), segments_.begin() + static_cast<std::ptrdiff_t>(n));
     first_ += n;
@@ -667,8 +671,10 @@ class DeviceModel {
         const bool streaming = state_ == State::schedule && received < schedule_count_;
         if (state_ != State::velocity && !streaming) return "STATE";
         if (m.args[0] != static_cast<std::int64_t>(received)) return "ORDER";
-        if (streaming) free_finished(now);
-        if (segments_.size() >= limits_.max_segments) return "FULL";
+        // the finished segments' slots are free; they are forgotten only if S is accepted
+        // (a refusal changes nothing), and forgetting them does not move prev
+        const std::size_t finished = streaming ? finished_segments(now) : 0;
+        if (segments_.size() - finished >= limits_.max_segments) return "FULL";
         const std::int64_t prev = segments_.empty() ? base_end_ : segments_.back().end_us;
         const std::int64_t end = m.args[1];
         if (end <= prev || end > limits_.max_segment_us) return "RANGE";
@@ -681,6 +687,7 @@ class DeviceModel {
         // the last one completes the schedule: the sum must be E's (bounded by the rates)
         if (streaming && received + 1 == schedule_count_ && received_total_ + w.steps != schedule_total_)
           return "COUNT";
+        forget_segments(finished);
         segments_.push_back(w);
         received_total_ += w.steps;
         if (streaming) update_cleared();

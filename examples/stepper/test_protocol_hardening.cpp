@@ -220,6 +220,41 @@ TEST_CASE("hardening: a new StepperLink session on a device that has seen higher
   CHECK(second.schedule_lines(stepper_test::rig_profile(), UINT32_MAX - 5).back() == encode_end(UINT32_MAX, 5, 6000));
 }
 
+TEST_CASE("hardening: a refused streamed segment changes nothing", "[stepper][hardening]") {
+  // fuzz_swl1 found it: S freed the finished segments' slots before its range check, so a
+  // refused S still changed what the device held (fuzz_corpus/regress_refused_stream_segment)
+  DriveLimits three;
+  three.max_step_rate = 1000;
+  three.max_segments = 3;
+  DeviceModel d(three);
+  d.handle(encode_zero(1));
+  d.handle(encode_velocity(2, 0));
+  REQUIRE(d.handle(encode_segment(3, 0, 100000, 0)) == encode_ack(3));
+  REQUIRE(d.handle(encode_segment(4, 1, 200000, 50)) == encode_ack(4));
+  REQUIRE(d.handle(encode_segment(5, 2, 300000, 50)) == encode_ack(5));
+  REQUIRE(d.handle(encode_end(6, 5, 200)) == encode_ack(6));  // streamed: 5 > 3 slots
+  const std::int64_t t = 150000;                              // segment 0 has finished
+  const double reference = d.reference(t);
+  CHECK(d.handle(encode_segment(7, 3, 300000, 50), t) == encode_nack(7, "RANGE"));  // ends with its predecessor
+  CHECK(d.handle(encode_segment(7, 3, 301000, 900), t) == encode_nack(7, "RANGE"));  // 900 steps in 1 ms
+  CHECK(d.segments().size() == 3);
+  CHECK(d.segments().front().index == 0);  // still held: the refusals forgot nothing
+  CHECK(d.reference(t) == Approx(reference));
+  CHECK(d.handle(encode_segment(7, 3, 400000, 60), t) == encode_ack(7));  // and accepted (not the last one)
+  CHECK(d.segments().front().index == 1);  // only now is the finished one forgotten
+  // a last segment whose sum is not E's is refused, and changes nothing either
+  const std::int64_t t2 = 250000;  // segment 1 has finished
+  REQUIRE(d.segments().size() == 3);
+  CHECK(d.handle(encode_segment(8, 4, 500000, 41), t2) == encode_nack(8, "COUNT"));
+  CHECK(d.segments().size() == 3);
+  CHECK(d.segments().front().index == 1);
+  CHECK(d.reference(t) == Approx(reference));
+  CHECK(d.handle(encode_segment(8, 4, 500000, 40), t2) == encode_ack(8));
+  CHECK(d.segments().front().index == 2);
+  CHECK(d.segments().size() == 3);
+  CHECK(d.reference(500000) == Approx(200));
+}
+
 TEST_CASE("hardening: the device's states and a stop that keeps the position", "[stepper][hardening]") {
   DeviceModel d;
   // S and E only while a V runs
