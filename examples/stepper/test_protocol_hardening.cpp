@@ -235,13 +235,13 @@ TEST_CASE("hardening: a refused streamed segment changes nothing", "[stepper][ha
   REQUIRE(d.handle(encode_end(6, 5, 200)) == encode_ack(6));  // streamed: 5 > 3 slots
   const std::int64_t t = 150000;                              // segment 0 has finished
   const double reference = d.reference(t);
-  CHECK(d.handle(encode_segment(7, 3, 300000, 50), t) == encode_nack(7, "RANGE"));  // ends with its predecessor
+  CHECK(d.handle(encode_segment(7, 3, 300000, 50), t) == encode_nack(7, "RANGE"));   // ends with its predecessor
   CHECK(d.handle(encode_segment(7, 3, 301000, 900), t) == encode_nack(7, "RANGE"));  // 900 steps in 1 ms
   CHECK(d.segments().size() == 3);
   CHECK(d.segments().front().index == 0);  // still held: the refusals forgot nothing
   CHECK(d.reference(t) == Approx(reference));
   CHECK(d.handle(encode_segment(7, 3, 400000, 60), t) == encode_ack(7));  // and accepted (not the last one)
-  CHECK(d.segments().front().index == 1);  // only now is the finished one forgotten
+  CHECK(d.segments().front().index == 1);                                 // only now is the finished one forgotten
   // a last segment whose sum is not E's is refused, and changes nothing either
   const std::int64_t t2 = 250000;  // segment 1 has finished
   REQUIRE(d.segments().size() == 3);
