@@ -23,19 +23,20 @@ using namespace swayless;
 namespace {
 
 // The rig's response to a velocity step at t = 0 (from rest; 240 mm/s: the
-// shaper's first step on the example move), sampled at 300 Hz to 0.6 s: the
-// payload relative to the trolley (noise-free) and the trolley.
+// shaper's first step on the example move; a ramp at `acceleration` mm/s², 0: a
+// jump), sampled at 300 Hz to 0.6 s: the payload relative to the trolley
+// (noise-free) and the trolley.
 struct RigLog {
   std::vector<double> t, y, trolley;
   double wn = 0, zeta = 0, w2 = 0, participation = 1;
 };
 
-RigLog rig_step(const RigParameters<double>& p, double speed = 240) {
+RigLog rig_step(const RigParameters<double>& p, double speed = 240, double acceleration = 0) {
   RigOptions<double> tight;
   tight.relative_tolerance = 1e-11;
   tight.absolute_tolerance = 1e-12;
   PendulumRig<double> rig(p, tight);
-  const auto motion = PiecewiseLinearVelocity<double>::staircase({0.0}, {speed});
+  const auto motion = PiecewiseLinearVelocity<double>::staircase({0.0}, {speed}, acceleration);
   RigLog log;
   for (int k = 0; k <= 180; ++k) {
     const double t = k / 300.0;
@@ -128,6 +129,29 @@ TEST_CASE("identify: two modes on the double-pendulum rig, noise-free", "[identi
     CHECK(std::abs(free_gain.scale - 1) < (linear ? 1e-3 : 0.02));
     CHECK(std::abs(free_gain.participation - log.participation) < (linear ? 1e-3 : 5e-3));
   }
+}
+
+TEST_CASE("identify: two modes behind a ramping drive, noise-free: the true basin", "[identify][second-mode]") {
+  // crane_driver's first step (60 mm/s) ramped by the drive, the offset known
+  // (as crane_driver has it) or not. At 1500 and 2000 mm/s² with the offset
+  // known the one-mode fit is 9 % low with ζ̂ = −0.10, and a search over ω2 with
+  // (ω1, ζ1) held there fitted ω̂2 = 47 rad/s and ω̂1 +2.35 / +2.22 % (the true
+  // ω2: 20.0); the grid over (ω1, ω2) finds the true basin in every case (0.02 %)
+  for (const double acceleration : {800.0, 1500.0, 2000.0, 5000.0})
+    for (const bool offset_known : {true, false}) {
+      const RigLog log = rig_step(double_rig(), 60, acceleration);
+      IdentifyOptions<double> o = rig_options(SecondMode::automatic);
+      o.offset_known = offset_known;
+      const auto two = identify(log.t, log.y, log.trolley, o);
+      INFO(acceleration << " mm/s^2, offset known " << offset_known << ": wn " << two.wn << ", w2 " << two.second_wn
+                        << ", Gamma1 " << two.participation << " (rig: wn " << log.wn << ", w2 " << log.w2
+                        << ", Gamma1 " << log.participation << ")");
+      REQUIRE(two.valid());
+      CHECK(two.second_mode);
+      CHECK(swayless_test::rel_err(two.wn, log.wn) < 1e-3);
+      CHECK(swayless_test::rel_err(two.second_wn, log.w2) < 5e-3);
+      CHECK(std::abs(two.participation - log.participation) < 2e-3);
+    }
 }
 
 TEST_CASE("identify: two modes with 0.5 mm noise: efficient, honest, Gamma1 recovered", "[identify][second-mode]") {

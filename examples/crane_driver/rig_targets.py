@@ -68,6 +68,7 @@ PHASES = (("0", "0"), ("pi/2", repr(math.pi / 2)), ("pi", repr(math.pi)), ("3pi/
 # ctest asserts the targets on these only. Filled in from that run, not tuned.
 MET_IN_FULL_RUN = (
     "A single",
+    "A double",
     "B single default",
     "B single midpoint",
     "B double midpoint",

@@ -81,11 +81,16 @@
 /// log does not carry ζ2: Γ2 r2 is ~0.6 mm of a 20 rad/s mode over 0.6 s, whose
 /// decay at any plausible ζ2 (≤ 0.05) changes it by less than the noise. The
 /// second mode's content in the first 0.1–0.2 s after the step is what pins Γ1.
-/// The fit starts from the one-mode fit: a grid of ω2 from 1.5 ω̂1 to 25 periods
-/// over the span or 0.45 of the Nyquist rate (steps as above) with (ω1, ζ1) at
-/// the one-mode solution, then Levenberg–Marquardt from its two lowest minima
-/// on the same kept samples (outliers as the one-mode fit marked them). Its
-/// covariance is s²(JᵀJ)⁻¹ of all its parameters, ζ̂1 < 0 clamped as above.
+/// The fit starts from a grid about the one-mode fit, whose (ω̂, ζ̂) the second
+/// mode biases (on the example rig with a 2000 mm/s² drive: ω̂ −9 %, ζ̂ = −0.10;
+/// a grid of ω2 alone with (ω1, ζ1) held there led to a wrong basin, ω̂1 +2.2 %):
+/// ω1 = ω̂ (1 + 0.04 k), |k| ≤ 4, ζ1 = ζ̂ within [0, 0.2], and ω2 from 1.5 ω̂ to
+/// 25 periods over the span or 0.45 of the Nyquist rate (steps as above); its
+/// cost needs the modes' values only (8 signals: one real sweep per ω1 and per
+/// ω2, then 9 products per sample and point). Levenberg–Marquardt from the
+/// grid's two lowest local minima on the same kept samples (outliers as the
+/// one-mode fit marked them); the lowest cost wins. Its covariance is
+/// s²(JᵀJ)⁻¹ of all its parameters, ζ̂1 < 0 clamped as above.
 /// automatic: a test of whether the one-mode ω̂1 is biased (Hausman's): under
 /// a single mode both fits are consistent and the one-mode fit is efficient, so
 /// d = ω̂1,two − ω̂1,one has variance σ²two − σ²one and d²/(σ²two − σ²one) is χ²₁;
@@ -1226,6 +1231,8 @@ class TwoModeProblem {
  public:
   using Real = IdentifyReal<Scalar>;
   static constexpr int signals = 20, max_linear = 7, max_parameters = 10;
+  /// At most this many values of ω1 in grid().
+  static constexpr std::size_t max_grid_rows = 9;
   using D = Dual<Real, 2>;
   using Gram = Eigen::Matrix<Real, signals, signals>;
   using Signal = Eigen::Matrix<Real, signals, 1>;
@@ -1286,24 +1293,8 @@ class TwoModeProblem {
   /// The Gram matrix of the signals at θ (two sweeps; the first mode's reused
   /// from `store` if (ω1, ζ1) are those of the last call).
   void gram(const NlVec& th, Gram& g) noexcept {
-    const Real w1 = th(0), z1 = zeta1(th), w2 = wn2(th), z2 = zeta2(th);
-    if (!(stored_w1_ == w1 && stored_z1_ == z1)) {
-      sweep_driven_mode(h_, velocity_, m_, D::variable(w1, 0), D::variable(z1, 1), fraction_, initial_velocity_, same_,
-                        [&](std::size_t k, const D& f, const D& a, const D& b) {
-                          Real* s = store_ + 9 * k;
-                          s[0] = f.v;
-                          s[1] = a.v;
-                          s[2] = b.v;
-                          s[3] = f.d[0];
-                          s[4] = f.d[1];
-                          s[5] = a.d[0];
-                          s[6] = a.d[1];
-                          s[7] = b.d[0];
-                          s[8] = b.d[1];
-                        });
-      stored_w1_ = w1;
-      stored_z1_ = z1;
-    }
+    const Real w2 = wn2(th), z2 = zeta2(th);
+    store_first_mode(th);
     g.setZero();
     Signal s;
     sweep_driven_mode(h_, velocity_, m_, D::variable(w2, 0), D::variable(z2, 1), fraction_, initial_velocity_, same_,
@@ -1327,13 +1318,125 @@ class TwoModeProblem {
       for (int j = 0; j < i; ++j) g(i, j) = g(j, i);
   }
 
-  /// The linear parameters at their optimum for the Gram matrix g; returns the cost.
-  Real solve_linear(const Gram& g, LinVec& c) const noexcept {
-    using std::isfinite;
-    using std::sqrt;
+  /// The grid's costs (file comment): cost[r · stride + i] at (w1[r], ζ1 = z1,
+  /// w2[i]) with the linear parameters at their optimum, from the signals' values
+  /// alone (the linear solve needs no derivative); ∞ outside the domain. One real
+  /// sweep per ω1 (its values into rows_store: 3 m per row) and per ω2; a point
+  /// then costs the 9 products of the two modes' values per sample and an 8 × 8
+  /// solve. For the grid only, ζ2 = z1 · w1_ref / ω2 in every row (the log barely
+  /// carries ζ2, file comment; the fit from the starts holds ζ1 ω1 / ω2).
+  void grid(const Real* w1, int rows, Real z1, Real w1_ref, const Real* w2, std::size_t columns, Real* rows_store,
+            Real* cost, std::size_t stride) noexcept {
+    using Small = Eigen::Matrix<Real, values, values>;
+    if (zeta_held_) z1 = *zeta_held_;
+    Small constant = Small::Zero();  // the blocks of 1 and y
+    for (int r = 0; r < rows; ++r) {
+      Real* u = rows_store + 3 * m_ * static_cast<std::size_t>(r);
+      sweep_driven_mode(h_, velocity_, m_, w1[r], z1, fraction_, initial_velocity_, same_,
+                        [&](std::size_t k, Real f, Real a, Real b) {
+                          u[3 * k] = f;
+                          u[3 * k + 1] = a;
+                          u[3 * k + 2] = b;
+                        });
+    }
+    for (std::size_t k = 0; k < m_; ++k) {
+      if (keep_ && !keep_[k]) continue;
+      const Real y = Real(y_[k]);
+      constant(6, 6) += 1;
+      constant(6, 7) += y;
+      constant(7, 7) += y * y;
+    }
+    std::array<Small, max_grid_rows> row_blocks;  // the blocks of mode 1 with itself, 1 and y
+    for (int r = 0; r < rows; ++r) {
+      Small& g = row_blocks[static_cast<std::size_t>(r)];
+      g.setZero();
+      const Real* u = rows_store + 3 * m_ * static_cast<std::size_t>(r);
+      for (std::size_t k = 0; k < m_; ++k) {
+        if (keep_ && !keep_[k]) continue;
+        const Real v[5] = {u[3 * k], u[3 * k + 1], u[3 * k + 2], Real(1), Real(y_[k])};
+        for (int i = 0; i < 3; ++i)
+          for (int j = i; j < 5; ++j) g(i, j < 3 ? j : j + 3) += v[i] * v[j];
+      }
+    }
     Columns l;
     linear_columns(l);
     const Signal target = unit(Y) - fixed();
+    Eigen::Matrix<Real, values, Eigen::Dynamic, 0, values, max_linear> l8(values, q_);
+    Eigen::Matrix<Real, values, 1> t8;
+    for (int i = 0; i < values; ++i) {
+      l8.row(i) = l.row(value_index[i]);
+      t8(i) = target(value_index[i]);
+    }
+    NlVec th(nonlinear_);
+    if (nonlinear_ == 3) th(1) = z1;
+    for (std::size_t c = 0; c < columns; ++c) {
+      Small column = constant;  // the blocks of mode 2 with itself, 1 and y
+      std::array<Eigen::Matrix<Real, 3, 3>, max_grid_rows> cross;
+      for (int r = 0; r < rows; ++r) cross[static_cast<std::size_t>(r)].setZero();
+      sweep_driven_mode(h_, velocity_, m_, w2[c], z1 * w1_ref / w2[c], fraction_, initial_velocity_, same_,
+                        [&](std::size_t k, Real f, Real a, Real b) {
+                          if (keep_ && !keep_[k]) return;
+                          const Real v[5] = {f, a, b, Real(1), Real(y_[k])};
+                          for (int i = 0; i < 3; ++i)
+                            for (int j = i; j < 5; ++j) column(3 + i, 3 + j) += v[i] * v[j];
+                          for (int r = 0; r < rows; ++r) {
+                            const Real* u = rows_store + 3 * (m_ * static_cast<std::size_t>(r) + k);
+                            Eigen::Matrix<Real, 3, 3>& x = cross[static_cast<std::size_t>(r)];
+                            for (int i = 0; i < 3; ++i)
+                              for (int j = 0; j < 3; ++j) x(i, j) += u[i] * v[j];
+                          }
+                        });
+      th(nonlinear_ - 1) = w2[c];
+      for (int r = 0; r < rows; ++r) {
+        th(0) = w1[r];
+        Real& out = cost[static_cast<std::size_t>(r) * stride + c];
+        if (!in_domain(th)) {
+          out = std::numeric_limits<Real>::infinity();
+          continue;
+        }
+        Small g = column + row_blocks[static_cast<std::size_t>(r)];
+        g.template block<3, 3>(0, 3) = cross[static_cast<std::size_t>(r)];
+        out = solve_in(Small(g.template selfadjointView<Eigen::Upper>()), l8, t8);
+      }
+    }
+  }
+
+  /// The first mode's sweep (values and derivatives) into `store`, unless
+  /// (ω1, ζ1) are those already stored.
+  void store_first_mode(const NlVec& th) noexcept {
+    const Real w1 = th(0), z1 = zeta1(th);
+    if (!(stored_w1_ == w1 && stored_z1_ == z1)) {
+      sweep_driven_mode(h_, velocity_, m_, D::variable(w1, 0), D::variable(z1, 1), fraction_, initial_velocity_, same_,
+                        [&](std::size_t k, const D& f, const D& a, const D& b) {
+                          Real* s = store_ + 9 * k;
+                          s[0] = f.v;
+                          s[1] = a.v;
+                          s[2] = b.v;
+                          s[3] = f.d[0];
+                          s[4] = f.d[1];
+                          s[5] = a.d[0];
+                          s[6] = a.d[1];
+                          s[7] = b.d[0];
+                          s[8] = b.d[1];
+                        });
+      stored_w1_ = w1;
+      stored_z1_ = z1;
+    }
+  }
+
+  /// The linear parameters at their optimum for the Gram matrix g; returns the cost.
+  Real solve_linear(const Gram& g, LinVec& c) const noexcept {
+    Columns l;
+    linear_columns(l);
+    return solve_in(g, l, Signal(unit(Y) - fixed()), &c);
+  }
+
+  /// Σ r² at the linear optimum for the Gram matrix g of some signals, the linear
+  /// parameters' columns l and the fixed part's target in those signals; c if asked.
+  template <typename G, typename L, typename T>
+  Real solve_in(const G& g, const L& l, const T& target, LinVec* c_out = nullptr) const noexcept {
+    using std::isfinite;
+    using std::sqrt;
     const Real tt = target.dot(g * target);
     LinMat a = l.transpose() * g * l;
     LinVec rhs = l.transpose() * (g * target), scale(q_);
@@ -1342,7 +1445,8 @@ class TwoModeProblem {
     rhs = scale.cwiseProduct(rhs);
     const Eigen::LDLT<LinMat> ldlt(a);
     const LinVec u = ldlt.solve(rhs);
-    c = scale.cwiseProduct(u);
+    const LinVec c = scale.cwiseProduct(u);
+    if (c_out) *c_out = c;
     const Real cost = tt - rhs.dot(u);
     return isfinite(cost) && c.allFinite() ? std::max(cost, Real(0)) : std::numeric_limits<Real>::infinity();
   }
@@ -1397,8 +1501,7 @@ class TwoModeProblem {
   /// Σ r² over the kept samples from the residuals themselves (the Gram
   /// matrix's cost cancels digits when the fit is close).
   Real residual_cost(const NlVec& th, const LinVec& c) noexcept {
-    Gram unused;
-    gram(th, unused);  // the first mode into store
+    store_first_mode(th);
     const Signal k = model(c);
     Real cost = 0;
     sweep_driven_mode(h_, velocity_, m_, wn2(th), zeta2(th), fraction_, initial_velocity_, same_,
@@ -1525,6 +1628,9 @@ class TwoModeProblem {
  private:
   /// Indices of the signals: mode 1's (f, φr, φv) then their (∂ω, ∂ζ) pairs, the same for mode 2, 1, y.
   enum : int { F1 = 0, A1 = 1, B1 = 2, F2 = 9, A2 = 10, B2 = 11, One = 18, Y = 19 };
+  /// The grid's signals: the values (no derivative), in this order.
+  static constexpr int values = 8;
+  static constexpr int value_index[values] = {F1, A1, B1, F2, A2, B2, One, Y};
   static constexpr Real max_growth = Real(9.2);
 
   static Signal unit(int i) noexcept {
@@ -1618,6 +1724,7 @@ class ModeIdentifier {
         exp_re_(capacity_),
         exp_im_(capacity_),
         modes_(9 * capacity_),
+        grid_rows_(3 * detail::TwoModeProblem<Scalar>::max_grid_rows * capacity_),
         keep_(capacity_) {}
 
   void clear() noexcept { n_ = 0; }
@@ -1691,9 +1798,10 @@ class ModeIdentifier {
 
  private:
   /// The two-mode fit (file comment, "A second mode") from the one-mode fit
-  /// `one` on the same window and kept samples: a grid of ω2 above 1.5 ω̂1 with
-  /// (ω1, ζ1) at the one-mode fit's, Levenberg–Marquardt on (ω1[, ζ1], ω2) from
-  /// its two lowest local minima, the lowest cost wins.
+  /// `one` on the same window and kept samples: a grid of (ω1, ω2) about ω̂1 and
+  /// above 1.5 ω̂1 with ζ1 at the one-mode ζ̂ within [0, max_grid_zeta],
+  /// Levenberg–Marquardt on (ω1[, ζ1], ω2) from its two lowest local minima,
+  /// the lowest cost wins.
   IdentifyResult<Scalar> fit_two_modes(const IdentifyOptions<Scalar>& options,
                                        const IdentifyResult<Scalar>& one) noexcept {
     using Problem = detail::TwoModeProblem<Scalar>;
@@ -1722,30 +1830,41 @@ class ModeIdentifier {
       two.status = IdentifyStatus::too_short;
       return two;
     }
-    NlVec theta(nl);
-    theta(0) = Real(one.wn);
-    if (nl == 3) theta(1) = Real(one.unclamped_zeta);
-    // the grid of ω2 (steps of max(π/(4T), 5 %)), its two lowest local minima
+    // the grid (file comment): ω1 about the one-mode ω̂1, ζ1 at its ζ̂ within
+    // [0, max_grid_zeta], ω2 in steps of max(π/(4T), 5 %) from 1.5 ω̂1; its
+    // lowest local minima (≤ their four neighbours) are the starts
+    const Real zeta_grid = std::min(std::max(Real(one.unclamped_zeta), Real(0)), Real(max_grid_zeta));
     const Real lo = Real(1.5) * Real(one.wn), hi = std::min(Real(2) * pi<Real> * Real(25) / span, Real(0.9) * w2_max);
-    std::array<Real, max_grid> w2{}, cost{};
+    std::array<Real, max_grid> w2{};
     std::size_t size = 0;
-    for (Real w = lo; w <= hi && size < max_grid; w += std::max(pi<Real> / (Real(4) * span), Real(0.05) * w)) {
-      theta(nl - 1) = w;
-      w2[size] = w;
-      cost[size++] = problem.in_domain(theta) ? problem.projected_cost(theta) : std::numeric_limits<Real>::infinity();
-    }
-    std::array<std::size_t, 2> minima{};
+    for (Real w = lo; w <= hi && size < max_grid; w += std::max(pi<Real> / (Real(4) * span), Real(0.05) * w))
+      w2[size++] = w;
+    constexpr int rows = 2 * grid_w1_half_rows + 1;
+    static_assert(static_cast<std::size_t>(rows) <= Problem::max_grid_rows, "the two-mode grid's rows");
+    std::array<Real, rows> w1{};
+    for (int r = 0; r < rows; ++r)
+      w1[static_cast<std::size_t>(r)] = Real(one.wn) * (Real(1) + Real(r - grid_w1_half_rows) * Real(grid_w1_step));
+    std::array<Real, rows * max_grid> cost{};
+    problem.grid(w1.data(), rows, zeta_grid, Real(one.wn), w2.data(), size, grid_rows_.data(), cost.data(), max_grid);
+    NlVec theta(nl);
+    if (nl == 3) theta(1) = zeta_grid;
+    std::array<std::size_t, max_two_mode_starts> minima{};  // r · max_grid + i, by cost
     std::size_t found = 0;
-    for (std::size_t i = 0; i < size; ++i) {
-      const bool left = i == 0 || cost[i] <= cost[i - 1];
-      const bool right = i + 1 == size || cost[i] <= cost[i + 1];
-      if (!(left && right && isfinite(cost[i]))) continue;
-      if (found < 2) {
-        minima[found++] = i;
-      } else if (cost[i] < cost[minima[1]]) {
-        minima[1] = i;
+    for (int r = 0; r < rows; ++r) {
+      for (std::size_t i = 0; i < size; ++i) {
+        const std::size_t at = static_cast<std::size_t>(r) * max_grid + i;
+        const Real c = cost[at];
+        if (!isfinite(c)) continue;
+        if ((i > 0 && cost[at - 1] < c) || (i + 1 < size && cost[at + 1] < c) || (r > 0 && cost[at - max_grid] < c) ||
+            (r + 1 < rows && cost[at + max_grid] < c))
+          continue;
+        std::size_t place = found;  // insert into the sorted list of the best
+        while (place > 0 && cost[minima[place - 1]] > c) --place;
+        if (place >= max_two_mode_starts) continue;
+        for (std::size_t j = std::min(found, max_two_mode_starts - 1); j > place; --j) minima[j] = minima[j - 1];
+        minima[place] = at;
+        found = std::min(found + 1, max_two_mode_starts);
       }
-      if (found == 2 && cost[minima[1]] < cost[minima[0]]) std::swap(minima[0], minima[1]);
     }
     LevenbergMarquardtSettings<Real> settings;
     settings.step_tolerance = Real(1e-8);
@@ -1758,9 +1877,9 @@ class ModeIdentifier {
     Real best_cost = std::numeric_limits<Real>::infinity();
     int iterations = one.iterations;
     for (std::size_t j = 0; j < found; ++j) {
-      NlVec th(nl);
-      th.head(nl - 1) = theta.head(nl - 1);
-      th(nl - 1) = w2[minima[j]];
+      NlVec th = theta;
+      th(0) = w1[minima[j] / max_grid];
+      th(nl - 1) = w2[minima[j] % max_grid];
       NlMat normal(nl, nl);
       NlVec gradient(nl);
       Real c = 0;
@@ -2000,6 +2119,14 @@ class ModeIdentifier {
   /// steps of max(π/(4T), 5 %): at most max_grid points.
   static constexpr std::size_t max_grid = 96;
   static constexpr std::size_t max_starts = 3;
+  /// The two-mode fit's grid (file comment): ω1 = ω̂1 (1 + k · grid_w1_step) for
+  /// |k| ≤ grid_w1_half_rows (±16 %: the one-mode ω̂1 is −9 % off on the example
+  /// rig at 2000 mm/s², and the cost's valley in ω1 is a few % wide), ζ1 at most
+  /// max_grid_zeta, and Levenberg–Marquardt from the max_two_mode_starts lowest minima.
+  static constexpr int grid_w1_half_rows = 4;
+  static constexpr double grid_w1_step = 0.04;
+  static constexpr double max_grid_zeta = 0.2;
+  static constexpr std::size_t max_two_mode_starts = 2;
   /// Levenberg–Marquardt steps before a start is compared with the best so far.
   static constexpr int probe_iterations = 3;
   static constexpr Real abandon_ratio = Real(2);
@@ -2040,7 +2167,8 @@ class ModeIdentifier {
   std::size_t capacity_ = 0, n_ = 0;
   std::vector<Scalar> t_, y_, xi_;
   std::vector<Real> h_, velocity_, residual_, scratch_, exp_re_, exp_im_;
-  std::vector<Real> modes_;  ///< the two-mode fit's first-mode sweep, 9 per sample
+  std::vector<Real> modes_;      ///< the two-mode fit's first-mode sweep, 9 per sample
+  std::vector<Real> grid_rows_;  ///< the two-mode grid's first-mode values, 3 per sample and ω1
   std::vector<unsigned char> keep_;
   std::array<Real, max_grid> grid_{}, grid_cost_{};
 };
