@@ -45,6 +45,18 @@ struct RigRun {
   std::int64_t pin_position = 0;
 };
 
+/// The device's last word after a session: Q, up to five tries (a corrupted wire may
+/// lose some); nothing if none was answered.
+inline std::optional<Message> final_query(StepperLink& link) {
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    try {
+      return link.query();
+    } catch (const std::runtime_error&) {
+    }
+  }
+  return std::nullopt;
+}
+
 /// One heartbeat-carrying host session: Z, V at K·v_max = 60 mm/s, S…E at the lock, Q every
 /// heartbeat_s until end_s. A heartbeat that fails is skipped (the device's watchdog decides
 /// whether the gap was too long); any other link error ends the session with X (tried once).
@@ -97,12 +109,7 @@ inline RigRun run_rig(SimulatedDrive& drive, const RigOptions& o = {}) {
     }
     drive.advance_to(std::max(drive.now_us(), start_us + o.end_s * 1e6) + 0.3e6);
   }
-  for (int attempt = 0; attempt < 5 && !run.final_query; ++attempt) {
-    try {
-      run.final_query = link.query();
-    } catch (const std::runtime_error&) {
-    }
-  }
+  run.final_query = final_query(link);
   run.completed = run.reason.empty() && run.final_query && run.final_query->args.size() == 3 &&
                   run.final_query->args[2] == 2 && run.final_query->args[1] == run.total && run.total != 0;
   if (!run.completed && run.reason.empty())
@@ -288,12 +295,7 @@ inline StreamRun run_streamed_rig(SimulatedDrive& drive, const StreamOptions& o 
     run.reason = e.what();
     drive.advance_to(std::max(drive.now_us(), start_us + o.end_s * 1e6) + 0.3e6);
   }
-  for (int attempt = 0; attempt < 5 && !run.final_query; ++attempt) {
-    try {
-      run.final_query = link.query();
-    } catch (const std::runtime_error&) {
-    }
-  }
+  run.final_query = final_query(link);
   run.completed = run.reason.empty() && run.final_query && run.final_query->args.size() == 3 &&
                   run.final_query->args[2] == 2 && run.final_query->args[1] == run.total &&
                   run.segments_sent == run.wire.size();
