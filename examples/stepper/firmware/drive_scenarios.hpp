@@ -4,6 +4,7 @@
 // schedule computed by swayless (not by the firmware). Shared by test_firmware_core.cpp
 // and test_firmware_simavr.cpp.
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -340,6 +341,25 @@ inline StreamTiming measure_stream(const StreamRun& run) {
     if (w.steps > 0) n += static_cast<std::size_t>(w.steps);
     start = static_cast<double>(w.end_us);
   }
+  return m;
+}
+
+/// The streamed rig move's contract on any drive (StepperSim, simavr): it completed
+/// through more segments than the buffer holds, forward only, the ring filled at least
+/// once, all 6000 steps issued, on the pins and reported, every knot within 100 µs.
+/// Returns the timing for the drive's own bounds.
+inline StreamTiming check_streamed_rig_move(const StreamRun& run) {
+  INFO(run.reason);
+  REQUIRE(run.completed);
+  REQUIRE(run.wire.size() > SWL1_SEGMENT_CAPACITY);
+  for (const WireSegment& w : run.wire) REQUIRE(w.steps >= 0);
+  CHECK(run.total == 6000);
+  CHECK(run.steps.size() == 6000);
+  CHECK(run.pin_position == 6000);
+  CHECK(run.final_query->args[1] == 6000);
+  CHECK(run.full_refusals > 0);  // the buffer did fill: the stream waited for free slots
+  const StreamTiming m = measure_stream(run);
+  CHECK(m.worst_knot_error_us < 100);
   return m;
 }
 

@@ -482,22 +482,13 @@ TEST_CASE("StepperSim: a streamed ramped schedule, pulse by pulse", "[stepper][f
   REQUIRE(drive.ok());
   const stepper_scenario::StreamRun run = stepper_scenario::run_streamed_rig(drive);
   INFO(run.reason);
-  REQUIRE(run.completed);
-  REQUIRE(run.wire.size() > SWL1_SEGMENT_CAPACITY);
-  for (const WireSegment& w : run.wire) REQUIRE(w.steps >= 0);
-  const stepper_scenario::StreamTiming m = stepper_scenario::measure_stream(run);
+  const stepper_scenario::StreamTiming m = stepper_scenario::check_streamed_rig_move(run);
   std::printf(
       "StepperSim streamed 800 mm/s^2: %zu segments (buffer %d), %zu pulses (pins %lld), %zu FULL, worst pulse "
       "error %.1f us, worst knot error %.1f us over %zu knots\n",
       run.wire.size(), SWL1_SEGMENT_CAPACITY, run.steps.size(), static_cast<long long>(run.pin_position),
       run.full_refusals, m.worst_step_error_us, m.worst_knot_error_us, m.knots);
-  CHECK(run.total == 6000);
-  CHECK(run.steps.size() == 6000);
-  CHECK(run.pin_position == 6000);
-  CHECK(run.final_query->args[1] == 6000);
-  CHECK(run.full_refusals > 0);  // the buffer did fill: the stream waited for free slots
   CHECK(m.worst_step_error_us <= StepperSim::tick_us + 1);
-  CHECK(m.worst_knot_error_us < 100);
   // swl1_reference_rate (what crane_driver's trolley moves by) through the ring: every
   // change at a knot with the knot's rate, and its integral the move's steps
   const auto& changes = drive.rate_changes();

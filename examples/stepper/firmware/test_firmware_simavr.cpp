@@ -102,10 +102,7 @@ TEST_CASE("firmware under simavr: a streamed ramped schedule", "[stepper][firmwa
   AvrDrive drive(SWL1_FIRMWARE_ELF);
   const stepper_scenario::StreamRun run = stepper_scenario::run_streamed_rig(drive);
   INFO(run.reason);
-  REQUIRE(run.completed);
-  REQUIRE(run.wire.size() > SWL1_SEGMENT_CAPACITY);
-  for (const auto& w : run.wire) REQUIRE(w.steps >= 0);
-  const stepper_scenario::StreamTiming m = stepper_scenario::measure_stream(run);
+  const stepper_scenario::StreamTiming m = stepper_scenario::check_streamed_rig_move(run);
   std::printf(
       "simavr streamed 800 mm/s^2: %zu segments (buffer %d), %zu pulses (pins %lld, device %lld), %zu FULL, worst "
       "pulse error %.1f us, worst knot error %.1f us over %zu knots, min interval %.1f us; tick ISR longest %llu "
@@ -113,13 +110,7 @@ TEST_CASE("firmware under simavr: a streamed ramped schedule", "[stepper][firmwa
       run.wire.size(), SWL1_SEGMENT_CAPACITY, run.steps.size(), static_cast<long long>(run.pin_position),
       static_cast<long long>(run.final_query->args[1]), run.full_refusals, m.worst_step_error_us, m.worst_knot_error_us,
       m.knots, m.min_interval_us, static_cast<unsigned long long>(drive.longest_tick_cycles()));
-  CHECK(run.total == 6000);
-  CHECK(run.steps.size() == 6000);
-  CHECK(run.pin_position == 6000);
-  CHECK(run.final_query->args[1] == 6000);
-  CHECK(run.full_refusals > 0);
   CHECK(m.knots == run.wire.size() - 1);  // all but the leading segment without steps
-  CHECK(m.worst_knot_error_us < 100);
   CHECK(m.worst_step_error_us < 100);
   CHECK(m.min_interval_us >= 1e6 / 2400.0 * (1 - 1e-3) - tick_us);
 }
