@@ -1490,11 +1490,6 @@ class TwoModeProblem {
     }
     return normal.allFinite() && gradient.allFinite() ? cost : std::numeric_limits<Real>::infinity();
   }
-  /// The cost at θ with c at its optimum (one pass without the derivatives' use).
-  Real projected_cost(const NlVec& th) noexcept {
-    gram(th, last_gram_);
-    return solve_linear(last_gram_, last_c_);
-  }
   const Gram& last_gram() const noexcept { return last_gram_; }
   const LinVec& last_linear() const noexcept { return last_c_; }
 
