@@ -724,6 +724,76 @@ TEST_CASE("identify: automatic keeps the midpoint on a short step window", "[ide
   }
 }
 
+TEST_CASE("bias_bounded_std: the worst-bias 95 % interval (values from scipy's brentq on the normal law)",
+          "[identify][damping]") {
+  // h/1.96 for h solving Q(h − b) + Q(h + b) = 0.05, σ = 1 (scipy.stats.norm.sf)
+  const std::vector<std::pair<double, double>> reference{{0.1, 1.0049804651398342},
+                                                         {0.5, 1.1130191470533997},
+                                                         {1.0, 1.3500990676807174},
+                                                         {2.3, 2.012717407117924},
+                                                         {10.0, 5.941361024388504}};
+  for (const auto& [b, ratio] : reference) {
+    INFO("bias " << b);
+    CHECK(std::abs(bias_bounded_std(1.0, b) - ratio) <= 1e-12);
+    CHECK(std::abs(bias_bounded_std(0.25, 0.25 * b) - 0.25 * ratio) <= 1e-12);  // scales with σ
+  }
+  CHECK(bias_bounded_std(0.3, 0.0) == 0.3);
+  CHECK(bias_bounded_std(0.3, -1.0) == 0.3);
+  CHECK(bias_bounded_std(0.3, std::numeric_limits<double>::quiet_NaN()) == 0.3);
+  CHECK(std::isnan(bias_bounded_std(std::numeric_limits<double>::quiet_NaN(), 1.0)));
+}
+
+TEST_CASE("identify: a held midpoint's interval carries its bias (the short step window)", "[identify][damping]") {
+  // The midpoint β = ζωn on a rig whose β is 0 or 2ζωn (the RK4 rig, not the
+  // fit's model): noise-free, the first-order shift |∂ω̂/∂β| ζωn predicts the
+  // bias the rig shows; with σ = 0.5 mm the ±1.96 wn_std interval holds the
+  // truth in ≥ 95 % of the runs (one-sided: a bias below the worst is covered
+  // more often). Declared absolute / relative: no bias bound, wn_std the fit's.
+  const double sigma = 0.5;
+  const auto times = grid_times(300, 0.0, 0.6);
+  const int runs = swayless_test::plant_count(200);
+  for (const double fraction : {0.0, 1.0}) {
+    Rig rig;
+    rig.beta_fraction = fraction;
+    rig.offset = 55;
+    rig.v0 = -60;
+    const Log clean = simulate(rig, ideal_step(60), times);
+    IdentifyOptions<double> midpoint;
+    midpoint.initial_state = InitialState::rest;
+    IdentifyOptions<double> declared = midpoint;
+    declared.damping = fraction == 0.0 ? DampingMechanism::relative : DampingMechanism::absolute;
+    const auto exact = identify(clean.t, clean.y, clean.trolley, midpoint);
+    REQUIRE(exact.valid());
+    const double bias = exact.wn - rig.wn, predicted = std::abs(exact.wn_input_damping_sensitivity) * rig.zeta * rig.wn;
+    INFO("fraction " << fraction << ": noise-free bias " << bias << " rad/s, predicted " << predicted << ", bound "
+                     << exact.damping_bias_bound << ", sensitivity " << exact.wn_input_damping_sensitivity);
+    CHECK(std::abs(bias) >= 0.8 * predicted);
+    CHECK(std::abs(bias) <= 1.25 * predicted);
+    CHECK(std::abs(bias) <= exact.damping_bias_bound);
+    CHECK(exact.wn_std == bias_bounded_std(exact.unclamped_wn_std, exact.damping_bias_bound));
+    const auto right = identify(clean.t, clean.y, clean.trolley, declared);
+    CHECK(std::isnan(right.wn_input_damping_sensitivity));
+    CHECK(right.damping_bias_bound == 0.0);
+    CHECK(right.wn_std == right.unclamped_wn_std);
+    std::mt19937_64 rng(91 + static_cast<std::uint64_t>(fraction));
+    std::normal_distribution<double> gauss(0, 1);
+    int covered = 0, valid = 0;
+    for (int run = 0; run < runs; ++run) {
+      std::vector<double> y = clean.y;
+      for (double& v : y) v += sigma * gauss(rng);
+      const auto m = identify(clean.t, y, clean.trolley, midpoint);
+      if (!m.valid()) continue;
+      ++valid;
+      const double e = std::abs(m.wn - rig.wn);
+      covered += e <= 1.96 * m.wn_std;
+    }
+    const double coverage = double(covered) / valid, coverage_se = std::sqrt(0.95 * 0.05 / valid);
+    INFO("coverage " << coverage << ", valid " << valid << "/" << runs);
+    CHECK(valid == runs);
+    CHECK(coverage >= 0.95 - 2.58 * coverage_se);
+  }
+}
+
 TEST_CASE("identify: the input damping options are checked; the result reports beta", "[identify][damping]") {
   const std::vector<double> t{0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7}, y(8, 0.0), xi{0, 6, 12, 18, 24, 30, 36, 42};
   IdentifyOptions<double> o;

@@ -11,7 +11,9 @@ over all the runs that locked, and within the runs whose fit gave zeta < 0
 differently). It also reports the root-mean-square error of wn and its bias.
 
 The target is a coverage rate in [0.93, 0.97] overall and >= 0.90 in the clamped
-subset. With --check (the ctest) the study fails unless every scenario's
+subset; for a mechanism not declared (--damping midpoint, whose wn_std carries a
+bound on the bias of the held beta: a bias below the bound is covered more often,
+so the rate has no upper end) >= 0.93 overall. With --check (the ctest) the study fails unless every scenario's
 sample is consistent with such a rate: the observed coverage within 2.58
 binomial standard errors of [0.93, 0.97] (>= 0.90 for the clamped runs), a 1 %
 test at each end; and no run may fail to lock.
@@ -37,7 +39,12 @@ SCENARIOS = {
         "--plant", "single", "--drive-accel", "2000", "--noise", "1"),
     "single-pendulum rig, beta = 0 declared (relative), 1 mm": (
         "--plant", "single", "--rig-damping", "relative", "--damping", "relative", "--noise", "1"),
+    # one-sided (ONE_SIDED): its 95 % intervals held the truth in 0.39-0.40 of
+    # the runs before wn_std carried the bias bound (docs/accuracy.md)
+    "single-pendulum rig, beta = 0 not declared (midpoint), 1 mm": (
+        "--plant", "single", "--rig-damping", "relative", "--damping", "midpoint", "--noise", "1"),
 }
+ONE_SIDED = {"single-pendulum rig, beta = 0 not declared (midpoint), 1 mm"}
 
 
 def run(driver, flags, seed):
@@ -107,9 +114,10 @@ def main():
         print(line, flush=True)
         if s["failed"]:
             failures.append(f"{name}: {s['failed']} of {s['runs']} runs did not lock a valid estimate")
-        if not consistent(s["coverage"], 0.93, 0.97, s["locked"]):
+        high = 1.0 if name in ONE_SIDED else 0.97
+        if not consistent(s["coverage"], 0.93, high, s["locked"]):
             failures.append(f"{name}: coverage {s['coverage']:.3f} of {s['locked']} runs is not consistent "
-                            "with a rate in [0.93, 0.97]")
+                            f"with a rate in [0.93, {high:.2f}]")
         if s["clamped"] and not consistent(s["clamped_coverage"], 0.90, 1.0, s["clamped"]):
             failures.append(f"{name}: the {s['clamped']} clamped runs cover {s['clamped_coverage']:.3f}, "
                             "not consistent with a rate >= 0.90")

@@ -1018,6 +1018,11 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
                        {"true_participation", info.participation},
                        {"statistic", num(id.second_mode_statistic)},
                        {"p_value", num(id.second_mode_p_value)}};
+  // β held at the midpoint (not declared): ∂ω̂/∂β and the bias bound in wn_std (identify.hpp)
+  je["damping_bias"] = {
+      {"sensitivity", r.lock.driven_model ? num(id.wn_input_damping_sensitivity) : nlohmann::json(nullptr)},
+      {"bound", r.lock.driven_model ? num(id.damping_bias_bound) : nlohmann::json(nullptr)},
+      {"unwidened_wn_std", r.lock.driven_model ? num(id.unclamped_wn_std) : nlohmann::json(nullptr)}};
   const double crlb = driven_crlb(plant, r, config, o, info);
   je["crlb_wn_std"] = num(crlb);
   je["crlb_wn_percent"] = num(100.0 * crlb / info.wn);

@@ -63,6 +63,11 @@
 /// refits with β free from there if σβ ≤ ζ̂ω̂n (input_damping_estimated), else
 /// keeps the midpoint: a long log with several moves, or a rich motion, carries
 /// β; a short window after one step does not (σβ ≈ 13 ζωn at σ = 0.5 mm).
+/// A result that holds the midpoint (declared or kept by automatic) carries the
+/// bias that may cost: to first order the fit is the free-β one projected onto
+/// β = ζωn, so the same information gives ∂ω̂n/∂β and ∂ζ̂/∂β, the bound over the
+/// physical range is IdentifyResult::damping_bias_bound, and wn_std is widened to
+/// hold it (bias_bounded_std()).
 ///
 /// A second mode (IdentifyOptions::second_mode). On a hook-and-payload rig
 /// (sim/rig.hpp) the payload's displacement relative to the trolley is
@@ -232,8 +237,21 @@ struct IdentifyResult {
   /// is the fit's (0 when ζ is known).
   Scalar wn_std = nan, zeta_std = nan;
   Scalar wn_zeta_correlation = 0;  ///< of the fit's (ω̂n, ζ̂); 0 when ζ is known
-  /// The fit's ζ̂ and std of ω̂n before the clamp (equal to zeta, wn_std unless damping_clamped).
+  /// The fit's ζ̂ and std of ω̂n before the clamp and the bias widening (equal
+  /// to zeta, wn_std unless damping_clamped or damping_bias_bound > 0).
   Scalar unclamped_zeta = nan, unclamped_wn_std = nan;
+  /// β held at the midpoint ζωn (DampingMechanism::midpoint declared, or
+  /// DampingFit::automatic keeping it): ∂ω̂n/∂β and ∂ζ̂/∂β, the shifts of ω̂n
+  /// and ζ̂ per rad/s that the true β lies off ζωn (first order: −cov(·, d̂)/var(d̂)
+  /// of the free-β model at the solution, d̂ = β̂ − ζ̂ω̂n; the two-mode fit takes
+  /// the one-mode fit's), NaN otherwise; and damping_bias_bound, the largest
+  /// shift of ω̂n over the physical range |β − ζωn| ≤ ζωn (rad/s, 0 otherwise):
+  /// ζ̂ is shifted too, so the true ζ reaches (ζ̂ + σζ) / (1 − |∂ζ̂/∂β| ω̂n)
+  /// (one std above, the factor at most max_zeta_reach_factor), and the bound is
+  /// |∂ω̂n/∂β| times that reach times ω̂n. wn_std includes it (bias_bounded_std()):
+  /// ω̂n ± 1.96 wn_std holds the truth in ≥ 95 % of the runs wherever β lies in
+  /// the range (docs/accuracy.md).
+  Scalar wn_input_damping_sensitivity = nan, zeta_input_damping_sensitivity = nan, damping_bias_bound = 0;
   Scalar offset = 0, offset_std = 0;  ///< 0 / 0 when the offset is known
   Scalar scale = 1, scale_std = 0;    ///< 1 / 0 when the scale is known
   Scalar initial_position = 0;        ///< r(t_0) (0 with InitialState::rest)
@@ -312,6 +330,35 @@ Scalar clamped_damping_wn_std(Scalar wn_std, Scalar zeta, Scalar zeta_std, Scala
   const Scalar conditional = z95 * sqrt(std::max(Scalar(0), Scalar(1) - rho * rho));
   const Scalar shift = rho * reach;
   return wn_std * sqrt(conditional * conditional + shift * shift) / z95;
+}
+
+/// The standard deviation reported for an estimate whose error is normal with
+/// std σ about a bias of unknown size |b| ≤ bias_bound (a held midpoint β:
+/// IdentifyResult::damping_bias_bound): the half-width h of the interval that
+/// holds the truth with probability 95 % at the worst bias |b| = bias_bound,
+///   Φ((h − b)/σ) − Φ((−h − b)/σ) = 0.95,
+/// divided by 1.96, so that ±1.96 σ̂ is that interval (a smaller |b| is covered
+/// more often). h = 1.96 σ at b = 0 and tends to b + 1.645 σ for b ≫ σ; the
+/// root, in [max(1.96 σ, b + 1.645 σ), b + 1.96 σ], by bisection (60 halvings).
+/// σ itself where bias_bound ≤ 0 or either is not finite.
+template <typename Scalar>
+Scalar bias_bounded_std(Scalar std_dev, Scalar bias_bound) noexcept {
+  using std::erfc;
+  using std::isfinite;
+  using std::sqrt;
+  constexpr Scalar z95 = Scalar(1.959963984540054), z90 = Scalar(1.644853626951472);
+  if (!(bias_bound > Scalar(0)) || !(std_dev > Scalar(0)) || !isfinite(std_dev) || !isfinite(bias_bound))
+    return std_dev;
+  const Scalar b = bias_bound / std_dev;  // in units of σ
+  const auto miss = [b](Scalar h) {       // P(outside ±h) at the bias b, minus 5 %: decreasing in h
+    return Scalar(0.5) * (erfc((h - b) / sqrt(Scalar(2))) + erfc((h + b) / sqrt(Scalar(2)))) - Scalar(0.05);
+  };
+  Scalar low = std::max(z95, b + z90), high = b + z95;
+  for (int i = 0; i < 60 && low < high; ++i) {
+    const Scalar mid = Scalar(0.5) * (low + high);
+    (miss(mid) > Scalar(0) ? low : high) = mid;
+  }
+  return std_dev * high / z95;
 }
 
 namespace detail {
@@ -786,23 +833,35 @@ class DrivenModeProblem {
     return true;
   }
 
-  /// With β estimated: the std of β̂ at θ (non-linear parameters) with the
-  /// linear ones at their optimum there, for the noise variance s2 (one sweep
-  /// in plain and one in dual numbers); NaN if the information is singular.
-  Real input_damping_std_at(const Vec& theta, Real s2) const noexcept {
-    constexpr Real none = std::numeric_limits<Real>::quiet_NaN();
+  /// With β estimated: at θ (non-linear parameters) with the linear ones at
+  /// their optimum there, for the noise variance s2 (one sweep in plain and one
+  /// in dual numbers), var(β̂), and the variance of the declared constraint's
+  /// violation d̂ = β̂ − 2fζ̂ω̂n (f the declared fraction) and its covariance with
+  /// ω̂n; false if the information is singular. A fit that holds d = 0 while the
+  /// truth has d = δ is shifted, to first order, by −δ cov(ω̂n, d̂)/var(d̂) (the
+  /// constrained least-squares estimate: the free one projected onto d = 0 in
+  /// the metric of the information).
+  bool input_damping_moments_at(const Vec& theta, Real s2, Real& beta_variance, Real& constraint_variance,
+                                Real& wn_constraint_covariance, Real& zeta_constraint_covariance) const noexcept {
     Gram g;
     LinVec c;
     responses(theta(0), zeta_of(theta), g);
-    if (!(solve_linear(g, c) < std::numeric_limits<Real>::infinity())) return none;
+    if (!(solve_linear(g, c) < std::numeric_limits<Real>::infinity())) return false;
     derivatives(theta, c, g);
     Mat normal, cov;
     Vec gradient;
     full(g, c, normal, gradient);
-    if (!normal.allFinite() || !covariance(normal, s2, cov)) return none;
+    if (!normal.allFinite() || !covariance(normal, s2, cov)) return false;
     const Vec a = input_damping_gradient(full_parameters(theta, c));
-    using std::sqrt;
-    return sqrt(std::max(Real(a.dot(cov * a)), Real(0)));
+    beta_variance = std::max(Real(a.dot(cov * a)), Real(0));
+    Vec d = a;  // ∂d̂/∂θ
+    d(0) -= Real(2) * declared_fraction_ * zeta_of(theta);
+    if (nonlinear_ == 2) d(1) -= Real(2) * declared_fraction_ * theta(0);
+    const Vec cd = cov * d;
+    constraint_variance = std::max(Real(d.dot(cd)), Real(0));
+    wn_constraint_covariance = cd(0);
+    zeta_constraint_covariance = nonlinear_ == 2 ? cd(1) : Real(0);
+    return true;
   }
 
   /// Fills the result from the solution θ (all p parameters; normal = JᵀJ there);
@@ -1750,6 +1809,42 @@ class ModeIdentifier {
   /// @param wn_hint an extra Levenberg–Marquardt start (e.g. the pointwise eq. 21 estimate)
   IdentifyResult<Scalar> fit(const IdentifyOptions<Scalar>& options,
                              std::optional<Scalar> wn_hint = std::nullopt) noexcept {
+    IdentifyResult<Scalar> r = fit_models(options, wn_hint);
+    // β held at the midpoint: the bias bound |∂ω̂n/∂β| ζ̂ω̂n in wn_std (IdentifyResult)
+    using std::abs;
+    using std::isfinite;
+    if (r.valid() && !r.input_damping_estimated && isfinite(r.wn_input_damping_sensitivity) &&
+        isfinite(r.zeta_input_damping_sensitivity)) {
+      const Scalar zeta_reach =
+          (std::max(r.zeta, Scalar(0)) + (isfinite(r.zeta_std) ? r.zeta_std : Scalar(0))) /
+          std::max(Scalar(1) - abs(r.zeta_input_damping_sensitivity) * r.wn, Scalar(1) / Scalar(max_zeta_reach_factor));
+      r.damping_bias_bound = abs(r.wn_input_damping_sensitivity) * zeta_reach * r.wn;
+      r.wn_std = bias_bounded_std(r.wn_std, r.damping_bias_bound);
+    }
+    return r;
+  }
+
+  /// The bias bound's ζ reach (IdentifyResult::damping_bias_bound) is at most
+  /// this many times ζ̂ + σζ (where |∂ζ̂/∂β| ω̂n nears 1 the log does not bound ζ).
+  static constexpr double max_zeta_reach_factor = 10;
+
+  /// The automatic second mode's level: the two-mode fit is kept when the
+  /// one-mode ω̂1 differs from it significantly at this level (file comment).
+  /// 5 %, not 1 %: both fits are consistent on a single pendulum, so a false
+  /// pick costs scatter only, a missed one a bias (−5.6 % on the example rig;
+  /// at 1 % it missed 3 of 20 seeds there, p = 0.010 and 0.016 among them); the
+  /// share's resolution below, at 1 %, is what keeps a single pendulum's fit.
+  static constexpr double second_mode_significance = 5e-2;
+  /// The one-sided normal quantile at 1 %: Γ̂1 − 1 ≥ this · std(Γ̂1).
+  static constexpr double second_mode_resolution_z = 2.3263478740408408;
+  /// ... and |Γ̂2| ≥ this: a smaller share biases the one-mode ω̂1 by about as
+  /// much (−5.6 % for Γ2 = −0.049 on the example rig), below any target; on
+  /// noise-free logs the tests above flag any model error (an integrator's).
+  static constexpr double second_mode_min_share = 0.01;
+
+ private:
+  /// The one-mode fit, and the two-mode fit where options.second_mode asks for it.
+  IdentifyResult<Scalar> fit_models(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
     IdentifyResult<Scalar> one = fit_one_mode(options, wn_hint);
     if (options.second_mode == SecondMode::off || !one.valid()) return one;
     IdentifyResult<Scalar> two = fit_two_modes(options, one);
@@ -1777,21 +1872,6 @@ class ModeIdentifier {
     return isfinite(statistic) && p_value <= second_mode_significance && cost_two < cost_one && resolved ? two : one;
   }
 
-  /// The automatic second mode's level: the two-mode fit is kept when the
-  /// one-mode ω̂1 differs from it significantly at this level (file comment).
-  /// 5 %, not 1 %: both fits are consistent on a single pendulum, so a false
-  /// pick costs scatter only, a missed one a bias (−5.6 % on the example rig;
-  /// at 1 % it missed 3 of 20 seeds there, p = 0.010 and 0.016 among them); the
-  /// share's resolution below, at 1 %, is what keeps a single pendulum's fit.
-  static constexpr double second_mode_significance = 5e-2;
-  /// The one-sided normal quantile at 1 %: Γ̂1 − 1 ≥ this · std(Γ̂1).
-  static constexpr double second_mode_resolution_z = 2.3263478740408408;
-  /// ... and |Γ̂2| ≥ this: a smaller share biases the one-mode ω̂1 by about as
-  /// much (−5.6 % for Γ2 = −0.049 on the example rig), below any target; on
-  /// noise-free logs the tests above flag any model error (an integrator's).
-  static constexpr double second_mode_min_share = 0.01;
-
- private:
   /// The two-mode fit (file comment, "A second mode") from the one-mode fit
   /// `one` on the same window and kept samples: a grid of (ω1, ω2) about ω̂1 and
   /// above 1.5 ω̂1 with ζ1 at the one-mode ζ̂ within [0, max_grid_zeta],
@@ -1896,6 +1976,8 @@ class ModeIdentifier {
     typename Problem::Vec gradient;
     problem.full(g, best_theta, best_c, normal, gradient);
     problem.fill(two, best_theta, best_c, normal, best_cost, one.samples);
+    two.wn_input_damping_sensitivity = one.wn_input_damping_sensitivity;  // β at the midpoint: fit()
+    two.zeta_input_damping_sensitivity = one.zeta_input_damping_sensitivity;
     two.outliers = one.outliers;
     two.iterations = iterations;
     if (!problem.damping_held() && two.valid() && two.zeta < Scalar(0)) {
@@ -2080,16 +2162,29 @@ class ModeIdentifier {
     };
     finish(best);
 
-    // 6. DampingFit::automatic: the midpoint fit above; β estimated instead if
-    //    the log carries it (the file comment: std β̂ ≤ ζ̂ω̂n, from the Fisher
-    //    information of the free-β model at the midpoint's solution, with its
-    //    noise level), from the midpoint's solution to convergence.
-    if (options.damping_fit == DampingFit::automatic && best.valid() && kept >= static_cast<std::size_t>(p) + 3) {
+    // 6. β held at the midpoint (DampingMechanism::midpoint, or automatic):
+    //    the free-β model's var(β̂) and cov(ω̂n, β̂) at the midpoint's solution,
+    //    with its noise level (its Fisher information: two sweeps). automatic
+    //    estimates β instead if the log carries it (the file comment: std β̂ ≤
+    //    ζ̂ω̂n), from the midpoint's solution to convergence; a result that keeps
+    //    the midpoint carries ∂ω̂n/∂β for its bias bound (fit()).
+    const bool midpoint_held =
+        options.damping_fit == DampingFit::automatic ||
+        (options.damping_fit == DampingFit::declared && options.damping == DampingMechanism::midpoint);
+    if (midpoint_held && best.valid() && kept >= static_cast<std::size_t>(p) + 3) {
       problem.set_input_damping_estimated(true);
       const Real noise = Real(best.noise_std);
-      const Real beta_std = problem.input_damping_std_at(best_theta, noise * noise);
+      Real beta_variance = 0, constraint_variance = 0, wn_constraint_covariance = 0, zeta_constraint_covariance = 0;
+      const bool moments =
+          problem.input_damping_moments_at(best_theta, noise * noise, beta_variance, constraint_variance,
+                                           wn_constraint_covariance, zeta_constraint_covariance);
+      if (moments && constraint_variance > Real(0)) {
+        best.wn_input_damping_sensitivity = Scalar(-wn_constraint_covariance / constraint_variance);
+        best.zeta_input_damping_sensitivity = Scalar(-zeta_constraint_covariance / constraint_variance);
+      }
+      using std::sqrt;
       const Real half_range = std::max(Real(best.unclamped_zeta), Real(0)) * Real(best.wn);
-      if (beta_std <= half_range) {
+      if (options.damping_fit == DampingFit::automatic && moments && sqrt(beta_variance) <= half_range) {
         theta = best_theta;
         Real c = 0;
         settings.max_iterations = budget;

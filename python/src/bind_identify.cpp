@@ -311,7 +311,16 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
              "the fit gave zeta < 0 (noise, zeta ~ 0): reported as zeta = 0, wn unchanged, wn_std widened"),
       member("unclamped_zeta", &IdResult::unclamped_zeta, "the fit's zeta before the clamp (= zeta unless clamped)"),
       member("unclamped_wn_std", &IdResult::unclamped_wn_std,
-             "the fit's std of wn before the clamp widened it (= wn_std unless clamped), rad/s"),
+             "the fit's std of wn before the clamp or the damping bias bound widened it (= wn_std unless "
+             "clamped or damping_bias_bound > 0), rad/s"),
+      member("wn_input_damping_sensitivity", &IdResult::wn_input_damping_sensitivity,
+             "beta held at the midpoint (damping='midpoint', or 'auto' keeping it): the shift of wn per rad/s "
+             "that the true beta lies off zeta*wn (first order; NaN otherwise)"),
+      member("zeta_input_damping_sensitivity", &IdResult::zeta_input_damping_sensitivity,
+             "the same for zeta, per rad/s (NaN otherwise)"),
+      member("damping_bias_bound", &IdResult::damping_bias_bound,
+             "beta held at the midpoint: the largest shift of wn over the physical range of beta, rad/s, "
+             "included in wn_std (0 otherwise)"),
       member("input_damping", &IdResult::input_damping,
              "beta of the model, rad/s: the declared 2 f zeta wn, or the fitted one in [0, 2 zeta wn]"),
       member("input_damping_std", &IdResult::input_damping_std, "its standard deviation (0 when declared), rad/s"),

@@ -226,7 +226,8 @@ def test_bound_rejects_bad_truth_and_a_motion_without_information():
 FIELDS = {
     "wn", "zeta", "wn_std", "zeta_std", "wn_zeta_correlation", "offset", "offset_std", "scale", "scale_std",
     "initial_position", "initial_velocity", "noise_std", "samples", "parameters", "iterations", "damping_clamped",
-    "status", "outliers", "unclamped_zeta", "unclamped_wn_std", "input_damping", "input_damping_std",
+    "status", "outliers", "unclamped_zeta", "unclamped_wn_std", "wn_input_damping_sensitivity",
+    "zeta_input_damping_sensitivity", "damping_bias_bound", "input_damping", "input_damping_std",
     "input_damping_fraction", "input_damping_fraction_std", "unclamped_input_damping", "input_damping_estimated",
     "input_damping_clamped", "second_mode", "second_wn", "second_wn_std", "second_zeta", "participation",
     "participation_std", "second_mode_statistic", "second_mode_p_value",
@@ -309,6 +310,19 @@ def test_a_clamped_damping_keeps_wn_and_widens_its_std():
         else:
             assert res.zeta == res.unclamped_zeta and res.wn_std == res.unclamped_wn_std
     assert seen >= 5
+
+
+def test_a_held_midpoint_carries_its_bias_bound_in_wn_std():
+    # damping not declared (the default 'midpoint'): the interval includes the
+    # largest shift a beta anywhere in [0, 2 zeta wn] could cause; declared: none
+    y = R + 55.0 + np.random.default_rng(3).standard_normal(T.size) * 0.5
+    held = swayless.identify(T, y, X, initial_state="rest")
+    assert held.valid and held.input_damping_fraction == 0.5
+    assert held.damping_bias_bound > 0 and np.isfinite(held.wn_input_damping_sensitivity)
+    assert np.isfinite(held.zeta_input_damping_sensitivity)
+    assert held.wn_std > held.unclamped_wn_std
+    declared = swayless.identify(T, y, X, damping="absolute", initial_state="rest")
+    assert declared.damping_bias_bound == 0 and np.isnan(declared.wn_input_damping_sensitivity)
 
 
 # ---- (7) the damping mechanism estimated ('estimate', 'auto') -------------------------------------
