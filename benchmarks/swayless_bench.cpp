@@ -386,7 +386,12 @@ namespace {
 ///  2: as 1 with outlier rejection (4.5 robust σ) and two ±20 mm glitches per log.
 ///  3: the logs of 0 with SecondMode::automatic (the shaper's default): the
 ///     two-mode fit is tried and rejected on these one-mode logs, its price;
-///  4: the logs of 0 with SecondMode::on.
+///  4: the logs of 0 with SecondMode::on;
+///  5: the double pendulum of sim/rig.hpp (ω1 4.34, ω2 20.0 rad/s, air drag,
+///     ζ1 = 0.01), the 60 mm/s step from rest, offset unknown, SecondMode::automatic
+///     (the two-mode fit is tried, passes the test and is the result: the
+///     chain's shares, SecondModeShare::chain, the default, a second two-mode fit);
+///  6: the logs of 5 with SecondModeShare::free (the test's fit is the result).
 struct DrivenLogs {
   struct Log {
     std::vector<double> t, y, xi;
@@ -395,10 +400,42 @@ struct DrivenLogs {
   swayless::IdentifyOptions<double> options;
 
   static const DrivenLogs& get(int variant) {
-    static const DrivenLogs d[5] = {make(0), make(1), make(2),
+    static const DrivenLogs d[7] = {make(0),
+                                    make(1),
+                                    make(2),
                                     with_second_mode(make(0), swayless::SecondMode::automatic),
-                                    with_second_mode(make(0), swayless::SecondMode::on)};
+                                    with_second_mode(make(0), swayless::SecondMode::on),
+                                    make_rig(swayless::SecondModeShare::chain),
+                                    make_rig(swayless::SecondModeShare::free)};
     return d[variant];
+  }
+  static DrivenLogs make_rig(swayless::SecondModeShare share) {
+    DrivenLogs d;
+    d.options.damping = swayless::DampingMechanism::absolute;
+    d.options.offset_known = false;
+    d.options.initial_state = swayless::InitialState::rest;
+    d.options.second_mode = swayless::SecondMode::automatic;
+    d.options.second_mode_share = share;
+    const auto p =
+        swayless::with_first_mode_damping(swayless::RigParameters<double>{}, 0.01, swayless::RigDamping::absolute);
+    swayless::PendulumRig<double> rig(p);
+    const auto motion = swayless::PiecewiseLinearVelocity<double>::staircase({0.0}, {60.0}, 0.0);
+    Log clean;
+    for (int k = 0; k <= 180; ++k) {
+      const double t = k / 300.0;
+      rig.advance_to(t, motion);
+      clean.t.push_back(t);
+      clean.y.push_back(rig.relative_position());
+      clean.xi.push_back(motion.position(t));
+    }
+    for (std::uint64_t seed = 0; seed < 64; ++seed) {
+      std::mt19937_64 rng(300 + seed);
+      std::normal_distribution<double> gauss(0, 0.5);
+      Log l = clean;
+      for (double& y : l.y) y += 55 + gauss(rng);
+      d.logs.push_back(std::move(l));
+    }
+    return d;
   }
   static DrivenLogs with_second_mode(DrivenLogs d, swayless::SecondMode m) {
     d.options.second_mode = m;
@@ -499,8 +536,9 @@ void refine_identify(benchmark::State& state) {
   state.counters["wn"] = r.wn;
   state.counters["iterations"] = r.iterations;
   state.counters["samples"] = static_cast<double>(r.samples);
+  state.counters["second_mode"] = r.second_mode;
 }
-BENCHMARK(refine_identify)->ArgName("case")->DenseRange(0, 4)->Unit(benchmark::kMicrosecond)->Apply(common);
+BENCHMARK(refine_identify)->ArgName("case")->DenseRange(0, 6)->Unit(benchmark::kMicrosecond)->Apply(common);
 
 /// identify(): the offline call on the same logs (validation, copies, no hint).
 void identify_log(benchmark::State& state) {
@@ -512,6 +550,6 @@ void identify_log(benchmark::State& state) {
   state.counters["wn"] = r.wn;
   state.counters["iterations"] = r.iterations;
 }
-BENCHMARK(identify_log)->ArgName("case")->DenseRange(0, 4)->Unit(benchmark::kMicrosecond)->Apply(common);
+BENCHMARK(identify_log)->ArgName("case")->DenseRange(0, 6)->Unit(benchmark::kMicrosecond)->Apply(common);
 
 BENCHMARK_MAIN();

@@ -14,6 +14,7 @@
 
 #include "alloc_counter.hpp"
 #include "swayless/identify.hpp"
+#include "swayless/shaper.hpp"
 #include "swayless/sim/cramer_rao.hpp"
 #include "swayless/sim/rig.hpp"
 #include "test_helpers.hpp"
@@ -95,6 +96,31 @@ TEST_CASE("rig: the participation factors sum to 1 and give the static deflectio
   CHECK(RigLinearisation<double>(RigParameters<double>::single_pendulum(500)).participation(0) == 1.0);
 }
 
+TEST_CASE("rig: the payload's share of the first mode is fixed by the two frequencies (the chain)",
+          "[rig][second-mode]") {
+  // Σ Γk ωk² = 0 (the payload's jerk after a velocity step is 0), so Γ1 =
+  // ω2² / (ω2² − ω1²), the model of SecondModeShare::chain: held against the
+  // rig's mode shapes (RigLinearisation, from its Lagrangian) over lengths and
+  // mass ratios spanning real cranes.
+  int cases = 0;
+  for (const double l1 : {100.0, 400.0, 1000.0})
+    for (const double l2 : {10.0, 120.0, 1000.0})
+      for (const double ratio : {0.03, 0.3, 3.0}) {  // hook mass / payload mass
+        RigParameters<double> p;
+        p.cable_length = l1;
+        p.sling_length = l2;
+        p.hook_mass = ratio * p.payload_mass;
+        const RigLinearisation<double> lin(p);
+        const double w1 = lin.natural_frequency(0), w2 = lin.natural_frequency(1);
+        const double g1 = lin.participation(0), g2 = lin.participation(1);
+        INFO("l1 " << l1 << " l2 " << l2 << " m1/m2 " << ratio << ": Gamma1 " << g1 << ", w1 " << w1 << ", w2 " << w2);
+        CHECK(std::abs(g1 * w1 * w1 + g2 * w2 * w2) <= 1e-9 * w2 * w2);
+        CHECK(std::abs(detail::TwoModeProblem<double>::chain_share(w1, w2) - g1) <= 1e-9 * g1);
+        ++cases;
+      }
+  CHECK(cases == 27);
+}
+
 TEST_CASE("identify: two modes on the double-pendulum rig, noise-free", "[identify][second-mode]") {
   // 24 mm/s (2.4 mm of swing): the rig is linear to ~1e-6; at 240 mm/s (55 mm)
   // its nonlinearity shifts the swing's frequency by ~0.3 % (the single
@@ -118,16 +144,27 @@ TEST_CASE("identify: two modes on the double-pendulum rig, noise-free", "[identi
     CHECK(swayless_test::rel_err(two.second_wn, log.w2) < (linear ? 1e-3 : 0.02));
     CHECK(std::abs(two.participation - log.participation) < (linear ? 1e-4 : 2e-3));
     CHECK(std::abs(two.offset - 55) < (linear ? 1e-3 : 0.05));
-    CHECK(two.parameters == 5);  // ω1, ζ1, ω2, Γ1, offset
-    // the gain estimated too: g Γ1 and g Γ2 free, g = 1
+    CHECK(two.parameters == 4);  // ω1, ζ1, ω2, offset; Γ1 = ω2² / (ω2² − ω1²) (the chain)
+    // the gain estimated too: g free, g = 1
     IdentifyOptions<double> o = rig_options(SecondMode::on);
     o.scale_known = false;
     const auto free_gain = identify(log.t, y, log.trolley, o);
     REQUIRE(free_gain.valid());
-    CHECK(free_gain.parameters == 6);
+    CHECK(free_gain.parameters == 5);
     CHECK(swayless_test::rel_err(free_gain.wn, log.wn) < (linear ? 1e-4 : 5e-3));
     CHECK(std::abs(free_gain.scale - 1) < (linear ? 1e-3 : 0.02));
     CHECK(std::abs(free_gain.participation - log.participation) < (linear ? 1e-3 : 5e-3));
+    // the free shares: Γ1 (and with the gain, g Γ1 and g Γ2) linear parameters
+    for (const bool scale_known : {true, false}) {
+      IdentifyOptions<double> f = rig_options(SecondMode::on);
+      f.second_mode_share = SecondModeShare::free;
+      f.scale_known = scale_known;
+      const auto free_share = identify(log.t, y, log.trolley, f);
+      REQUIRE(free_share.valid());
+      CHECK(free_share.parameters == (scale_known ? 5 : 6));
+      CHECK(swayless_test::rel_err(free_share.wn, log.wn) < (linear ? 1e-4 : 5e-3));
+      CHECK(std::abs(free_share.participation - log.participation) < (linear ? 1e-3 : 5e-3));
+    }
   }
 }
 
@@ -253,4 +290,12 @@ TEST_CASE("ModeIdentifier: the two-mode fit without allocating; its option is ch
   } catch (const std::invalid_argument& e) {
     CHECK(std::string(e.what()) == "identify: second_mode must be off, on or automatic, got 7");
   }
+  o.second_mode = SecondMode::on;
+  o.second_mode_share = static_cast<SecondModeShare>(5);
+  CHECK_THROWS_WITH(identify(log.t, y, log.trolley, o), "identify: second_mode_share must be chain or free, got 5");
+  CHECK(std::string(to_string(SecondModeShare::chain)) == "chain");
+  CHECK(std::string(to_string(SecondModeShare::free)) == "free");
+  ShaperConfig<double> c;
+  c.second_mode_share = static_cast<SecondModeShare>(5);
+  CHECK_THROWS_WITH(RealTimeShaper<double>(c), Catch::Contains("second_mode_share") && Catch::Contains("got 5"));
 }

@@ -184,6 +184,11 @@ class ShaperOptions {
         ->check(
             CLI::IsMember({to_string(SecondMode::off), to_string(SecondMode::on), to_string(SecondMode::automatic)}))
         ->capture_default_str();
+    app.add_option("--second-mode-share", second_mode_share_,
+                   "the two-mode fit's share of the first mode: chain (fixed by the two frequencies: the camera on "
+                   "the payload of a hook-and-payload rig), free (fitted: a marker anywhere else)")
+        ->check(CLI::IsMember({to_string(SecondModeShare::chain), to_string(SecondModeShare::free)}))
+        ->capture_default_str();
   }
 
   /// The ShaperConfig of the parsed options, as the library accepts it: RealTimeShaper
@@ -207,6 +212,8 @@ class ShaperOptions {
     c.command_latency = command_latency_.value_or(c.command_latency);
     for (const SecondMode m : {SecondMode::off, SecondMode::on, SecondMode::automatic})
       if (second_mode_ == to_string(m)) c.second_mode = m;
+    c.second_mode_share =
+        second_mode_share_ == to_string(SecondModeShare::free) ? SecondModeShare::free : SecondModeShare::chain;
     RealTimeShaper<double>{c};  // the library's checks, before the window is used below
     // the fit keeps every sample from the shaper's start: the pre-roll's too
     if (c.estimator == EstimatorKind::refined) c.capacity = fit_buffer(c.pre_roll, c.window_end);
@@ -240,6 +247,7 @@ class ShaperOptions {
   bool scale_unknown_ = false;
   std::optional<double> command_latency_;
   std::string second_mode_ = to_string(ShaperConfig<double>{}.second_mode);
+  std::string second_mode_share_ = to_string(ShaperConfig<double>{}.second_mode_share);
   double sample_rate_ = 300;  // Hz, the paper's camera
 };
 

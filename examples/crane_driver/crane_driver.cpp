@@ -301,6 +301,7 @@ double driven_crlb(const Plant& plant, const swayless::ManeuverResult<double>& r
   io.known_damping = config.known_damping;
   // the model the shaper's fit chose: two modes if its automatic test picked them
   io.second_mode = r.lock.identified.second_mode ? SecondMode::on : SecondMode::off;
+  io.second_mode_share = config.second_mode_share;
   DrivenModeTruth<double> truth;
   truth.wn = info.wn;
   truth.zeta = info.zeta;
@@ -1010,6 +1011,8 @@ nlohmann::json run(const Plant& plant, const Options& o, const PlantInfo& info) 
   je["wn_error_percent"] = num(100.0 * (e.wn - info.wn) / info.wn);
   const auto& id = r.lock.identified;
   je["second_mode"] = {{"setting", to_string(config.second_mode)},
+                       {"share", to_string(config.second_mode_share)},
+                       {"share_from_frequencies", r.lock.driven_model && id.participation_from_frequencies},
                        {"fitted", r.lock.driven_model && id.second_mode},
                        {"wn", id.second_mode ? num(id.second_wn) : nlohmann::json(nullptr)},
                        {"wn_std", id.second_mode ? num(id.second_wn_std) : nlohmann::json(nullptr)},

@@ -86,6 +86,19 @@
 /// log does not carry ζ2: Γ2 r2 is ~0.6 mm of a 20 rad/s mode over 0.6 s, whose
 /// decay at any plausible ζ2 (≤ 0.05) changes it by less than the noise. The
 /// second mode's content in the first 0.1–0.2 s after the step is what pins Γ1.
+/// The shares (IdentifyOptions::second_mode_share). On a two-link chain
+/// measured at its end (the payload under the hook) the payload's jerk right
+/// after a velocity step is 0 (its acceleration follows the lower link's angle,
+/// whose rate is the hook's velocity relative to the payload's, both still 0),
+/// while each unit mode's is ω_k²·Δv: Σ Γ_k ω_k² = 0, and with Γ1 + Γ2 = 1
+///   Γ1 = ω2² / (ω2² − ω1²)   (SecondModeShare::chain, the default)
+/// (1.0494 on the example rig, where RigLinearisation's mode shapes give the
+/// same to 1e-12 for any lengths and masses: tests/test_second_mode.cpp). Γ1 is
+/// then no parameter: the model has one linear parameter fewer, and a far ω2
+/// can no longer carry the first mode's share (on the ramping-drive logs, 4–5 of
+/// 20 noisy seeds fitted ω̂2 at 34–57 rad/s, true 20, with a free Γ1 ≈ 1.05 and
+/// ω̂1 off by 4–6 %). SecondModeShare::free keeps Γ1 linear (a marker on the hook,
+/// or any other two-mode plant).
 /// The fit starts from a grid about the one-mode fit, whose (ω̂, ζ̂) the second
 /// mode biases (on the example rig with a 2000 mm/s² drive: ω̂ −9 %, ζ̂ = −0.10;
 /// a grid of ω2 alone with (ω1, ζ1) held there led to a wrong basin, ω̂1 +2.2 %):
@@ -100,6 +113,9 @@
 /// a single mode both fits are consistent and the one-mode fit is efficient, so
 /// d = ω̂1,two − ω̂1,one has variance σ²two − σ²one and d²/(σ²two − σ²one) is χ²₁;
 /// the two-mode fit is the result when that is significant at 5 %
+/// (decided on the free shares' fit: its law under a single mode is the
+/// standard one; with SecondModeShare::chain the chain's fit is then the result
+/// unless its std of ω̂1 exceeds the free fit's, a degenerate solution)
 /// (second_mode_significance), it lowers the cost and the second mode is
 /// resolved, Γ̂1 − 1 ≥ 2.326 std(Γ̂1) (its share nonzero, one-sided at 1 %)
 /// and Γ̂1 − 1 ≥ 0.01 (second_mode_min_share: a share that matters; on
@@ -185,6 +201,20 @@ inline const char* to_string(SecondMode m) noexcept {
   return "unknown";
 }
 
+/// The two-mode model's shares Γ1, Γ2 = 1 − Γ1 (see "A second mode" in the file comment).
+enum class SecondModeShare {
+  chain,  ///< Γ1 = ω2² / (ω2² − ω1²): the payload measured at the end of a two-link chain (a hook and its load)
+  free,   ///< Γ1 one more linear parameter (any measured point of any two-mode plant)
+};
+
+inline const char* to_string(SecondModeShare s) noexcept {
+  switch (s) {
+    case SecondModeShare::chain: return "chain";
+    case SecondModeShare::free: return "free";
+  }
+  return "unknown";
+}
+
 template <typename Scalar>
 struct IdentifyOptions {
   DampingMechanism damping = DampingMechanism::midpoint;  ///< β; midpoint when not known (driven_mode.hpp)
@@ -208,6 +238,9 @@ struct IdentifyOptions {
   /// A second mode of the same input (a hook-and-payload rig): off (the model
   /// above), on, or automatic (the file comment's test).
   SecondMode second_mode = SecondMode::off;
+  /// The two-mode model's share of the first mode: chain (its frequencies fix
+  /// it: the payload of a hook-and-payload rig) or free (file comment).
+  SecondModeShare second_mode_share = SecondModeShare::chain;
 };
 
 enum class IdentifyStatus {
@@ -279,8 +312,10 @@ struct IdentifyResult {
   Scalar second_wn = nan, second_wn_std = nan;  ///< ω̂2 and its std (two-mode fit)
   Scalar second_zeta = nan;                     ///< ζ2 = ζ̂1 ω̂1 / ω̂2, held (the first mode's decay rate)
   /// Γ1, the first mode's share of the unit response (Γ2 = 1 − Γ1), and its std:
-  /// 1 / 0 for the one-mode fit.
+  /// 1 / 0 for the one-mode fit. participation_from_frequencies: the chain's
+  /// Γ1 = ω̂2² / (ω̂2² − ω̂1²) (SecondModeShare::chain; false: fitted).
   Scalar participation = 1, participation_std = 0;
+  bool participation_from_frequencies = false;
   /// SecondMode::automatic: the test statistic (ω̂1,two − ω̂1,one)² / (σ²two − σ²one)
   /// (file comment, "A second mode") and its χ²₁ p-value (NaN when the two-mode
   /// fit was not tried or failed).
@@ -1321,9 +1356,10 @@ class TwoModeProblem {
     fit_scale_ = !o.scale_known;
     fit_state_ = o.initial_state == InitialState::estimate;
     fit_offset_ = !o.offset_known;
+    chain_ = o.second_mode_share == SecondModeShare::chain;
     if (o.known_damping) zeta_held_ = Real(*o.known_damping);
     nonlinear_ = zeta_held_ ? 2 : 3;
-    q_ = (fit_scale_ ? 2 : 1) + (fit_state_ ? 4 : 0) + (fit_offset_ ? 1 : 0);
+    q_ = share_columns() + (fit_state_ ? 4 : 0) + (fit_offset_ ? 1 : 0);
     initial_velocity_ = Real(o.initial_trolley_velocity);
     for (std::size_t k = 0; k + 1 < m; ++k) {
       h_[k] = Real(t[k + 1]) - Real(t[k]);
@@ -1340,6 +1376,16 @@ class TwoModeProblem {
   Real zeta1(const NlVec& th) const noexcept { return zeta_held_ ? *zeta_held_ : th(1); }
   Real wn2(const NlVec& th) const noexcept { return th(nonlinear_ - 1); }
   Real zeta2(const NlVec& th) const noexcept { return zeta1(th) * th(0) / wn2(th); }
+  /// SecondModeShare::chain: Γ1 = ω2² / (ω2² − ω1²) and its derivatives in ω1, ω2.
+  static Real chain_share(Real w1, Real w2) noexcept { return w2 * w2 / (w2 * w2 - w1 * w1); }
+  static Real chain_share_dw1(Real w1, Real w2) noexcept {
+    const Real d = w2 * w2 - w1 * w1;
+    return Real(2) * w1 * w2 * w2 / (d * d);
+  }
+  static Real chain_share_dw2(Real w1, Real w2) noexcept {
+    const Real d = w2 * w2 - w1 * w1;
+    return Real(-2) * w2 * w1 * w1 / (d * d);
+  }
 
   /// ω1 > 0, −0.9 < ζ1 < 0.99, 1.2 ω1 < ω2 < w2_max, a growth below e^max_growth.
   bool in_domain(const NlVec& th) const noexcept {
@@ -1418,16 +1464,21 @@ class TwoModeProblem {
       }
     }
     Columns l;
-    linear_columns(l);
-    const Signal target = unit(Y) - fixed();
     Eigen::Matrix<Real, values, Eigen::Dynamic, 0, values, max_linear> l8(values, q_);
     Eigen::Matrix<Real, values, 1> t8;
-    for (int i = 0; i < values; ++i) {
-      l8.row(i) = l.row(value_index[i]);
-      t8(i) = target(value_index[i]);
-    }
     NlVec th(nonlinear_);
     if (nonlinear_ == 3) th(1) = z1;
+    const auto restrict_to_values = [&]() {  // the columns and target at th, in the values' signals
+      linear_columns(th, l);
+      const Signal target = unit(Y) - fixed(th);
+      for (int i = 0; i < values; ++i) {
+        l8.row(i) = l.row(value_index[i]);
+        t8(i) = target(value_index[i]);
+      }
+    };
+    th(0) = w1_ref;
+    th(nonlinear_ - 1) = Real(2) * w1_ref;
+    restrict_to_values();  // free shares: the same at every point
     for (std::size_t c = 0; c < columns; ++c) {
       Small column = constant;  // the blocks of mode 2 with itself, 1 and y
       std::array<Eigen::Matrix<Real, 3, 3>, max_grid_rows> cross;
@@ -1455,6 +1506,7 @@ class TwoModeProblem {
         }
         Small g = column + row_blocks[static_cast<std::size_t>(r)];
         g.template block<3, 3>(0, 3) = cross[static_cast<std::size_t>(r)];
+        if (chain_) restrict_to_values();  // Γ1 of this (ω1, ω2)
         out = solve_in(Small(g.template selfadjointView<Eigen::Upper>()), l8, t8);
       }
     }
@@ -1483,11 +1535,11 @@ class TwoModeProblem {
     }
   }
 
-  /// The linear parameters at their optimum for the Gram matrix g; returns the cost.
-  Real solve_linear(const Gram& g, LinVec& c) const noexcept {
+  /// The linear parameters at their optimum at θ for its Gram matrix g; returns the cost.
+  Real solve_linear(const NlVec& th, const Gram& g, LinVec& c) const noexcept {
     Columns l;
-    linear_columns(l);
-    return solve_in(g, l, Signal(unit(Y) - fixed()), &c);
+    linear_columns(th, l);
+    return solve_in(g, l, Signal(unit(Y) - fixed(th)), &c);
   }
 
   /// Σ r² at the linear optimum for the Gram matrix g of some signals, the linear
@@ -1497,6 +1549,10 @@ class TwoModeProblem {
     using std::isfinite;
     using std::sqrt;
     const Real tt = target.dot(g * target);
+    if (q_ == 0) {  // nothing linear (the chain's shares, scale, state and offset known)
+      if (c_out) c_out->resize(0);
+      return isfinite(tt) ? std::max(tt, Real(0)) : std::numeric_limits<Real>::infinity();
+    }
     LinMat a = l.transpose() * g * l;
     LinVec rhs = l.transpose() * (g * target), scale(q_);
     for (int i = 0; i < q_; ++i) scale(i) = a(i, i) > Real(0) ? Real(1) / sqrt(a(i, i)) : Real(0);
@@ -1515,9 +1571,9 @@ class TwoModeProblem {
     using std::isfinite;
     Columns j(signals, parameters()), l;
     derivative_columns(th, c, j);
-    linear_columns(l);
+    linear_columns(th, l);
     j.rightCols(q_) = l;
-    const Signal r = unit(Y) - model(c);
+    const Signal r = unit(Y) - model(th, c);
     normal = j.transpose() * g * j;
     gradient = j.transpose() * (g * r);
     const Real cost = r.dot(g * r);
@@ -1529,7 +1585,7 @@ class TwoModeProblem {
   /// the Schur complement of the full normal matrix). Keeps c and the Gram matrix.
   Real pass(const NlVec& th, NlMat& normal, NlVec& gradient) noexcept {
     gram(th, last_gram_);
-    const Real cost = solve_linear(last_gram_, last_c_);
+    const Real cost = solve_linear(th, last_gram_, last_c_);
     if (!(cost < std::numeric_limits<Real>::infinity())) return cost;
     Mat n_full;
     Vec g_full;
@@ -1537,6 +1593,7 @@ class TwoModeProblem {
     const int n = nonlinear_;
     normal = n_full.topLeftCorner(n, n);
     gradient = g_full.head(n);
+    if (q_ == 0) return normal.allFinite() && gradient.allFinite() ? cost : std::numeric_limits<Real>::infinity();
     LinMat b = n_full.bottomRightCorner(q_, q_);
     LinVec scale(q_);
     using std::sqrt;
@@ -1556,7 +1613,7 @@ class TwoModeProblem {
   /// matrix's cost cancels digits when the fit is close).
   Real residual_cost(const NlVec& th, const LinVec& c) noexcept {
     store_first_mode(th);
-    const Signal k = model(c);
+    const Signal k = model(th, c);
     Real cost = 0;
     sweep_driven_mode(h_, velocity_, m_, wn2(th), zeta2(th), fraction_, initial_velocity_, same_,
                       [&](std::size_t i, Real f, Real a, Real b) {
@@ -1593,7 +1650,9 @@ class TwoModeProblem {
     LinVec c(q_);
     int i = 0;
     const Real k1 = scale * participation, k2 = scale * (Real(1) - participation);
-    if (fit_scale_) {
+    if (chain_) {
+      if (fit_scale_) c(i++) = scale;
+    } else if (fit_scale_) {
       c(i++) = k1;
       c(i++) = k2;
     } else {
@@ -1634,9 +1693,23 @@ class TwoModeProblem {
     r.second_wn_std = Scalar(sqrt(cov(n - 1, n - 1)));
     r.zeta_std = Scalar(zeta_held_ ? Real(0) : sqrt(cov(1, 1)));
     r.wn_zeta_correlation = Scalar(zeta_held_ ? Real(0) : cov(0, 1) / (wn_std * sqrt(cov(1, 1))));
-    const Signal k = model(c);
+    const Signal k = model(th, c);
     int i = n;
-    if (fit_scale_) {
+    r.participation_from_frequencies = chain_;
+    if (chain_) {
+      // Γ1(ω1, ω2): its std by the delta method through ω̂1, ω̂2
+      const Real w2 = wn2(th);
+      Vec b = Vec::Zero(p);
+      b(0) = chain_share_dw1(w1, w2);
+      b(n - 1) = chain_share_dw2(w1, w2);
+      r.participation = Scalar(chain_share(w1, w2));
+      r.participation_std = Scalar(sqrt(std::max(Real(b.dot(cov * b)), Real(0))));
+      if (fit_scale_) {
+        r.scale = Scalar(c(0));
+        r.scale_std = Scalar(sqrt(cov(i, i)));
+        i += 1;
+      }
+    } else if (fit_scale_) {
       // g = c0 + c1, Γ1 = c0 / g (delta method)
       const Real g = c(0) + c(1);
       Vec a = Vec::Zero(p), b = Vec::Zero(p);
@@ -1692,12 +1765,26 @@ class TwoModeProblem {
     e(i) = 1;
     return e;
   }
-  /// The part of the model without a linear parameter: Γ2 = 1 − Γ1 of f2, as f2 − Γ1 f2.
-  Signal fixed() const noexcept { return fit_scale_ ? Signal(Signal::Zero()) : unit(F2); }
-  void linear_columns(Columns& l) const noexcept {
+  /// The columns of the shares: chain 1 (the gain) or 0; free 2 (g Γ1, g Γ2) or 1 (Γ1).
+  int share_columns() const noexcept { return chain_ ? (fit_scale_ ? 1 : 0) : (fit_scale_ ? 2 : 1); }
+  /// The part of the model without a linear parameter at θ: free, Γ2 = 1 − Γ1
+  /// of f2 (as f2 − Γ1 f2); chain, Γ1 f1 + Γ2 f2 with the gain known.
+  Signal fixed(const NlVec& th) const noexcept {
+    if (fit_scale_) return Signal::Zero();
+    if (!chain_) return unit(F2);
+    const Real share = chain_share(th(0), wn2(th));
+    return share * unit(F1) + (Real(1) - share) * unit(F2);
+  }
+  void linear_columns(const NlVec& th, Columns& l) const noexcept {
     l.setZero(signals, q_);
     int i = 0;
-    if (fit_scale_) {
+    if (chain_) {
+      if (fit_scale_) {
+        const Real share = chain_share(th(0), wn2(th));
+        l(F1, i) = share;
+        l(F2, i++) = Real(1) - share;
+      }
+    } else if (fit_scale_) {
       l(F1, i++) = 1;
       l(F2, i++) = 1;
     } else {
@@ -1712,16 +1799,16 @@ class TwoModeProblem {
     }
     if (fit_offset_) l(One, i++) = 1;
   }
-  /// The model as weights of the signals (its coefficients of f1, φr1, …, 1).
-  Signal model(const LinVec& c) const noexcept {
+  /// The model at θ as weights of the signals (its coefficients of f1, φr1, …, 1).
+  Signal model(const NlVec& th, const LinVec& c) const noexcept {
     Columns l;
-    linear_columns(l);
-    return fixed() + l * c;
+    linear_columns(th, l);
+    return q_ > 0 ? Signal(fixed(th) + l * c) : fixed(th);
   }
   /// ∂model/∂θ as weights of the signals, into the first nonlinear_ columns of j:
-  /// mode 2 through ζ2 = ζ1 ω1 / ω2 too.
+  /// mode 2 through ζ2 = ζ1 ω1 / ω2 too, and the chain's Γ1(ω1, ω2) of f1 − f2.
   void derivative_columns(const NlVec& th, const LinVec& c, Columns& j) const noexcept {
-    const Signal k = model(c);
+    const Signal k = model(th, c);
     const Real w1 = th(0), z1 = zeta1(th), w2 = wn2(th), z2 = zeta2(th);
     Signal d1w = Signal::Zero(), d1z = Signal::Zero(), d2w = Signal::Zero(), d2z = Signal::Zero();
     for (int u = 0; u < 3; ++u) {  // f, φr, φv: ∂ω at 3 + 2u, ∂ζ at 4 + 2u
@@ -1734,6 +1821,12 @@ class TwoModeProblem {
     j.col(i++) = d1w + (z1 / w2) * d2z;
     if (!zeta_held_) j.col(i++) = d1z + (w1 / w2) * d2z;
     j.col(i) = d2w - (z2 / w2) * d2z;
+    if (chain_) {
+      const Real g = fit_scale_ ? c(0) : Real(1);
+      const Signal split = g * (unit(F1) - unit(F2));
+      j.col(0) += chain_share_dw1(w1, w2) * split;
+      j.col(i) += chain_share_dw2(w1, w2) * split;
+    }
   }
 
   const Scalar* y_;
@@ -1743,7 +1836,7 @@ class TwoModeProblem {
   const unsigned char* keep_;
   Real* store_;
   Real fraction_, w2_max_;
-  bool fit_scale_ = false, fit_state_ = false, fit_offset_ = false;
+  bool fit_scale_ = false, fit_state_ = false, fit_offset_ = false, chain_ = true;
   std::optional<Real> zeta_held_;
   int nonlinear_ = 3, q_ = 1;
   Real initial_velocity_ = 0, same_ = 0, span_ = 0;
@@ -1847,9 +1940,19 @@ class ModeIdentifier {
   IdentifyResult<Scalar> fit_models(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
     IdentifyResult<Scalar> one = fit_one_mode(options, wn_hint);
     if (options.second_mode == SecondMode::off || !one.valid()) return one;
-    IdentifyResult<Scalar> two = fit_two_modes(options, one);
+    if (options.second_mode == SecondMode::on) {
+      IdentifyResult<Scalar> two = fit_two_modes(options, one);
+      return two.valid() ? two : one;
+    }
+    // automatic: the test below on the free shares' fit, whichever the shares
+    // (its law under a single mode is the standard one: one mode is Γ1 = 1 at
+    // any ω2; the chain's fit is not nested so, and on a single pendulum a
+    // spurious ω2 of 24–42 rad/s passed the test in 6 of 60 runs, against 0–3
+    // with the free shares); the chain's fit is the result when it passes
+    IdentifyOptions<Scalar> test_options = options;
+    test_options.second_mode_share = SecondModeShare::free;
+    IdentifyResult<Scalar> two = fit_two_modes(test_options, one);
     if (!two.valid()) return one;
-    if (options.second_mode == SecondMode::on) return two;
     // automatic: the test of the file comment on the difference of the two ω̂1
     using std::isfinite;
     const Real one_std = Real(one.unclamped_wn_std), two_std = Real(two.unclamped_wn_std);
@@ -1869,7 +1972,19 @@ class ModeIdentifier {
     const Real share = Real(two.participation) - Real(1);  // −Γ2
     const bool resolved =
         share >= second_mode_resolution_z * Real(two.participation_std) && share >= Real(second_mode_min_share);
-    return isfinite(statistic) && p_value <= second_mode_significance && cost_two < cost_one && resolved ? two : one;
+    if (!(isfinite(statistic) && p_value <= second_mode_significance && cost_two < cost_one && resolved)) return one;
+    if (options.second_mode_share == SecondModeShare::free) return two;
+    IdentifyResult<Scalar> chain = fit_two_modes(options, one);
+    if (!chain.valid()) return two;
+    // the chain is the free shares' fit with Γ1 held at ω2² / (ω2² − ω1²), one
+    // constraint: at the same solution its std of ω̂1 is at most the free fit's.
+    // A larger one marks a degenerate solution (seen with a swing the model
+    // leaves out: std 5.2 rad/s, a fault, where the free fit shaped): the free fit
+    if (!(Real(chain.unclamped_wn_std) <= Real(two.unclamped_wn_std))) return two;
+    chain.second_mode_statistic = two.second_mode_statistic;
+    chain.second_mode_p_value = two.second_mode_p_value;
+    chain.iterations += two.iterations - one.iterations;  // both count the one-mode fit's
+    return chain;
   }
 
   /// The two-mode fit (file comment, "A second mode") from the one-mode fit
@@ -2273,6 +2388,9 @@ void validate_identify_options(const char* who, const IdentifyOptions<Scalar>& o
       options.damping_fit != DampingFit::automatic)
     validate::fail(who, "damping_fit", "be declared, estimated or automatic",
                    static_cast<double>(static_cast<int>(options.damping_fit)));
+  if (options.second_mode_share != SecondModeShare::chain && options.second_mode_share != SecondModeShare::free)
+    validate::fail(who, "second_mode_share", "be chain or free",
+                   static_cast<double>(static_cast<int>(options.second_mode_share)));
   if (options.second_mode != SecondMode::off && options.second_mode != SecondMode::on &&
       options.second_mode != SecondMode::automatic)
     validate::fail(who, "second_mode", "be off, on or automatic",

@@ -291,6 +291,10 @@ struct ShaperConfig {
   /// the log resolves it and it explains significantly more (identify.hpp, "A
   /// second mode"); a single pendulum keeps the one-mode fit.
   SecondMode second_mode = SecondMode::automatic;
+  /// The two-mode model's share of the first mode (IdentifyOptions::second_mode_share):
+  /// chain, Γ1 = ω2² / (ω2² − ω1²), for the payload at the end of hook and rope
+  /// (the camera on the payload); free, a fitted Γ1 (a marker elsewhere).
+  SecondModeShare second_mode_share = SecondModeShare::chain;
 };
 
 /// The refined fit's buffer (ShaperConfig::capacity) that holds every sample
@@ -590,6 +594,8 @@ class RealTimeShaper {
       return failed("initial_state", "be rest, estimate or detect", Scalar(static_cast<int>(c.initial_state)));
     if (c.second_mode != SecondMode::off && c.second_mode != SecondMode::on && c.second_mode != SecondMode::automatic)
       return failed("second_mode", "be off, on or automatic", Scalar(static_cast<int>(c.second_mode)));
+    if (c.second_mode_share != SecondModeShare::chain && c.second_mode_share != SecondModeShare::free)
+      return failed("second_mode_share", "be chain or free", Scalar(static_cast<int>(c.second_mode_share)));
     if (c.initial_state != InitialStatePolicy::rest && !(c.pre_roll > Scalar(0)))
       return failed("pre_roll (s)",
                     std::string("be > 0 when initial_state is ") + to_string(c.initial_state) +
@@ -770,6 +776,7 @@ class RealTimeShaper {
     o.known_damping = config_.known_damping;
     o.outlier_threshold = config_.outlier_threshold;
     o.second_mode = config_.second_mode;
+    o.second_mode_share = config_.second_mode_share;
     std::optional<Scalar> hint;
     if (candidate_.valid()) hint = candidate_.wn;
     IdentifyResult<Scalar> r;

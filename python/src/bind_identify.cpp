@@ -182,6 +182,10 @@ second_mode : {'off', 'on', 'automatic'}, default 'off'
     frequency, its damping held at the first mode's decay rate); 'automatic'
     keeps it only where the one-mode wn is significantly biased (1 %) and the
     second mode's share is resolved, else the one-mode fit unchanged.
+second_mode_share : {'chain', 'free'}, default 'chain'
+    The two-mode model's Gamma1: 'chain' fixes it by the two frequencies,
+    Gamma1 = w2^2 / (w2^2 - w1^2) (the payload at the end of hook and rope: right
+    after a velocity step its jerk is 0); 'free' fits it (a marker elsewhere).
 
 Returns
 -------
@@ -342,6 +346,9 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       member("participation", &IdResult::participation,
              "Gamma1, the first mode's share of the payload's response (1 for one mode)"),
       member("participation_std", &IdResult::participation_std, "its standard deviation (0 for one mode)"),
+      member("participation_from_frequencies", &IdResult::participation_from_frequencies,
+             "the two-mode fit's Gamma1 is the chain's w2^2 / (w2^2 - w1^2) (second_mode_share='chain'; "
+             "False: fitted)"),
       member("second_mode_statistic", &IdResult::second_mode_statistic,
              "second_mode='automatic': (wn two - wn one)^2 / (var two - var one), chi-square with 1 dof"),
       member("second_mode_p_value", &IdResult::second_mode_p_value, "its p-value (NaN: not tested)"),
@@ -360,7 +367,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       [](const ArrayLike& t_obj, const ArrayLike& relative_obj, const ArrayLike& trolley_obj, const py::object& damping,
          const py::object& initial_state, bool offset_known, bool scale_known, std::optional<double> known_damping,
          double initial_trolley_velocity, std::optional<std::pair<double, double>> window, int max_iterations,
-         double outlier_threshold, const py::object& second_mode) {
+         double outlier_threshold, const py::object& second_mode, const py::object& second_mode_share) {
         const DoubleArray t_arr = vector_arg(t_obj.obj, "t");
         const std::vector<double> t(t_arr.data(), t_arr.data() + t_arr.shape(0));
         const std::vector<double> relative = log_array(relative_obj, "relative", &t_arr, "t");
@@ -370,6 +377,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
         o.max_iterations = max_iterations;
         o.outlier_threshold = outlier_threshold;
         o.second_mode = parse_second_mode(second_mode);
+        o.second_mode_share = parse_second_mode_share(second_mode_share);
         py::gil_scoped_release release;
         // validates the rest; std::invalid_argument -> ValueError
         return swayless::identify(t, relative, trolley, o);
@@ -381,7 +389,8 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       py::arg("known_damping") = py::none(), py::arg("initial_trolley_velocity") = defaults.initial_trolley_velocity,
       py::arg("window") = py::none(), py::arg("max_iterations") = defaults.max_iterations,
       py::arg("outlier_threshold") = defaults.outlier_threshold,
-      py::arg("second_mode") = py::str(swayless::to_string(defaults.second_mode)), identify_doc);
+      py::arg("second_mode") = py::str(swayless::to_string(defaults.second_mode)),
+      py::arg("second_mode_share") = py::str(swayless::to_string(defaults.second_mode_share)), identify_doc);
 
   // ---- identify_cramer_rao_bound() ------------------------------------------------------
   m.def(

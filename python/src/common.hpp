@@ -390,6 +390,12 @@ inline swayless::SecondMode parse_second_mode(const py::handle& h) {
   return parse_choice<SecondMode>(
       h, "second_mode", {{"off", SecondMode::off}, {"on", SecondMode::on}, {"automatic", SecondMode::automatic}});
 }
+/// "chain" or "free" (strings only). @throws TypeError / ValueError
+inline swayless::SecondModeShare parse_second_mode_share(const py::handle& h) {
+  using swayless::SecondModeShare;
+  return parse_choice<SecondModeShare>(h, "second_mode_share",
+                                       {{"chain", SecondModeShare::chain}, {"free", SecondModeShare::free}});
+}
 /// "refined" or "pointwise" (strings only). @throws TypeError / ValueError
 swayless::EstimatorKind parse_estimator(const py::handle& h);
 

@@ -346,6 +346,8 @@ class IdentifyResult(_Value):
     @property
     def damping_bias_bound(self) -> float: ...
     @property
+    def participation_from_frequencies(self) -> bool: ...
+    @property
     def input_damping(self) -> float: ...
     @property
     def input_damping_std(self) -> float: ...
@@ -395,6 +397,7 @@ def identify(
     max_iterations: int = 100,
     outlier_threshold: float = 0.0,
     second_mode: _SecondModeName = "off",
+    second_mode_share: Literal["chain", "free"] = "chain",
 ) -> IdentifyResult: ...
 def identify_cramer_rao_bound(
     t: npt.ArrayLike,

@@ -189,6 +189,11 @@ def test_bad_options_raise_value_or_type_error():
         swayless.identify(T, R, X, known_damping=1.5)
     with pytest.raises(ValueError, match="max_iterations"):
         swayless.identify(T, R, X, max_iterations=0)
+    with pytest.raises(ValueError, match=r"second_mode_share must be 'chain' or 'free', got 'loose'"):
+        swayless.identify(T, R, X, second_mode="on", second_mode_share="loose")
+    # both shares are accepted; on this single-mode log 'off' and 'automatic' agree whichever
+    for share in ("chain", "free"):
+        assert swayless.identify(T, R, X, second_mode_share=share).valid
     with pytest.raises(ValueError, match=r"window\[1\] must be >= window\[0\]"):
         swayless.identify(T, R, X, window=(0.5, 0.1))
     with pytest.raises(ValueError, match=r"window\[0\] must be finite"):
@@ -230,7 +235,7 @@ FIELDS = {
     "zeta_input_damping_sensitivity", "damping_bias_bound", "input_damping", "input_damping_std",
     "input_damping_fraction", "input_damping_fraction_std", "unclamped_input_damping", "input_damping_estimated",
     "input_damping_clamped", "second_mode", "second_wn", "second_wn_std", "second_zeta", "participation",
-    "participation_std", "second_mode_statistic", "second_mode_p_value",
+    "participation_std", "participation_from_frequencies", "second_mode_statistic", "second_mode_p_value",
 }
 
 
