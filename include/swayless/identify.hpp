@@ -92,8 +92,8 @@
 /// whose rate is the hook's velocity relative to the payload's, both still 0),
 /// while each unit mode's is ω_k²·Δv: Σ Γ_k ω_k² = 0, and with Γ1 + Γ2 = 1
 ///   Γ1 = ω2² / (ω2² − ω1²)   (SecondModeShare::chain, the default)
-/// (1.0494 on the example rig, where RigLinearisation's mode shapes give the
-/// same to 1e-12 for any lengths and masses: tests/test_second_mode.cpp). Γ1 is
+/// (1.0494 on the example rig; RigLinearisation's mode shapes give the same to
+/// 1e-9 over l1 100–1000 mm, l2 10–1000 mm, m1/m2 0.03–3: tests/test_second_mode.cpp). Γ1 is
 /// then no parameter: the model has one linear parameter fewer, and a far ω2
 /// can no longer carry the first mode's share (on the ramping-drive logs, 4–5 of
 /// 20 noisy seeds fitted ω̂2 at 34–57 rad/s, true 20, with a free Γ1 ≈ 1.05 and
@@ -113,14 +113,15 @@
 /// a single mode both fits are consistent and the one-mode fit is efficient, so
 /// d = ω̂1,two − ω̂1,one has variance σ²two − σ²one and d²/(σ²two − σ²one) is χ²₁;
 /// the two-mode fit is the result when that is significant at 5 %
-/// (decided on the free shares' fit: its law under a single mode is the
-/// standard one; with SecondModeShare::chain the chain's fit is then the result
-/// unless its std of ω̂1 exceeds the free fit's, a degenerate solution)
 /// (second_mode_significance), it lowers the cost and the second mode is
 /// resolved, Γ̂1 − 1 ≥ 2.326 std(Γ̂1) (its share nonzero, one-sided at 1 %)
 /// and Γ̂1 − 1 ≥ 0.01 (second_mode_min_share: a share that matters; on
 /// noise-free logs the statistical tests flag any model error, an integrator's
-/// 2e-4), else the one-mode fit is returned unchanged. One-sided because a
+/// 2e-4), else the one-mode fit is returned unchanged. The test is always on
+/// the free shares' fit (its law under a single mode is the standard one: one
+/// mode is Γ1 = 1 at any ω2); with SecondModeShare::chain the chain's fit is
+/// then the result, unless its std of ω̂1 exceeds the free fit's (one
+/// constraint more cannot widen it at the same solution: a degenerate one). One-sided because a
 /// hook-and-payload pendulum's
 /// second mode always enters with Γ2 < 0 (Γ1 > 1: Γ1 = 1.0003 to 1.5 over
 /// l1 ∈ [100, 1000] mm, l2 ∈ [10, 1000] mm, m1 / m2 ∈ [0.03, 3], computed from
@@ -1903,7 +1904,7 @@ class ModeIdentifier {
   IdentifyResult<Scalar> fit(const IdentifyOptions<Scalar>& options,
                              std::optional<Scalar> wn_hint = std::nullopt) noexcept {
     IdentifyResult<Scalar> r = fit_models(options, wn_hint);
-    // β held at the midpoint: the bias bound |∂ω̂n/∂β| ζ̂ω̂n in wn_std (IdentifyResult)
+    // β held at the midpoint: the bias bound |∂ω̂n/∂β| · ζ's reach · ω̂n in wn_std (IdentifyResult)
     using std::abs;
     using std::isfinite;
     if (r.valid() && !r.input_damping_estimated && isfinite(r.wn_input_damping_sensitivity) &&
@@ -2278,11 +2279,12 @@ class ModeIdentifier {
     finish(best);
 
     // 6. β held at the midpoint (DampingMechanism::midpoint, or automatic):
-    //    the free-β model's var(β̂) and cov(ω̂n, β̂) at the midpoint's solution,
-    //    with its noise level (its Fisher information: two sweeps). automatic
-    //    estimates β instead if the log carries it (the file comment: std β̂ ≤
-    //    ζ̂ω̂n), from the midpoint's solution to convergence; a result that keeps
-    //    the midpoint carries ∂ω̂n/∂β for its bias bound (fit()).
+    //    the free-β model's var(β̂), and var(d̂), cov(ω̂n, d̂), cov(ζ̂, d̂) of the
+    //    midpoint's constraint d = β − ζωn, at the midpoint's solution with its
+    //    noise level (its Fisher information: two sweeps). automatic estimates β
+    //    instead if the log carries it (the file comment: std β̂ ≤ ζ̂ω̂n), from
+    //    the midpoint's solution to convergence; a result that keeps the
+    //    midpoint carries ∂ω̂n/∂β and ∂ζ̂/∂β for its bias bound (fit()).
     const bool midpoint_held =
         options.damping_fit == DampingFit::automatic ||
         (options.damping_fit == DampingFit::declared && options.damping == DampingMechanism::midpoint);
