@@ -684,19 +684,27 @@ TEST_CASE("identify: the input damping estimated, with 1 mm noise: efficient and
     }
 }
 
+namespace {
+// The issue's short window: the RK4 rig with β = 2fζωn, a 55 mm offset, at rest
+// before an ideal 60 mm/s step at t = 0 (simulated at 300 Hz to 0.6 s).
+Rig short_step_rig(double fraction) {
+  Rig rig;
+  rig.beta_fraction = fraction;
+  rig.offset = 55;
+  rig.v0 = -60;
+  return rig;
+}
+}  // namespace
+
 TEST_CASE("identify: automatic keeps the midpoint on a short step window", "[identify][damping]") {
   // The issue's case: ideal step, lock 0.6 s, σ = 0.5 mm, 300 Hz, offset unknown:
   // the free β would multiply the std of ω̂n by ~20 (CRLB): automatic must give
   // the midpoint's fit itself, so its bias is the midpoint's.
   const double sigma = 0.5;
-  const auto times = grid_times(300, 0.0, 0.6);
   const int runs = swayless_test::plant_count(100);
   for (const double fraction : {0.0, 1.0}) {
-    Rig rig;
-    rig.beta_fraction = fraction;
-    rig.offset = 55;
-    rig.v0 = -60;
-    const Log clean = simulate(rig, ideal_step(60), times);
+    const Rig rig = short_step_rig(fraction);
+    const Log clean = simulate(rig, ideal_step(60), grid_times(300, 0.0, 0.6));
     IdentifyOptions<double> midpoint;
     midpoint.initial_state = InitialState::rest;
     IdentifyOptions<double> automatic = midpoint;
@@ -750,14 +758,10 @@ TEST_CASE("identify: a held midpoint's interval carries its bias (the short step
   // truth in ≥ 95 % of the runs (one-sided: a bias below the worst is covered
   // more often). Declared absolute / relative: no bias bound, wn_std the fit's.
   const double sigma = 0.5;
-  const auto times = grid_times(300, 0.0, 0.6);
   const int runs = swayless_test::plant_count(200);
   for (const double fraction : {0.0, 1.0}) {
-    Rig rig;
-    rig.beta_fraction = fraction;
-    rig.offset = 55;
-    rig.v0 = -60;
-    const Log clean = simulate(rig, ideal_step(60), times);
+    const Rig rig = short_step_rig(fraction);
+    const Log clean = simulate(rig, ideal_step(60), grid_times(300, 0.0, 0.6));
     IdentifyOptions<double> midpoint;
     midpoint.initial_state = InitialState::rest;
     IdentifyOptions<double> declared = midpoint;
