@@ -191,6 +191,51 @@ TEST_CASE("identify: two modes behind a ramping drive, noise-free: the true basi
     }
 }
 
+TEST_CASE("identify: two modes with beta held at the midpoint, a ramping drive and a swing: the true basin",
+          "[identify][second-mode]") {
+  // rig_targets.py's "all at once" log at 300 Hz: the rig's damping on the swing
+  // (beta = 0) not declared (midpoint held), a 6 mm first-mode swing watched for
+  // 1.0 s, then the 60 mm/s step ramped at 800 mm/s^2; 0.5 mm noise, offset 55 mm
+  // unknown. The one-mode fit's zeta-hat is 0.03-0.05 (truth 0.01): it absorbs the
+  // second mode, the more so with beta tied to it. The two-mode grid at that
+  // zeta-hat alone put both starts at w2 = 43-94 rad/s in 12 of these 12 seeds
+  // (wn-hat +0.05 to +3.3 %); with the grid at zeta1 = 0 too, 8 of 12 found the
+  // true basin (20 rad/s).
+  const RigParameters<double> p = with_first_mode_damping(RigParameters<double>{}, 0.01, RigDamping::relative);
+  RigOptions<double> tight;
+  tight.relative_tolerance = 1e-11;
+  tight.absolute_tolerance = 1e-12;
+  PendulumRig<double> rig(p, tight);
+  rig.swing(6.0, 0.0);
+  const auto motion = PiecewiseLinearVelocity<double>::staircase({1.0}, {60.0}, 800.0);
+  std::vector<double> t, y, trolley;
+  for (int k = 0; k <= 480; ++k) {
+    const double tk = k / 300.0;
+    rig.advance_to(tk, motion);
+    t.push_back(tk);
+    y.push_back(rig.relative_position());
+    trolley.push_back(motion.position(tk));
+  }
+  const RigLinearisation<double>& lin = rig.linearisation();
+  const double w2 = std::hypot(lin.decay_rate(1), lin.damped_frequency(1));
+  IdentifyOptions<double> o;
+  o.damping = DampingMechanism::midpoint;
+  o.initial_state = InitialState::estimate;
+  o.offset_known = false;
+  o.second_mode = SecondMode::on;
+  const int runs = 12;
+  int in_basin = 0;
+  for (int s = 0; s < runs; ++s) {
+    const auto r = identify(t, noisy(y, 0.5, 55, 2000 + static_cast<unsigned>(s)), trolley, o);
+    INFO("seed " << s << ": w2-hat " << r.second_wn << " (rig " << w2 << ")");
+    REQUIRE(r.valid());
+    REQUIRE(r.second_mode);
+    in_basin += std::abs(r.second_wn / w2 - 1) < 0.2;
+  }
+  INFO("the true basin in " << in_basin << " of " << runs << " seeds");
+  CHECK(in_basin >= runs / 2);
+}
+
 TEST_CASE("identify: two modes with 0.5 mm noise: efficient, honest, Gamma1 recovered", "[identify][second-mode]") {
   // the first step of rig_targets.py's move (K v_max = 60 mm/s, 14 mm of swing)
   const RigLog log = rig_step(double_rig(), 60);

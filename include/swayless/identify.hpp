@@ -102,10 +102,15 @@
 /// The fit starts from a grid about the one-mode fit, whose (ω̂, ζ̂) the second
 /// mode biases (on the example rig with a 2000 mm/s² drive: ω̂ −9 %, ζ̂ = −0.10;
 /// a grid of ω2 alone with (ω1, ζ1) held there led to a wrong basin, ω̂1 +2.2 %):
-/// ω1 = ω̂ (1 + 0.04 k), |k| ≤ 4, ζ1 = ζ̂ within [0, 0.2], and ω2 from 1.5 ω̂ to
-/// 25 periods over the span or 0.45 of the Nyquist rate (steps as above); its
-/// cost needs the modes' values only (8 signals: one real sweep per ω1 and per
-/// ω2, then 9 products per sample and point). Levenberg–Marquardt from the
+/// ω1 = ω̂ (1 + 0.04 k), |k| ≤ 4, ζ1 = ζ̂ within [0, 0.2] and, where ζ̂ ω̂ T ≥ 0.1
+/// over the span T, also ζ1 = 0 (the lower cost per point: ζ̂ absorbs the
+/// second mode too; with β held at the midpoint, ramping drive and swinging
+/// payload, ζ̂ = 0.03–0.05 for 0.01 and the grid at ζ̂ alone missed ω2's basin
+/// in 8 of 8 noisy seeds, ω̂1 +1.2 to +5.7 %), and
+/// ω2 from 1.5 ω̂ to 25 periods over the span or 0.45 of the Nyquist rate
+/// (steps as above); its cost needs the modes' values only (8 signals: one real
+/// sweep per ω1 and per ω2, then 9 products per sample and point; two grids, at
+/// the two ζ1: docs/benchmarks.md). Levenberg–Marquardt from the
 /// grid's two lowest local minima on the same kept samples (outliers as the
 /// one-mode fit marked them); the lowest cost wins. Its covariance is
 /// s²(JᵀJ)⁻¹ of all its parameters, ζ̂1 < 0 clamped as above.
@@ -2022,9 +2027,10 @@ class ModeIdentifier {
       return two;
     }
     // the grid (file comment): ω1 about the one-mode ω̂1, ζ1 at its ζ̂ within
-    // [0, max_grid_zeta], ω2 in steps of max(π/(4T), 5 %) from 1.5 ω̂1; its
-    // lowest local minima (≤ their four neighbours) are the starts
-    const Real zeta_grid = std::min(std::max(Real(one.unclamped_zeta), Real(0)), Real(max_grid_zeta));
+    // [0, max_grid_zeta] and at 0, ω2 in steps of max(π/(4T), 5 %) from 1.5 ω̂1;
+    // the lowest local minima (≤ their four neighbours) of the lower of the two
+    // costs per point are the starts
+    const Real zeta_fit = std::min(std::max(Real(one.unclamped_zeta), Real(0)), Real(max_grid_zeta));
     const Real lo = Real(1.5) * Real(one.wn), hi = std::min(Real(2) * pi<Real> * Real(25) / span, Real(0.9) * w2_max);
     std::array<Real, max_grid> w2{};
     std::size_t size = 0;
@@ -2035,10 +2041,21 @@ class ModeIdentifier {
     std::array<Real, rows> w1{};
     for (int r = 0; r < rows; ++r)
       w1[static_cast<std::size_t>(r)] = Real(one.wn) * (Real(1) + Real(r - grid_w1_half_rows) * Real(grid_w1_step));
-    std::array<Real, rows * max_grid> cost{};
-    problem.grid(w1.data(), rows, zeta_grid, Real(one.wn), w2.data(), size, grid_rows_.data(), cost.data(), max_grid);
+    std::array<Real, rows * max_grid> cost{}, cost_low{};
+    std::array<unsigned char, rows * max_grid> at_low{};
+    problem.grid(w1.data(), rows, zeta_fit, Real(one.wn), w2.data(), size, grid_rows_.data(), cost.data(), max_grid);
+    // and at ζ1 = 0 where ζ̂ decays the modes over the span by e^(−grid_zero_zeta_decay)
+    // or more (the two grids differ): the better of the two per point
+    if (nl == 3 && zeta_fit * Real(one.wn) * span >= Real(grid_zero_zeta_decay)) {
+      problem.grid(w1.data(), rows, Real(0), Real(one.wn), w2.data(), size, grid_rows_.data(), cost_low.data(),
+                   max_grid);
+      for (std::size_t at = 0; at < cost.size(); ++at)
+        if (cost_low[at] < cost[at] || !isfinite(cost[at])) {
+          cost[at] = cost_low[at];
+          at_low[at] = 1;
+        }
+    }
     NlVec theta(nl);
-    if (nl == 3) theta(1) = zeta_grid;
     std::array<std::size_t, max_two_mode_starts> minima{};  // r · max_grid + i, by cost
     std::size_t found = 0;
     for (int r = 0; r < rows; ++r) {
@@ -2069,6 +2086,7 @@ class ModeIdentifier {
     int iterations = one.iterations;
     for (std::size_t j = 0; j < found; ++j) {
       NlVec th = theta;
+      if (nl == 3) th(1) = at_low[minima[j]] ? Real(0) : zeta_fit;
       th(0) = w1[minima[j] / max_grid];
       th(nl - 1) = w2[minima[j] % max_grid];
       NlMat normal(nl, nl);
@@ -2333,6 +2351,11 @@ class ModeIdentifier {
   static constexpr int grid_w1_half_rows = 4;
   static constexpr double grid_w1_step = 0.04;
   static constexpr double max_grid_zeta = 0.2;
+  /// The grid also at ζ1 = 0 where ζ̂ ω̂ T is at least this (T the span): the
+  /// modes' amplitudes then differ by 10 % or more between the two grids. Below
+  /// it the second grid would be the first one again, at +10–12 % of the
+  /// two-mode fit's cost (docs/benchmarks.md).
+  static constexpr double grid_zero_zeta_decay = 0.1;
   static constexpr std::size_t max_two_mode_starts = 2;
   /// Levenberg–Marquardt steps before a start is compared with the best so far.
   static constexpr int probe_iterations = 3;
