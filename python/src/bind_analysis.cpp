@@ -312,7 +312,7 @@ K, v_max, distance, window, known_damping, late_lock, max_extra_periods, estimat
     The Shaper configuration, with the Shaper's defaults (window (0.35, 0.6)).
 outlier_threshold, max_relative_std, sample_timeout, max_consecutive_rejected, identification_travel_limit : see Shaper
     The Shaper's safety settings, with its defaults.
-drive_acceleration, damping, pre_roll, initial_state, scale_known, sharp_first_ramp_up_to, second_mode, command_latency : see Shaper
+drive_acceleration, damping, pre_roll, initial_state, scale_known, sharp_first_ramp_up_to, second_mode, second_mode_share, command_latency : see Shaper
     The Shaper's real-rig settings, with its defaults (the paper's ideal model).
 offset_known : bool, optional
     Whether the estimator knows the offset (False: the refined fit estimates

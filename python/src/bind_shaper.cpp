@@ -121,8 +121,14 @@ second_mode : {"off", "on", "automatic"}, default "automatic"
     A second mode of the same input in the lock-time fit (a hook-and-payload
     rig, where the payload follows Gamma1 r1 + (1 - Gamma1) r2 and the one-mode
     fit with the gain held at 1 is biased by Gamma1 != 1): "automatic" fits it
-    only where the one-mode estimate is significantly biased (1 %) and the
-    second mode's share is resolved, else the one-mode fit (a single pendulum).
+    only where the one-mode estimate is significantly biased (5 %) and the
+    second mode's share is resolved (1 %), else the one-mode fit (a single
+    pendulum).
+second_mode_share : {"chain", "free"}, default "chain"
+    The two-mode fit's share of the first mode: "chain" takes
+    Gamma1 = w2^2 / (w2^2 - w1^2) (the camera on the payload of a
+    hook-and-payload rig: the payload's jerk is 0 just after a velocity step),
+    "free" fits it (a marker on the hook, or any other two-mode plant).
 command_latency : float, default 0.0
     s from a sample to the drive executing a command sent then (the host's
     cycle, the serial line, the drive's own buffer): the rest of the move is
@@ -195,6 +201,7 @@ swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
   c.scale_known = k.scale_known;
   c.sharp_first_ramp_up_to = k.sharp_first_ramp_up_to;
   c.second_mode = parse_second_mode(k.second_mode);
+  c.second_mode_share = parse_second_mode_share(k.second_mode_share);
   c.command_latency = k.command_latency;
   return c;
 }
@@ -516,6 +523,10 @@ RuntimeError
       .def_property_readonly(
           "second_mode", [](const Shaper& s) { return std::string(swayless::to_string(s.config().second_mode)); },
           "'off', 'on' or 'automatic': a second mode in the lock-time fit")
+      .def_property_readonly(
+          "second_mode_share",
+          [](const Shaper& s) { return std::string(swayless::to_string(s.config().second_mode_share)); },
+          "'chain' or 'free': the two-mode fit's share of the first mode")
       .def_property_readonly(
           "command_latency", [](const Shaper& s) { return s.config().command_latency; },
           "s: no switch is scheduled earlier than the lock plus this")

@@ -434,6 +434,7 @@ struct ShaperKwargs {
   bool scale_known;
   double sharp_first_ramp_up_to;
   py::object second_mode;
+  py::object second_mode_share;
   double command_latency;
 };
 
@@ -456,6 +457,7 @@ inline auto shaper_kwargs_args(const py::object& capacity_default, const py::obj
       py::arg("pre_roll") = d.pre_roll, py::arg("initial_state") = py::str(swayless::to_string(d.initial_state)),
       py::arg("scale_known") = d.scale_known, py::arg("sharp_first_ramp_up_to") = d.sharp_first_ramp_up_to,
       py::arg("second_mode") = py::str(swayless::to_string(d.second_mode)),
+      py::arg("second_mode_share") = py::str(swayless::to_string(d.second_mode_share)),
       py::arg("command_latency") = d.command_latency);
 }
 
@@ -471,7 +473,7 @@ auto taking_shaper_kwargs(F f) {
           double outlier_threshold, double max_relative_std, double sample_timeout, long long max_consecutive_rejected,
           double identification_travel_limit, std::optional<double> drive_acceleration, const py::object& damping,
           double pre_roll, const py::object& initial_state, bool scale_known, double sharp_first_ramp_up_to,
-          const py::object& second_mode, double command_latency) {
+          const py::object& second_mode, const py::object& second_mode_share, double command_latency) {
         return f(std::forward<Head>(head)..., ShaperKwargs{K,
                                                            v_max,
                                                            distance,
@@ -494,6 +496,7 @@ auto taking_shaper_kwargs(F f) {
                                                            scale_known,
                                                            sharp_first_ramp_up_to,
                                                            second_mode,
+                                                           second_mode_share,
                                                            command_latency});
       };
 }

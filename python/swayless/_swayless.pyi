@@ -554,6 +554,7 @@ class Shaper:
         scale_known: bool = True,
         sharp_first_ramp_up_to: float = 0.5,
         second_mode: _SecondModeName = "automatic",
+        second_mode_share: Literal["chain", "free"] = "chain",
         command_latency: float = 0.0,
     ) -> None: ...
     def update(self, t: float, x: float, trolley: Optional[float] = None) -> Tuple[float, ShaperPhase]: ...
@@ -640,6 +641,8 @@ class Shaper:
     def scale_known(self) -> bool: ...
     @property
     def second_mode(self) -> _SecondModeName: ...
+    @property
+    def second_mode_share(self) -> Literal["chain", "free"]: ...
     @property
     def command_latency(self) -> float: ...
     @property
@@ -779,6 +782,7 @@ def simulate_maneuver(
     scale_known: bool = True,
     sharp_first_ramp_up_to: float = 0.5,
     second_mode: _SecondModeName = "automatic",
+    second_mode_share: Literal["chain", "free"] = "chain",
     command_latency: float = 0.0,
 ) -> ManeuverResult: ...
 def residual_amplitude(

@@ -195,7 +195,7 @@ def test_signatures_are_introspectable():
         "K", "v_max", "distance", "window", "known_damping", "late_lock", "max_extra_periods", "estimator",
         "offset_known", "capacity", "outlier_threshold", "max_relative_std", "sample_timeout",
         "max_consecutive_rejected", "identification_travel_limit", "drive_acceleration", "damping", "pre_roll",
-        "initial_state", "scale_known", "sharp_first_ramp_up_to", "second_mode", "command_latency",
+        "initial_state", "scale_known", "sharp_first_ramp_up_to", "second_mode", "second_mode_share", "command_latency",
     ]
     assert all(p.kind == p.KEYWORD_ONLY for p in sig.parameters.values())
     sm = inspect.signature(swayless.simulate_maneuver).parameters

@@ -341,3 +341,55 @@ def test_run_with_trolley_is_update_per_sample():
 def pickle_roundtrip(obj):
     import pickle
     return pickle.loads(pickle.dumps(obj))
+
+
+def _two_mode_rig_until_lock(shaper, w1=4.34, w2=20.0, zeta1=0.01, rate=300.0):
+    """The payload of a hook-and-payload chain: Gamma1 x1 + (1 - Gamma1) x2, each x_k a driven mode
+    x'' + 2a x' + wk^2 (x - xi) = 0 (absolute damping: air drag on x') of the same decay rate a = zeta1 w1,
+    with the chain's share Gamma1 = w2^2 / (w2^2 - w1^2); RK4, the trolley following the command."""
+    a = zeta1 * w1
+    g1 = w2 * w2 / (w2 * w2 - w1 * w1)
+    y = np.zeros(5)  # x1, x1', x2, x2', xi
+    t, h_sample, sub = 0.0, 1.0 / rate, 20
+
+    def f(tt, s):
+        v = shaper.velocity_at(tt)
+        return np.array([s[1], -2 * a * s[1] - w1 * w1 * (s[0] - s[4]),
+                         s[3], -2 * a * s[3] - w2 * w2 * (s[2] - s[4]), v])
+
+    for k in range(1, 100000):
+        h = h_sample / sub
+        for i in range(sub):
+            t0 = t + i * h
+            k1 = f(t0 + 1e-12, y)
+            k2 = f(t0 + h / 2, y + h / 2 * k1)
+            k3 = f(t0 + h / 2, y + h / 2 * k2)
+            k4 = f(t0 + h - 1e-12, y + h * k3)
+            y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t = k * h_sample
+        _, phase = shaper.update(t, g1 * y[0] + (1 - g1) * y[2], y[4])
+        if phase != P.identifying:
+            return phase, g1
+    return shaper.phase, g1
+
+
+@pytest.mark.parametrize("share", ["chain", "free"])
+def test_second_mode_share_reaches_the_lock_time_fit(share):
+    sh = swayless.Shaper(second_mode="on", second_mode_share=share)
+    assert sh.second_mode_share == share
+    phase, g1 = _two_mode_rig_until_lock(sh)
+    assert phase == P.shaping
+    fit = sh.lock_info.identified
+    assert fit.valid and fit.second_mode
+    # chain: Gamma1 is w2^2 / (w2^2 - w1^2) of the fitted frequencies; free: a fitted linear parameter
+    assert fit.participation_from_frequencies == (share == "chain")
+    # the log is the model (noise-free, RK4 at 6 kHz): both fits are exact to round-off
+    assert fit.participation == pytest.approx(g1, rel=1e-9)
+    assert fit.wn == pytest.approx(4.34, rel=1e-9) and fit.zeta == pytest.approx(0.01, rel=1e-7)
+    assert fit.second_wn == pytest.approx(20.0, rel=1e-9)
+
+
+def test_second_mode_share_is_validated():
+    assert swayless.Shaper().second_mode_share == "chain"
+    with pytest.raises(ValueError, match=r"second_mode_share must be 'chain' or 'free', got 'loose'"):
+        swayless.Shaper(second_mode_share="loose")
