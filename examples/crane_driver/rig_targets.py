@@ -105,6 +105,7 @@ MET_IN_FULL_RUN = (
     "E single midpoint phase pi/2",
     "E single midpoint phase pi",
     "E single midpoint phase 3pi/2",
+    "E double midpoint phase 0",
     "E double midpoint phase pi/2",
     "E double midpoint phase pi",
     "E double midpoint phase 3pi/2",
