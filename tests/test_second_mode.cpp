@@ -26,20 +26,23 @@ namespace {
 // The rig's response to a velocity step at t = 0 (from rest; 240 mm/s: the
 // shaper's first step on the example move; a ramp at `acceleration` mm/s², 0: a
 // jump), sampled at 300 Hz to 0.6 s: the payload relative to the trolley
-// (noise-free) and the trolley.
+// (noise-free) and the trolley. Or with the step at `step_at` s, the first mode
+// swinging `swing` mm (phase 0) from t = 0, to `samples` / 300 s.
 struct RigLog {
   std::vector<double> t, y, trolley;
   double wn = 0, zeta = 0, w2 = 0, participation = 1;
 };
 
-RigLog rig_step(const RigParameters<double>& p, double speed = 240, double acceleration = 0) {
+RigLog rig_step(const RigParameters<double>& p, double speed = 240, double acceleration = 0, double step_at = 0,
+                double swing = 0, int samples = 180) {
   RigOptions<double> tight;
   tight.relative_tolerance = 1e-11;
   tight.absolute_tolerance = 1e-12;
   PendulumRig<double> rig(p, tight);
-  const auto motion = PiecewiseLinearVelocity<double>::staircase({0.0}, {speed}, acceleration);
+  if (swing != 0) rig.swing(swing, 0.0);
+  const auto motion = PiecewiseLinearVelocity<double>::staircase({step_at}, {speed}, acceleration);
   RigLog log;
-  for (int k = 0; k <= 180; ++k) {
+  for (int k = 0; k <= samples; ++k) {
     const double t = k / 300.0;
     rig.advance_to(t, motion);
     log.t.push_back(t);
@@ -201,23 +204,8 @@ TEST_CASE("identify: two modes with beta held at the midpoint, a ramping drive a
   // zeta-hat alone put both starts at w2 = 43-94 rad/s in 12 of these 12 seeds
   // (wn-hat +0.05 to +3.3 %); with the grid at zeta1 = 0 too, 8 of 12 found the
   // true basin (20 rad/s).
-  const RigParameters<double> p = with_first_mode_damping(RigParameters<double>{}, 0.01, RigDamping::relative);
-  RigOptions<double> tight;
-  tight.relative_tolerance = 1e-11;
-  tight.absolute_tolerance = 1e-12;
-  PendulumRig<double> rig(p, tight);
-  rig.swing(6.0, 0.0);
-  const auto motion = PiecewiseLinearVelocity<double>::staircase({1.0}, {60.0}, 800.0);
-  std::vector<double> t, y, trolley;
-  for (int k = 0; k <= 480; ++k) {
-    const double tk = k / 300.0;
-    rig.advance_to(tk, motion);
-    t.push_back(tk);
-    y.push_back(rig.relative_position());
-    trolley.push_back(motion.position(tk));
-  }
-  const RigLinearisation<double>& lin = rig.linearisation();
-  const double w2 = std::hypot(lin.decay_rate(1), lin.damped_frequency(1));
+  const RigLog log =
+      rig_step(with_first_mode_damping(RigParameters<double>{}, 0.01, RigDamping::relative), 60, 800, 1.0, 6.0, 480);
   IdentifyOptions<double> o;
   o.damping = DampingMechanism::midpoint;
   o.initial_state = InitialState::estimate;
@@ -226,11 +214,11 @@ TEST_CASE("identify: two modes with beta held at the midpoint, a ramping drive a
   const int runs = 12;
   int in_basin = 0;
   for (int s = 0; s < runs; ++s) {
-    const auto r = identify(t, noisy(y, 0.5, 55, 2000 + static_cast<unsigned>(s)), trolley, o);
-    INFO("seed " << s << ": w2-hat " << r.second_wn << " (rig " << w2 << ")");
+    const auto r = identify(log.t, noisy(log.y, 0.5, 55, 2000 + static_cast<unsigned>(s)), log.trolley, o);
+    INFO("seed " << s << ": w2-hat " << r.second_wn << " (rig " << log.w2 << ")");
     REQUIRE(r.valid());
     REQUIRE(r.second_mode);
-    in_basin += std::abs(r.second_wn / w2 - 1) < 0.2;
+    in_basin += std::abs(r.second_wn / log.w2 - 1) < 0.2;
   }
   INFO("the true basin in " << in_basin << " of " << runs << " seeds");
   CHECK(in_basin >= runs / 2);
