@@ -102,15 +102,15 @@
 /// The fit starts from a grid about the one-mode fit, whose (ω̂, ζ̂) the second
 /// mode biases (on the example rig with a 2000 mm/s² drive: ω̂ −9 %, ζ̂ = −0.10;
 /// a grid of ω2 alone with (ω1, ζ1) held there led to a wrong basin, ω̂1 +2.2 %):
-/// ω1 = ω̂ (1 + 0.04 k), |k| ≤ 4, ζ1 = ζ̂ within [0, 0.2] and, where ζ̂ ω̂ T ≥ 0.1
-/// over the span T, also ζ1 = 0 (the lower cost per point: ζ̂ absorbs the
-/// second mode too; with β held at the midpoint, ramping drive and swinging
-/// payload, ζ̂ = 0.03–0.05 for 0.01 and the grid at ζ̂ alone missed ω2's basin
-/// in 8 of 8 noisy seeds, ω̂1 +1.2 to +5.7 %), and
-/// ω2 from 1.5 ω̂ to 25 periods over the span or 0.45 of the Nyquist rate
-/// (steps as above); its cost needs the modes' values only (8 signals: one real
-/// sweep per ω1 and per ω2, then 9 products per sample and point; two grids, at
-/// the two ζ1: docs/benchmarks.md). Levenberg–Marquardt from the
+/// ω1 = ω̂ (1 + 0.04 k), |k| ≤ 4, and ω2 from 1.5 ω̂ to 25 periods over the
+/// span or 0.45 of the Nyquist rate (steps as above), at ζ1 = ζ̂ within
+/// [0, 0.2] and, where ζ̂ω̂T ≥ 0.1 over the span T, at ζ1 = 0 too, the lower
+/// cost per point (ζ̂ absorbs the second mode too: with β held at the midpoint,
+/// a ramping drive and a swinging payload, ζ̂ = 0.03–0.05 for 0.01, and the grid
+/// at ζ̂ alone missed ω2's basin in 8 of 8 noisy seeds, ω̂1 +1.2 to +5.7 %). Its
+/// cost needs the modes' values only (8 signals: one real sweep per ω1 and per
+/// ω2, then 9 products per sample and point; per grid: docs/benchmarks.md).
+/// Levenberg–Marquardt from the
 /// grid's two lowest local minima on the same kept samples (outliers as the
 /// one-mode fit marked them); the lowest cost wins. Its covariance is
 /// s²(JᵀJ)⁻¹ of all its parameters, ζ̂1 < 0 clamped as above.

@@ -213,6 +213,15 @@ def test_simulate_maneuver_sizes_the_fit_for_the_rate():
 
 # ---- real rigs: drive limit, damping mechanism, pre-roll, initial swing, measured trolley ----
 
+def _rk4_step(f, t0, y, h):
+    """One RK4 step of y' = f(t, y) from t0 (the ends nudged inside the step: the command may jump there)."""
+    k1 = f(t0 + 1e-12, y)
+    k2 = f(t0 + h / 2, y + h / 2 * k1)
+    k3 = f(t0 + h / 2, y + h / 2 * k2)
+    k4 = f(t0 + h - 1e-12, y + h * k3)
+    return y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def _rig_until_lock(shaper, wn=4.273, zeta=0.01, beta_fraction=1.0, r0=0.0, v0=0.0, rate=300.0, with_trolley=False):
     """Samples of a driven mode integrated here by RK4 (x'' + 2a x' + wn^2 (x - xi) = (2a - b) v), the
     trolley following the shaper's command, until the shaper locks."""
@@ -228,12 +237,7 @@ def _rig_until_lock(shaper, wn=4.273, zeta=0.01, beta_fraction=1.0, r0=0.0, v0=0
                 v = shaper.velocity_at(tt)
                 return np.array([y[1], -2 * a * y[1] - wn * wn * (y[0] - y[2]) + (2 * a - b) * v, v])
 
-            y = np.array([x, dx, xi])
-            k1 = f(t0 + 1e-12, y)
-            k2 = f(t0 + h / 2, y + h / 2 * k1)
-            k3 = f(t0 + h / 2, y + h / 2 * k2)
-            k4 = f(t0 + h - 1e-12, y + h * k3)
-            x, dx, xi = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            x, dx, xi = _rk4_step(f, t0, np.array([x, dx, xi]), h)
         t = k * h_sample
         _, phase = shaper.update(t, x, xi) if with_trolley else shaper.update(t, x)
         if phase != P.identifying:
@@ -360,12 +364,7 @@ def _two_mode_rig_until_lock(shaper, w1=4.34, w2=20.0, zeta1=0.01, rate=300.0):
     for k in range(1, 100000):
         h = h_sample / sub
         for i in range(sub):
-            t0 = t + i * h
-            k1 = f(t0 + 1e-12, y)
-            k2 = f(t0 + h / 2, y + h / 2 * k1)
-            k3 = f(t0 + h / 2, y + h / 2 * k2)
-            k4 = f(t0 + h - 1e-12, y + h * k3)
-            y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            y = _rk4_step(f, t + i * h, y, h)
         t = k * h_sample
         _, phase = shaper.update(t, g1 * y[0] + (1 - g1) * y[2], y[4])
         if phase != P.identifying:
