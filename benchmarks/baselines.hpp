@@ -16,8 +16,8 @@
 #include <cstddef>
 #include <limits>
 
-#include "swayless/algebraic_estimator.hpp"
-#include "swayless/integrals.hpp"
+#include "swayless/estimate/algebraic_estimator.hpp"
+#include "swayless/estimate/integrals.hpp"
 
 namespace swayless_bench {
 

@@ -10,7 +10,7 @@
 #include <random>
 #include <vector>
 
-#include "swayless/shaper.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/maneuver.hpp"
 #include "swayless/sim/plant.hpp"
 

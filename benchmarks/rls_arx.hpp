@@ -19,7 +19,7 @@
 #include <cstddef>
 #include <limits>
 
-#include "swayless/algebraic_estimator.hpp"
+#include "swayless/estimate/algebraic_estimator.hpp"
 
 namespace swayless_bench {
 

@@ -416,8 +416,8 @@ struct DrivenLogs {
     d.options.initial_state = swayless::InitialState::rest;
     d.options.second_mode = swayless::SecondMode::automatic;
     d.options.second_mode_share = share;
-    const auto p =
-        swayless::with_first_mode_damping(swayless::RigParameters<double>{}, 0.01, swayless::RigDamping::absolute);
+    const auto p = swayless::with_first_mode_damping(swayless::RigParameters<double>{}, 0.01,
+                                                     swayless::DampingMechanism::absolute);
     swayless::PendulumRig<double> rig(p);
     const auto motion = swayless::PiecewiseLinearVelocity<double>::staircase({0.0}, {60.0}, 0.0);
     Log clean;

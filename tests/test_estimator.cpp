@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
-#include "swayless/algebraic_estimator.hpp"
-#include "swayless/refined_estimator.hpp"
+#include "swayless/estimate/algebraic_estimator.hpp"
+#include "swayless/estimate/refined_estimator.hpp"
 #include "test_helpers.hpp"
 
 using namespace swayless;

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
-#include "swayless/identify.hpp"
+#include "swayless/estimate/identify.hpp"
 #include "swayless/sim/cramer_rao.hpp"
 #include "test_helpers.hpp"
 
@@ -482,7 +482,7 @@ TEST_CASE("ModeIdentifier: a window, a hint far off, too few samples", "[identif
   CHECK(id.fit(nuisance_options()).status == IdentifyStatus::too_short);
   // capacity bounds
   CHECK_THROWS_WITH(ModeIdentifier<double>(7), Catch::Contains("capacity") && Catch::Contains("got 7"));
-  CHECK_THROWS_AS(ModeIdentifier<double>(max_identifier_capacity + 1), std::invalid_argument);
+  CHECK_THROWS_AS(ModeIdentifier<double>(max_fit_capacity + 1), std::invalid_argument);
   ModeIdentifier<double> small(8);
   for (int k = 0; k < 8; ++k) CHECK(small.push(k, 0, 0));
   CHECK_FALSE(small.push(8, 0, 0));  // full

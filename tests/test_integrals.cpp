@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "swayless/integrals.hpp"
+#include "swayless/estimate/integrals.hpp"
 #include "test_helpers.hpp"
 
 using swayless::IteratedIntegrals;

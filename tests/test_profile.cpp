@@ -6,9 +6,9 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
-#include "swayless/profile.hpp"
-#include "swayless/ramped_profile.hpp"
-#include "swayless/stepper_schedule.hpp"
+#include "swayless/design/profile.hpp"
+#include "swayless/design/ramped_profile.hpp"
+#include "swayless/design/stepper_schedule.hpp"
 
 using namespace swayless;
 

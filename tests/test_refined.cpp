@@ -4,8 +4,8 @@
 #include <random>
 
 #include "alloc_counter.hpp"
-#include "swayless/refined_estimator.hpp"
-#include "swayless/shaper.hpp"
+#include "swayless/estimate/refined_estimator.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/cramer_rao.hpp"
 #include "test_helpers.hpp"
 

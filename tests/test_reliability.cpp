@@ -8,13 +8,13 @@
 #include <random>
 
 #include "data/local_minimum_case.hpp"
-#include "swayless/integrals.hpp"
-#include "swayless/profile.hpp"
-#include "swayless/refined_estimator.hpp"
-#include "swayless/shaper.hpp"
+#include "swayless/design/profile.hpp"
+#include "swayless/design/stepper_schedule.hpp"
+#include "swayless/design/tdf.hpp"
+#include "swayless/estimate/integrals.hpp"
+#include "swayless/estimate/refined_estimator.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/maneuver.hpp"
-#include "swayless/stepper_schedule.hpp"
-#include "swayless/tdf.hpp"
 #include "test_helpers.hpp"
 
 using namespace swayless;
@@ -201,7 +201,7 @@ TEST_CASE("shaper faults when the samples go bad or stop while identifying", "[r
     cfg.sample_timeout = 0;
     CHECK_THROWS_WITH(RealTimeShaper<double>(cfg), Catch::Contains("sample_timeout"));
     cfg = rig_config<double>();
-    cfg.capacity = max_refined_capacity + 1;
+    cfg.capacity = max_fit_capacity + 1;
     CHECK_THROWS_WITH(RealTimeShaper<double>(cfg), Catch::Contains("capacity"));
     cfg = rig_config<double>();
     cfg.max_extra_periods = 1 << 30;

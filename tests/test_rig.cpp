@@ -13,7 +13,7 @@
 #include <limits>
 #include <vector>
 
-#include "swayless/profile.hpp"
+#include "swayless/design/profile.hpp"
 #include "swayless/sim/analysis.hpp"
 #include "swayless/sim/plant.hpp"
 #include "swayless/sim/rig.hpp"
@@ -169,7 +169,7 @@ TEST_CASE("rig: the default rig's modes solve the generalised eigenproblem", "[r
   CHECK(m.shape[1](0) * m.shape[1](1) < 0);
 
   // drag proportional to the masses: damping proportional to M0, both modes decay at γ/2
-  const Params d = with_first_mode_damping(p, 0.03, RigDamping::absolute);
+  const Params d = with_first_mode_damping(p, 0.03, DampingMechanism::absolute);
   const RigLinearisation<double> ld(d);
   CHECK(d.hook_drag == Approx(2 * 0.03 * m.w[0]).epsilon(1e-12));
   CHECK(ld.damping_ratio(0) == Approx(0.03).epsilon(1e-12));
@@ -177,7 +177,7 @@ TEST_CASE("rig: the default rig's modes solve the generalised eigenproblem", "[r
   CHECK(ld.decay_rate(1) == Approx(d.hook_drag / 2).epsilon(1e-12));
 
   // friction on the swing: the bisection hits the requested first-mode ratio
-  const Params r = with_first_mode_damping(p, 0.02, RigDamping::relative);
+  const Params r = with_first_mode_damping(p, 0.02, DampingMechanism::relative);
   CHECK(RigLinearisation<double>(r).damping_ratio(0) == Approx(0.02).epsilon(1e-11));
   CHECK(r.hook_drag == 0);
   CHECK(r.payload_drag == 0);
@@ -192,7 +192,7 @@ TEST_CASE("rig: the default rig's modes solve the generalised eigenproblem", "[r
   CHECK(ls.mode_count() == 1);
   CHECK(ls.natural_frequency(0) == Approx(std::sqrt(g / 500)).epsilon(1e-14));
   CHECK(ls.natural_frequency(1) == 0);
-  const Params sr = with_first_mode_damping(s, 0.04, RigDamping::relative);
+  const Params sr = with_first_mode_damping(s, 0.04, DampingMechanism::relative);
   CHECK(sr.pivot_friction / (2 * 500.0 * 500.0) / (2 * std::sqrt(g / 500)) == Approx(0.04).epsilon(1e-12));
   CHECK(RigLinearisation<double>(sr).damping_ratio(0) == Approx(0.04).epsilon(1e-12));
 }
@@ -285,12 +285,12 @@ TEST_CASE("rig: the linearised first-mode damping ratio matches the measured log
   hook_heavy.payload_drag = 1;
   hook_heavy.hook_friction = 1000;
   const std::vector<Case> cases{
-      {"double, relative 0.02", with_first_mode_damping(base, 0.02, RigDamping::relative)},
-      {"double, absolute 0.02", with_first_mode_damping(base, 0.02, RigDamping::absolute)},
+      {"double, relative 0.02", with_first_mode_damping(base, 0.02, DampingMechanism::relative)},
+      {"double, absolute 0.02", with_first_mode_damping(base, 0.02, DampingMechanism::absolute)},
       {"double, pivot friction only 0.01", scale_damping(pivot, 0.01)},
       {"double, payload drag + hook friction 0.05", scale_damping(hook_heavy, 0.05)},
-      {"single, relative 0.03", with_first_mode_damping(single, 0.03, RigDamping::relative)},
-      {"single, absolute 0.03", with_first_mode_damping(single, 0.03, RigDamping::absolute)},
+      {"single, relative 0.03", with_first_mode_damping(single, 0.03, DampingMechanism::relative)},
+      {"single, absolute 0.03", with_first_mode_damping(single, 0.03, DampingMechanism::absolute)},
   };
   for (const auto& c : cases) {
     Rig rig(c.p, tight());
@@ -322,7 +322,7 @@ TEST_CASE("rig: modal decomposition recovers the modes of a constructed state", 
     return s;
   };
   const RigLinearisation<double> undamped(p);
-  const Params drag = with_first_mode_damping(p, 0.05, RigDamping::absolute);
+  const Params drag = with_first_mode_damping(p, 0.05, DampingMechanism::absolute);
   const RigLinearisation<double> damped(drag);
   struct Mix {
     double a1, p1, a2, p2;
@@ -352,12 +352,13 @@ TEST_CASE("rig: modal decomposition recovers the modes of a constructed state", 
   }
   CHECK(worst < 1e-6 * A);
   // round trip with friction on the swing (non-proportional damping)
-  const RigLinearisation<double> rel(with_first_mode_damping(p, 0.05, RigDamping::relative));
+  const RigLinearisation<double> rel(with_first_mode_damping(p, 0.05, DampingMechanism::relative));
   const auto s2 = rel.mode_state(1, 2.0, 0.3);
   CHECK(rel.modal_amplitudes(s2)[0] < 1e-13);
   CHECK(rel.modal_amplitudes(s2)[1] == Approx(2.0).epsilon(1e-12));
   // single pendulum: the free-vibration envelope
-  const RigLinearisation<double> one(with_first_mode_damping(Params::single_pendulum(400), 0.1, RigDamping::relative));
+  const RigLinearisation<double> one(
+      with_first_mode_damping(Params::single_pendulum(400), 0.1, DampingMechanism::relative));
   Rig::State s1;
   s1 << 0.01, 0, -0.02, 0;
   const double w0 = std::sqrt(g / 400), sg = 0.1 * w0, wd1 = w0 * std::sqrt(1 - 0.01);
@@ -495,7 +496,7 @@ TEST_CASE("rig: constant trolley speed (Galilean with friction on the swing, ste
   const Motion moving({0.0}, {v}), rest;
   // friction on the swing: the relative motion does not see the trolley's speed
   {
-    const Params rel = with_first_mode_damping(base, 0.05, RigDamping::relative);
+    const Params rel = with_first_mode_damping(base, 0.05, DampingMechanism::relative);
     Rig a(rel, tight()), b(rel, tight()), hanging(rel, tight());
     a.swing(5, 0.4);
     b.swing(5, 0.4);
@@ -515,7 +516,7 @@ TEST_CASE("rig: constant trolley speed (Galilean with friction on the swing, ste
   }
   // air drag: the rig trails at tan θ2 = −γ2 v / g, tan θ1 = −(γ1 m1 + γ2 m2) v / (M g)
   {
-    const Params drag = with_first_mode_damping(base, 0.1, RigDamping::absolute);
+    const Params drag = with_first_mode_damping(base, 0.1, DampingMechanism::absolute);
     const double theta = -std::atan(drag.hook_drag * v / g);
     Rig settle(drag, tight()), swinging(drag, tight());
     settle.set_state(Rig::State::Zero(), v);
@@ -611,7 +612,8 @@ TEST_CASE("rig: piecewise-linear trolley velocity and the acceleration-limited s
 
 TEST_CASE("rig: as a plant it matches plant.hpp's pendulum and drives like a ramping drive", "[rig]") {
   const double wn = 4.34, zeta = 0.02;
-  const Params single = with_first_mode_damping(Params::single_pendulum(g / (wn * wn)), zeta, RigDamping::absolute);
+  const Params single =
+      with_first_mode_damping(Params::single_pendulum(g / (wn * wn)), zeta, DampingMechanism::absolute);
   RigPlant<double> rig(single);
   PendulumPlant<double> pend(wn, zeta, g, 1e-4);
   CHECK(rig.wn() == Approx(wn).epsilon(1e-14));
@@ -661,12 +663,13 @@ TEST_CASE("rig: invalid parameters are refused with their name", "[rig]") {
   o.max_step = 0;
   CHECK_THROWS_WITH(Rig(Params{}, o), Catch::Contains("max_step must be positive"));
   CHECK_THROWS_WITH(RigPlant<double>(Params{}, -1.0), Catch::Contains("drive_acceleration must be >= 0"));
-  CHECK_THROWS_WITH(with_first_mode_damping(Params{}, 1.0, RigDamping::relative), Catch::Contains("must be in [0, 1)"));
+  CHECK_THROWS_WITH(with_first_mode_damping(Params{}, 1.0, DampingMechanism::relative),
+                    Catch::Contains("must be in [0, 1)"));
   CHECK_THROWS_WITH(scale_damping(Params{}, 0.1), Catch::Contains("no damping to scale"));
   Params hook_only;  // friction at the hook barely damps the first mode: the second overdamps first
   hook_only.hook_friction = 1;
   CHECK_THROWS_WITH(scale_damping(hook_only, 0.01), Catch::Contains("must be reachable with both modes underdamped"));
-  CHECK_THROWS_WITH(with_first_mode_damping(Params{}, 0.5, RigDamping::relative), Catch::Contains("reachable"));
+  CHECK_THROWS_WITH(with_first_mode_damping(Params{}, 0.5, DampingMechanism::relative), Catch::Contains("reachable"));
   Params over = Params::single_pendulum(500);
   over.hook_drag = 100;
   CHECK_THROWS_WITH(RigLinearisation<double>(over), Catch::Contains("underdamped"));

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
-#include "swayless/identify.hpp"
-#include "swayless/shaper.hpp"
+#include "swayless/estimate/identify.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/cramer_rao.hpp"
 #include "swayless/sim/rig.hpp"
 #include "test_helpers.hpp"
@@ -59,7 +59,7 @@ RigLog rig_step(const RigParameters<double>& p, double speed = 240, double accel
 
 // The default rig (ω1 = 4.34, ω2 = 20.0 rad/s) with air drag giving the first mode ζ = 0.01.
 RigParameters<double> double_rig() {
-  return with_first_mode_damping(RigParameters<double>{}, 0.01, RigDamping::absolute);
+  return with_first_mode_damping(RigParameters<double>{}, 0.01, DampingMechanism::absolute);
 }
 
 IdentifyOptions<double> rig_options(SecondMode second) {
@@ -204,8 +204,8 @@ TEST_CASE("identify: two modes with beta held at the midpoint, a ramping drive a
   // zeta-hat alone put both starts at w2 = 43-94 rad/s in 12 of these 12 seeds
   // (wn-hat +0.05 to +3.3 %); with the grid at zeta1 = 0 too, 8 of 12 found the
   // true basin (20 rad/s).
-  const RigLog log =
-      rig_step(with_first_mode_damping(RigParameters<double>{}, 0.01, RigDamping::relative), 60, 800, 1.0, 6.0, 480);
+  const RigLog log = rig_step(with_first_mode_damping(RigParameters<double>{}, 0.01, DampingMechanism::relative), 60,
+                              800, 1.0, 6.0, 480);
   IdentifyOptions<double> o;
   o.damping = DampingMechanism::midpoint;
   o.initial_state = InitialState::estimate;
@@ -276,8 +276,8 @@ TEST_CASE("identify: two modes with 0.5 mm noise: efficient, honest, Gamma1 reco
 }
 
 TEST_CASE("identify: automatic keeps the one-mode fit on a single pendulum", "[identify][second-mode]") {
-  const RigLog log =
-      rig_step(with_first_mode_damping(RigParameters<double>::single_pendulum(521.0), 0.01, RigDamping::absolute), 60);
+  const RigLog log = rig_step(
+      with_first_mode_damping(RigParameters<double>::single_pendulum(521.0), 0.01, DampingMechanism::absolute), 60);
   const int runs = swayless_test::plant_count(60);
   int selected = 0;
   for (int s = 0; s < runs; ++s) {

@@ -2,7 +2,7 @@
 #include <cmath>
 
 #include "alloc_counter.hpp"
-#include "swayless/shaper.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/maneuver.hpp"
 #include "test_helpers.hpp"
 

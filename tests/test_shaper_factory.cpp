@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "swayless/shaper.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "test_helpers.hpp"
 
 using namespace swayless;

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
-#include "swayless/ramped_profile.hpp"
-#include "swayless/shaper.hpp"
+#include "swayless/design/ramped_profile.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/maneuver.hpp"
 #include "swayless/sim/rig.hpp"
 #include "test_helpers.hpp"
@@ -364,7 +364,7 @@ TEST_CASE("an acceleration-limited drive on the Lagrangian rig: the first ramp a
   // first mode), noise-free, the drive executing velocity_at() exactly
   const double wn = 4.273, g = 9810;
   const RigParameters<double> p =
-      with_first_mode_damping(RigParameters<double>::single_pendulum(g / (wn * wn)), 0.01, RigDamping::absolute);
+      with_first_mode_damping(RigParameters<double>::single_pendulum(g / (wn * wn)), 0.01, DampingMechanism::absolute);
   for (const double accel : {800.0, 2000.0}) {
     for (const double swing : {0.0, 6.0}) {
       CAPTURE(accel, swing);
@@ -441,7 +441,7 @@ TEST_CASE("command_latency: no switch earlier than the lock plus the latency", "
   // is still cancelled on the Lagrangian rig, and the move still ends on target.
   const double wn = 4.273, g = 9810;
   const RigParameters<double> p =
-      with_first_mode_damping(RigParameters<double>::single_pendulum(g / (wn * wn)), 0.01, RigDamping::absolute);
+      with_first_mode_damping(RigParameters<double>::single_pendulum(g / (wn * wn)), 0.01, DampingMechanism::absolute);
   for (const double latency : {0.0, 0.05, 0.12}) {
     for (const double phase : {0.0, 1.6, 3.1, 4.7}) {
       CAPTURE(latency, phase);

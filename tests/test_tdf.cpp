@@ -2,7 +2,7 @@
 #include <cmath>
 #include <complex>
 
-#include "swayless/tdf.hpp"
+#include "swayless/design/tdf.hpp"
 
 using namespace swayless;
 

@@ -43,12 +43,12 @@
 #include <vector>
 
 #include "../../benchmarks/rls_arx.hpp"
-#include "swayless/algebraic_estimator.hpp"
-#include "swayless/refined_estimator.hpp"
+#include "swayless/common/validate.hpp"
+#include "swayless/estimate/algebraic_estimator.hpp"
+#include "swayless/estimate/refined_estimator.hpp"
+#include "swayless/model/step_response.hpp"
 #include "swayless/sim/cramer_rao.hpp"
 #include "swayless/sim/plant.hpp"
-#include "swayless/step_response.hpp"
-#include "swayless/validate.hpp"
 
 namespace {
 

@@ -27,7 +27,7 @@
 #include <memory>
 #include <opencv2/aruco.hpp>
 #include <opencv2/core.hpp>
-#include <swayless/shaper.hpp>
+#include <swayless/shaper/real_time_shaper.hpp>
 #include <vector>
 
 #include "aruco/camera_sim.hpp"

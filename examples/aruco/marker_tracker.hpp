@@ -45,7 +45,7 @@
 #include <opencv2/core.hpp>
 #include <stdexcept>
 #include <string>
-#include <swayless/validate.hpp>
+#include <swayless/common/validate.hpp>
 #include <vector>
 
 #include "aruco/pinhole.hpp"

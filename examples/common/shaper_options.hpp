@@ -28,8 +28,8 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
-#include <swayless/shaper.hpp>
-#include <swayless/validate.hpp>
+#include <swayless/common/validate.hpp>
+#include <swayless/shaper/real_time_shaper.hpp>
 #include <utility>
 #include <vector>
 

@@ -1337,7 +1337,8 @@ swayless::RigParameters<double> rig_parameters(const Options& o, double wn) {
     p.cable_length *= scale;
     p.sling_length *= scale;
   }
-  return with_first_mode_damping(p, o.zeta, o.rig_damping == "relative" ? RigDamping::relative : RigDamping::absolute);
+  return with_first_mode_damping(p, o.zeta,
+                                 o.rig_damping == "relative" ? DampingMechanism::relative : DampingMechanism::absolute);
 }
 
 }  // namespace

@@ -16,8 +16,8 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <swayless/profile.hpp>
-#include <swayless/validate.hpp>
+#include <swayless/common/validate.hpp>
+#include <swayless/design/profile.hpp>
 #include <vector>
 
 #include "stepper/link.hpp"

@@ -42,8 +42,8 @@
 #include <optional>
 #include <sstream>
 #include <string>
-#include <swayless/driven_mode.hpp>
-#include <swayless/identify.hpp>
+#include <swayless/estimate/identify.hpp>
+#include <swayless/model/driven_mode.hpp>
 #include <swayless/sim/analysis.hpp>
 #include <utility>
 #include <vector>

@@ -9,11 +9,11 @@
 #include <cstring>
 #include <vector>
 
-#include "swayless/ramped_profile.hpp"
-#include "swayless/shaper.hpp"
+#include "swayless/design/ramped_profile.hpp"
+#include "swayless/design/stepper_schedule.hpp"
+#include "swayless/model/step_response.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/plant.hpp"
-#include "swayless/step_response.hpp"
-#include "swayless/stepper_schedule.hpp"
 
 static_assert(SWAYLESS_NO_EXCEPTIONS == 1, "built with -fno-exceptions: SWAYLESS_NO_EXCEPTIONS must be detected");
 

@@ -15,7 +15,7 @@
 #include <cstdint>
 #include <cstdio>
 
-#include "swayless/shaper.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/plant.hpp"
 
 namespace mcu_rig {

@@ -45,10 +45,10 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
-#include <swayless/profile.hpp>
-#include <swayless/ramped_profile.hpp>
-#include <swayless/stepper_schedule.hpp>
-#include <swayless/validate.hpp>
+#include <swayless/common/validate.hpp>
+#include <swayless/design/profile.hpp>
+#include <swayless/design/ramped_profile.hpp>
+#include <swayless/design/stepper_schedule.hpp>
 #include <vector>
 
 #include "stepper/protocol.hpp"

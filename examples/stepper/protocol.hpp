@@ -87,8 +87,8 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <swayless/profile.hpp>
-#include <swayless/stepper_schedule.hpp>
+#include <swayless/design/profile.hpp>
+#include <swayless/design/stepper_schedule.hpp>
 #include <vector>
 
 namespace swayless::stepper {

@@ -1,21 +1,82 @@
-# The include rules of docs/architecture.md, checked:
-#  1. the real-time core (include/swayless/*.hpp) never includes swayless/sim/
-#     (swayless.hpp, the everything-in-one include, excepted);
-#  2. the simulation headers (include/swayless/sim/) are included by no adapter
-#     (examples/aruco, realsense, stepper headers);
-#  3. every header has its line in docs/architecture.md's tables, and no other;
-#  4. no file of the project refers to a document outside the repository.
+# The layout rules of docs/architecture.md, checked over the whole include tree:
+#  1. layering: a header of include/swayless/<layer>/ (any depth) includes swayless
+#     headers of the layers below it only (the table below); core.hpp includes no
+#     sim/ header; the adapters (examples/aruco, realsense, stepper headers) include
+#     no sim/ header either;
+#  2. one concept per file: no header of include/ is longer than max_lines;
+#  3. the forwarding headers left at the old flat paths (include/swayless/*.hpp but
+#     core.hpp, swayless.hpp, version.hpp) hold one swayless include and nothing
+#     else of code;
+#  4. every header has its line in docs/architecture.md's tables, and no other;
+#  5. no file of the project refers to a document outside the repository.
 #   cmake -DSOURCE_DIR=... -P check_architecture.cmake
 cmake_minimum_required(VERSION 3.16)
 set(errors "")
+set(max_lines 700)
 
-file(GLOB core RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/include/swayless/*.hpp)
+# What each layer may include (besides itself and the standard library / Eigen).
+set(allowed_common "common")
+set(allowed_model "common")
+set(allowed_estimate "common;model")
+set(allowed_design "common;model")
+set(allowed_shaper "common;model;estimate;design")
+set(allowed_sim "common;model;estimate;design;shaper")
+set(layers common model estimate design shaper sim)
+
+file(GLOB_RECURSE headers RELATIVE ${SOURCE_DIR}/include/swayless ${SOURCE_DIR}/include/swayless/*.hpp)
+list(SORT headers)
+set(top_level core.hpp swayless.hpp version.hpp)
+set(forwarding "")
+foreach(name IN LISTS headers)
+  set(path ${SOURCE_DIR}/include/swayless/${name})
+  file(STRINGS ${path} lines)
+  list(LENGTH lines n)
+  if(n GREATER max_lines)
+    string(APPEND errors "  include/swayless/${name} has ${n} lines (at most ${max_lines}: one concept per file)\n")
+  endif()
+  file(STRINGS ${path} includes REGEX "^#include [\"<]swayless/")
+  if(name MATCHES "/")
+    string(REGEX REPLACE "/.*" "" layer "${name}")
+    if(NOT layer IN_LIST layers)
+      string(APPEND errors "  include/swayless/${name} is in ${layer}/, which is no layer of docs/architecture.md\n")
+      continue()
+    endif()
+    foreach(inc IN LISTS includes)
+      string(REGEX REPLACE "^#include [\"<]swayless/([^\">]+)[\">].*" "\\1" target "${inc}")
+      if(NOT target MATCHES "/")
+        if(NOT target STREQUAL "version.hpp")
+          string(APPEND errors "  include/swayless/${name} includes the top-level swayless/${target}\n")
+        endif()
+        continue()
+      endif()
+      string(REGEX REPLACE "/.*" "" to "${target}")
+      if(NOT to STREQUAL layer AND NOT to IN_LIST allowed_${layer})
+        string(APPEND errors "  include/swayless/${name} (${layer}) includes swayless/${target} (${to}): not allowed\n")
+      endif()
+    endforeach()
+  elseif(name IN_LIST top_level)
+    if(name STREQUAL "core.hpp")
+      foreach(inc IN LISTS includes)
+        if(inc MATCHES "swayless/sim/")
+          string(APPEND errors "  include/swayless/core.hpp includes a simulation header: ${inc}\n")
+        endif()
+      endforeach()
+    endif()
+  else()
+    # a forwarding header: one include, no declarations
+    list(APPEND forwarding ${name})
+    list(LENGTH includes n_includes)
+    file(STRINGS ${path} code REGEX "^[^#/ ]")
+    if(NOT n_includes EQUAL 1 OR code)
+      string(APPEND errors "  include/swayless/${name} is neither core.hpp, swayless.hpp, version.hpp nor a one-line forwarding header\n")
+    endif()
+  endif()
+endforeach()
+
+# The adapters never see the simulation.
 file(GLOB adapters RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/examples/aruco/*.hpp ${SOURCE_DIR}/examples/realsense/*.hpp
      ${SOURCE_DIR}/examples/stepper/*.hpp)
-foreach(f IN LISTS core adapters)
-  if(f STREQUAL "include/swayless/swayless.hpp")
-    continue()
-  endif()
+foreach(f IN LISTS adapters)
   file(STRINGS ${SOURCE_DIR}/${f} hits REGEX "#include [\"<]swayless/sim/")
   if(hits)
     string(APPEND errors "  ${f} includes a simulation header: ${hits}\n")
@@ -23,18 +84,16 @@ foreach(f IN LISTS core adapters)
 endforeach()
 
 # Every header has its line in docs/architecture.md, and every header listed there exists.
-file(GLOB sim RELATIVE ${SOURCE_DIR}/include/swayless ${SOURCE_DIR}/include/swayless/sim/*.hpp)
-file(GLOB core_names RELATIVE ${SOURCE_DIR}/include/swayless ${SOURCE_DIR}/include/swayless/*.hpp)
-file(STRINGS ${SOURCE_DIR}/docs/architecture.md rows REGEX "^\\| `[a-z_/]+\\.hpp` \\|")
+file(STRINGS ${SOURCE_DIR}/docs/architecture.md rows REGEX "^\\| `[a-z_/0-9]+\\.hpp` \\|")
 set(listed "")
 foreach(row IN LISTS rows)
-  string(REGEX REPLACE "^\\| `([a-z_/]+\\.hpp)` \\|.*" "\\1" name "${row}")
+  string(REGEX REPLACE "^\\| `([a-z_/0-9]+\\.hpp)` \\|.*" "\\1" name "${row}")
   list(APPEND listed ${name})
   if(NOT EXISTS ${SOURCE_DIR}/include/swayless/${name})
     string(APPEND errors "  docs/architecture.md lists include/swayless/${name}, which does not exist\n")
   endif()
 endforeach()
-foreach(name IN LISTS core_names sim)
+foreach(name IN LISTS headers)
   if(NOT name IN_LIST listed)
     string(APPEND errors "  include/swayless/${name} has no line in docs/architecture.md\n")
   endif()
@@ -63,6 +122,7 @@ endforeach()
 if(errors)
   message(FATAL_ERROR "docs/architecture.md's rules are broken:\n${errors}")
 endif()
-list(LENGTH core n_core)
+list(LENGTH headers n_headers)
+list(LENGTH forwarding n_forwarding)
 list(LENGTH files n_files)
-message(STATUS "architecture rules hold: ${n_core} core headers, ${n_files} files checked")
+message(STATUS "architecture rules hold: ${n_headers} headers (${n_forwarding} forwarding), ${n_files} files checked")

@@ -29,13 +29,13 @@
 #include <vector>
 
 #include "fuzz_input.hpp"
-#include "swayless/algebraic_estimator.hpp"
-#include "swayless/identify.hpp"
-#include "swayless/profile.hpp"
-#include "swayless/refined_estimator.hpp"
-#include "swayless/step_response.hpp"
-#include "swayless/stepper_schedule.hpp"
-#include "swayless/tdf.hpp"
+#include "swayless/design/profile.hpp"
+#include "swayless/design/stepper_schedule.hpp"
+#include "swayless/design/tdf.hpp"
+#include "swayless/estimate/algebraic_estimator.hpp"
+#include "swayless/estimate/identify.hpp"
+#include "swayless/estimate/refined_estimator.hpp"
+#include "swayless/model/step_response.hpp"
 
 namespace {
 

@@ -39,7 +39,7 @@
 #include <stdexcept>
 
 #include "fuzz_input.hpp"
-#include "swayless/shaper.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/plant.hpp"
 
 // On: ShaperConfig::sample_timeout is checked (build with -DSWAYLESS_FUZZ_CHECK_SAMPLE_TIMEOUT=0 to skip). The member

@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include "swayless/profile.hpp"
+#include "swayless/common/validate.hpp"
+#include "swayless/design/profile.hpp"
+#include "swayless/design/tdf.hpp"
 #include "swayless/sim/plant.hpp"
-#include "swayless/tdf.hpp"
-#include "swayless/validate.hpp"
 
 namespace swayless {
 

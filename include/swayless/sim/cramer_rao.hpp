@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "swayless/identify.hpp"
-#include "swayless/step_response.hpp"
-#include "swayless/validate.hpp"
+#include "swayless/common/validate.hpp"
+#include "swayless/estimate/identify.hpp"
+#include "swayless/model/step_response.hpp"
 
 namespace swayless {
 

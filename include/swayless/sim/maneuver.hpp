@@ -49,8 +49,8 @@
 #include <utility>
 #include <vector>
 
-#include "swayless/profile.hpp"
-#include "swayless/shaper.hpp"
+#include "swayless/design/profile.hpp"
+#include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/analysis.hpp"
 #include "swayless/sim/plant.hpp"
 #include "swayless/sim/rig.hpp"

@@ -25,7 +25,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "swayless/validate.hpp"
+#include "swayless/common/validate.hpp"
 
 namespace swayless {
 

@@ -15,7 +15,7 @@
 #include <unsupported/Eigen/FFT>
 #include <vector>
 
-#include "swayless/validate.hpp"
+#include "swayless/common/validate.hpp"
 
 namespace swayless {
 

@@ -1,0 +1,74 @@
+#pragma once
+/// @file fit_buffers.hpp
+/// The samples a ModeIdentifier stores and the work space of its fits, all
+/// allocated at construction for `capacity` samples (the fits then allocate
+/// nothing): the times, the measured swing and the trolley's position, and per
+/// sample the intervals, the trolley's velocity, the residuals, the kept-sample
+/// marks, the one-mode sweep's interval exponentials and the two-mode fit's
+/// stored first-mode sweep and grid rows.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <vector>
+
+#include "swayless/estimate/detail/fit_common.hpp"
+#include "swayless/estimate/identify_options.hpp"
+
+namespace swayless {
+namespace detail {
+
+template <typename Scalar>
+struct FitBuffers {
+  using Real = IdentifyReal<Scalar>;
+
+  explicit FitBuffers(std::size_t capacity_)
+      : capacity(std::max<std::size_t>(capacity_, 8)),
+        t(capacity),
+        y(capacity),
+        xi(capacity),
+        h(capacity),
+        velocity(capacity),
+        residual(capacity),
+        scratch(capacity),
+        exp_re(capacity),
+        exp_im(capacity),
+        modes(9 * capacity),
+        grid_rows(3 * max_grid_rows * capacity),
+        keep(capacity) {}
+
+  /// Stores one sample (ModeIdentifier::push()).
+  bool push(Scalar time, Scalar relative, Scalar trolley) noexcept {
+    using std::isfinite;
+    if (n >= capacity || !isfinite(time) || !isfinite(trolley)) return false;
+    if (!isfinite(relative)) relative = std::numeric_limits<Scalar>::quiet_NaN();
+    if (n > 0 && !(time > t[n - 1])) return false;
+    t[n] = time;
+    y[n] = relative;
+    xi[n] = trolley;
+    ++n;
+    return true;
+  }
+
+  /// The window's range [first, last) of the stored samples.
+  void window_range(const IdentifyOptions<Scalar>& options, std::size_t& first, std::size_t& last) const noexcept {
+    first = 0;
+    last = n;
+    if (options.window) {
+      while (first < n && !(t[first] >= options.window->first)) ++first;
+      last = first;
+      while (last < n && t[last] <= options.window->second) ++last;
+    }
+  }
+
+  std::size_t capacity = 0, n = 0;
+  std::vector<Scalar> t, y, xi;
+  std::vector<Real> h, velocity, residual, scratch, exp_re, exp_im;
+  std::vector<Real> modes;      ///< the two-mode fit's first-mode sweep, 9 per sample
+  std::vector<Real> grid_rows;  ///< the two-mode grid's first-mode values, 3 per sample and ω1
+  std::vector<unsigned char> keep;
+};
+
+}  // namespace detail
+}  // namespace swayless

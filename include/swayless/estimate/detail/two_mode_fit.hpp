@@ -1,0 +1,160 @@
+#pragma once
+/// @file two_mode_fit.hpp
+/// identify()'s two-mode fit (docs/identify.md, "A second mode"): a grid of
+/// (ω1, ω2) about the one-mode fit, Levenberg–Marquardt on TwoModeProblem from
+/// its lowest minima, the covariance.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+
+#include "swayless/common/constants.hpp"
+#include "swayless/common/levenberg_marquardt.hpp"
+#include "swayless/estimate/detail/fit_buffers.hpp"
+#include "swayless/estimate/detail/fit_common.hpp"
+#include "swayless/estimate/detail/two_mode_problem.hpp"
+#include "swayless/estimate/identify_options.hpp"
+#include "swayless/estimate/identify_result.hpp"
+
+namespace swayless {
+namespace detail {
+namespace two_mode {
+
+/// The two-mode fit's grid (docs/identify.md, "A second mode"): ω1 = ω̂1 (1 + k ·
+/// grid_w1_step) for |k| ≤ grid_w1_half_rows (±16 %: the one-mode ω̂1 is −9 % off
+/// on the example rig at 2000 mm/s², and the cost's valley in ω1 is a few %
+/// wide), ζ1 at most max_grid_zeta, and Levenberg–Marquardt from the max_starts
+/// lowest minima.
+inline constexpr int grid_w1_half_rows = 4;
+inline constexpr double grid_w1_step = 0.04;
+inline constexpr double max_grid_zeta = 0.2;
+/// The grid also at ζ1 = 0 where ζ̂ ω̂ T is at least this (T the span): the
+/// modes' amplitudes then differ by 10 % or more between the two grids. Below
+/// it the second grid would be the first one again, at +10–12 % of the
+/// two-mode fit's cost (docs/benchmarks.md).
+inline constexpr double grid_zero_zeta_decay = 0.1;
+inline constexpr std::size_t max_starts = 2;
+
+/// The two-mode fit (docs/identify.md, "A second mode") from the one-mode fit
+/// `one` on the same window and kept samples: a grid of (ω1, ω2) about ω̂1 and
+/// above 1.5 ω̂1 with ζ1 at the one-mode ζ̂ within [0, max_grid_zeta],
+/// Levenberg–Marquardt on (ω1[, ζ1], ω2) from its two lowest local minima,
+/// the lowest cost wins.
+template <typename Scalar>
+IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>& options,
+                           const IdentifyResult<Scalar>& one) noexcept {
+  using Real = IdentifyReal<Scalar>;
+  using Problem = TwoModeProblem<Scalar>;
+  using NlVec = typename Problem::NlVec;
+  using NlMat = typename Problem::NlMat;
+  using std::isfinite;
+  IdentifyResult<Scalar> two;
+  std::size_t first = 0, last = b.n;
+  b.window_range(options, first, last);
+  const std::size_t m = last - first;
+  if (m < 2) return two;
+  const Real span = Real(b.t[last - 1]) - Real(b.t[first]);
+  const Real mean_h = span / Real(m - 1);
+  const Real w2_max = Real(0.5) * pi<Real> / mean_h;  // half the Nyquist rate
+  Real fraction = Real(0.5);                          // the midpoint, or the one-mode fit's β̂
+  if (options.damping_fit == DampingFit::declared)
+    fraction = input_damping_fraction<Real>(options.damping);
+  else if (one.input_damping_estimated && isfinite(one.input_damping_fraction))
+    fraction = Real(one.input_damping_fraction);
+  Problem problem(b.t.data() + first, b.y.data() + first, b.xi.data() + first, m, b.h.data(), b.velocity.data(),
+                  b.keep.data(), b.modes.data(), options, fraction, w2_max);
+  const int p = problem.parameters(), nl = problem.nonlinear();
+  two.parameters = p;
+  two.samples = one.samples;
+  if (one.samples < static_cast<std::size_t>(p) + 3) {
+    two.status = IdentifyStatus::too_short;
+    return two;
+  }
+  // the grid (docs/identify.md): ω1 about the one-mode ω̂1, ζ1 at its ζ̂ within
+  // [0, max_grid_zeta] and at 0, ω2 in steps of max(π/(4T), 5 %) from 1.5 ω̂1;
+  // the lowest local minima (≤ their four neighbours) of the lower of the two
+  // costs per point are the starts
+  const Real zeta_fit = std::min(std::max(Real(one.unclamped_zeta), Real(0)), Real(max_grid_zeta));
+  const Real lo = Real(1.5) * Real(one.wn), hi = std::min(Real(2) * pi<Real> * Real(25) / span, Real(0.9) * w2_max);
+  std::array<Real, max_grid> w2{};
+  std::size_t size = 0;
+  for (Real w = lo; w <= hi && size < max_grid; w += grid_step(span, w)) w2[size++] = w;
+  constexpr int rows = 2 * grid_w1_half_rows + 1;
+  static_assert(static_cast<std::size_t>(rows) <= Problem::max_grid_rows, "the two-mode grid's rows");
+  std::array<Real, rows> w1{};
+  for (int r = 0; r < rows; ++r)
+    w1[static_cast<std::size_t>(r)] = Real(one.wn) * (Real(1) + Real(r - grid_w1_half_rows) * Real(grid_w1_step));
+  std::array<Real, rows * max_grid> cost{}, cost_low{};
+  std::array<unsigned char, rows * max_grid> at_low{};
+  problem.grid(w1.data(), rows, zeta_fit, Real(one.wn), w2.data(), size, b.grid_rows.data(), cost.data(), max_grid);
+  // and at ζ1 = 0 where ζ̂ decays the modes over the span by e^(−grid_zero_zeta_decay)
+  // or more (the two grids differ): the better of the two per point
+  if (nl == 3 && zeta_fit * Real(one.wn) * span >= Real(grid_zero_zeta_decay)) {
+    problem.grid(w1.data(), rows, Real(0), Real(one.wn), w2.data(), size, b.grid_rows.data(), cost_low.data(),
+                 max_grid);
+    for (std::size_t at = 0; at < cost.size(); ++at)
+      if (cost_low[at] < cost[at] || !isfinite(cost[at])) {
+        cost[at] = cost_low[at];
+        at_low[at] = 1;
+      }
+  }
+  NlVec theta(nl);
+  std::array<std::size_t, max_starts> minima{};  // r · max_grid + i, by cost
+  std::size_t found = 0;
+  for (int r = 0; r < rows; ++r) {
+    for (std::size_t i = 0; i < size; ++i) {
+      const std::size_t at = static_cast<std::size_t>(r) * max_grid + i;
+      const Real c = cost[at];
+      if (!isfinite(c)) continue;
+      if ((i > 0 && cost[at - 1] < c) || (i + 1 < size && cost[at + 1] < c) || (r > 0 && cost[at - max_grid] < c) ||
+          (r + 1 < rows && cost[at + max_grid] < c))
+        continue;
+      insert_by_cost(minima, found, at, [&](std::size_t j) { return cost[j]; });
+    }
+  }
+  const LevenbergMarquardtSettings<Real> settings = fit_settings<Real>(options.max_iterations);
+  const auto evaluate = [&](const NlVec& th, NlMat& nm, NlVec& gr) { return problem.pass(th, nm, gr); };
+  const auto in_domain = [&](const NlVec& th) { return problem.in_domain(th); };
+  NlVec best_theta;
+  typename Problem::LinVec best_c;
+  Real best_cost = std::numeric_limits<Real>::infinity();
+  int iterations = one.iterations;
+  for (std::size_t j = 0; j < found; ++j) {
+    NlVec th = theta;
+    if (nl == 3) th(1) = at_low[minima[j]] ? Real(0) : zeta_fit;
+    th(0) = w1[minima[j] / max_grid];
+    th(nl - 1) = w2[minima[j] % max_grid];
+    NlMat normal(nl, nl);
+    NlVec gradient(nl);
+    Real c = 0;
+    iterations += levenberg_marquardt(th, normal, gradient, c, evaluate, in_domain, settings);
+    if (!isfinite(c)) continue;
+    const typename Problem::LinVec at = problem.last_linear();
+    c = problem.residual_cost(th, at);
+    if (c < best_cost) {
+      best_cost = c;
+      best_theta = th;
+      best_c = at;
+    }
+  }
+  two.iterations = iterations;
+  if (!isfinite(best_cost)) return two;
+  typename Problem::Gram g;
+  problem.gram(best_theta, g);
+  typename Problem::Mat normal;
+  typename Problem::Vec gradient;
+  problem.full(g, best_theta, best_c, normal, gradient);
+  problem.fill(two, best_theta, best_c, normal, best_cost, one.samples);
+  two.wn_input_damping_sensitivity = one.wn_input_damping_sensitivity;  // β at the midpoint: fit()
+  two.zeta_input_damping_sensitivity = one.zeta_input_damping_sensitivity;
+  two.outliers = one.outliers;
+  two.iterations = iterations;
+  if (!problem.damping_held() && two.valid() && two.zeta < Scalar(0)) clamp_negative_damping<Real>(two);
+  return two;
+}
+
+}  // namespace two_mode
+}  // namespace detail
+}  // namespace swayless

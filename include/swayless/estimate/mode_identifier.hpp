@@ -1,0 +1,154 @@
+#pragma once
+/// @file mode_identifier.hpp
+/// ModeIdentifier: identify()'s fit for the control loop. Samples are pushed one
+/// at a time into buffers allocated at construction; fit() at the lock is
+/// noexcept and allocation-free: the one-mode fit (detail/one_mode_fit.hpp), the
+/// two-mode fit where asked or where the log resolves a second mode
+/// (detail/two_mode_fit.hpp), and the bias bound of a held midpoint β. The
+/// model, the algorithm and the reasons for its constants: docs/identify.md.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <optional>
+
+#include "swayless/common/statistics.hpp"
+#include "swayless/common/validate.hpp"
+#include "swayless/estimate/capacity.hpp"
+#include "swayless/estimate/detail/fit_buffers.hpp"
+#include "swayless/estimate/detail/fit_common.hpp"
+#include "swayless/estimate/detail/one_mode_fit.hpp"
+#include "swayless/estimate/detail/two_mode_fit.hpp"
+#include "swayless/estimate/identify_options.hpp"
+#include "swayless/estimate/identify_result.hpp"
+
+namespace swayless {
+
+/// The fit of identify() on samples pushed one at a time, for the control loop:
+/// buffers for `capacity` samples allocated at construction; push() and fit()
+/// are noexcept and allocation-free.
+template <typename Scalar>
+class ModeIdentifier {
+ public:
+  using Real = detail::IdentifyReal<Scalar>;
+
+  /// Buffers for `capacity` samples, allocated here only.
+  /// @throws std::invalid_argument unless 8 ≤ capacity ≤ max_fit_capacity.
+  explicit ModeIdentifier(std::size_t capacity) : ModeIdentifier(checked_capacity(capacity), detail::unchecked) {}
+  /// Any capacity ≥ 8, unchecked (identify() sizes one to its whole log).
+  ModeIdentifier(std::size_t capacity, detail::Unchecked) : buffers_(capacity) {}
+
+  void clear() noexcept { buffers_.n = 0; }
+
+  /// Stores one sample; false (not stored) if full, non-finite, or t not after the previous one.
+  /// A non-finite `relative` stores an input-only sample: the trolley's position
+  /// at t shapes the input (e.g. the instant a move starts between two frames, or
+  /// an encoder reading with the frame lost) but nothing is measured there.
+  bool push(Scalar t, Scalar relative, Scalar trolley) noexcept { return buffers_.push(t, relative, trolley); }
+
+  std::size_t size() const noexcept { return buffers_.n; }
+  std::size_t capacity() const noexcept { return buffers_.capacity; }
+
+  /// Fits the stored samples (those inside options.window if set): the one-mode
+  /// fit, then the two-mode one where options.second_mode asks for it
+  /// (docs/identify.md). noexcept, allocation-free. The options are assumed validated by
+  /// validate_identify_options() (the caller's job); too few samples for the
+  /// parameters gives IdentifyStatus::too_short.
+  /// @param wn_hint an extra Levenberg–Marquardt start (e.g. the pointwise eq. 21 estimate)
+  IdentifyResult<Scalar> fit(const IdentifyOptions<Scalar>& options,
+                             std::optional<Scalar> wn_hint = std::nullopt) noexcept {
+    IdentifyResult<Scalar> r = fit_models(options, wn_hint);
+    // β held at the midpoint: the bias bound |∂ω̂n/∂β| · ζ's reach · ω̂n in wn_std (IdentifyResult)
+    using std::abs;
+    using std::isfinite;
+    if (r.valid() && !r.input_damping_estimated && isfinite(r.wn_input_damping_sensitivity) &&
+        isfinite(r.zeta_input_damping_sensitivity)) {
+      const Scalar zeta_reach =
+          (std::max(r.zeta, Scalar(0)) + (isfinite(r.zeta_std) ? r.zeta_std : Scalar(0))) /
+          std::max(Scalar(1) - abs(r.zeta_input_damping_sensitivity) * r.wn, Scalar(1) / Scalar(max_zeta_reach_factor));
+      r.damping_bias_bound = abs(r.wn_input_damping_sensitivity) * zeta_reach * r.wn;
+      r.wn_std = bias_bounded_std(r.wn_std, r.damping_bias_bound);
+    }
+    return r;
+  }
+
+  /// The bias bound's ζ reach (IdentifyResult::damping_bias_bound) is at most
+  /// this many times ζ̂ + σζ (where |∂ζ̂/∂β| ω̂n nears 1 the log does not bound ζ).
+  static constexpr double max_zeta_reach_factor = 10;
+
+  /// The automatic second mode's level: the two-mode fit is kept when the
+  /// one-mode ω̂1 differs from it significantly at this level (docs/identify.md).
+  /// 5 %, not 1 %: both fits are consistent on a single pendulum, so a false
+  /// pick costs scatter only, a missed one a bias (−5.6 % on the example rig;
+  /// at 1 % it missed 3 of 20 seeds there, p = 0.010 and 0.016 among them); the
+  /// share's resolution below, at 1 %, is what keeps a single pendulum's fit.
+  static constexpr double second_mode_significance = 5e-2;
+  /// The one-sided normal quantile at 1 %: Γ̂1 − 1 ≥ this · std(Γ̂1).
+  static constexpr double second_mode_resolution_z = 2.3263478740408408;
+  /// ... and |Γ̂2| ≥ this: a smaller share biases the one-mode ω̂1 by about as
+  /// much (−5.6 % for Γ2 = −0.049 on the example rig), below any target; on
+  /// noise-free logs the tests above flag any model error (an integrator's).
+  static constexpr double second_mode_min_share = 0.01;
+
+ private:
+  /// The one-mode fit, and the two-mode fit where options.second_mode asks for it.
+  IdentifyResult<Scalar> fit_models(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
+    IdentifyResult<Scalar> one = detail::one_mode::fit(buffers_, options, wn_hint);
+    if (options.second_mode == SecondMode::off || !one.valid()) return one;
+    if (options.second_mode == SecondMode::on) {
+      IdentifyResult<Scalar> two = detail::two_mode::fit(buffers_, options, one);
+      return two.valid() ? two : one;
+    }
+    // automatic: the test below on the free shares' fit, whichever the shares
+    // (its law under a single mode is the standard one: one mode is Γ1 = 1 at
+    // any ω2; the chain's fit is not nested so, and on a single pendulum a
+    // spurious ω2 of 24–42 rad/s passed the test in 6 of 60 runs, against 0–3
+    // with the free shares); the chain's fit is the result when it passes
+    IdentifyOptions<Scalar> test_options = options;
+    test_options.second_mode_share = SecondModeShare::free;
+    IdentifyResult<Scalar> two = detail::two_mode::fit(buffers_, test_options, one);
+    if (!two.valid()) return one;
+    // automatic: the test of docs/identify.md on the difference of the two ω̂1
+    using std::isfinite;
+    const Real one_std = Real(one.unclamped_wn_std), two_std = Real(two.unclamped_wn_std);
+    const Real difference = Real(two.wn) - Real(one.wn);
+    // var(ω̂1,two − ω̂1,one) = σ²two − σ²one when the one-mode fit is efficient
+    // (H0); floored at a tenth of σ²two where the two are estimated alike
+    const Real variance = std::max(two_std * two_std - one_std * one_std, Real(0.1) * two_std * two_std);
+    const Real statistic = difference * difference / variance;
+    const Real p_value = chi_square_tail(statistic, 1);
+    one.second_mode_statistic = two.second_mode_statistic = Scalar(statistic);
+    one.second_mode_p_value = two.second_mode_p_value = Scalar(p_value);
+    one.iterations = two.iterations;
+    const Real cost_one = Real(one.noise_std) * Real(one.noise_std) * (Real(one.samples) - Real(one.parameters));
+    const Real cost_two = Real(two.noise_std) * Real(two.noise_std) * (Real(two.samples) - Real(two.parameters));
+    // one-sided: a pendulum's second mode enters with Γ2 < 0 (file comment),
+    // and it must be resolved: Γ̂1 − 1 significant at the same level
+    const Real share = Real(two.participation) - Real(1);  // −Γ2
+    const bool resolved =
+        share >= second_mode_resolution_z * Real(two.participation_std) && share >= Real(second_mode_min_share);
+    if (!(isfinite(statistic) && p_value <= second_mode_significance && cost_two < cost_one && resolved)) return one;
+    if (options.second_mode_share == SecondModeShare::free) return two;
+    IdentifyResult<Scalar> chain = detail::two_mode::fit(buffers_, options, one);
+    if (!chain.valid()) return two;
+    // the chain is the free shares' fit with Γ1 held at ω2² / (ω2² − ω1²), one
+    // constraint: at the same solution its std of ω̂1 is at most the free fit's.
+    // A larger one marks a degenerate solution (seen with a swing the model
+    // leaves out: std 5.2 rad/s, a fault, where the free fit shaped): the free fit
+    if (!(Real(chain.unclamped_wn_std) <= Real(two.unclamped_wn_std))) return two;
+    chain.second_mode_statistic = two.second_mode_statistic;
+    chain.second_mode_p_value = two.second_mode_p_value;
+    chain.iterations += two.iterations - one.iterations;  // both count the one-mode fit's
+    return chain;
+  }
+
+  static std::size_t checked_capacity(std::size_t capacity) {
+    validate::count_in_range("ModeIdentifier", "capacity (samples)", static_cast<long long>(capacity), 8,
+                             static_cast<long long>(max_fit_capacity));
+    return capacity;
+  }
+
+  detail::FitBuffers<Scalar> buffers_;
+};
+
+}  // namespace swayless

@@ -1,0 +1,321 @@
+#pragma once
+/// @file config.hpp
+/// ShaperConfig: everything a RealTimeShaper is told about a move and a rig, its
+/// one rule set check(config) (the constructor throws on it, create() and
+/// RealTimeShaper::check_config() report it), and, side by side, the two
+/// mappings of a config onto the estimators the shaper runs: refined_options()
+/// (the paper's ideal step, RefinedEstimator) and identify_options() (the
+/// driven-mode fit of a real rig, ModeIdentifier).
+
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "swayless/common/enum_names.hpp"
+#include "swayless/common/validate.hpp"
+#include "swayless/design/tdf.hpp"
+#include "swayless/estimate/capacity.hpp"
+#include "swayless/estimate/identify_options.hpp"
+#include "swayless/estimate/refined_estimator.hpp"
+#include "swayless/model/damping_mechanism.hpp"
+
+namespace swayless {
+
+/// What the shaper does when the identified first switch is already past at
+/// the lock (the paper's failure case, T̂ ≤ t_lock).
+enum class LateLockPolicy {
+  postpone,  ///< postpone the delays by whole damped periods (still cancels the mode)
+  stop,      ///< fault and stop
+};
+
+template <>
+struct EnumNames<LateLockPolicy> {
+  static constexpr EnumName<LateLockPolicy> names[] = {
+      {LateLockPolicy::postpone, "postpone"},
+      {LateLockPolicy::stop, "stop"},
+  };
+  static constexpr std::size_t canonical = 2;
+};
+
+/// Which estimate the shaper locks.
+enum class EstimatorKind {
+  refined,    ///< least-squares fit of all samples at lock time (default)
+  pointwise,  ///< the paper's eq. 21 solve: the latest valid one in the window
+};
+
+template <>
+struct EnumNames<EstimatorKind> {
+  static constexpr EnumName<EstimatorKind> names[] = {
+      {EstimatorKind::refined, "refined"},
+      {EstimatorKind::pointwise, "pointwise"},
+  };
+  static constexpr std::size_t canonical = 2;
+};
+
+/// What the shaper assumes about the swing when it starts.
+enum class InitialStatePolicy {
+  rest,      ///< the payload hangs still at the start (the paper's assumption)
+  estimate,  ///< the payload may swing: its state is estimated (needs a pre-roll)
+  detect,    ///< fit both; estimate the swing only if the pre-roll shows one (χ² test, 0.1 %)
+};
+
+template <>
+struct EnumNames<InitialStatePolicy> {
+  static constexpr EnumName<InitialStatePolicy> names[] = {
+      {InitialStatePolicy::rest, "rest"},
+      {InitialStatePolicy::estimate, "estimate"},
+      {InitialStatePolicy::detect, "detect"},
+  };
+  static constexpr std::size_t canonical = 3;
+};
+
+template <typename Scalar>
+struct ShaperConfig {
+  Scalar K = Scalar(0.25);        ///< first-step gain, (0, 1]
+  Scalar v_max = Scalar(240);     ///< maximum trolley speed (> 0)
+  Scalar distance = Scalar(600);  ///< signed move length (≠ 0)
+  /// Identification window [start, end], s from the step. The lock happens at the
+  /// first sample with t ≥ window_end. The refined fit uses every sample from the
+  /// step to the lock; window_start only gates the pointwise (eq. 21) candidate,
+  /// which is the estimate with EstimatorKind::pointwise and the fallback otherwise.
+  /// The default ends at 0.6 s: with 1 mm camera noise (ωn = 4.273, ζ = 0.01,
+  /// 200 seeds; examples/python/window_choice.py) a lock at 0.45 s leaves a p90
+  /// residual swing of 5.6 mm, at 0.6 s 0.70 mm (more of the first swing in the
+  /// fit), for 0.15 s more of the first step.
+  Scalar window_start = Scalar(0.35);
+  Scalar window_end = Scalar(0.6);
+  std::optional<Scalar> known_damping;  ///< set to estimate ωn alone
+  LateLockPolicy late_lock = LateLockPolicy::postpone;
+  int max_extra_periods = 4;
+  EstimatorKind estimator = EstimatorKind::refined;
+  /// false: the measurements carry an unknown constant offset, estimated by the
+  /// refined fit (and removed from the pointwise one by subtracting the first sample).
+  bool offset_known = true;
+  /// Samples stored for the refined fit (allocated at construction); enough for
+  /// (pre_roll + window_end) · rate samples (fit_samples_for(pre_roll + window_end, rate)):
+  /// with a pre-roll the fit keeps every sample from the shaper's start.
+  std::size_t capacity = 4096;
+  /// Outlier rejection threshold of the refined fit, robust standard deviations (≤ 0: off).
+  Scalar outlier_threshold = Scalar(4.5);
+  /// The refined estimate is used only if std(ωn) ≤ max_relative_std · ωn (else
+  /// fault estimate_too_uncertain). > 0; +∞ disables the gate.
+  Scalar max_relative_std = Scalar(0.25);
+  /// While identifying: longest time, s, without an accepted sample before the
+  /// shaper faults (sample_timeout). > 0; must exceed the sample interval.
+  Scalar sample_timeout = Scalar(0.2);
+  /// Samples in a row whose time is unusable (non-finite, negative, backwards)
+  /// before the shaper faults (sample_stream_lost), in any phase before finished.
+  std::size_t max_consecutive_rejected = 32;
+  /// Fraction of |distance| in (0, 1] the first step may travel before the lock;
+  /// reaching it while identifying faults (identification_overrun). The window
+  /// must end before it: window_end · K · v_max < limit · |distance|.
+  Scalar identification_travel_limit = Scalar(0.5);
+
+  // --- real rigs (all unset / default: the paper's ideal model) ---
+  /// The drive's acceleration limit a (length unit/s², > 0). Set: every velocity
+  /// change is commanded as a ramp. The first step K·v_max ramps at the limit,
+  /// over τ0 = K·v_max / a (first_ramp_time()): the identification happens
+  /// during it, and a slower ramp carries less of the mode (the Cramér–Rao bound
+  /// of ω̂ on the default move with σ 0.5 mm at 300 Hz, docs/real_rigs.md: 1.40 %
+  /// for an ideal step, 1.69 % ramped over 0.075 s, 3.54 % over 0.3 s). Every
+  /// later change ramps over one common τ = v_max / a (ramp_time()): their
+  /// staircase stays within [0, v_max],
+  /// so together they never need more than a, even where they come closer than
+  /// τ, and they start after the first ramp has ended. The identified mode is
+  /// cancelled with the first ramp's own transfer: the two remaining
+  /// acceleration switches come from swing_cancellation.hpp (of the TDF's shape,
+  /// turned for that transfer, or the earliest pair if that is less sensitive to
+  /// an error of ω̂), the deceleration is the plain TDF ramped over τ, and the
+  /// cruise lasts what the exact distance needs (each ramp of duration τ_k
+  /// displaces as its step delayed by τ_k / 2). If no such pair of switches
+  /// exists (a very slow drive, whose τ-ramps barely reach the mode), the move
+  /// reduces the swing as much as it can: LockInfo::swing_cancelled is false and
+  /// residual_swing says what is left (on the default move with ωn = 4.273 rad/s:
+  /// below about 220 mm/s²). The late_lock policy does not apply: the switches
+  /// are the earliest suitable ones after the lock. The identification uses the
+  /// ramped input. A slow drive (τ > sharp_first_ramp_up_to) ramps every change,
+  /// the first too, over τ: the staircase convolved with a boxcar, which keeps the
+  /// filter's zeros at any τ (exact cancellation, a less accurate identification).
+  std::optional<Scalar> drive_acceleration;
+  /// The first step ramps at the drive's limit (τ0 = K·v_max / a) only while the
+  /// common ramp τ = v_max / a is at most this many seconds; above it every change
+  /// ramps over τ. ≥ 0 (0: always the common ramp; +∞: always the sharp one).
+  /// The default 0.5 s keeps the sharp first ramp where the rest of the move can
+  /// still cancel it (on the default move with ωn = 4.273 rad/s it can up to τ ≈ 1.07 s).
+  Scalar sharp_first_ramp_up_to = Scalar(0.5);
+  /// Time, s, from the lock until the drive can execute a new switch: the schedule's
+  /// transmission (a serial link: lines, acks, retries). No switch is scheduled
+  /// earlier than lock + command_latency (the acceleration phase's switches of a
+  /// swinging payload or a sharp first ramp; the paper's T̂1 and the late-lock
+  /// rule). ≥ 0; 0: a drive in the same process.
+  Scalar command_latency = Scalar(0);
+  /// Where the damping acts (driven_mode.hpp): absolute is eq. 15; relative
+  /// (rope, pivot) is β = 0; midpoint when not known.
+  DampingMechanism damping = DampingMechanism::absolute;
+  /// Seconds the shaper watches the payload before it steps (commanding 0);
+  /// update() times count from the shaper's start, the window from the step.
+  Scalar pre_roll = Scalar(0);
+  /// The payload's state at the start; anything but rest needs a pre-roll
+  /// (without one the swing is nearly collinear with ωn: the CRLB of ω̂ grows
+  /// about tenfold).
+  InitialStatePolicy initial_state = InitialStatePolicy::rest;
+  /// false: the measurement's gain is unknown and estimated with the mode
+  /// (IdentifyOptions::scale_known): a signal in arbitrary units, or the
+  /// payload's share of the first mode on a hook-and-payload rig (1.05 on the
+  /// example rig, a −5.6 % bias of ω̂ with the gain held at 1; docs/real_rigs.md).
+  /// Widens the scatter of ω̂; uses the driven-mode fit.
+  bool scale_known = true;
+  /// A second mode of the same input in the driven-mode fit
+  /// (IdentifyOptions::second_mode): on a hook-and-payload rig the payload
+  /// follows Γ1 r1 + (1 − Γ1) r2, and the one-mode fit with the gain held at 1 is
+  /// biased by Γ1 ≠ 1 (−5.6 % on the example rig). automatic fits it only where
+  /// the log resolves it and it explains significantly more (identify.hpp, "A
+  /// second mode"); a single pendulum keeps the one-mode fit.
+  SecondMode second_mode = SecondMode::automatic;
+  /// The two-mode model's share of the first mode (IdentifyOptions::second_mode_share):
+  /// chain, Γ1 = ω2² / (ω2² − ω1²), for the payload at the end of hook and rope
+  /// (the camera on the payload); free, a fitted Γ1 (a marker elsewhere).
+  SecondModeShare second_mode_share = SecondModeShare::chain;
+};
+
+/// The refined fit's options for a config (the paper's ideal velocity step of
+/// K·v_max in the move's direction; its pointwise eq. 21 estimate also under
+/// the config's damping mechanism: the driven-mode fit's start value and fallback).
+template <typename Scalar>
+RefinedOptions<Scalar> refined_options(const ShaperConfig<Scalar>& c) {
+  RefinedOptions<Scalar> o;
+  o.magnitude = c.K * (c.distance > 0 ? c.v_max : -c.v_max);
+  o.known_damping = c.known_damping;
+  o.offset_known = c.offset_known;
+  o.capacity = c.capacity;
+  o.outlier_threshold = c.outlier_threshold;
+  o.max_relative_std = c.max_relative_std;
+  return o;
+}
+
+/// The driven-mode fit's options for a config (identify_options.hpp): the
+/// damping mechanism declared, the offset, scale and known ζ as the config
+/// says, the outlier threshold, the second mode, and the payload at rest at
+/// the start (InitialStatePolicy::rest) or its swing estimated (estimate and
+/// detect: the shaper then also fits it at rest and keeps the better one).
+template <typename Scalar>
+IdentifyOptions<Scalar> identify_options(const ShaperConfig<Scalar>& c) {
+  IdentifyOptions<Scalar> o;
+  o.damping = c.damping;
+  o.offset_known = c.offset_known;
+  o.scale_known = c.scale_known;
+  o.known_damping = c.known_damping;
+  o.outlier_threshold = c.outlier_threshold;
+  o.second_mode = c.second_mode;
+  o.second_mode_share = c.second_mode_share;
+  o.initial_state = c.initial_state == InitialStatePolicy::rest ? InitialState::rest : InitialState::estimate;
+  return o;
+}
+
+/// The config's rules, reported: an ok Status, or the message the shaper's
+/// constructor throws as std::invalid_argument. A config that passes constructs
+/// without error, the estimators the shaper holds included. May allocate (a
+/// failed check's message): a start-up call, not one for the control loop.
+template <typename Scalar>
+validate::Status check(const ShaperConfig<Scalar>& c) {
+  using detail::show_number;
+  using std::abs;
+  using std::isfinite;
+  constexpr const char* who = "RealTimeShaper";
+  const auto failed = [](const std::string& what, const std::string& rule, Scalar value) {
+    return validate::Status{validate::message("RealTimeShaper", what, rule, static_cast<double>(value))};
+  };
+  validate::Status s;
+  if (!isfinite(c.K) || !(c.K > Scalar(0)) || c.K > Scalar(1))
+    return failed("first-step gain K", "be in (0, 1] (K = 0 gives no motion to identify from)", c.K);
+  if (!(s = validate::check::positive(who, "v_max", c.v_max))) return s;
+  if (!(s = validate::check::nonzero(who, "distance", c.distance))) return s;
+  const Scalar tf = abs(c.distance) / c.v_max;  // validate::move_time()
+  if (!(s = validate::check::nonnegative(who, "window_start", c.window_start))) return s;
+  if (!isfinite(c.window_end) || !(c.window_end > c.window_start))
+    return failed("window_end", "be after window_start = " + show_number(static_cast<double>(c.window_start)),
+                  c.window_end);
+  if (c.known_damping && !(s = validate::check::damping_ratio(who, "known damping ratio", *c.known_damping))) return s;
+  if (!(s = validate::check::count_in_range(who, "max_extra_periods", c.max_extra_periods, 0, max_extra_periods_limit)))
+    return s;
+  if (!(s = validate::check::count_in_range(who, "capacity", static_cast<long long>(c.capacity), 8,
+                                            static_cast<long long>(max_fit_capacity))))
+    return s;
+  if (!(s = validate::check::finite(who, "outlier_threshold", c.outlier_threshold))) return s;
+  if (!(s = check_relative_std_gate(who, c.max_relative_std))) return s;
+  if (!(s = validate::check::positive(who, "sample_timeout (s)", c.sample_timeout))) return s;
+  if (!(s = validate::check::count_in_range(who, "max_consecutive_rejected",
+                                            static_cast<long long>(c.max_consecutive_rejected), 1,
+                                            std::numeric_limits<int>::max())))
+    return s;
+  if (!isfinite(c.identification_travel_limit) || !(c.identification_travel_limit > Scalar(0)) ||
+      c.identification_travel_limit > Scalar(1))
+    return failed("identification_travel_limit", "be in (0, 1]", c.identification_travel_limit);
+  if (!(tf > c.window_end))
+    return failed("window_end",
+                  "end before the move does (t_f = |distance| / v_max = " + show_number(static_cast<double>(tf)) +
+                      " s must last longer than the identification window)",
+                  c.window_end);
+  if (c.drive_acceleration && !(s = validate::check::positive(who, "drive_acceleration", *c.drive_acceleration)))
+    return s;
+  if (!(c.command_latency >= Scalar(0)) || !isfinite(c.command_latency))
+    return failed("command_latency (s)", "be finite and >= 0", c.command_latency);
+  if (!(c.sharp_first_ramp_up_to >= Scalar(0)))
+    return failed("sharp_first_ramp_up_to", "be >= 0 s (+inf: always)", c.sharp_first_ramp_up_to);
+  if (c.damping != DampingMechanism::absolute && c.damping != DampingMechanism::relative &&
+      c.damping != DampingMechanism::midpoint)
+    return failed("damping", "be absolute, relative or midpoint", Scalar(static_cast<int>(c.damping)));
+  if (!(s = validate::check::nonnegative(who, "pre_roll (s)", c.pre_roll))) return s;
+  if (c.initial_state != InitialStatePolicy::rest && c.initial_state != InitialStatePolicy::estimate &&
+      c.initial_state != InitialStatePolicy::detect)
+    return failed("initial_state", "be rest, estimate or detect", Scalar(static_cast<int>(c.initial_state)));
+  if (c.second_mode != SecondMode::off && c.second_mode != SecondMode::on && c.second_mode != SecondMode::automatic)
+    return failed("second_mode", "be off, on or automatic", Scalar(static_cast<int>(c.second_mode)));
+  if (c.second_mode_share != SecondModeShare::chain && c.second_mode_share != SecondModeShare::free)
+    return failed("second_mode_share", "be chain or free", Scalar(static_cast<int>(c.second_mode_share)));
+  if (c.initial_state != InitialStatePolicy::rest && !(c.pre_roll > Scalar(0)))
+    return failed("pre_roll (s)",
+                  std::string("be > 0 when initial_state is ") + to_string(c.initial_state) +
+                      " (a swing estimated from the move alone is nearly collinear with the natural frequency)",
+                  c.pre_roll);
+  const Scalar travel = c.window_end * c.K * c.v_max, allowed = c.identification_travel_limit * tf * c.v_max;
+  if (!(travel < allowed))
+    return failed("window_end",
+                  "come before the first step travels identification_travel_limit * |distance| = " +
+                      show_number(static_cast<double>(allowed)) + " (it travels " +
+                      show_number(static_cast<double>(travel)) + "); shorten the window, lower K, or raise the limit",
+                  c.window_end);
+  // what the estimators the shaper holds check beyond the above (K·v_max may underflow to 0)
+  return validate::check::nonzero("RefinedEstimator", "step magnitude", refined_options(c).magnitude);
+}
+
+/// The refined fit's buffer (ShaperConfig::capacity) that holds every sample
+/// from the step to the lock at `rate` Hz: window_end · rate, 1 % for jitter, 16
+/// more; never below the default 4096.
+/// @throws std::invalid_argument if rate or window_end is not positive and
+///         finite, or the window needs more than max_fit_capacity samples.
+template <typename Scalar>
+std::size_t fit_samples_for(Scalar window_end, Scalar rate) {
+  using detail::show_number;
+  using std::ceil;
+  using std::isfinite;
+  if (!isfinite(rate) || !(rate > Scalar(0)))
+    SWAYLESS_THROW(std::invalid_argument, "fit_samples_for: the sample rate must be positive and finite, got " +
+                                              show_number(static_cast<double>(rate)));
+  if (!isfinite(window_end) || !(window_end > Scalar(0)))
+    SWAYLESS_THROW(std::invalid_argument, "fit_samples_for: window_end must be positive and finite, got " +
+                                              show_number(static_cast<double>(window_end)));
+  const double needed = ceil(static_cast<double>(window_end) * static_cast<double>(rate) * 1.01) + 16.0;
+  if (!(needed <= static_cast<double>(max_fit_capacity)))
+    SWAYLESS_THROW(std::invalid_argument,
+                   "fit_samples_for: a window ending at " + show_number(static_cast<double>(window_end)) + " s at " +
+                       show_number(static_cast<double>(rate)) + " Hz puts " + show_number(needed) +
+                       " samples in the refined fit, more than its capacity of " + std::to_string(max_fit_capacity) +
+                       " (lower the rate or end the window earlier)");
+  return needed < 4096.0 ? std::size_t(4096) : static_cast<std::size_t>(needed);
+}
+
+}  // namespace swayless
