@@ -27,7 +27,12 @@ set(SWAYLESS_PYTHON_PACKAGE_DIR "${CMAKE_CURRENT_BINARY_DIR}/swayless")
 
 pybind11_add_module(_swayless
   src/module.cpp
-  src/bind_core.cpp
+  src/bind_integrals.cpp
+  src/bind_algebraic_estimator.cpp
+  src/bind_tdf.cpp
+  src/bind_profile.cpp
+  src/bind_ramped_profile.cpp
+  src/bind_stepper_schedule.cpp
   src/bind_refined.cpp
   src/bind_shaper.cpp
   src/bind_analysis.cpp
@@ -38,7 +43,9 @@ target_link_libraries(_swayless PRIVATE swayless::swayless swayless_warnings)
 # compiles every file on its own.
 if(SWAYLESS_UNITY_BUILD AND CMAKE_VERSION VERSION_GREATER_EQUAL 3.18)
   set_target_properties(_swayless PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
-  set_source_files_properties(src/bind_analysis.cpp src/bind_shaper.cpp src/bind_core.cpp PROPERTIES UNITY_GROUP bind_a)
+  set_source_files_properties(src/bind_analysis.cpp src/bind_shaper.cpp src/bind_integrals.cpp
+                              src/bind_algebraic_estimator.cpp src/bind_tdf.cpp src/bind_profile.cpp
+                              src/bind_ramped_profile.cpp src/bind_stepper_schedule.cpp PROPERTIES UNITY_GROUP bind_a)
   set_source_files_properties(src/bind_identify.cpp src/bind_refined.cpp src/module.cpp PROPERTIES UNITY_GROUP bind_b)
 endif()
 target_compile_features(_swayless PRIVATE cxx_std_17)

@@ -27,22 +27,6 @@ void check_times(const char* fn, const double* t, py::ssize_t n, const char* nam
                             " must be finite and >= 0 (s from the step)");
 }
 
-/// e with a trolley array: update(t, x) feeds update(t, x, trolley[i]), i counting
-/// the calls (feed_samples() / run_estimator() call it once per sample, in order).
-struct WithTrolley {
-  Refined& e;
-  const double* trolley;
-  py::ssize_t i = 0;
-  swayless::EstimateStatus update(double t, double x) { return e.update(t, x, trolley[i++]); }
-};
-
-/// The trolley array of feed() / run(): 1-D, the length of t.
-DoubleArray trolley_array(const ArrayLike& t, const ArrayLike& trolley) {
-  const DoubleArray tr = vector_arg(trolley.obj, "trolley"), tt = vector_arg(t.obj, "t");
-  require_same_length(tt, "t", tr, "trolley");
-  return tr;
-}
-
 std::string refined_repr(const RefinedEst& e) {
   std::string s =
       "RefinedEstimate(wn=" + fmt(e.wn) + " +- " + fmt(e.wn_std) + ", zeta=" + fmt(e.zeta) + " +- " + fmt(e.zeta_std);
@@ -221,7 +205,7 @@ EstimateStatus
             };
             if (trolley) {
               const DoubleArray tr = trolley_array(t, *trolley);
-              WithTrolley w{e, tr.data()};
+              WithTrolley<Refined> w{e, tr.data()};
               feed(w);
             } else {
               feed(e);
@@ -259,9 +243,9 @@ ValueError
               return run_estimator(
                   e, t, x, [](const Refined& est) -> const auto& { return est.pointwise(); });
             const DoubleArray tr = trolley_array(t, *trolley);
-            WithTrolley w{e, tr.data()};
+            WithTrolley<Refined> w{e, tr.data()};
             return run_estimator(
-                w, t, x, [](const WithTrolley& wt) -> const auto& { return wt.e.pointwise(); });
+                w, t, x, [](const WithTrolley<Refined>& wt) -> const auto& { return wt.e.pointwise(); });
           },
           py::arg("t"), py::arg("x"), py::arg("trolley") = py::none(), R"doc(
 Like feed() (one C++ call, the GIL released, exactly a loop of update()), but

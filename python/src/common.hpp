@@ -146,6 +146,31 @@ py::object map_binary(const py::handle& ao, const char* an, const py::handle& bo
   return std::move(out);
 }
 
+/// Binds the const member function f(t) of T as the method `name`, a function
+/// of time: a float t gives a float, an array of any shape an array of its shape
+/// (map_unary). The docstring is `summary` followed by the sections on t and on
+/// the result, named `result`(t).
+template <typename T, typename F>
+void def_function_of_time(py::class_<T>& c, const char* name, F f, const std::string& summary, const char* result) {
+  const std::string doc = "\n" + summary + R"doc(
+
+Parameters
+----------
+t : float or array_like
+    Time(s), s (any shape).
+
+Returns
+-------
+float or numpy.ndarray
+    )doc" + result + "(t), of t's shape.";
+  c.def(
+      name,
+      [f](const T& v, const ArrayLike& t) {
+        return map_unary<double>(t.obj, "t", [&](double s) { return (v.*f)(s); });
+      },
+      py::arg("t"), doc.c_str());
+}
+
 // ---- the one "feed whole arrays" loop ---------------------------------------------
 
 /// Feeds the samples (t[i], x[i]) of two 1-D arrays of the same length (checked:
@@ -190,6 +215,24 @@ EstimatorRun run_estimator(Estimator& e, const ArrayLike& t, const ArrayLike& x,
     };
   });
   return r;
+}
+
+/// An estimator fed with a trolley array: update(t, x) feeds update(t, x,
+/// trolley[i]), i counting the calls (feed_samples() and run_estimator() call it
+/// once per sample, in order).
+template <typename Estimator>
+struct WithTrolley {
+  Estimator& e;
+  const double* trolley;
+  py::ssize_t i = 0;
+  swayless::EstimateStatus update(double t, double x) { return e.update(t, x, trolley[i++]); }
+};
+
+/// The trolley array of an estimator's run() or feed(): 1-D, the length of t.
+inline DoubleArray trolley_array(const ArrayLike& t, const ArrayLike& trolley) {
+  const DoubleArray tr = vector_arg(trolley.obj, "trolley"), tt = vector_arg(t.obj, "t");
+  require_same_length(tt, "t", tr, "trolley");
+  return tr;
 }
 
 // ---- value semantics of the result objects ----------------------------------------
@@ -308,6 +351,13 @@ inline std::string samples_repr(const char* name, const py::array& t) {
   std::string s = std::string(name) + "(" + std::to_string(n) + " samples";
   if (n > 0) s += ", t from " + fmt(a.data()[0]) + " to " + fmt(a.data()[n - 1]) + " s";
   return s + ")";
+}
+
+/// "[1, 2.5, 3]" for a repr.
+inline std::string list_repr(const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt(v[i]);
+  return s + "]";
 }
 
 // ---- enums ----------------------------------------------------------------------
@@ -507,11 +557,16 @@ swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k);
 
 // ---- registration, one per source file -------------------------------------------
 
-void bind_core(py::module_& m);      // enums, estimator, integrals, tdf, profile
-void bind_refined(py::module_& m);   // RefinedEstimator, step response, CRLB
-void bind_shaper(py::module_& m);    // RealTimeShaper
-void bind_analysis(py::module_& m);  // plants, maneuver, analysis
-void bind_identify(py::module_& m);  // identify(), IdentifyResult, its CRLB
+void bind_integrals(py::module_& m);            // estimate/integrals.hpp
+void bind_algebraic_estimator(py::module_& m);  // estimate/algebraic_estimator.hpp
+void bind_tdf(py::module_& m);                  // design/tdf.hpp
+void bind_profile(py::module_& m);              // design/profile.hpp
+void bind_ramped_profile(py::module_& m);       // design/ramped_profile.hpp
+void bind_stepper_schedule(py::module_& m);     // design/stepper_schedule.hpp
+void bind_refined(py::module_& m);              // RefinedEstimator, step response, CRLB
+void bind_shaper(py::module_& m);               // RealTimeShaper
+void bind_analysis(py::module_& m);             // plants, maneuver, analysis
+void bind_identify(py::module_& m);             // identify(), IdentifyResult, its CRLB
 
 }  // namespace swayless_py
 

@@ -8,7 +8,13 @@ PYBIND11_MODULE(_swayless, m) {
 C++ core (header-only) bound with pybind11; numpy in and out. Equation numbers
 refer to the paper "real-time time-delay filtering ... ArUco" (docs/).)doc";
   m.attr("__version__") = swayless::version;
-  swayless_py::bind_core(m);
+  // A type is registered before a signature or a default argument names it.
+  swayless_py::bind_integrals(m);
+  swayless_py::bind_algebraic_estimator(m);
+  swayless_py::bind_tdf(m);
+  swayless_py::bind_profile(m);  // after bind_tdf: staircase() takes a TimeDelayFilter
+  swayless_py::bind_ramped_profile(m);
+  swayless_py::bind_stepper_schedule(m);
   swayless_py::bind_refined(m);  // before the shaper: LockInfo.refined is a RefinedEstimate
   swayless_py::bind_shaper(m);
   swayless_py::bind_analysis(m);
