@@ -33,7 +33,9 @@ pybind11_add_module(_swayless
   src/bind_profile.cpp
   src/bind_ramped_profile.cpp
   src/bind_stepper_schedule.cpp
-  src/bind_refined.cpp
+  src/bind_refined_estimator.cpp
+  src/bind_step_response.cpp
+  src/bind_cramer_rao.cpp
   src/bind_shaper.cpp
   src/bind_analysis.cpp
   src/bind_identify.cpp)
@@ -46,7 +48,8 @@ if(SWAYLESS_UNITY_BUILD AND CMAKE_VERSION VERSION_GREATER_EQUAL 3.18)
   set_source_files_properties(src/bind_analysis.cpp src/bind_shaper.cpp src/bind_integrals.cpp
                               src/bind_algebraic_estimator.cpp src/bind_tdf.cpp src/bind_profile.cpp
                               src/bind_ramped_profile.cpp src/bind_stepper_schedule.cpp PROPERTIES UNITY_GROUP bind_a)
-  set_source_files_properties(src/bind_identify.cpp src/bind_refined.cpp src/module.cpp PROPERTIES UNITY_GROUP bind_b)
+  set_source_files_properties(src/bind_identify.cpp src/bind_refined_estimator.cpp src/bind_step_response.cpp
+                              src/bind_cramer_rao.cpp src/module.cpp PROPERTIES UNITY_GROUP bind_b)
 endif()
 target_compile_features(_swayless PRIVATE cxx_std_17)
 set_target_properties(_swayless PROPERTIES

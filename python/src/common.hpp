@@ -563,7 +563,9 @@ void bind_tdf(py::module_& m);                  // design/tdf.hpp
 void bind_profile(py::module_& m);              // design/profile.hpp
 void bind_ramped_profile(py::module_& m);       // design/ramped_profile.hpp
 void bind_stepper_schedule(py::module_& m);     // design/stepper_schedule.hpp
-void bind_refined(py::module_& m);              // RefinedEstimator, step response, CRLB
+void bind_refined_estimator(py::module_& m);    // estimate/refined_estimator.hpp
+void bind_step_response(py::module_& m);        // model/step_response.hpp
+void bind_cramer_rao(py::module_& m);           // sim/cramer_rao.hpp: cramer_rao_bound()
 void bind_shaper(py::module_& m);               // RealTimeShaper
 void bind_analysis(py::module_& m);             // plants, maneuver, analysis
 void bind_identify(py::module_& m);             // identify(), IdentifyResult, its CRLB

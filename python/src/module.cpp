@@ -15,8 +15,10 @@ refer to the paper "real-time time-delay filtering ... ArUco" (docs/).)doc";
   swayless_py::bind_profile(m);  // after bind_tdf: staircase() takes a TimeDelayFilter
   swayless_py::bind_ramped_profile(m);
   swayless_py::bind_stepper_schedule(m);
-  swayless_py::bind_refined(m);  // before the shaper: LockInfo.refined is a RefinedEstimate
+  swayless_py::bind_refined_estimator(m);  // before the shaper: LockInfo.refined is a RefinedEstimate
+  swayless_py::bind_step_response(m);
+  swayless_py::bind_cramer_rao(m);
   swayless_py::bind_shaper(m);
   swayless_py::bind_analysis(m);
-  swayless_py::bind_identify(m);  // after bind_refined: returns its CramerRaoBound
+  swayless_py::bind_identify(m);  // after bind_cramer_rao: returns its CramerRaoBound
 }

@@ -1,12 +1,9 @@
-// Bindings: the refined lock-time estimator (refined_estimator.hpp), the analytic
-// velocity-step response (step_response.hpp) and the Cramér–Rao bound
-// (sim/cramer_rao.hpp).
+// Bindings of estimate/refined_estimator.hpp: RefinedEstimate and the refined
+// lock-time estimator RefinedEstimator.
 
-#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
-#include <vector>
 
 #include "common.hpp"
 
@@ -15,17 +12,6 @@ namespace {
 
 using Refined = swayless::RefinedEstimator<double>;
 using RefinedEst = swayless::RefinedEstimate<double>;
-using Crlb = swayless::CramerRaoBound<double>;
-
-/// Times must be finite and >= 0 (the response is that of a step at t = 0 from
-/// rest). The library's velocity_step_response() is noexcept and leaves this to
-/// its callers.
-void check_times(const char* fn, const double* t, py::ssize_t n, const char* name) {
-  for (py::ssize_t i = 0; i < n; ++i)
-    if (!std::isfinite(t[i]) || t[i] < 0)
-      throw py::value_error(std::string(fn) + ": " + name + "[" + std::to_string(i) + "] = " + fmt(t[i]) +
-                            " must be finite and >= 0 (s from the step)");
-}
 
 std::string refined_repr(const RefinedEst& e) {
   std::string s =
@@ -103,7 +89,7 @@ Scenario S1 of the core's tests:
 
 }  // namespace
 
-void bind_refined(py::module_& m) {
+void bind_refined_estimator(py::module_& m) {
   // ---- RefinedEstimate ------------------------------------------------------------
   py::class_<RefinedEst> estimate(m, "RefinedEstimate", R"doc(
 A lock-time estimate of (wn, zeta) from RefinedEstimator.refine(): the
@@ -341,150 +327,6 @@ ValueError
                ", capacity=" + std::to_string(o.capacity) + ", stored_samples=" + std::to_string(e.stored_samples()) +
                ")";
       });
-
-  // ---- analytic response and CRLB ---------------------------------------------------
-  m.def(
-      "velocity_step_response",
-      [](const ArrayLike& t_obj, double wn, double zeta, double magnitude) -> py::tuple {
-        swayless::require_velocity_step_model("velocity_step_response", wn, zeta, magnitude);
-        const bool scalar_in = !py::isinstance<py::array>(t_obj.obj) && !py::isinstance<py::sequence>(t_obj.obj);
-        DoubleArray t = numeric_array(t_obj.obj, "t");
-        const py::ssize_t n = t.size();
-        check_times("velocity_step_response", t.data(), n, "t");
-        const swayless::VelocityStepModel<double> model(wn, zeta, magnitude);
-        if (scalar_in && t.ndim() == 0) {
-          const auto p = model(*t.data());
-          return py::make_tuple(p.x, p.d_wn, p.d_zeta);
-        }
-        const std::vector<py::ssize_t> shape(t.shape(), t.shape() + t.ndim());
-        py::array_t<double> x(shape), dw(shape), dz(shape);
-        const double* pt = t.data();
-        double *px = x.mutable_data(), *pw = dw.mutable_data(), *pz = dz.mutable_data();
-        {
-          py::gil_scoped_release release;
-          for (py::ssize_t i = 0; i < n; ++i) {
-            const auto p = model(pt[i]);
-            px[i] = p.x;
-            pw[i] = p.d_wn;
-            pz[i] = p.d_zeta;
-          }
-        }
-        return py::make_tuple(x, dw, dz);
-      },
-      py::arg("t"), py::arg("wn"), py::arg("zeta"), py::arg("magnitude"), R"doc(
-The analytic response of the mode (eqs. 15-16) to a velocity step V at t = 0
-from rest, and its exact partial derivatives (step_response.hpp). With
-alpha = zeta wn and beta = wd = wn sqrt(1 - zeta^2):
-
-    x(t) = V t + A + e^{-alpha t} (B cos(beta t) + C sin(beta t)),
-    A = -2 zeta V / wn,  B = -A,  C = (-V - alpha A) / beta     (x(0) = x'(0) = 0)
-
-For wn t < 0.25 the values are summed as a power series in wn t (the closed form
-cancels there), so they stay accurate for any wn.
-
-Parameters
-----------
-t : float or array_like
-    Times, s from the step (any shape; finite, >= 0).
-wn : float
-    Natural frequency, > 0.
-zeta : float
-    Damping ratio, |zeta| < 1 (slightly negative is allowed: the formula is
-    smooth through zeta = 0).
-magnitude : float
-    The velocity step V (length/s), finite.
-
-Returns
--------
-x, dx_dwn, dx_dzeta : float or numpy.ndarray
-    Three floats for a scalar t, else three float64 arrays of t's shape
-    (vectorized in one C++ call, identical to per-sample calls).
-
-Raises
-------
-ValueError
-    On wn <= 0, |zeta| >= 1, a non-finite magnitude, parameters for which the
-    closed form's coefficients overflow (e.g. wn = 1e-300: V/wn^2), or a
-    negative or non-finite t.
-TypeError
-    For non-numeric t.
-
-Deprecated keyword (one release, DeprecationWarning): V= (use magnitude=).)doc");
-
-  py::class_<Crlb> crlb(m, "CramerRaoBound", R"doc(
-Standard deviations the Cramer-Rao lower bound allows an unbiased estimator
-(cramer_rao_bound()). A parameter that was not estimated is NaN.
-A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)doc");
-  const auto crlb_fields = std::make_tuple(
-      member("wn_std", &Crlb::wn_std, "lower bound on std(wn_hat), rad/s"),
-      member("zeta_std", &Crlb::zeta_std, "lower bound on std(zeta_hat); NaN when zeta is known"),
-      member("offset_std", &Crlb::offset_std, "lower bound on std(offset_hat); NaN when the offset is known"),
-      member("input_damping_std", &Crlb::input_damping_std,
-             "identify_cramer_rao_bound(): lower bound on std(beta_hat), rad/s; NaN when beta is declared"),
-      member("input_damping_estimated", &Crlb::input_damping_estimated,
-             "identify_cramer_rao_bound(): the bound is that of the model with beta estimated"));
-  std::apply([&](const auto&... f) { value_object(crlb, f...); }, crlb_fields);
-  std::apply([&](const auto&... f) { picklable(crlb, f...); }, crlb_fields);
-  crlb.def("__repr__", [](const Crlb& b) {
-    return "CramerRaoBound(wn_std=" + fmt(b.wn_std) + ", zeta_std=" + fmt(b.zeta_std) +
-           ", offset_std=" + fmt(b.offset_std) +
-           (b.input_damping_estimated ? ", input_damping_std=" + fmt(b.input_damping_std) : std::string()) + ")";
-  });
-
-  const swayless::FitParameters fit_defaults;
-  m.def(
-      "cramer_rao_bound",
-      [](const ArrayLike& times, double wn, double zeta, double magnitude, double sigma, bool damping, bool offset) {
-        const std::vector<double> ts = vector_of(times, "times");
-        py::gil_scoped_release release;
-        // validates everything (and the Fisher matrix's conditioning); std::invalid_argument -> ValueError
-        return swayless::cramer_rao_bound(ts, wn, zeta, magnitude, sigma, swayless::FitParameters{damping, offset});
-      },
-      py::arg("times"), py::arg("wn"), py::arg("zeta"), py::arg("magnitude"), py::arg("sigma"),
-      py::arg("damping") = fit_defaults.damping, py::arg("offset") = fit_defaults.offset, R"doc(
-Cramer-Rao lower bound (CRLB) of (wn[, zeta][, offset]) from samples
-y_k = x(t_k) [+ offset] + n_k, n_k ~ N(0, sigma^2) white, x the analytic
-velocity-step response (velocity_step_response(), eqs. 15-16): the inverse
-of the Fisher information J^T J / sigma^2, J the Jacobian at the truth
-(sim/cramer_rao.hpp).
-
-Parameters
-----------
-times : array_like
-    1-D array of sample times, s from the step (finite, >= 0).
-wn, zeta : float
-    The true mode (wn > 0, |zeta| < 1).
-magnitude : float
-    The velocity step V, non-zero.
-sigma : float
-    Noise standard deviation (> 0, units of x).
-damping : bool, default True
-    zeta estimated (False: known).
-offset : bool, default False
-    A constant offset estimated (offset_known=False).
-
-Returns
--------
-CramerRaoBound
-    wn_std, zeta_std, offset_std; NaN where the parameter is not estimated
-    (.to_dict() for a dict).
-
-Raises
-------
-ValueError
-    On invalid arguments, fewer times than parameters, or a singular or
-    ill-conditioned Fisher information: a parameter no sample depends on (x and
-    its derivatives vanish at t = 0), or a condition number of the column-scaled
-    Jacobian above 1e8 (the parameters cannot be told apart on these times).
-
-Deprecated keyword (one release, DeprecationWarning): V= (use magnitude=).
-
-Examples
---------
-S1: 300 Hz, sigma = 1 mm, lock 0.6 s:
-
->>> t = np.arange(181) / 300.0
->>> swayless.cramer_rao_bound(t, 4.273, 0.01, 60.0, 1.0).wn_std     # ~0.0935 rad/s)doc");
 }
 
 }  // namespace swayless_py
