@@ -566,7 +566,10 @@ void bind_stepper_schedule(py::module_& m);     // design/stepper_schedule.hpp
 void bind_refined_estimator(py::module_& m);    // estimate/refined_estimator.hpp
 void bind_step_response(py::module_& m);        // model/step_response.hpp
 void bind_cramer_rao(py::module_& m);           // sim/cramer_rao.hpp: cramer_rao_bound()
-void bind_shaper(py::module_& m);               // RealTimeShaper
+void bind_shaper_config(py::module_& m);        // shaper/config.hpp
+void bind_shaper_status(py::module_& m);        // shaper/status.hpp
+void bind_lock_info(py::module_& m);            // shaper/lock_info.hpp
+void bind_real_time_shaper(py::module_& m);     // shaper/real_time_shaper.hpp
 void bind_analysis(py::module_& m);             // plants, maneuver, analysis
 void bind_identify(py::module_& m);             // identify(), IdentifyResult, its CRLB
 

@@ -18,7 +18,12 @@ refer to the paper "real-time time-delay filtering ... ArUco" (docs/).)doc";
   swayless_py::bind_refined_estimator(m);  // before the shaper: LockInfo.refined is a RefinedEstimate
   swayless_py::bind_step_response(m);
   swayless_py::bind_cramer_rao(m);
-  swayless_py::bind_shaper(m);
+  swayless_py::bind_shaper_config(m);
+  swayless_py::bind_shaper_status(m);
+  swayless_py::bind_lock_info(m);
+  swayless_py::bind_real_time_shaper(m);
   swayless_py::bind_analysis(m);
-  swayless_py::bind_identify(m);  // after bind_cramer_rao: returns its CramerRaoBound
+  // After bind_cramer_rao: returns its CramerRaoBound. After bind_lock_info, as it
+  // always was: LockInfo.identified's signature names the C++ IdentifyResult type.
+  swayless_py::bind_identify(m);
 }

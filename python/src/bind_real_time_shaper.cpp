@@ -1,4 +1,5 @@
-// Bindings: the real-time shaper (paper Algorithm 1).
+// Bindings of shaper/real_time_shaper.hpp: Shaper, the real-time shaper (paper
+// Algorithm 1).
 
 #include <cstdint>
 #include <optional>
@@ -11,8 +12,6 @@ namespace swayless_py {
 namespace {
 
 using Shaper = swayless::RealTimeShaper<double>;
-using Lock = swayless::LockInfo<double>;
-using Tdf = swayless::TimeDelayFilter<double>;
 
 const char* shaper_doc = R"doc(
 The real-time identify-then-shape state machine of the paper's Algorithm 1
@@ -152,152 +151,9 @@ Examples
 >>> v_arr, phase_arr = sh.run(t_arr, x_arr)   # or whole arrays (offline)
 )doc";
 
-std::string lock_repr(const Lock& l) {
-  return "LockInfo(locked=" + std::string(l.locked ? "True" : "False") + ", time=" + fmt(l.time) + ", used='" +
-         swayless::to_string(l.used) + "'" + (l.used_fallback ? " (fallback)" : "") + ", wn=" + fmt(l.estimate.wn) +
-         ", zeta=" + fmt(l.estimate.zeta) +
-         (l.used == swayless::EstimatorKind::refined ? ", wn_std=" + fmt(l.refined.wn_std) : std::string()) +
-         (l.damping_clamped ? ", damping_clamped=True" : "") + ", extra_periods=" + std::to_string(l.extra_periods) +
-         ", fault='" + swayless::to_string(l.fault) + "')";
-}
-
 }  // namespace
 
-swayless::LateLockPolicy parse_late_lock(const py::handle& h) {
-  using swayless::LateLockPolicy;
-  return parse_choice<LateLockPolicy>(
-      h, "late_lock", {{"postpone", LateLockPolicy::postpone}, {"stop", LateLockPolicy::stop}}, "LateLockPolicy");
-}
-
-swayless::EstimatorKind parse_estimator(const py::handle& h) {
-  using swayless::EstimatorKind;
-  return parse_choice<EstimatorKind>(h, "estimator",
-                                     {{"refined", EstimatorKind::refined}, {"pointwise", EstimatorKind::pointwise}});
-}
-
-swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
-  constexpr const char* who = "RealTimeShaper";
-  swayless::ShaperConfig<double> c;
-  c.K = k.K;
-  c.v_max = k.v_max;
-  c.distance = k.distance;
-  c.window_start = k.window.first;
-  c.window_end = k.window.second;
-  c.known_damping = k.known_damping;
-  c.late_lock = parse_late_lock(k.late_lock);
-  c.max_extra_periods = k.max_extra_periods;
-  c.estimator = parse_estimator(k.estimator);
-  c.offset_known = k.offset_known.value_or(c.offset_known);
-  if (k.capacity) c.capacity = to_count(*k.capacity, who, "capacity");
-  c.outlier_threshold = k.outlier_threshold;
-  c.max_relative_std = k.max_relative_std;
-  c.sample_timeout = k.sample_timeout;
-  c.max_consecutive_rejected = to_count(k.max_consecutive_rejected, who, "max_consecutive_rejected");
-  c.identification_travel_limit = k.identification_travel_limit;
-  c.drive_acceleration = k.drive_acceleration;
-  c.damping = parse_damping(k.damping);
-  c.pre_roll = k.pre_roll;
-  c.initial_state = parse_initial_state_policy(k.initial_state);
-  c.scale_known = k.scale_known;
-  c.sharp_first_ramp_up_to = k.sharp_first_ramp_up_to;
-  c.second_mode = parse_second_mode(k.second_mode);
-  c.second_mode_share = parse_second_mode_share(k.second_mode_share);
-  c.command_latency = k.command_latency;
-  return c;
-}
-
-void bind_shaper(py::module_& m) {
-  py::enum_<swayless::LateLockPolicy> enum_LateLockPolicy(
-      m, "LateLockPolicy", py::arithmetic(),
-      "What the shaper does when the identified first switch is already past at lock.");
-  enum_LateLockPolicy
-      .value("postpone", swayless::LateLockPolicy::postpone,
-             "postpone the delays by whole damped periods (still cancels the mode)")
-      .value("stop", swayless::LateLockPolicy::stop, "fault and stop");
-  int_comparable(enum_LateLockPolicy);
-
-  py::enum_<swayless::ShaperPhase> enum_ShaperPhase(
-      m, "ShaperPhase", py::arithmetic(),
-      "State of the shaper. The int codes are those of Shaper.run()'s phase array.");
-  enum_ShaperPhase.value("identifying", swayless::ShaperPhase::identifying, "commanding K v_max, estimating")
-      .value("shaping", swayless::ShaperPhase::shaping, "locked; following the scheduled staircase")
-      .value("finished", swayless::ShaperPhase::finished, "after the last switch; commanding 0")
-      .value("faulted", swayless::ShaperPhase::faulted, "stopped (velocity 0), see Shaper.fault");
-  int_comparable(enum_ShaperPhase);
-
-  py::enum_<swayless::ShaperFault> enum_ShaperFault(m, "ShaperFault", py::arithmetic(), "Why the shaper faulted.");
-  enum_ShaperFault.value("none", swayless::ShaperFault::none)
-      .value("no_valid_estimate", swayless::ShaperFault::no_valid_estimate, "no valid estimate inside the window")
-      .value("late_first_switch", swayless::ShaperFault::late_first_switch,
-             "T1 <= t_lock and postponing was not allowed or too long")
-      .value("design_failed", swayless::ShaperFault::design_failed, "the TDF could not be designed from the estimate")
-      .value("move_too_short", swayless::ShaperFault::move_too_short, "t_f <= T2")
-      .value("estimate_too_uncertain", swayless::ShaperFault::estimate_too_uncertain,
-             "the refined fit's std(wn)/wn exceeds max_relative_std")
-      .value("sample_timeout", swayless::ShaperFault::sample_timeout,
-             "no accepted sample for longer than the sample timeout while identifying")
-      .value("sample_stream_lost", swayless::ShaperFault::sample_stream_lost,
-             "too many samples in a row without a usable time")
-      .value("identification_overrun", swayless::ShaperFault::identification_overrun,
-             "the first step travelled the allowed fraction of the move before the lock")
-      .value("schedule_not_representable", swayless::ShaperFault::schedule_not_representable,
-             "the switch times cannot be told apart in this floating-point type")
-      .value("contract_violation", swayless::ShaperFault::contract_violation,
-             "a command broke the safety contract (a defect; 0 was commanded instead)");
-  int_comparable(enum_ShaperFault);
-
-  py::class_<Lock> lock(m, "LockInfo", R"doc(
-What happened when the shaper locked its estimate (at the end of the window):
-Shaper.lock_info, ManeuverResult.lock. A value object: compares equal by value,
-pickles, and converts to a dict with to_dict().)doc");
-  const auto lock_fields = std::make_tuple(
-      member("locked", &Lock::locked, "whether the lock has happened"),
-      member("time", &Lock::time, "t of the sample that triggered the lock, s"),
-      member("estimate", &Lock::estimate,
-             "the ModeEstimate the filter was designed from (wn, zeta of the refined fit when used == "
-             "'refined'; its condition is the pointwise estimator's at the lock)"),
-      member("refined", &Lock::refined,
-             "the RefinedEstimate of the lock-time fit (with wn_std, zeta_std, noise_std); status "
-             "not_yet_valid when estimator='pointwise'. After damping_clamped, the refit with zeta = 0"),
-      computed(
-          "used", [](const Lock& l) { return std::string(swayless::to_string(l.used)); },
-          [](Lock& l, const py::handle& h) { l.used = parse_estimator(h); },
-          "where `estimate` came from: 'refined' (the least-squares fit) or 'pointwise' (eq. 21, the latest "
-          "valid one in the window; also before the lock)"),
-      member("damping_clamped", &Lock::damping_clamped,
-             "the fit gave zeta < 0 (noise, zeta ~ 0); `refined` is the refit with zeta held at 0"),
-      member("used_fallback", &Lock::used_fallback,
-             "estimator='refined' was asked for but the fit failed; the pointwise estimate was used"),
-      computed(
-          "filter",
-          // The library leaves the filter default-constructed (K = 0) unless the design succeeded.
-          [](const Lock& l) -> py::object { return l.filter.K != 0 ? py::cast(l.filter) : py::none(); },
-          [](Lock& l, const py::handle& h) { l.filter = h.is_none() ? Tdf{} : h.cast<Tdf>(); },
-          "the designed TimeDelayFilter (also when the move then proved too short for it), or None if none "
-          "was designed"),
-      member("extra_periods", &Lock::extra_periods,
-             "m > 0: the paper's failure case (T1 <= t_lock) was handled by postponing m periods"),
-      member("fault", &Lock::fault, "ShaperFault"),
-      member("driven_model", &Lock::driven_model,
-             "the lock-time fit was the driven-mode one (identify(); a measured trolley, a drive limit, a damping "
-             "other than absolute, a pre-roll or an initial state other than rest)"),
-      member("identified", &Lock::identified,
-             "the IdentifyResult of that fit (wn, zeta, wn_std, offset, initial_position, initial_velocity, ...)"),
-      member("swing_estimated", &Lock::swing_estimated,
-             "the fit estimated the payload's initial swing and the design cancels it too"),
-      member("initial_swing", &Lock::initial_swing, "amplitude of the swing the payload had at the start (length)"),
-      member("swing_cancelled", &Lock::swing_cancelled,
-             "with swing_estimated: the move cancels it exactly; False: the swing was too large for the remaining "
-             "velocity change and residual_swing is what is left"),
-      member("residual_swing", &Lock::residual_swing,
-             "predicted residual amplitude of the identified mode after the move (length)"));
-  std::apply([&](const auto&... f) { value_object(lock, f...); }, lock_fields);
-  std::apply([&](const auto&... f) { picklable(lock, f...); }, lock_fields);
-  lock.def_property_readonly(
-          "fault_message", [](const Lock& l) { return std::string(swayless::describe(l.fault)); },
-          "human-readable fault")
-      .def("__repr__", &lock_repr);
-
+void bind_real_time_shaper(py::module_& m) {
   py::class_<Shaper> shaper(m, "Shaper", shaper_doc);
   std::apply(
       [&](auto&&... args) {

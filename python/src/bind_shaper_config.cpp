@@ -1,0 +1,64 @@
+// Bindings of shaper/config.hpp: LateLockPolicy, and the ShaperConfig of the
+// Shaper's keyword arguments (shaper_config(), with the parsers of its policies).
+
+#include <string>
+
+#include "common.hpp"
+
+namespace swayless_py {
+
+swayless::LateLockPolicy parse_late_lock(const py::handle& h) {
+  using swayless::LateLockPolicy;
+  return parse_choice<LateLockPolicy>(
+      h, "late_lock", {{"postpone", LateLockPolicy::postpone}, {"stop", LateLockPolicy::stop}}, "LateLockPolicy");
+}
+
+swayless::EstimatorKind parse_estimator(const py::handle& h) {
+  using swayless::EstimatorKind;
+  return parse_choice<EstimatorKind>(h, "estimator",
+                                     {{"refined", EstimatorKind::refined}, {"pointwise", EstimatorKind::pointwise}});
+}
+
+swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
+  constexpr const char* who = "RealTimeShaper";
+  swayless::ShaperConfig<double> c;
+  c.K = k.K;
+  c.v_max = k.v_max;
+  c.distance = k.distance;
+  c.window_start = k.window.first;
+  c.window_end = k.window.second;
+  c.known_damping = k.known_damping;
+  c.late_lock = parse_late_lock(k.late_lock);
+  c.max_extra_periods = k.max_extra_periods;
+  c.estimator = parse_estimator(k.estimator);
+  c.offset_known = k.offset_known.value_or(c.offset_known);
+  if (k.capacity) c.capacity = to_count(*k.capacity, who, "capacity");
+  c.outlier_threshold = k.outlier_threshold;
+  c.max_relative_std = k.max_relative_std;
+  c.sample_timeout = k.sample_timeout;
+  c.max_consecutive_rejected = to_count(k.max_consecutive_rejected, who, "max_consecutive_rejected");
+  c.identification_travel_limit = k.identification_travel_limit;
+  c.drive_acceleration = k.drive_acceleration;
+  c.damping = parse_damping(k.damping);
+  c.pre_roll = k.pre_roll;
+  c.initial_state = parse_initial_state_policy(k.initial_state);
+  c.scale_known = k.scale_known;
+  c.sharp_first_ramp_up_to = k.sharp_first_ramp_up_to;
+  c.second_mode = parse_second_mode(k.second_mode);
+  c.second_mode_share = parse_second_mode_share(k.second_mode_share);
+  c.command_latency = k.command_latency;
+  return c;
+}
+
+void bind_shaper_config(py::module_& m) {
+  py::enum_<swayless::LateLockPolicy> enum_LateLockPolicy(
+      m, "LateLockPolicy", py::arithmetic(),
+      "What the shaper does when the identified first switch is already past at lock.");
+  enum_LateLockPolicy
+      .value("postpone", swayless::LateLockPolicy::postpone,
+             "postpone the delays by whole damped periods (still cancels the mode)")
+      .value("stop", swayless::LateLockPolicy::stop, "fault and stop");
+  int_comparable(enum_LateLockPolicy);
+}
+
+}  // namespace swayless_py
