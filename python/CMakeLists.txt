@@ -40,7 +40,10 @@ pybind11_add_module(_swayless
   src/bind_shaper_status.cpp
   src/bind_lock_info.cpp
   src/bind_real_time_shaper.cpp
+  src/bind_plant.cpp
+  src/bind_maneuver.cpp
   src/bind_analysis.cpp
+  src/bind_spectrum.cpp
   src/bind_identify.cpp)
 target_link_libraries(_swayless PRIVATE swayless::swayless swayless_warnings)
 # Two unity groups (the bindings share most of their pybind11 and Eigen instantiations):
@@ -48,7 +51,8 @@ target_link_libraries(_swayless PRIVATE swayless::swayless swayless_warnings)
 # compiles every file on its own.
 if(SWAYLESS_UNITY_BUILD AND CMAKE_VERSION VERSION_GREATER_EQUAL 3.18)
   set_target_properties(_swayless PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
-  set_source_files_properties(src/bind_analysis.cpp src/bind_shaper_config.cpp src/bind_shaper_status.cpp
+  set_source_files_properties(src/bind_plant.cpp src/bind_maneuver.cpp src/bind_analysis.cpp src/bind_spectrum.cpp
+                              src/bind_shaper_config.cpp src/bind_shaper_status.cpp
                               src/bind_lock_info.cpp src/bind_real_time_shaper.cpp src/bind_integrals.cpp
                               src/bind_algebraic_estimator.cpp src/bind_tdf.cpp src/bind_profile.cpp
                               src/bind_ramped_profile.cpp src/bind_stepper_schedule.cpp PROPERTIES UNITY_GROUP bind_a)

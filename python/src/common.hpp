@@ -99,10 +99,11 @@ py::array_t<T> to_numpy(const Container& v) {
 }
 
 /// A 1-D array argument as a std::vector (see vector_arg).
-inline std::vector<double> vector_of(const ArrayLike& a, const char* name) {
-  const DoubleArray v = vector_arg(a.obj, name);
+inline std::vector<double> vector_of(const py::handle& obj, const char* name) {
+  const DoubleArray v = vector_arg(obj, name);
   return std::vector<double>(v.data(), v.data() + v.shape(0));
 }
+inline std::vector<double> vector_of(const ArrayLike& a, const char* name) { return vector_of(a.obj, name); }
 
 /// Applies f elementwise: a Python scalar in gives a Python scalar out; any
 /// array (any shape) in gives an array of the same shape out.
@@ -233,6 +234,42 @@ inline DoubleArray trolley_array(const ArrayLike& t, const ArrayLike& trolley) {
   const DoubleArray tr = vector_arg(trolley.obj, "trolley"), tt = vector_arg(t.obj, "t");
   require_same_length(tt, "t", tr, "trolley");
   return tr;
+}
+
+// ---- plants: stepping that Ctrl-C interrupts ------------------------------------
+
+/// Whether Plant is the PendulumPlant (its angle, its cost per simulated second).
+template <typename Plant>
+constexpr bool is_pendulum() {
+  return std::is_same<Plant, swayless::PendulumPlant<double>>::value;
+}
+
+/// Runs Python's signal handlers from a loop that has released the GIL (Ctrl-C
+/// raises KeyboardInterrupt instead of being ignored until the loop ends).
+inline void check_signals() {
+  py::gil_scoped_acquire gil;
+  if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+}
+
+/// Simulated time a PendulumPlant advances between signal checks: 1e4 RK4
+/// sub-steps at the default max_step of 1 ms.
+constexpr double pendulum_chunk = 10.0;
+
+/// swayless::advance_along, interruptible (call with the GIL released). A
+/// LinearModePlant is integrated in closed form (O(1) per segment); a
+/// PendulumPlant's cost grows with the interval, so a long one is advanced in
+/// pendulum_chunk pieces with a signal check after each.
+template <typename Plant, typename Switches, typename Velocity>
+void advance_along_interruptibly(Plant& plant, double t_end, const Switches& switches, Velocity&& velocity) {
+  if constexpr (is_pendulum<Plant>()) {
+    const double start = plant.time();
+    const double chunks = std::ceil((t_end - start) / pendulum_chunk);
+    for (double i = 1; i < chunks; ++i) {
+      swayless::advance_along(plant, start + i * pendulum_chunk, switches, velocity);
+      check_signals();
+    }
+  }
+  swayless::advance_along(plant, t_end, switches, velocity);
 }
 
 // ---- value semantics of the result objects ----------------------------------------
@@ -570,7 +607,10 @@ void bind_shaper_config(py::module_& m);        // shaper/config.hpp
 void bind_shaper_status(py::module_& m);        // shaper/status.hpp
 void bind_lock_info(py::module_& m);            // shaper/lock_info.hpp
 void bind_real_time_shaper(py::module_& m);     // shaper/real_time_shaper.hpp
-void bind_analysis(py::module_& m);             // plants, maneuver, analysis
+void bind_plant(py::module_& m);                // sim/plant.hpp
+void bind_maneuver(py::module_& m);             // sim/maneuver.hpp
+void bind_analysis(py::module_& m);             // sim/analysis.hpp
+void bind_spectrum(py::module_& m);             // sim/spectrum.hpp
 void bind_identify(py::module_& m);             // identify(), IdentifyResult, its CRLB
 
 }  // namespace swayless_py

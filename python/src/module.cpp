@@ -22,7 +22,10 @@ refer to the paper "real-time time-delay filtering ... ArUco" (docs/).)doc";
   swayless_py::bind_shaper_status(m);
   swayless_py::bind_lock_info(m);
   swayless_py::bind_real_time_shaper(m);
+  swayless_py::bind_plant(m);
+  swayless_py::bind_maneuver(m);  // after bind_lock_info: ManeuverResult.lock is a LockInfo
   swayless_py::bind_analysis(m);
+  swayless_py::bind_spectrum(m);
   // After bind_cramer_rao: returns its CramerRaoBound. After bind_lock_info, as it
   // always was: LockInfo.identified's signature names the C++ IdentifyResult type.
   swayless_py::bind_identify(m);
