@@ -47,17 +47,22 @@ pybind11_add_module(_swayless
   src/bind_identify.cpp)
 target_link_libraries(_swayless PRIVATE swayless::swayless swayless_warnings)
 # Two unity groups (the bindings share most of their pybind11 and Eigen instantiations):
-# about 60 % less CPU time for the module than one file at a time. SWAYLESS_UNITY_BUILD=OFF
-# compiles every file on its own.
+# about 60 % less CPU time for the module than one file at a time. bind_a: the algebraic
+# estimator, the designers, the shaper and the simulation; bind_b: the lock-time fits
+# (RefinedEstimator, identify()) with their models and bounds, and the module. A file in
+# no group compiles on its own; SWAYLESS_UNITY_BUILD=OFF compiles every file on its own.
 if(SWAYLESS_UNITY_BUILD AND CMAKE_VERSION VERSION_GREATER_EQUAL 3.18)
   set_target_properties(_swayless PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
-  set_source_files_properties(src/bind_plant.cpp src/bind_maneuver.cpp src/bind_analysis.cpp src/bind_spectrum.cpp
-                              src/bind_shaper_config.cpp src/bind_shaper_status.cpp
-                              src/bind_lock_info.cpp src/bind_real_time_shaper.cpp src/bind_integrals.cpp
-                              src/bind_algebraic_estimator.cpp src/bind_tdf.cpp src/bind_profile.cpp
-                              src/bind_ramped_profile.cpp src/bind_stepper_schedule.cpp PROPERTIES UNITY_GROUP bind_a)
-  set_source_files_properties(src/bind_identify.cpp src/bind_refined_estimator.cpp src/bind_step_response.cpp
-                              src/bind_cramer_rao.cpp src/module.cpp PROPERTIES UNITY_GROUP bind_b)
+  set_source_files_properties(
+    src/bind_integrals.cpp src/bind_algebraic_estimator.cpp
+    src/bind_tdf.cpp src/bind_profile.cpp src/bind_ramped_profile.cpp src/bind_stepper_schedule.cpp
+    src/bind_shaper_config.cpp src/bind_shaper_status.cpp src/bind_lock_info.cpp src/bind_real_time_shaper.cpp
+    src/bind_plant.cpp src/bind_maneuver.cpp src/bind_analysis.cpp src/bind_spectrum.cpp
+    PROPERTIES UNITY_GROUP bind_a)
+  set_source_files_properties(
+    src/bind_refined_estimator.cpp src/bind_step_response.cpp src/bind_cramer_rao.cpp src/bind_identify.cpp
+    src/module.cpp
+    PROPERTIES UNITY_GROUP bind_b)
 endif()
 target_compile_features(_swayless PRIVATE cxx_std_17)
 set_target_properties(_swayless PROPERTIES

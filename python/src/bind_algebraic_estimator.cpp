@@ -59,8 +59,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
                              "2-norm condition number of matrix A/B (paper Fig. 3); inf if singular"),
                       member("time", &Estimate::time, "time of the sample it was computed at, s"),
                       member("status", &Estimate::status, "EstimateStatus"));
-  std::apply([&](const auto&... f) { value_object(estimate, f...); }, estimate_fields);
-  std::apply([&](const auto&... f) { picklable(estimate, f...); }, estimate_fields);
+  picklable_value_object(estimate, estimate_fields);
   estimate.def_property_readonly("valid", &Estimate::valid, "status == EstimateStatus.valid")
       .def("__repr__", &estimate_repr);
 
@@ -74,8 +73,7 @@ arrays). A value object: compares equal by value, pickles, to_dict().)doc");
       member("time", &EstimatorRun::time, "float64 array: estimate.time after each sample"),
       member("status", &EstimatorRun::status,
              "int8 array of EstimateStatus codes (compare with int(EstimateStatus.valid))"));
-  std::apply([&](const auto&... f) { value_object(run, f...); }, run_fields);
-  std::apply([&](const auto&... f) { picklable(run, f...); }, run_fields);
+  picklable_value_object(run, run_fields);
   run.def_property_readonly(
          "valid",
          [](const EstimatorRun& r) {

@@ -27,8 +27,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
              "identify_cramer_rao_bound(): lower bound on std(beta_hat), rad/s; NaN when beta is declared"),
       member("input_damping_estimated", &Crlb::input_damping_estimated,
              "identify_cramer_rao_bound(): the bound is that of the model with beta estimated"));
-  std::apply([&](const auto&... f) { value_object(crlb, f...); }, crlb_fields);
-  std::apply([&](const auto&... f) { picklable(crlb, f...); }, crlb_fields);
+  picklable_value_object(crlb, crlb_fields);
   crlb.def("__repr__", [](const Crlb& b) {
     return "CramerRaoBound(wn_std=" + fmt(b.wn_std) + ", zeta_std=" + fmt(b.zeta_std) +
            ", offset_std=" + fmt(b.offset_std) +

@@ -356,8 +356,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
           "status", [](const IdResult& r) { return std::string(swayless::to_string(r.status)); },
           [](IdResult& r, const py::handle& h) { r.status = parse_status(h); },
           "'valid', 'no_excitation', 'not_converged', 'damping_out_of_range' or 'too_short'"));
-  std::apply([&](const auto&... f) { value_object(result, f...); }, result_fields);
-  std::apply([&](const auto&... f) { picklable(result, f...); }, result_fields);
+  picklable_value_object(result, result_fields);
   result.def_property_readonly("valid", &IdResult::valid, "status == 'valid'").def("__repr__", &identify_repr);
 
   // ---- identify() ---------------------------------------------------------------------

@@ -68,8 +68,7 @@ pickles, and converts to a dict with to_dict().)doc");
              "velocity change and residual_swing is what is left"),
       member("residual_swing", &Lock::residual_swing,
              "predicted residual amplitude of the identified mode after the move (length)"));
-  std::apply([&](const auto&... f) { value_object(lock, f...); }, lock_fields);
-  std::apply([&](const auto&... f) { picklable(lock, f...); }, lock_fields);
+  picklable_value_object(lock, lock_fields);
   lock.def_property_readonly(
           "fault_message", [](const Lock& l) { return std::string(swayless::describe(l.fault)); },
           "human-readable fault")

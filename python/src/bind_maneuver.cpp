@@ -213,8 +213,7 @@ object: compares equal by value, pickles, to_dict().)doc");
                       member("zeta", &Trace::zeta, "estimator's zeta after the sample"),
                       member("condition", &Trace::condition, "condition number of matrix B after the sample"),
                       member("status", &Trace::status, "int8 EstimateStatus codes"));
-  std::apply([&](const auto&... f) { value_object(trace, f...); }, trace_fields);
-  std::apply([&](const auto&... f) { picklable(trace, f...); }, trace_fields);
+  picklable_value_object(trace, trace_fields);
   trace.def("__len__", [](const Trace& t) { return py::len(t.t); }).def("__repr__", [](const Trace& t) {
     return samples_repr("ManeuverTrace", t.t);
   });
@@ -232,8 +231,7 @@ pickles, to_dict() (nested: lock and trace as dicts).)doc");
       member("final_payload_position", &Maneuver::final_payload_position, "payload position at the end"),
       member("residual_amplitude", &Maneuver::residual_amplitude, "max |x - x_i| after end_time"),
       member("trace", &Maneuver::trace, "ManeuverTrace (empty arrays unless record=True)"));
-  std::apply([&](const auto&... f) { value_object(maneuver, f...); }, maneuver_fields);
-  std::apply([&](const auto&... f) { picklable(maneuver, f...); }, maneuver_fields);
+  picklable_value_object(maneuver, maneuver_fields);
   maneuver
       .def_property_readonly(
           "schedule",

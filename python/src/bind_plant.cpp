@@ -149,8 +149,7 @@ equal by value, pickles, to_dict().)doc");
                       member("angle", &Trajectory::angle, "pendulum angle theta, rad (None for a LinearModePlant)"),
                       member("angular_velocity", &Trajectory::angular_velocity,
                              "pendulum angular velocity, rad/s (None for a LinearModePlant)"));
-  std::apply([&](const auto&... f) { value_object(trajectory, f...); }, trajectory_fields);
-  std::apply([&](const auto&... f) { picklable(trajectory, f...); }, trajectory_fields);
+  picklable_value_object(trajectory, trajectory_fields);
   trajectory.def("__len__", [](const Trajectory& r) { return py::len(r.t); }).def("__repr__", [](const Trajectory& r) {
     return samples_repr("Trajectory", r.t);
   });

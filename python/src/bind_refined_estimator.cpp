@@ -125,8 +125,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       member("damping_fixed", &RefinedEst::damping_fixed,
              "zeta was not fitted (known at construction, or refine(fixed_damping=...))"),
       member("status", &RefinedEst::status, "EstimateStatus"));
-  std::apply([&](const auto&... f) { value_object(estimate, f...); }, estimate_fields);
-  std::apply([&](const auto&... f) { picklable(estimate, f...); }, estimate_fields);
+  picklable_value_object(estimate, estimate_fields);
   estimate.def_property_readonly("valid", &RefinedEst::valid, "status == EstimateStatus.valid")
       .def("__repr__", &refined_repr);
 

@@ -28,8 +28,7 @@ A value object: compares equal by value, pickles, to_dict().)doc");
                      "bin frequencies 2 pi f_k, rad/s, the unit of wn (float64 array)"),
       spectrum_array("amplitudes", &Spectrum::amplitudes,
                      "amplitude of the sinusoid at each bin, signal units (float64 array)"));
-  std::apply([&](const auto&... f) { value_object(spectrum, f...); }, spectrum_fields);
-  std::apply([&](const auto&... f) { picklable(spectrum, f...); }, spectrum_fields);
+  picklable_value_object(spectrum, spectrum_fields);
   spectrum.def("__len__", [](const Spectrum&) { return 2; })
       .def("__getitem__",
            [](const Spectrum& s, py::ssize_t i) {

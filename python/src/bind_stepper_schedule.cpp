@@ -21,8 +21,7 @@ equal by value, pickles, to_dict().)doc");
       std::make_tuple(member("start", &Segment::start, "s"), member("duration", &Segment::duration, "s"),
                       member("steps", &Segment::steps, "signed step count of the segment"),
                       member("rate", &Segment::rate, "steps / s (signed)"));
-  std::apply([&](const auto&... f) { value_object(segment, f...); }, segment_fields);
-  std::apply([&](const auto&... f) { picklable(segment, f...); }, segment_fields);
+  picklable_value_object(segment, segment_fields);
   segment.def("__repr__", [](const Segment& s) {
     return "StepSegment(start=" + fmt(s.start) + ", duration=" + fmt(s.duration) +
            ", steps=" + std::to_string(s.steps) + ", rate=" + fmt(s.rate) + ")";

@@ -40,8 +40,7 @@ constructor). A value object: compares equal by value, pickles, to_dict().)doc")
                       member("extra_periods", &Tdf::extra_periods, "m: delays postponed by m damped periods"),
                       member("wn", &Tdf::wn, "natural frequency it was designed for, rad/s"),
                       member("zeta", &Tdf::zeta, "damping ratio it was designed for"));
-  std::apply([&](const auto&... f) { value_object(tdf, f...); }, tdf_fields);
-  std::apply([&](const auto&... f) { picklable(tdf, f...); }, tdf_fields);
+  picklable_value_object(tdf, tdf_fields);
   tdf.def_property_readonly(
          "amplitudes", [](const Tdf& f) { return to_numpy<double>(f.amplitudes()); }, "numpy array [K, A1, A2]")
       .def_property_readonly(

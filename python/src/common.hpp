@@ -381,6 +381,14 @@ void picklable(py::class_<T>& c, const Fs&... fields) {
                    }));
 }
 
+/// value_object() and picklable() over one tuple of fields: a result object that
+/// compares equal by value, converts to a dict and pickles.
+template <typename T, typename Fields>
+void picklable_value_object(py::class_<T>& c, const Fields& fields) {
+  std::apply([&](const auto&... f) { value_object(c, f...); }, fields);
+  std::apply([&](const auto&... f) { picklable(c, f...); }, fields);
+}
+
 /// "Name(1051 samples, t from 0 to 3.5 s)" for the array-holding results.
 inline std::string samples_repr(const char* name, const py::array& t) {
   const DoubleArray a = DoubleArray::ensure(t);
