@@ -104,7 +104,7 @@ class RlsArx2 {
     estimate_.wn = wn;
     estimate_.zeta = sigma / wn;
     estimate_.status = (estimate_.zeta >= Scalar(0) && estimate_.zeta < Scalar(1))
-                           ? EstimateStatus::valid
+                           ? EstimateStatus::ok
                            : EstimateStatus::damping_out_of_range;
   }
 

@@ -129,7 +129,7 @@ void estimator_update_growth(benchmark::State& state) {
     benchmark::DoNotOptimize(s);
     benchmark::DoNotOptimize(est.estimate());
     if (++i == fed + kBlock) {
-      valid += s == swayless::EstimateStatus::valid;
+      valid += s == swayless::EstimateStatus::ok;
       ++total;
       est = saved;
       i = fed;

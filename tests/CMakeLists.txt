@@ -3,7 +3,8 @@ find_package(Catch2 2 REQUIRED)
 add_executable(swayless_tests
   main.cpp alloc_counter.cpp test_integrals.cpp test_estimator.cpp test_tdf.cpp test_profile.cpp
   test_shaper.cpp test_plant_analysis.cpp test_spectrum.cpp test_maneuver.cpp test_refined.cpp test_reliability.cpp
-  test_identify.cpp test_rig.cpp test_shaper_rig.cpp test_shaper_factory.cpp test_second_mode.cpp)
+  test_identify.cpp test_rig.cpp test_shaper_rig.cpp test_shaper_factory.cpp test_second_mode.cpp
+  test_old_include_paths.cpp)
 target_link_libraries(swayless_tests PRIVATE swayless::swayless swayless_warnings Catch2::Catch2)
 # Unity groups: the test files that share most of their Eigen instantiations compiled
 # together (a full build of swayless_tests in about 35 % less CPU time; the groups avoid
@@ -36,6 +37,9 @@ add_test(NAME doc_snippets_cpp
     -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_cpp_snippets.cmake)
 add_test(NAME doc_architecture_rules
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_architecture.cmake)
+add_test(NAME doc_architecture_rules_catch
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/architecture_cases
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_architecture_catches.cmake)
 
 # Fuzz targets: their committed corpora are replayed as ctests with any compiler
 # (libFuzzer binaries with SWAYLESS_FUZZERS=ON; see cmake/SwaylessFuzz.cmake, scripts/fuzz).

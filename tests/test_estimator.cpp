@@ -31,7 +31,7 @@ ModeEstimate<Scalar> run_velocity(double wn, double zeta, double V, const std::v
   for (double t : times) {
     if (t > t_lock + 1e-12) break;
     est.update(static_cast<Scalar>(t), static_cast<Scalar>(swayless_test::velocity_step_response(t, wn, zeta, V)));
-    if (est.estimate().valid()) last = est.estimate();
+    if (est.estimate().ok()) last = est.estimate();
   }
   return last;
 }
@@ -46,7 +46,7 @@ TEST_CASE("paper section II-B case: far below the paper's error", "[estimator][p
   const double wn = 2 * M_PI, zeta = 0.1, V = 0.25 * 240;
   SECTION("100 Hz, lock at 0.45 s: |dw|/w <= 1e-5, |dz|/z <= 1e-4 (paper: 2.2e-3, 2.9e-2)") {
     const auto e = run_velocity<double>(wn, zeta, V, uniform_times(100, 0.45), 0.45);
-    REQUIRE(e.valid());
+    REQUIRE(e.ok());
     CHECK(e.time == Approx(0.45));
     CHECK(rel_err(e.wn, wn) <= 1e-5);
     CHECK(rel_err(e.zeta, zeta) <= 1e-4);
@@ -55,7 +55,7 @@ TEST_CASE("paper section II-B case: far below the paper's error", "[estimator][p
   }
   SECTION("48 Hz: <= 2e-4 and <= 2e-3") {
     const auto e = run_velocity<double>(wn, zeta, V, uniform_times(48, 0.45), 0.45);
-    REQUIRE(e.valid());
+    REQUIRE(e.ok());
     CHECK(rel_err(e.wn, wn) <= 2e-4);
     CHECK(rel_err(e.zeta, zeta) <= 2e-3);
   }
@@ -74,7 +74,7 @@ TEST_CASE("paper section II-B case: far below the paper's error", "[estimator][p
 
 TEST_CASE("float estimator is usable", "[estimator][float]") {
   const auto e = run_velocity<float>(2 * M_PI, 0.1, 60, uniform_times(100, 0.45), 0.45);
-  REQUIRE(e.valid());
+  REQUIRE(e.ok());
   CHECK(rel_err(e.wn, 2 * M_PI) < 1e-3);
   CHECK(rel_err(e.zeta, 0.1) < 2e-2);
 }
@@ -97,7 +97,7 @@ TEST_CASE("position-step form (matrix A, eq. 13-14) on the spring-mass model", "
   AlgebraicEstimator<double> est(o);
   for (double t : uniform_times(200, 0.6)) est.update(t, swayless_test::position_step_response(t, wn, zeta, K));
   const auto e = est.estimate();
-  REQUIRE(e.valid());
+  REQUIRE(e.ok());
   CHECK(rel_err(e.wn, wn) < 1e-6);
   CHECK(rel_err(e.zeta, zeta) < 1e-4);
 }
@@ -105,13 +105,13 @@ TEST_CASE("position-step form (matrix A, eq. 13-14) on the spring-mass model", "
 TEST_CASE("known-damping form solves for wn alone", "[estimator]") {
   SECTION("zeta = 0 plant, zeta = 0 assumed (the paper's experiment)") {
     const auto e = run_velocity<double>(4.273, 0.0, 60, uniform_times(300, 0.6), 0.6, 0.0);
-    REQUIRE(e.valid());
+    REQUIRE(e.ok());
     CHECK(e.zeta == 0.0);
     CHECK(rel_err(e.wn, 4.273) < 1e-7);
   }
   SECTION("known non-zero damping") {
     const auto e = run_velocity<double>(6.0, 0.2, 60, uniform_times(300, 0.5), 0.5, 0.2);
-    REQUIRE(e.valid());
+    REQUIRE(e.ok());
     CHECK(rel_err(e.wn, 6.0) < 1e-7);
   }
 }
@@ -156,9 +156,9 @@ TEST_CASE("statuses: not yet valid, singular, non-positive stiffness, damping ou
     CHECK(est.update(0.2, 1.0) == EstimateStatus::rejected_sample);
     CHECK(est.update(std::nan(""), 1.0) == EstimateStatus::rejected_sample);
     CHECK(est.update(0.5, HUGE_VAL) == EstimateStatus::rejected_sample);
-    CHECK(est.update(0.41, swayless_test::velocity_step_response(0.41, 5, 0.1, 60)) == EstimateStatus::valid);
+    CHECK(est.update(0.41, swayless_test::velocity_step_response(0.41, 5, 0.1, 60)) == EstimateStatus::ok);
     CHECK(est.estimate().wn == Approx(5).epsilon(1e-4));
-    CHECK(before.valid());
+    CHECK(before.ok());
   }
 }
 
@@ -179,7 +179,7 @@ TEST_CASE("first sample later than t = 0 uses the known rest state", "[estimator
   std::vector<double> ts;
   for (int k = 1; k <= 150; ++k) ts.push_back(k / 300.0);
   const auto e = run_velocity<double>(4.273, 0.01, 60, ts, 0.5);
-  REQUIRE(e.valid());
+  REQUIRE(e.ok());
   CHECK(rel_err(e.wn, 4.273) < 1e-6);
 }
 
@@ -197,7 +197,7 @@ TEST_CASE("seeded random plants, uniform and +-30% jittered sampling", "[estimat
       const auto ts = swayless_test::sample_times(h, t_lock, jitter, 1000 + i);
       const auto e = run_velocity<double>(wn, zeta, 50, ts, t_lock);
       INFO("plant " << i << ": wn " << wn << " zeta " << zeta << " h " << h << " jitter " << jitter);
-      REQUIRE(e.valid());
+      REQUIRE(e.ok());
       worst_w = std::max(worst_w, rel_err(e.wn, wn));
       worst_z = std::max(worst_z, std::abs(e.zeta - zeta));
       CHECK(rel_err(e.wn, wn) <= 1e-3);
@@ -211,7 +211,7 @@ TEST_CASE("noise-free zeta = 0 data is valid, not 'damping out of range'", "[est
   for (double rate : {48.0, 100.0, 300.0}) {
     const auto e = run_velocity<double>(4.273, 0.0, 60, uniform_times(rate, 0.6), 0.6);
     INFO("rate " << rate);
-    REQUIRE(e.valid());
+    REQUIRE(e.ok());
     CHECK(e.zeta >= 0.0);
     CHECK(e.zeta < 1e-6);
   }
@@ -401,8 +401,8 @@ TEST_CASE("measured input: ideal step with trolley = V t equals the ideal-step f
         const auto ideal = run_driven(s, t_lock, mechanism_of(f), V);
         const auto measured = run_driven(s, t_lock, mechanism_of(f));
         INFO("f " << f << " wn " << wn << " rate " << rate);
-        REQUIRE(ideal.valid());
-        REQUIRE(measured.valid());
+        REQUIRE(ideal.ok());
+        REQUIRE(measured.ok());
         CHECK(measured.time == ideal.time);
         worst_w = std::max(worst_w, rel_err(measured.wn, ideal.wn));
         worst_z = std::max(worst_z, rel_err(measured.zeta, ideal.zeta));
@@ -446,8 +446,8 @@ TEST_CASE("measured input: ramps, S-curve, stop, random motion, each damping mec
             const auto e = run_driven(s, t_lock, mechanism_of(f));
             const auto ref = run_driven(simulate_driven(ideal_step(V), wn, zeta, f, ts), t_lock, mechanism_of(f), V);
             INFO(motions[i].name << ", f " << f << ", wn " << wn << ", zeta " << zeta << ", " << rate << " Hz");
-            REQUIRE(ref.valid());
-            REQUIRE(e.valid());
+            REQUIRE(ref.ok());
+            REQUIRE(e.ok());
             CHECK(e.time == ref.time);
             const double ew = rel_err(e.wn, wn), ez = std::abs(e.zeta - zeta);
             worst_w[i][r] = std::max(worst_w[i][r], ew);
@@ -481,7 +481,7 @@ TEST_CASE("measured input: jittered sampling (+-30%) at 300 Hz", "[estimator][dr
     for (std::size_t i = 0; i < motions.size(); ++i) {
       const auto e = run_driven(simulate_driven(motions[i], wn, zeta, f, ts), t_lock, mechanism_of(f));
       INFO("motion " << i << ", f " << f);
-      REQUIRE(e.valid());
+      REQUIRE(e.ok());
       CHECK(rel_err(e.wn, wn) <= 1e-5);
       CHECK(std::abs(e.zeta - zeta) <= 1e-5);
     }
@@ -529,10 +529,10 @@ TEST_CASE("measured input: a wrong damping declaration biases wn with the derive
       const auto rel_as_mid = run_driven(relative_data, t_lock, DampingMechanism::midpoint);
       const auto abs_as_mid = run_driven(absolute_data, t_lock, DampingMechanism::midpoint);
       INFO("wn " << wn);
-      REQUIRE(rel_as_abs.valid());
-      REQUIRE(abs_as_rel.valid());
-      REQUIRE(rel_as_mid.valid());
-      REQUIRE(abs_as_mid.valid());
+      REQUIRE(rel_as_abs.ok());
+      REQUIRE(abs_as_rel.ok());
+      REQUIRE(rel_as_mid.ok());
+      REQUIRE(abs_as_mid.ok());
       const double b1 = rel_as_abs.wn / wn - 1, b2 = abs_as_rel.wn / wn - 1;
       const double b3 = rel_as_mid.wn / wn - 1, b4 = abs_as_mid.wn / wn - 1;
       CHECK(b1 > 0.02);    // ≈ +3 %
@@ -576,7 +576,7 @@ TEST_CASE("measured input, known damping (second row only)", "[estimator][driven
           // roots of the quadratic, told apart by the first row
           INFO("f " << f << ", zeta " << zeta << ", wn " << wn << ", motion pieces " << motion.pieces.size() << ": "
                     << to_string(e.status));
-          REQUIRE(e.valid());
+          REQUIRE(e.ok());
           CHECK(e.zeta == zeta);
           CHECK(rel_err(e.wn, wn) <= 1e-5);
           worst = std::max(worst, rel_err(e.wn, wn));
@@ -587,7 +587,7 @@ TEST_CASE("measured input, known damping (second row only)", "[estimator][driven
   const double wn = 4.273, zeta = 0.05, t_lock = 0.4 * 2 * M_PI / wn;
   const auto data = simulate_driven(ramp(V, 2000), wn, zeta, 0.0, uniform_times(300, t_lock));
   const auto wrong = run_driven(data, t_lock, DampingMechanism::absolute, {}, zeta);
-  REQUIRE(wrong.valid());
+  REQUIRE(wrong.ok());
   CHECK(wrong.wn > wn * 1.01);
 }
 
@@ -621,13 +621,13 @@ TEST_CASE("measured input: one form per run, rejected samples, validation", "[es
     CHECK(est.update(ts[5], 1.0, 1.0) == EstimateStatus::rejected_sample);  // not later
     CHECK(est.integrals().values() == integrals);
     CHECK(est.trolley_integrals().values() == trolley);
-    CHECK(est.update(ts.back(), s.x.back(), s.trolley.back()) == EstimateStatus::valid);
-    CHECK(before.valid());
+    CHECK(est.update(ts.back(), s.x.back(), s.trolley.back()) == EstimateStatus::ok);
+    CHECK(before.ok());
     CHECK(rel_err(est.estimate().wn, wn) < 1e-5);
   }
   SECTION("a first sample after t = 0 starts from x(0) = x_i(0) = 0") {
     for (std::size_t k = 1; k < ts.size(); ++k) est.update(ts[k], s.x[k], s.trolley[k]);
-    REQUIRE(est.estimate().valid());
+    REQUIRE(est.estimate().ok());
     CHECK(est.trolley_integrals().start_time() == 0.0);
     CHECK(rel_err(est.estimate().wn, wn) < 1e-5);
   }
@@ -659,7 +659,7 @@ TEST_CASE("measured input: noexcept, no allocation", "[estimator][driven][realti
     est.update(ts[k], s.x[k], s.trolley[k]);
     refined.update(ts[k], s.x[k], s.trolley[k]);
   }
-  const bool valid = est.estimate().valid();
+  const bool valid = est.estimate().ok();
   est.update(1.0, std::nan(""), 0.0);
   const long allocations = swayless_test::disarm_allocation_counter();
   CHECK(allocations == 0);
@@ -691,7 +691,7 @@ TEST_CASE("RefinedEstimator forwards the trolley and the damping mechanism to it
       if (offset_known) CHECK((wa == wb || (std::isnan(wa) && std::isnan(wb))));  // the same computation, bit for bit
     }
     INFO("offset_known " << offset_known);
-    REQUIRE(refined.pointwise().valid());
+    REQUIRE(refined.pointwise().ok());
     CHECK(rel_err(refined.pointwise().wn, wn) < 1e-5);
     CHECK(refined.stored_samples() == ts.size());
     CHECK(refined.algebraic().measured_input());
@@ -712,10 +712,10 @@ TEST_CASE("RefinedEstimator: update(t, x, V t) on an ideal step gives the 2-argu
     a.update(t, x);
     b.update(t, x, V * t);
   }
-  REQUIRE(a.pointwise().valid());
+  REQUIRE(a.pointwise().ok());
   CHECK(rel_err(b.pointwise().wn, a.pointwise().wn) < 1e-12);
   const auto ra = a.refine(), rb = b.refine();
-  REQUIRE(ra.valid());
+  REQUIRE(ra.ok());
   CHECK(rb.wn == ra.wn);  // the same stored samples; refine() fits the ideal step either way
   CHECK(rb.zeta == ra.zeta);
 }
@@ -729,7 +729,7 @@ TEST_CASE("measured input in float is usable", "[estimator][driven][float]") {
   AlgebraicEstimator<float> est(o);
   for (std::size_t k = 0; k < ts.size(); ++k)
     est.update(static_cast<float>(ts[k]), static_cast<float>(s.x[k]), static_cast<float>(s.trolley[k]));
-  REQUIRE(est.estimate().valid());
+  REQUIRE(est.estimate().ok());
   CHECK(rel_err(est.estimate().wn, wn) < 1e-3);  // as the ideal-step form in float
   CHECK(std::abs(est.estimate().zeta - zeta) < 2e-3);
 }

@@ -214,7 +214,7 @@ TEST_CASE("identify: noise-free logs of an independent rig give wn to 1e-4", "[i
                         << ": wn_hat " << r.wn << " zeta_hat " << r.zeta << " status " << to_string(r.status)
                         << " clamped " << r.damping_clamped << " iterations " << r.iterations << " noise "
                         << r.noise_std);
-            CHECK(r.valid());
+            CHECK(r.ok());
             CHECK(e <= 1e-4);
             CHECK(std::abs(r.zeta - zeta) <= 1e-3);
             worst = std::max(worst, e);
@@ -296,7 +296,7 @@ TEST_CASE("identify: with 1 mm noise, efficient and honest on every input", "[id
           std::vector<double> y = clean.y;
           for (double& v : y) v += sigma * gauss(rng);
           const auto r = identify(clean.t, y, clean.trolley, o);
-          if (!r.valid()) continue;
+          if (!r.ok()) continue;
           ++valid;
           rho_sum += r.wn_zeta_correlation;
           zeta_std_sum += r.zeta_std;
@@ -361,7 +361,7 @@ TEST_CASE("identify: bad input names the argument and the value", "[identify][er
   o.window.reset();
   // no motion at all: nothing tells ωn; the fit says so instead of inventing one
   const auto r = identify(t, y, std::vector<double>(8, 0.0), o);
-  CHECK_FALSE(r.valid());
+  CHECK_FALSE(r.ok());
 }
 
 namespace {
@@ -416,7 +416,7 @@ TEST_CASE("ModeIdentifier: the fit of identify(), without allocating", "[identif
   // identify() on the same log: the same fit, to the last bit
   o.outlier_threshold = 0;
   const auto offline = identify(log.t, log.y, log.trolley, o);
-  CHECK(r.valid());
+  CHECK(r.ok());
   CHECK(r.wn == offline.wn);
   CHECK(r.wn_std == offline.wn_std);
   CHECK(r.scale == offline.scale);
@@ -467,7 +467,7 @@ TEST_CASE("ModeIdentifier: a window, a hint far off, too few samples", "[identif
   // a hint three times too high does not pull the fit out of the global minimum
   o.window.reset();
   const auto far = id.fit(o, 3 * 4.273);
-  CHECK(far.valid());
+  CHECK(far.ok());
   CHECK(swayless_test::rel_err(far.wn, 4.273) <= 1e-4);
   // an empty window, or fewer samples than p + 2: too_short, nothing thrown
   o.window = std::make_pair(10.0, 11.0);
@@ -504,7 +504,7 @@ TEST_CASE("ModeIdentifier: outlier rejection drops the glitches and only them", 
                 << plain.noise_std << "), rejected " << robust.wn << " (" << robust.outliers << " outliers, noise "
                 << robust.noise_std << ")");
   CHECK(plain.outliers == 0);
-  CHECK(robust.valid());
+  CHECK(robust.ok());
   CHECK(robust.outliers == glitches.size());
   CHECK(robust.samples == log.t.size() - glitches.size());
   CHECK(std::abs(robust.wn - reference.wn) <= 0.2 * reference.wn_std);
@@ -599,7 +599,7 @@ TEST_CASE("identify: the input damping estimated, noise-free on an independent r
                     << " beta " << r.input_damping << " (unclamped " << r.unclamped_input_damping << ") +- "
                     << r.input_damping_std << " fraction " << r.input_damping_fraction << " estimated "
                     << r.input_damping_estimated << " " << to_string(r.status));
-        CHECK(r.valid());
+        CHECK(r.ok());
         CHECK(r.input_damping_estimated);  // noise-free: automatic resolves β too
         CHECK(swayless_test::rel_err(r.wn, rig.wn) <= 1e-4);
         CHECK(std::abs(r.zeta - rig.zeta) <= 1e-4);
@@ -649,7 +649,7 @@ TEST_CASE("identify: the input damping estimated, with 1 mm noise: efficient and
         std::vector<double> y = clean.y;
         for (double& v : y) v += sigma * gauss(rng);
         const auto r = identify(clean.t, y, clean.trolley, o);
-        if (!r.valid()) continue;
+        if (!r.ok()) continue;
         ++valid;
         estimated += r.input_damping_estimated;
         const double e = r.wn - rig.wn;
@@ -767,7 +767,7 @@ TEST_CASE("identify: a held midpoint's interval carries its bias (the short step
     IdentifyOptions<double> declared = midpoint;
     declared.damping = fraction == 0.0 ? DampingMechanism::relative : DampingMechanism::absolute;
     const auto exact = identify(clean.t, clean.y, clean.trolley, midpoint);
-    REQUIRE(exact.valid());
+    REQUIRE(exact.ok());
     const double bias = exact.wn - rig.wn, predicted = std::abs(exact.wn_input_damping_sensitivity) * rig.zeta * rig.wn;
     INFO("fraction " << fraction << ": noise-free bias " << bias << " rad/s, predicted " << predicted << ", bound "
                      << exact.damping_bias_bound << ", sensitivity " << exact.wn_input_damping_sensitivity);
@@ -786,7 +786,7 @@ TEST_CASE("identify: a held midpoint's interval carries its bias (the short step
       std::vector<double> y = clean.y;
       for (double& v : y) v += sigma * gauss(rng);
       const auto m = identify(clean.t, y, clean.trolley, midpoint);
-      if (!m.valid()) continue;
+      if (!m.ok()) continue;
       ++valid;
       const double e = std::abs(m.wn - rig.wn);
       covered += e <= 1.96 * m.wn_std;
@@ -849,7 +849,7 @@ TEST_CASE("ModeIdentifier: the input damping estimated or automatic, without all
   CHECK(allocations == 0);
   INFO("automatic " << automatic.wn << " +- " << automatic.wn_std << ", estimated " << estimated.wn << ", fraction "
                     << estimated.input_damping_fraction << " +- " << estimated.input_damping_fraction_std);
-  CHECK(automatic.valid());
+  CHECK(automatic.ok());
   CHECK(automatic.input_damping_estimated);
   CHECK(estimated.input_damping_estimated);
   // the same solution from the midpoint's start and from the grid
@@ -918,7 +918,7 @@ TEST_CASE("identify: bias and CRLB of each damping choice (the table of docs/acc
           std::vector<double> y = clean.y;
           for (double& v : y) v += s.sigma * gauss(rng);
           const auto r = identify(clean.t, y, clean.trolley, o);
-          if (!r.valid()) continue;
+          if (!r.ok()) continue;
           ++valid;
           estimated += r.input_damping_estimated;
           sum += r.wn - rig.wn;

@@ -46,7 +46,7 @@ TEST_CASE("integrals of a cubic are exact for any sample spacing", "[integrals]"
   for (double jitter : {0.0, 0.3, 0.6}) {
     IteratedIntegrals<double> in;
     for (double t : swayless_test::sample_times(0.01, 2.0, jitter, 3)) {
-      REQUIRE(in.update(t, x(t)) == SampleStatus::accepted);
+      REQUIRE(in.update(t, x(t)) == SampleStatus::ok);
       if (in.count() < 4) continue;  // start-up uses lower-order pieces until the 4th sample
       CHECK(in.integral(1) == Approx(i1(t)).epsilon(1e-12).margin(1e-13));
       CHECK(in.integral(2) == Approx(i2(t)).epsilon(1e-12).margin(1e-13));

@@ -67,7 +67,7 @@ MonteCarlo run(const Scenario& s, int runs) {
       continue;
     }
     // an estimate flagged valid must be inside the valid domain
-    if (e.valid() && !(e.wn > 0 && e.zeta >= 0 && e.zeta < 1)) ++mc.unflagged_invalid;
+    if (e.ok() && !(e.wn > 0 && e.zeta >= 0 && e.zeta < 1)) ++mc.unflagged_invalid;
     mc.wn_error.add(e.wn - s.wn);
     mc.zeta_error.add(e.zeta - s.zeta);
     mc.normalized.add((e.wn - s.wn) / e.wn_std);
@@ -122,7 +122,7 @@ TEST_CASE("noise-free data: the fit is exact", "[refined]") {
     for (double t : times(s))
       est.update(t, swayless_test::velocity_step_response(t, s.wn, s.zeta, 60) + (offset_known ? 0 : 55));
     const auto e = est.refine();
-    REQUIRE(e.valid());
+    REQUIRE(e.ok());
     CHECK(swayless_test::rel_err(e.wn, s.wn) < 1e-9);
     CHECK(std::abs(e.zeta - s.zeta) < 1e-9);
     CHECK(e.outliers == 0);
@@ -198,7 +198,7 @@ TEST_CASE("refined beats the pointwise eq. 21 estimate under noise", "[refined][
     o.magnitude = 60;
     RefinedEstimator<double> est(o);
     for (double t : times(s)) est.update(t, swayless_test::velocity_step_response(t, s.wn, s.zeta, 60) + gauss(rng));
-    if (est.pointwise().valid()) pointwise.add(est.pointwise().wn - s.wn);
+    if (est.pointwise().ok()) pointwise.add(est.pointwise().wn - s.wn);
     refined.add(est.refine().wn - s.wn);
   }
   const double rms_p = std::sqrt(pointwise.sum2 / pointwise.n), rms_r = std::sqrt(refined.sum2 / refined.n);
@@ -225,7 +225,7 @@ TEST_CASE("refine() does not allocate; capacity is respected", "[refined][realti
   CHECK(est.stored_samples() == 100);
   CHECK(est.dropped_samples() == 81);
   CHECK(e.samples + e.outliers == 100);
-  CHECK(e.valid());
+  CHECK(e.ok());
 }
 
 TEST_CASE("too few samples, bad options", "[refined][errors]") {

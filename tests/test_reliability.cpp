@@ -1,11 +1,13 @@
 // Regression tests for the safety contract (docs/reliability.md) and the defects
 // of the reliability issue: NaN commands, runaway when samples stop, UB on huge
 // inputs, success reported on garbage, and float rounding past v_max.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <random>
+#include <string>
 
 #include "data/local_minimum_case.hpp"
 #include "swayless/design/profile.hpp"
@@ -221,7 +223,7 @@ TEST_CASE("after the lock the schedule runs on time alone; a lost clock still st
   // measurements lost for the rest of the move: the move still completes
   for (; k < 300 * 10; ++k) require_contract(s, s.update(k / 300.0, std::nan("")));
   CHECK(s.phase() == ShaperPhase::finished);
-  CHECK(s.fault() == ShaperFault::none);
+  CHECK(s.fault() == ShaperFault::ok);
   // a backwards time during shaping is ignored (the previous command repeats)
   RealTimeShaper<double> s2(rig_config<double>());
   for (k = 0; s2.phase() == ShaperPhase::identifying; ++k) {
@@ -245,7 +247,7 @@ TEST_CASE("garbage data is not called a valid estimate and is not shaped on", "[
   std::normal_distribution<double> n(0, 1e6);
   for (int k = 0; k < 180; ++k) e.update(k / 300.0, n(rng));
   const auto r = e.refine();
-  CHECK_FALSE(r.valid());
+  CHECK_FALSE(r.ok());
 
   // the same through the shaper: it stops at rest with a reason
   RealTimeShaper<double> s(rig_config<double>());
@@ -295,17 +297,55 @@ TEST_CASE("a move too long for the Scalar faults instead of scheduling equal swi
 }
 
 TEST_CASE("the postponement count is computed without integer overflow", "[reliability][shaper]") {
-  // A lock long after T̂ (window_end ≫ T): m would be huge; it must fault, not overflow.
+  // A lock long after T̂ (the earliest switch ≫ T): m would be huge; it must fault, not overflow.
   auto cfg = rig_config<double>();
   cfg.distance = 1e10;
   cfg.window_start = 1;
   cfg.window_end = 1e7;  // (t_lock − T̂) / 2T̂ ≈ 5e9 > INT_MAX
-  cfg.sample_timeout = 1e9;
-  cfg.capacity = 64;
-  RealTimeShaper<double> s(cfg);
-  for (int k = 0; k < 64; ++k) s.update(k * 1e-4, swayless_test::velocity_step_response(k * 1e-4, 3000.0, 0.01, 60.0));
-  s.update(1e7, 0.0);
-  CHECK(s.phase() == ShaperPhase::faulted);
+  LockContext<double> ctx;
+  ctx.earliest = 1e7;
+  ctx.move_time = cfg.distance / cfg.v_max;
+  const LockDesign<double> d = design_rest_of_move(cfg, 3000.0, 0.01, ctx);
+  CHECK(d.fault == ShaperFault::late_first_switch);
+  CHECK(d.extra_periods == 0);
+  ctx.earliest = 1.0;  // after T̂1 = 0.735 s, within max_extra_periods: postponed by one period
+  const LockDesign<double> late = design_rest_of_move(cfg, 4.273, 0.01, ctx);
+  CHECK(late.ok());
+  CHECK(late.extra_periods == 1);
+  CHECK(late.switches.switch_times[0] > 1.0);
+}
+
+TEST_CASE("a fit buffer that fills before the lock faults on both lock paths, before anything moves far",
+          "[reliability][shaper]") {
+  // 300 Hz with a 0.6 s window needs ~181 samples (fit_samples_for); 100 are stored.
+  const auto run = [](ShaperConfig<double> cfg, bool trolley) {
+    cfg.capacity = 100;
+    RealTimeShaper<double> s(cfg);
+    int k = 0;
+    for (; s.phase() == ShaperPhase::identifying && k < 1000; ++k) {
+      const double t = k / 300.0, step = std::max(t - cfg.pre_roll, 0.0);
+      const double x = swayless_test::velocity_step_response(step, 4.273, 0.01, s.first_step_velocity());
+      if (trolley)
+        s.update(t, x, s.first_step_velocity() * step);
+      else
+        s.update(t, x);
+    }
+    CHECK(s.fault() == ShaperFault::fit_buffer_full);
+    CHECK(s.phase() == ShaperPhase::faulted);
+    CHECK(s.update(k / 300.0, 0.0).velocity == 0.0);
+    return k;
+  };
+  SECTION("the paper's ideal step (RefinedEstimator)") { CHECK(run(rig_config<double>(), false) == 101); }
+  SECTION("the driven mode (a measured trolley, ModeIdentifier)") { CHECK(run(rig_config<double>(), true) <= 101); }
+  SECTION("the driven mode with a pre-roll") {
+    auto cfg = rig_config<double>();
+    cfg.pre_roll = 0.2;
+    cfg.damping = DampingMechanism::relative;
+    CHECK(run(cfg, false) <= 101);
+  }
+  std::string text = to_string(ShaperFault::fit_buffer_full);
+  CHECK(text == "fit_buffer_full");
+  CHECK(std::string(describe(ShaperFault::fit_buffer_full)).find("fit_samples_for") != std::string::npos);
 }
 
 TEST_CASE("simulate_maneuver refuses unbounded runs and never runs away", "[reliability][maneuver]") {
@@ -337,7 +377,7 @@ TEST_CASE("a data gap and noise do not send the refined fit to a wrong, confiden
   for (const auto& s : swayless_test::local_minimum_case)
     if (std::isfinite(s[1])) e.update(s[0], s[1]);
   const auto r = e.refine();
-  REQUIRE(r.valid());
+  REQUIRE(r.ok());
   // truth 8.4768 rad/s; the fit's own std is 0.05 rad/s
   CHECK(std::abs(r.wn - swayless_test::local_minimum_case_wn) < 3 * r.wn_std);
   CHECK(r.noise_std < 1.0);  // the true noise is 0.84 mm; the wrong minimum left 5 mm

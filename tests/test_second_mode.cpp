@@ -136,8 +136,8 @@ TEST_CASE("identify: two modes on the double-pendulum rig, noise-free", "[identi
     INFO("speed " << speed << ": one mode: wn " << one.wn << "; two modes: wn " << two.wn << " +- " << two.wn_std
                   << ", w2 " << two.second_wn << ", Gamma1 " << two.participation << " (rig: wn " << log.wn << ", w2 "
                   << log.w2 << ", Gamma1 " << log.participation << ")");
-    REQUIRE(one.valid());
-    REQUIRE(two.valid());
+    REQUIRE(one.ok());
+    REQUIRE(two.ok());
     CHECK_FALSE(one.second_mode);
     CHECK(two.second_mode);
     const bool linear = speed < 100;
@@ -152,7 +152,7 @@ TEST_CASE("identify: two modes on the double-pendulum rig, noise-free", "[identi
     IdentifyOptions<double> o = rig_options(SecondMode::on);
     o.scale_known = false;
     const auto free_gain = identify(log.t, y, log.trolley, o);
-    REQUIRE(free_gain.valid());
+    REQUIRE(free_gain.ok());
     CHECK(free_gain.parameters == 5);
     CHECK(swayless_test::rel_err(free_gain.wn, log.wn) < (linear ? 1e-4 : 5e-3));
     CHECK(std::abs(free_gain.scale - 1) < (linear ? 1e-3 : 0.02));
@@ -163,7 +163,7 @@ TEST_CASE("identify: two modes on the double-pendulum rig, noise-free", "[identi
       f.second_mode_share = SecondModeShare::free;
       f.scale_known = scale_known;
       const auto free_share = identify(log.t, y, log.trolley, f);
-      REQUIRE(free_share.valid());
+      REQUIRE(free_share.ok());
       CHECK(free_share.parameters == (scale_known ? 5 : 6));
       CHECK(swayless_test::rel_err(free_share.wn, log.wn) < (linear ? 1e-4 : 5e-3));
       CHECK(std::abs(free_share.participation - log.participation) < (linear ? 1e-3 : 5e-3));
@@ -186,7 +186,7 @@ TEST_CASE("identify: two modes behind a ramping drive, noise-free: the true basi
       INFO(acceleration << " mm/s^2, offset known " << offset_known << ": wn " << two.wn << ", w2 " << two.second_wn
                         << ", Gamma1 " << two.participation << " (rig: wn " << log.wn << ", w2 " << log.w2
                         << ", Gamma1 " << log.participation << ")");
-      REQUIRE(two.valid());
+      REQUIRE(two.ok());
       CHECK(two.second_mode);
       CHECK(swayless_test::rel_err(two.wn, log.wn) < 1e-3);
       CHECK(swayless_test::rel_err(two.second_wn, log.w2) < 5e-3);
@@ -216,7 +216,7 @@ TEST_CASE("identify: two modes with beta held at the midpoint, a ramping drive a
   for (int s = 0; s < runs; ++s) {
     const auto r = identify(log.t, noisy(log.y, 0.5, 55, 2000 + static_cast<unsigned>(s)), log.trolley, o);
     INFO("seed " << s << ": w2-hat " << r.second_wn << " (rig " << log.w2 << ")");
-    REQUIRE(r.valid());
+    REQUIRE(r.ok());
     REQUIRE(r.second_mode);
     in_basin += std::abs(r.second_wn / log.w2 - 1) < 0.2;
   }
@@ -246,7 +246,7 @@ TEST_CASE("identify: two modes with 0.5 mm noise: efficient, honest, Gamma1 reco
   for (int s = 0; s < runs; ++s) {
     const std::vector<double> y = noisy(log.y, sigma, 55, 1000 + static_cast<unsigned>(s));
     const auto r = identify(log.t, y, log.trolley, o);
-    REQUIRE(r.valid());
+    REQUIRE(r.ok());
     REQUIRE(r.second_mode);
     const double e = r.wn - log.wn;
     sum += e;
@@ -284,8 +284,8 @@ TEST_CASE("identify: automatic keeps the one-mode fit on a single pendulum", "[i
     const std::vector<double> y = noisy(log.y, 0.5, 55, 2000 + static_cast<unsigned>(s));
     const auto off = identify(log.t, y, log.trolley, rig_options(SecondMode::off));
     const auto automatic = identify(log.t, y, log.trolley, rig_options(SecondMode::automatic));
-    REQUIRE(off.valid());
-    REQUIRE(automatic.valid());
+    REQUIRE(off.ok());
+    REQUIRE(automatic.ok());
     if (automatic.second_mode) {
       ++selected;
       continue;
@@ -314,8 +314,8 @@ TEST_CASE("ModeIdentifier: the two-mode fit without allocating; its option is ch
   const auto a = id.fit(o);
   const long allocations = swayless_test::disarm_allocation_counter();
   CHECK(allocations == 0);
-  CHECK(r.valid());
-  CHECK(a.valid());
+  CHECK(r.ok());
+  CHECK(a.ok());
   o.second_mode = static_cast<SecondMode>(7);
   try {
     identify(log.t, y, log.trolley, o);

@@ -11,6 +11,7 @@
 
 #include "swayless/design/ramped_profile.hpp"
 #include "swayless/design/stepper_schedule.hpp"
+#include "swayless/estimate/identify.hpp"
 #include "swayless/model/step_response.hpp"
 #include "swayless/shaper/real_time_shaper.hpp"
 #include "swayless/sim/plant.hpp"

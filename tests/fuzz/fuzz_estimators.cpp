@@ -143,7 +143,7 @@ class Stream {
 
 template <typename Scalar>
 void check_mode_estimate(const ModeEstimate<Scalar>& e, const char* who) {
-  if (!e.valid()) return;
+  if (!e.ok()) return;
   SWAYLESS_FUZZ_CHECK(std::isfinite(e.wn) && e.wn > Scalar(0), "%s: valid estimate with wn = %.17g", who, double(e.wn));
   SWAYLESS_FUZZ_CHECK(e.zeta >= Scalar(0) && e.zeta < Scalar(1), "%s: valid estimate with zeta = %.17g", who,
                       double(e.zeta));
@@ -212,7 +212,7 @@ template <typename Scalar>
 void check_refined(const RefinedEstimator<Scalar>& est, const RefinedEstimate<Scalar>& e, bool held) {
   const bool fixed = held || est.options().known_damping.has_value();
   SWAYLESS_FUZZ_CHECK(e.damping_fixed == fixed, "damping_fixed %d, expected %d", int(e.damping_fixed), int(fixed));
-  if (!e.valid()) return;
+  if (!e.ok()) return;
   SWAYLESS_FUZZ_CHECK(std::isfinite(e.wn) && e.wn > Scalar(0), "refine: valid with wn = %.17g", double(e.wn));
   SWAYLESS_FUZZ_CHECK(e.zeta >= Scalar(0) && e.zeta < Scalar(1), "refine: valid with zeta = %.17g", double(e.zeta));
   SWAYLESS_FUZZ_CHECK(std::isfinite(e.wn_std) && e.wn_std >= Scalar(0), "refine: valid with wn_std = %.17g",
@@ -312,7 +312,7 @@ void fuzz_refined(Input& in) {
   if (in.boolean()) {
     est->reset();
     SWAYLESS_FUZZ_CHECK(est->stored_samples() == 0 && est->dropped_samples() == 0, "reset() kept samples");
-    SWAYLESS_FUZZ_CHECK(!est->refine().valid(), "refine() valid after reset()");
+    SWAYLESS_FUZZ_CHECK(!est->refine().ok(), "refine() valid after reset()");
   }
 }
 
@@ -522,7 +522,7 @@ void fuzz_identify(Input& in) {
   o.max_iterations = in.integer(0, 60);
   try {
     const IdentifyResult<Scalar> r = identify(t, y, xi, o);
-    if (r.valid()) {
+    if (r.ok()) {
       SWAYLESS_FUZZ_CHECK(std::isfinite(double(r.wn)) && r.wn > Scalar(0), "identify: valid with wn %.17g",
                           double(r.wn));
       SWAYLESS_FUZZ_CHECK(r.zeta >= Scalar(0) && r.zeta < Scalar(1), "identify: valid with zeta %.17g", double(r.zeta));

@@ -191,7 +191,7 @@ class Checker {
                         double(x), vd, double(v_max), std::abs(vd) - double(v_max));
     SWAYLESS_FUZZ_CHECK(cmd.phase == s_.phase(), "command phase %s, shaper phase %s", to_string(cmd.phase),
                         to_string(s_.phase()));
-    SWAYLESS_FUZZ_CHECK((s_.phase() == ShaperPhase::faulted) == (s_.fault() != ShaperFault::none),
+    SWAYLESS_FUZZ_CHECK((s_.phase() == ShaperPhase::faulted) == (s_.fault() != ShaperFault::ok),
                         "phase %s with fault '%s'", to_string(s_.phase()), to_string(s_.fault()));
     if (cmd.phase == ShaperPhase::faulted)
       SWAYLESS_FUZZ_CHECK(v == Scalar(0), "faulted (%s) but commanding %.17g at t = %.17g", to_string(s_.fault()), vd,

@@ -6,25 +6,30 @@
 /// that evaluates the residuals at θ and fills the normal matrix JᵀJ and the
 /// gradient Jᵀr; the minimiser only decides the steps.
 ///
-/// Step: (JᵀJ + λ diag(JᵀJ)) δ = Jᵀr (Marquardt's scaling). An accepted step
-/// (cost not increased, inside the caller's domain) divides λ by
-/// `damping_decrease`; a rejected one multiplies it by `damping_increase`.
+/// Step: (JᵀJ + λ diag(JᵀJ)) δ = Jᵀr (Marquardt's scaling; λ is the method's
+/// damping parameter, no damping of a mode). An accepted step (cost not
+/// increased, inside the caller's domain) divides λ by `lambda_decrease`; a
+/// rejected one multiplies it by `lambda_increase`. The minimiser returns a
+/// LevenbergMarquardtSummary: the steps tried, the costs, and why it stopped.
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
+
+#include "swayless/common/enum_names.hpp"
 
 namespace swayless {
 
 template <typename Scalar>
-struct LevenbergMarquardtSettings {
-  int max_iterations = 50;                ///< steps tried at most
-  Scalar initial_damping = Scalar(1e-4);  ///< λ at the start
-  Scalar damping_decrease = Scalar(10);   ///< λ /= this after an accepted step
-  Scalar damping_increase = Scalar(10);   ///< λ *= this after a rejected step
-  Scalar min_damping = Scalar(1e-12);     ///< λ never goes below
-  Scalar max_damping = Scalar(1e12);      ///< give up when λ exceeds it (no descent left)
+struct LevenbergMarquardtOptions {
+  int max_iterations = 50;               ///< steps tried at most
+  Scalar initial_lambda = Scalar(1e-4);  ///< λ at the start
+  Scalar lambda_decrease = Scalar(10);   ///< λ /= this after an accepted step
+  Scalar lambda_increase = Scalar(10);   ///< λ *= this after a rejected step
+  Scalar min_lambda = Scalar(1e-12);     ///< λ never goes below
+  Scalar max_lambda = Scalar(1e12);      ///< give up when λ exceeds it (no descent left)
   /// Converged when every accepted step is below step_tolerance relative to its
   /// parameter — |δ0| ≤ tol·|θ0| for the first (a positive scale such as ωn),
   /// |δi| ≤ tol·(1 + |θi|) for the others — far below any statistical resolution
@@ -34,21 +39,57 @@ struct LevenbergMarquardtSettings {
   Scalar cost_tolerance = Scalar(1e-12);
 };
 
+template <typename Scalar>
+using LevenbergMarquardtSettings [[deprecated("renamed LevenbergMarquardtOptions")]] =
+    LevenbergMarquardtOptions<Scalar>;
+
+/// Why the minimiser stopped.
+enum class LevenbergMarquardtStatus {
+  ok,               ///< converged: an accepted step below step_tolerance, or a cost decrease below cost_tolerance
+  stalled,          ///< λ exceeded max_lambda: no step inside the domain lowers the cost any more
+  iteration_limit,  ///< max_iterations steps tried without converging
+};
+
+template <>
+struct EnumNames<LevenbergMarquardtStatus> {
+  static constexpr EnumName<LevenbergMarquardtStatus> names[] = {
+      {LevenbergMarquardtStatus::ok, "ok"},
+      {LevenbergMarquardtStatus::stalled, "stalled"},
+      {LevenbergMarquardtStatus::iteration_limit, "iteration_limit"},
+  };
+  static constexpr std::size_t canonical = 3;
+};
+
+/// What levenberg_marquardt() did.
+template <typename Scalar>
+struct LevenbergMarquardtSummary {
+  int iterations = 0;  ///< steps tried (accepted or rejected)
+  Scalar initial_cost = std::numeric_limits<Scalar>::quiet_NaN(), final_cost = std::numeric_limits<Scalar>::quiet_NaN();
+  LevenbergMarquardtStatus status = LevenbergMarquardtStatus::iteration_limit;
+  bool ok() const noexcept { return status == LevenbergMarquardtStatus::ok; }
+  /// The old return value, the steps tried.
+  [[deprecated("use .iterations")]] operator int() const noexcept { return iterations; }  // NOLINT: implicit
+};
+
 /// Minimises the cost returned by `pass` from `theta`.
 /// @param pass      (const Vec& θ, Mat& normal, Vec& gradient) → cost Σ r²; may keep
 ///                  the residuals at θ as a side effect
 /// @param in_domain (const Vec& θ) → bool: trial points outside are rejected unevaluated
-/// @return the number of steps tried; on return theta, normal, gradient and cost
-///         are those of the last accepted point, and `pass` was last called there.
+/// @return the summary (steps tried, costs, status); on return theta, normal,
+///         gradient and cost are those of the last accepted point, and `pass` was
+///         last called there.
 template <typename Scalar, typename Vec, typename Mat, typename Pass, typename InDomain>
-int levenberg_marquardt(Vec& theta, Mat& normal, Vec& gradient, Scalar& cost, Pass&& pass, InDomain&& in_domain,
-                        const LevenbergMarquardtSettings<Scalar>& settings = {}) noexcept {
+LevenbergMarquardtSummary<Scalar> levenberg_marquardt(Vec& theta, Mat& normal, Vec& gradient, Scalar& cost, Pass&& pass,
+                                                      InDomain&& in_domain,
+                                                      const LevenbergMarquardtOptions<Scalar>& settings = {}) noexcept {
   using std::abs;
   using std::isfinite;
   const auto p = theta.size();
+  LevenbergMarquardtSummary<Scalar> summary;
   cost = pass(theta, normal, gradient);
+  summary.initial_cost = cost;
   bool last_pass_at_theta = true;
-  Scalar lambda = settings.initial_damping;
+  Scalar lambda = settings.initial_lambda;
   Mat trial_normal(p, p);
   Vec trial_gradient(p);
   int tried = 0;
@@ -73,16 +114,24 @@ int levenberg_marquardt(Vec& theta, Mat& normal, Vec& gradient, Scalar& cost, Pa
       gradient = trial_gradient;
       cost = trial_cost;
       last_pass_at_theta = true;
-      lambda = std::max(lambda / settings.damping_decrease, settings.min_damping);
-      if (converged) break;
+      lambda = std::max(lambda / settings.lambda_decrease, settings.min_lambda);
+      if (converged) {
+        summary.status = LevenbergMarquardtStatus::ok;
+        break;
+      }
     } else {
-      lambda *= settings.damping_increase;
-      if (lambda > settings.max_damping) break;
+      lambda *= settings.lambda_increase;
+      if (lambda > settings.max_lambda) {
+        summary.status = LevenbergMarquardtStatus::stalled;
+        break;
+      }
     }
   }
   // the caller's side effects (residuals) must be those at theta
   if (!last_pass_at_theta) cost = pass(theta, normal, gradient);
-  return tried;
+  summary.iterations = tried;
+  summary.final_cost = cost;
+  return summary;
 }
 
 }  // namespace swayless

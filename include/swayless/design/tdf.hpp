@@ -30,6 +30,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "swayless/common/enum_names.hpp"
 #include "swayless/common/validate.hpp"
 
 namespace swayless {
@@ -102,18 +103,19 @@ enum class DesignStatus {
 /// absurdly long and the delays lose their resolution).
 inline constexpr int max_extra_periods_limit = 1000;
 
-inline const char* to_string(DesignStatus s) noexcept {
-  switch (s) {
-    case DesignStatus::ok: return "ok";
-    case DesignStatus::natural_frequency_not_positive: return "natural_frequency_not_positive";
-    case DesignStatus::damping_out_of_range: return "damping_out_of_range";
-    case DesignStatus::gain_out_of_range: return "gain_out_of_range";
-    case DesignStatus::negative_amplitude: return "negative_amplitude";
-    case DesignStatus::extra_periods_out_of_range: return "extra_periods_out_of_range";
-    case DesignStatus::not_representable: return "not_representable";
-  }
-  return "unknown";
-}
+template <>
+struct EnumNames<DesignStatus> {
+  static constexpr EnumName<DesignStatus> names[] = {
+      {DesignStatus::ok, "ok"},
+      {DesignStatus::natural_frequency_not_positive, "natural_frequency_not_positive"},
+      {DesignStatus::damping_out_of_range, "damping_out_of_range"},
+      {DesignStatus::gain_out_of_range, "gain_out_of_range"},
+      {DesignStatus::negative_amplitude, "negative_amplitude"},
+      {DesignStatus::extra_periods_out_of_range, "extra_periods_out_of_range"},
+      {DesignStatus::not_representable, "not_representable"},
+  };
+  static constexpr std::size_t canonical = 7;
+};
 
 template <typename Scalar>
 struct TdfDesign {

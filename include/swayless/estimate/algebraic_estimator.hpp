@@ -46,6 +46,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "swayless/common/enum_names.hpp"
 #include "swayless/common/validate.hpp"
 #include "swayless/estimate/integrals.hpp"
 #include "swayless/model/driven_mode.hpp"
@@ -58,30 +59,42 @@ enum class StepInput {
   position,  ///< commanded position jumps to K (matrix A, eq. 13-14)
 };
 
+template <>
+struct EnumNames<StepInput> {
+  static constexpr EnumName<StepInput> names[] = {
+      {StepInput::velocity, "velocity"},
+      {StepInput::position, "position"},
+  };
+  static constexpr std::size_t canonical = 2;
+};
+
 /// What an estimate is worth.
 enum class EstimateStatus {
   not_yet_valid,          ///< not enough data yet (fewer than 4 samples, or t ≤ 0)
-  valid,                  ///< ωn > 0 and 0 ≤ ζ < 1
+  ok,                     ///< a valid estimate: ωn > 0 and 0 ≤ ζ < 1
   singular,               ///< the matrix is singular to working precision
   nonpositive_stiffness,  ///< the solve gave ωn² ≤ 0 (no oscillatory mode)
   damping_out_of_range,   ///< the solve gave ζ < 0 or ζ ≥ 1
   rejected_sample,        ///< not finite, not later than the last, or the other update() form than the run's; ignored
   too_uncertain,          ///< refined fit only: std(ωn)/ωn above the accepted limit (the data cannot tell ωn)
+  valid = ok,             // deprecated spelling (DEPRECATE-AT-END)
 };
 
-/// Human-readable name of a status ("valid", "singular", …).
-inline const char* to_string(EstimateStatus s) noexcept {
-  switch (s) {
-    case EstimateStatus::not_yet_valid: return "not_yet_valid";
-    case EstimateStatus::valid: return "valid";
-    case EstimateStatus::singular: return "singular";
-    case EstimateStatus::nonpositive_stiffness: return "nonpositive_stiffness";
-    case EstimateStatus::damping_out_of_range: return "damping_out_of_range";
-    case EstimateStatus::rejected_sample: return "rejected_sample";
-    case EstimateStatus::too_uncertain: return "too_uncertain";
-  }
-  return "unknown";
-}
+/// The status's names ("ok", "singular", …): to_string(), from_string().
+template <>
+struct EnumNames<EstimateStatus> {
+  static constexpr EnumName<EstimateStatus> names[] = {
+      {EstimateStatus::not_yet_valid, "not_yet_valid"},
+      {EstimateStatus::ok, "valid"},  // FLIP-AT-END: "ok"
+      {EstimateStatus::singular, "singular"},
+      {EstimateStatus::nonpositive_stiffness, "nonpositive_stiffness"},
+      {EstimateStatus::damping_out_of_range, "damping_out_of_range"},
+      {EstimateStatus::rejected_sample, "rejected_sample"},
+      {EstimateStatus::too_uncertain, "too_uncertain"},
+      {EstimateStatus::ok, "ok"},  // FLIP-AT-END: the deprecated "valid"
+  };
+  static constexpr std::size_t canonical = 7;
+};
 
 /// One estimate of the mode. wn and zeta are meaningful only when status == valid
 /// (otherwise they hold whatever the solve gave, possibly NaN).
@@ -92,7 +105,8 @@ struct ModeEstimate {
   Scalar condition = std::numeric_limits<Scalar>::infinity();  ///< 2-norm condition number of A or B (paper Fig. 3)
   Scalar time = Scalar(0);                                     ///< time of the sample it was computed at
   EstimateStatus status = EstimateStatus::not_yet_valid;
-  bool valid() const noexcept { return status == EstimateStatus::valid; }
+  bool ok() const noexcept { return status == EstimateStatus::ok; }
+  bool valid() const noexcept { return ok(); }  // deprecated: use ok() (DEPRECATE-AT-END)
 };
 
 /// Settings of an estimator.
@@ -213,7 +227,7 @@ void solve_known_damping(ModeEstimate<Scalar>& e, Scalar zeta, Scalar i2, Scalar
       return abs(first_row[0] * Scalar(2) * zeta * w + first_row[1] * w * w - first_row[2]);
     };
     e.wn = residual(w1) <= residual(w2) ? w1 : w2;
-    e.status = EstimateStatus::valid;
+    e.status = EstimateStatus::ok;
     return;
   }
   if (p1 == p2) {
@@ -221,7 +235,7 @@ void solve_known_damping(ModeEstimate<Scalar>& e, Scalar zeta, Scalar i2, Scalar
     return;
   }
   e.wn = p1 ? w1 : w2;
-  e.status = EstimateStatus::valid;
+  e.status = EstimateStatus::ok;
 }
 
 // Both solves; resolve_two_roots: the known-damping form may pick one of two
@@ -269,7 +283,7 @@ ModeEstimate<Scalar> solve_with_input(const AlgebraicOptions<Scalar>& options, S
   }
   e.wn = sqrt(wn_squared);
   e.zeta = two_zeta_wn / (Scalar(2) * e.wn);
-  e.status = accept_damping(e.zeta) ? EstimateStatus::valid : EstimateStatus::damping_out_of_range;
+  e.status = accept_damping(e.zeta) ? EstimateStatus::ok : EstimateStatus::damping_out_of_range;
   return e;
 }
 }  // namespace detail
@@ -313,12 +327,24 @@ ModeEstimate<Scalar> solve_mode(const AlgebraicOptions<Scalar>& options, Scalar 
   return detail::solve_with_input(options, t, x, i1, i2, i3, j1, cp, cq, false);
 }
 
+/// The options' rules, reported: a finite non-zero step magnitude, a known
+/// damping in [0, 1), an input and a damping mechanism of their enums.
+template <typename Scalar>
+validate::Status check(const AlgebraicOptions<Scalar>& options, const char* who = "AlgebraicEstimator") {
+  namespace check = validate::check;
+  validate::Status s;
+  if (!(s = check::nonzero(who, "step magnitude", options.magnitude))) return s;
+  if (options.known_damping && !(s = check::damping_ratio(who, "known damping ratio", *options.known_damping)))
+    return s;
+  if (!(s = check::one_of(who, "damping mechanism", options.damping))) return s;
+  if (!(s = check::one_of(who, "step input", options.input))) return s;
+  return s;
+}
+
 /// A damping mechanism must be one of the listed enumerators (a value cast from
 /// an integer may not be). @throws std::invalid_argument naming the value.
 inline void validate_damping_mechanism(const char* who, DampingMechanism m) {
-  if (m != DampingMechanism::absolute && m != DampingMechanism::relative && m != DampingMechanism::midpoint)
-    validate::fail(who, "damping mechanism", "be absolute, relative or midpoint",
-                   static_cast<double>(static_cast<int>(m)));
+  validate::one_of(who, "damping mechanism", m);
 }
 
 /// The algebraic estimator of eqs. 13/21 (and the known-damping variant), for an
@@ -336,10 +362,7 @@ class AlgebraicEstimator {
   ///         known damping is outside [0, 1), or the damping mechanism is not
   ///         one of the enumerators.
   explicit AlgebraicEstimator(const Options& options) : options_(options) {
-    validate::nonzero("AlgebraicEstimator", "step magnitude", options.magnitude);
-    if (options.known_damping)
-      validate::damping_ratio("AlgebraicEstimator", "known damping ratio", *options.known_damping);
-    validate_damping_mechanism("AlgebraicEstimator", options.damping);
+    validate::require(check(options), "AlgebraicEstimator", "options");
     reset();
   }
 

@@ -95,7 +95,7 @@ IdentifyResult<Scalar> identify(const std::vector<Scalar>& times, const std::vec
   validate_identify_options(who, options);
   const detail::ModeLog<Scalar> log = detail::checked_log(who, times, &relative, trolley, options);
   const int p = (options.known_damping ? 1 : 2) + (options.scale_known ? 0 : 1) +
-                (options.initial_state == InitialState::estimate ? 2 : 0) + (options.offset_known ? 0 : 1) +
+                (options.initial_state != InitialState::rest ? 2 : 0) + (options.offset_known ? 0 : 1) +
                 (options.damping_fit == DampingFit::estimated ? 1 : 0);
   const std::size_t needed = static_cast<std::size_t>(p) + 2;
   if (log.t.size() < needed)

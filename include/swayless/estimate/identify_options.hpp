@@ -18,10 +18,13 @@
 
 namespace swayless {
 
-/// The state of the swing when the log starts.
+/// The state of the swing when the log starts (the shaper: when it starts watching).
 enum class InitialState {
   rest,      ///< r(t_0) = 0, r'(t_0⁻) = 0 (the payload hangs still; the trolley may start moving at t_0)
   estimate,  ///< r(t_0), r'(t_0⁺) unknown, estimated (a payload already swinging)
+  /// fit both; the swing is estimated only if it explains significantly more
+  /// (χ² test at 0.1 %: IdentifyResult::initial_state_estimated says which)
+  detect,
 };
 
 template <>
@@ -29,8 +32,9 @@ struct EnumNames<InitialState> {
   static constexpr EnumName<InitialState> names[] = {
       {InitialState::rest, "rest"},
       {InitialState::estimate, "estimate"},
+      {InitialState::detect, "detect"},
   };
-  static constexpr std::size_t canonical = 2;
+  static constexpr std::size_t canonical = 3;
 };
 
 /// How the fit treats the damping mechanism, the input damping β of

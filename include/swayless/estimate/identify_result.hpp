@@ -14,21 +14,23 @@
 namespace swayless {
 
 enum class IdentifyStatus {
-  valid,                 ///< ωn > 0, 0 ≤ ζ < 1, covariance finite
+  ok,                    ///< a valid fit: ωn > 0, 0 ≤ ζ < 1, covariance finite
   no_excitation,         ///< the Jacobian is rank-deficient: the log does not tell the parameters apart
   not_converged,         ///< no fit converged inside the domain (ωn > 0, |ζ| < 1)
   damping_out_of_range,  ///< ζ̂ ≥ 1 (no oscillatory mode)
   too_short,             ///< fewer samples (inside the window, after outlier rejection) than p + 2
+  valid = ok,            // deprecated spelling (DEPRECATE-AT-END)
 };
 
 template <>
 struct EnumNames<IdentifyStatus> {
   static constexpr EnumName<IdentifyStatus> names[] = {
-      {IdentifyStatus::valid, "valid"},
+      {IdentifyStatus::ok, "valid"},  // FLIP-AT-END: "ok"
       {IdentifyStatus::no_excitation, "no_excitation"},
       {IdentifyStatus::not_converged, "not_converged"},
       {IdentifyStatus::damping_out_of_range, "damping_out_of_range"},
       {IdentifyStatus::too_short, "too_short"},
+      {IdentifyStatus::ok, "ok"},  // FLIP-AT-END: the deprecated "valid"
   };
   static constexpr std::size_t canonical = 5;
 };
@@ -58,14 +60,17 @@ struct IdentifyResult {
   Scalar wn_input_damping_sensitivity = nan, zeta_input_damping_sensitivity = nan, damping_bias_bound = 0;
   Scalar offset = 0, offset_std = 0;  ///< 0 / 0 when the offset is known
   Scalar scale = 1, scale_std = 0;    ///< 1 / 0 when the scale is known
-  Scalar initial_position = 0;        ///< r(t_0) (0 with InitialState::rest)
-  Scalar initial_velocity = 0;        ///< r'(t_0⁺)
-  Scalar noise_std = nan;             ///< s = √(cost / (n − p))
-  std::size_t samples = 0;            ///< samples fitted (inside the window, outliers excluded)
-  std::size_t outliers = 0;           ///< samples rejected as outliers
-  int parameters = 0;                 ///< p
-  int iterations = 0;                 ///< Levenberg–Marquardt steps, all starts and rounds
-  bool damping_clamped = false;       ///< ζ̂ < 0 was projected onto ζ = 0
+  /// The fit estimated the initial state (InitialState::estimate, or detect
+  /// finding a swing); false: the payload was taken at rest.
+  bool initial_state_estimated = false;
+  Scalar initial_position = 0;   ///< r(t_0) (0 with InitialState::rest)
+  Scalar initial_velocity = 0;   ///< r'(t_0⁺)
+  Scalar noise_std = nan;        ///< s = √(cost / (n − p))
+  std::size_t samples = 0;       ///< samples fitted (inside the window, outliers excluded)
+  std::size_t outliers = 0;      ///< samples rejected as outliers
+  int parameters = 0;            ///< p
+  int iterations = 0;            ///< Levenberg–Marquardt steps, all starts and rounds
+  bool damping_clamped = false;  ///< ζ̂ < 0 was projected onto ζ = 0
   /// The input damping β (rad/s) of the model reported and its std: the declared
   /// 2fζ̂ω̂n with std 0, or the free fit's β̂ projected onto [0, 2ζ̂ω̂n].
   Scalar input_damping = nan, input_damping_std = nan;
@@ -92,7 +97,8 @@ struct IdentifyResult {
   /// fit was not tried or failed).
   Scalar second_mode_statistic = nan, second_mode_p_value = nan;
   IdentifyStatus status = IdentifyStatus::not_converged;
-  bool valid() const noexcept { return status == IdentifyStatus::valid; }
+  bool ok() const noexcept { return status == IdentifyStatus::ok; }
+  bool valid() const noexcept { return ok(); }  // deprecated: use ok() (DEPRECATE-AT-END)
 };
 
 namespace detail {

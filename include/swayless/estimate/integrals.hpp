@@ -27,13 +27,27 @@
 #include <cstddef>
 #include <limits>
 
+#include "swayless/common/enum_names.hpp"
+
 namespace swayless {
 
 /// Result of feeding one sample to an integrator.
 enum class SampleStatus {
-  accepted,        ///< sample used
+  ok,              ///< sample used
   rejected_time,   ///< t not finite, or not strictly after the previous sample
   rejected_value,  ///< x not finite
+  accepted = ok,   // deprecated spelling (DEPRECATE-AT-END)
+};
+
+template <>
+struct EnumNames<SampleStatus> {
+  static constexpr EnumName<SampleStatus> names[] = {
+      {SampleStatus::ok, "accepted"},  // FLIP-AT-END: "ok"
+      {SampleStatus::rejected_time, "rejected_time"},
+      {SampleStatus::rejected_value, "rejected_value"},
+      {SampleStatus::ok, "ok"},  // FLIP-AT-END: the deprecated "accepted"
+  };
+  static constexpr std::size_t canonical = 3;
 };
 
 /// Iterated integrals I_1 … I_N of x(t) from t = t_0 (the first sample).
@@ -78,7 +92,7 @@ class IteratedIntegrals {
       values_.fill(Scalar(0));
       values_[0] = x;
       t0_ = t;
-      return SampleStatus::accepted;
+      return SampleStatus::ok;
     }
     if (count_ == 4) {
       // Re-integrate the start [t_0, t_3] with the cubic through all four.
@@ -90,7 +104,7 @@ class IteratedIntegrals {
       advance(times_[1], times_[0]);
     }
     values_[0] = x;
-    return SampleStatus::accepted;
+    return SampleStatus::ok;
   }
 
   /// x at the newest sample.
@@ -239,7 +253,7 @@ class TrapezoidCascade {
     }
     t_ = t;
     ++count_;
-    return SampleStatus::accepted;
+    return SampleStatus::ok;
   }
   Scalar x() const noexcept { return values_[0]; }
   /// x (n = 0) or I_n; NaN for an n outside [0, N] (never an out-of-bounds read).

@@ -57,20 +57,31 @@ class ModeIdentifier {
   /// @param wn_hint an extra Levenberg–Marquardt start (e.g. the pointwise eq. 21 estimate)
   IdentifyResult<Scalar> fit(const IdentifyOptions<Scalar>& options,
                              std::optional<Scalar> wn_hint = std::nullopt) noexcept {
-    IdentifyResult<Scalar> r = fit_models(options, wn_hint);
-    // β held at the midpoint: the bias bound |∂ω̂n/∂β| · ζ's reach · ω̂n in wn_std (IdentifyResult)
-    using std::abs;
-    using std::isfinite;
-    if (r.valid() && !r.input_damping_estimated && isfinite(r.wn_input_damping_sensitivity) &&
-        isfinite(r.zeta_input_damping_sensitivity)) {
-      const Scalar zeta_reach =
-          (std::max(r.zeta, Scalar(0)) + (isfinite(r.zeta_std) ? r.zeta_std : Scalar(0))) /
-          std::max(Scalar(1) - abs(r.zeta_input_damping_sensitivity) * r.wn, Scalar(1) / Scalar(max_zeta_reach_factor));
-      r.damping_bias_bound = abs(r.wn_input_damping_sensitivity) * zeta_reach * r.wn;
-      r.wn_std = bias_bounded_std(r.wn_std, r.damping_bias_bound);
+    if (options.initial_state != InitialState::detect) {
+      IdentifyResult<Scalar> r = fit_state(options, wn_hint);
+      r.initial_state_estimated = options.initial_state == InitialState::estimate;
+      return r;
     }
-    return r;
+    // detect: the swing estimated, then the payload at rest (from the first's ω̂n);
+    // the swing is kept only if it lowers the cost by more than χ²₂ at 0.1 % of
+    // the noise variance
+    IdentifyOptions<Scalar> q = options;
+    q.initial_state = InitialState::estimate;
+    IdentifyResult<Scalar> swinging = fit_state(q, wn_hint);
+    swinging.initial_state_estimated = true;
+    q.initial_state = InitialState::rest;
+    IdentifyResult<Scalar> at_rest = fit_state(q, swinging.ok() ? std::optional<Scalar>(swinging.wn) : wn_hint);
+    if (at_rest.ok() && swinging.ok()) {
+      const Scalar drop = residual_cost(at_rest) - residual_cost(swinging);
+      if (!(drop > Scalar(swing_detection_chi2) * swinging.noise_std * swinging.noise_std)) return at_rest;
+      return swinging;
+    }
+    return at_rest.ok() ? at_rest : swinging;
   }
+
+  /// −2 ln(0.001): the 99.9 % quantile of χ² with 2 degrees of freedom (the
+  /// initial state's two parameters), InitialState::detect's threshold.
+  static constexpr double swing_detection_chi2 = 13.815510557964274;
 
   /// The bias bound's ζ reach (IdentifyResult::damping_bias_bound) is at most
   /// this many times ζ̂ + σζ (where |∂ζ̂/∂β| ω̂n nears 1 the log does not bound ζ).
@@ -91,13 +102,36 @@ class ModeIdentifier {
   static constexpr double second_mode_min_share = 0.01;
 
  private:
+  /// Σ r² of a fit, from its noise level.
+  static Scalar residual_cost(const IdentifyResult<Scalar>& r) noexcept {
+    return r.noise_std * r.noise_std * (Scalar(r.samples) - Scalar(r.parameters));
+  }
+
+  /// fit() for a known initial state (rest or estimate): the models, then a
+  /// held midpoint β's bias bound.
+  IdentifyResult<Scalar> fit_state(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
+    IdentifyResult<Scalar> r = fit_models(options, wn_hint);
+    // β held at the midpoint: the bias bound |∂ω̂n/∂β| · ζ's reach · ω̂n in wn_std (IdentifyResult)
+    using std::abs;
+    using std::isfinite;
+    if (r.ok() && !r.input_damping_estimated && isfinite(r.wn_input_damping_sensitivity) &&
+        isfinite(r.zeta_input_damping_sensitivity)) {
+      const Scalar zeta_reach =
+          (std::max(r.zeta, Scalar(0)) + (isfinite(r.zeta_std) ? r.zeta_std : Scalar(0))) /
+          std::max(Scalar(1) - abs(r.zeta_input_damping_sensitivity) * r.wn, Scalar(1) / Scalar(max_zeta_reach_factor));
+      r.damping_bias_bound = abs(r.wn_input_damping_sensitivity) * zeta_reach * r.wn;
+      r.wn_std = bias_bounded_std(r.wn_std, r.damping_bias_bound);
+    }
+    return r;
+  }
+
   /// The one-mode fit, and the two-mode fit where options.second_mode asks for it.
   IdentifyResult<Scalar> fit_models(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
     IdentifyResult<Scalar> one = detail::one_mode::fit(buffers_, options, wn_hint);
-    if (options.second_mode == SecondMode::off || !one.valid()) return one;
+    if (options.second_mode == SecondMode::off || !one.ok()) return one;
     if (options.second_mode == SecondMode::on) {
       IdentifyResult<Scalar> two = detail::two_mode::fit(buffers_, options, one);
-      return two.valid() ? two : one;
+      return two.ok() ? two : one;
     }
     // automatic: the test below on the free shares' fit, whichever the shares
     // (its law under a single mode is the standard one: one mode is Γ1 = 1 at
@@ -107,7 +141,7 @@ class ModeIdentifier {
     IdentifyOptions<Scalar> test_options = options;
     test_options.second_mode_share = SecondModeShare::free;
     IdentifyResult<Scalar> two = detail::two_mode::fit(buffers_, test_options, one);
-    if (!two.valid()) return one;
+    if (!two.ok()) return one;
     // automatic: the test of docs/identify.md on the difference of the two ω̂1
     using std::isfinite;
     const Real one_std = Real(one.unclamped_wn_std), two_std = Real(two.unclamped_wn_std);
@@ -130,7 +164,7 @@ class ModeIdentifier {
     if (!(isfinite(statistic) && p_value <= second_mode_significance && cost_two < cost_one && resolved)) return one;
     if (options.second_mode_share == SecondModeShare::free) return two;
     IdentifyResult<Scalar> chain = detail::two_mode::fit(buffers_, options, one);
-    if (!chain.valid()) return two;
+    if (!chain.ok()) return two;
     // the chain is the free shares' fit with Γ1 held at ω2² / (ω2² − ω1²), one
     // constraint: at the same solution its std of ω̂1 is at most the free fit's.
     // A larger one marks a degenerate solution (seen with a swing the model

@@ -38,6 +38,7 @@
 
 #include "swayless/common/levenberg_marquardt.hpp"
 #include "swayless/common/outlier_rejection.hpp"
+#include "swayless/common/statistics.hpp"
 #include "swayless/common/validate.hpp"
 #include "swayless/estimate/algebraic_estimator.hpp"
 #include "swayless/estimate/capacity.hpp"
@@ -103,8 +104,43 @@ struct RefinedEstimate {
   int iterations = 0;
   bool damping_fixed = false;  ///< ζ was not fitted (known, or fixed by the caller)
   EstimateStatus status = EstimateStatus::not_yet_valid;
-  bool valid() const noexcept { return status == EstimateStatus::valid; }
+  bool ok() const noexcept { return status == EstimateStatus::ok; }
+  bool valid() const noexcept { return ok(); }  // deprecated: use ok() (DEPRECATE-AT-END)
 };
+
+/// The options' rules, reported: a finite non-zero step magnitude, a known
+/// damping in [0, 1), a capacity in [8, max_fit_capacity], max_relative_std > 0,
+/// max_iterations in [1, 10⁶], a finite outlier threshold, a damping mechanism
+/// of its enum.
+template <typename Scalar>
+validate::Status check(const RefinedOptions<Scalar>& o, const char* who = "RefinedEstimator") {
+  namespace check = validate::check;
+  validate::Status s;
+  if (!(s = check::nonzero(who, "step magnitude", o.magnitude))) return s;
+  if (o.known_damping && !(s = check::damping_ratio(who, "known damping ratio", *o.known_damping))) return s;
+  if (!(s = check::count_in_range(who, "capacity (samples)", static_cast<long long>(o.capacity), 8,
+                                  static_cast<long long>(max_fit_capacity))))
+    return s;
+  if (!(s = check_relative_std_gate(who, o.max_relative_std))) return s;
+  if (!(s = check::count_in_range(who, "max_iterations", o.max_iterations, 1, 1000000))) return s;
+  if (!(s = check::finite(who, "outlier_threshold", o.outlier_threshold))) return s;
+  if (!(s = check::one_of(who, "damping mechanism", o.damping))) return s;
+  return s;
+}
+
+namespace detail {
+/// A refined fit's ζ̂ < 0 (noise on a lightly damped mode, status
+/// damping_out_of_range) reported as ζ = 0: ω̂n stays the unconstrained fit's
+/// (unbiased), its std widened for the constraint (clamped_damping_wn_std(),
+/// common/statistics.hpp), the status ok or too_uncertain under the gate
+/// std(ωn) ≤ max_relative_std · ωn.
+template <typename Scalar>
+void clamp_negative_damping(RefinedEstimate<Scalar>& r, Scalar max_relative_std) noexcept {
+  r.wn_std = clamped_damping_wn_std(r.wn_std, r.zeta, r.zeta_std, r.wn_zeta_correlation);
+  r.zeta = Scalar(0);
+  r.status = r.wn_std <= max_relative_std * r.wn ? EstimateStatus::ok : EstimateStatus::too_uncertain;
+}
+}  // namespace detail
 
 template <typename Scalar>
 class RefinedEstimator {
@@ -204,15 +240,7 @@ class RefinedEstimator {
   using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1, 0, 3, 1>;
 
   static Options validated(const Options& o) {
-    constexpr const char* who = "RefinedEstimator";
-    validate::nonzero(who, "step magnitude", o.magnitude);
-    if (o.known_damping) validate::damping_ratio(who, "known damping ratio", *o.known_damping);
-    validate::count_in_range(who, "capacity (samples)", static_cast<long long>(o.capacity), 8,
-                             static_cast<long long>(max_fit_capacity));
-    validate_relative_std_gate(who, o.max_relative_std);
-    validate::count_in_range(who, "max_iterations", o.max_iterations, 1, 1000000);
-    validate::finite(who, "outlier_threshold", o.outlier_threshold);
-    validate_damping_mechanism(who, o.damping);
+    validate::require(check(o), "RefinedEstimator", "options");
     return o;
   }
   static AlgebraicOptions<Scalar> algebraic_options(const Options& o) {
@@ -391,14 +419,14 @@ class RefinedEstimator {
   // gradient, cost and the residuals r_ at the solution.
   int fit(Vec& theta, const std::optional<Scalar>& zeta_fixed, Mat& normal, Vec& gradient, Scalar& cost) noexcept {
     using std::isfinite;
-    LevenbergMarquardtSettings<Scalar> settings;
+    LevenbergMarquardtOptions<Scalar> settings;
     settings.max_iterations = options_.max_iterations;
     const auto evaluate = [&](const Vec& th, Mat& n, Vec& g) { return pass(th, zeta_fixed, n, g); };
     const auto in_domain = [&](const Vec& th) {
       return isfinite(th(0)) && th(0) > Scalar(0) &&
              (zeta_fixed || (th(1) > fit_damping_min && th(1) < fit_damping_max));
     };
-    return levenberg_marquardt(theta, normal, gradient, cost, evaluate, in_domain, settings);
+    return levenberg_marquardt(theta, normal, gradient, cost, evaluate, in_domain, settings).iterations;
   }
 
   // Stage 1 of a fit with ζ free: ζ held at its starting value. With less than a
@@ -461,7 +489,7 @@ class RefinedEstimator {
     else if (!(e.wn_std <= options_.max_relative_std * e.wn))
       e.status = EstimateStatus::too_uncertain;
     else
-      e.status = EstimateStatus::valid;
+      e.status = EstimateStatus::ok;
   }
 
   // Outlier marking (outlier_rejection.hpp) on the residuals at the current fit.

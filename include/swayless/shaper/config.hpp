@@ -55,22 +55,9 @@ struct EnumNames<EstimatorKind> {
   static constexpr std::size_t canonical = 2;
 };
 
-/// What the shaper assumes about the swing when it starts.
-enum class InitialStatePolicy {
-  rest,      ///< the payload hangs still at the start (the paper's assumption)
-  estimate,  ///< the payload may swing: its state is estimated (needs a pre-roll)
-  detect,    ///< fit both; estimate the swing only if the pre-roll shows one (χ² test, 0.1 %)
-};
-
-template <>
-struct EnumNames<InitialStatePolicy> {
-  static constexpr EnumName<InitialStatePolicy> names[] = {
-      {InitialStatePolicy::rest, "rest"},
-      {InitialStatePolicy::estimate, "estimate"},
-      {InitialStatePolicy::detect, "detect"},
-  };
-  static constexpr std::size_t canonical = 3;
-};
+/// What the shaper assumes about the swing when it starts: InitialState
+/// (identify_options.hpp), its old name.
+using InitialStatePolicy = InitialState;  // deprecated: use InitialState (DEPRECATE-AT-END)
 
 template <typename Scalar>
 struct ShaperConfig {
@@ -94,9 +81,11 @@ struct ShaperConfig {
   /// false: the measurements carry an unknown constant offset, estimated by the
   /// refined fit (and removed from the pointwise one by subtracting the first sample).
   bool offset_known = true;
-  /// Samples stored for the refined fit (allocated at construction); enough for
+  /// Samples stored for the lock-time fit (allocated at construction); enough for
   /// (pre_roll + window_end) · rate samples (fit_samples_for(pre_roll + window_end, rate)):
-  /// with a pre-roll the fit keeps every sample from the shaper's start.
+  /// with a pre-roll the fit keeps every sample from the shaper's start. A
+  /// buffer that fills before the lock faults the shaper (fit_buffer_full, on
+  /// either fit: the paper's ideal step and the driven mode of a real rig).
   std::size_t capacity = 4096;
   /// Outlier rejection threshold of the refined fit, robust standard deviations (≤ 0: off).
   Scalar outlier_threshold = Scalar(4.5);
@@ -161,7 +150,7 @@ struct ShaperConfig {
   /// The payload's state at the start; anything but rest needs a pre-roll
   /// (without one the swing is nearly collinear with ωn: the CRLB of ω̂ grows
   /// about tenfold).
-  InitialStatePolicy initial_state = InitialStatePolicy::rest;
+  InitialState initial_state = InitialState::rest;
   /// false: the measurement's gain is unknown and estimated with the mode
   /// (IdentifyOptions::scale_known): a signal in arbitrary units, or the
   /// payload's share of the first mode on a hook-and-payload rig (1.05 on the
@@ -193,14 +182,13 @@ RefinedOptions<Scalar> refined_options(const ShaperConfig<Scalar>& c) {
   o.capacity = c.capacity;
   o.outlier_threshold = c.outlier_threshold;
   o.max_relative_std = c.max_relative_std;
+  o.damping = c.damping;
   return o;
 }
 
 /// The driven-mode fit's options for a config (identify_options.hpp): the
 /// damping mechanism declared, the offset, scale and known ζ as the config
-/// says, the outlier threshold, the second mode, and the payload at rest at
-/// the start (InitialStatePolicy::rest) or its swing estimated (estimate and
-/// detect: the shaper then also fits it at rest and keeps the better one).
+/// says, the outlier threshold, the second mode and the initial state.
 template <typename Scalar>
 IdentifyOptions<Scalar> identify_options(const ShaperConfig<Scalar>& c) {
   IdentifyOptions<Scalar> o;
@@ -211,7 +199,7 @@ IdentifyOptions<Scalar> identify_options(const ShaperConfig<Scalar>& c) {
   o.outlier_threshold = c.outlier_threshold;
   o.second_mode = c.second_mode;
   o.second_mode_share = c.second_mode_share;
-  o.initial_state = c.initial_state == InitialStatePolicy::rest ? InitialState::rest : InitialState::estimate;
+  o.initial_state = c.initial_state;
   return o;
 }
 
@@ -265,18 +253,14 @@ validate::Status check(const ShaperConfig<Scalar>& c) {
     return failed("command_latency (s)", "be finite and >= 0", c.command_latency);
   if (!(c.sharp_first_ramp_up_to >= Scalar(0)))
     return failed("sharp_first_ramp_up_to", "be >= 0 s (+inf: always)", c.sharp_first_ramp_up_to);
-  if (c.damping != DampingMechanism::absolute && c.damping != DampingMechanism::relative &&
-      c.damping != DampingMechanism::midpoint)
-    return failed("damping", "be absolute, relative or midpoint", Scalar(static_cast<int>(c.damping)));
+  if (!(s = validate::check::one_of(who, "damping", c.damping))) return s;
   if (!(s = validate::check::nonnegative(who, "pre_roll (s)", c.pre_roll))) return s;
-  if (c.initial_state != InitialStatePolicy::rest && c.initial_state != InitialStatePolicy::estimate &&
-      c.initial_state != InitialStatePolicy::detect)
-    return failed("initial_state", "be rest, estimate or detect", Scalar(static_cast<int>(c.initial_state)));
-  if (c.second_mode != SecondMode::off && c.second_mode != SecondMode::on && c.second_mode != SecondMode::automatic)
-    return failed("second_mode", "be off, on or automatic", Scalar(static_cast<int>(c.second_mode)));
-  if (c.second_mode_share != SecondModeShare::chain && c.second_mode_share != SecondModeShare::free)
-    return failed("second_mode_share", "be chain or free", Scalar(static_cast<int>(c.second_mode_share)));
-  if (c.initial_state != InitialStatePolicy::rest && !(c.pre_roll > Scalar(0)))
+  if (!(s = validate::check::one_of(who, "initial_state", c.initial_state))) return s;
+  if (!(s = validate::check::one_of(who, "second_mode", c.second_mode))) return s;
+  if (!(s = validate::check::one_of(who, "second_mode_share", c.second_mode_share))) return s;
+  if (!(s = validate::check::one_of(who, "estimator", c.estimator))) return s;
+  if (!(s = validate::check::one_of(who, "late_lock", c.late_lock))) return s;
+  if (c.initial_state != InitialState::rest && !(c.pre_roll > Scalar(0)))
     return failed("pre_roll (s)",
                   std::string("be > 0 when initial_state is ") + to_string(c.initial_state) +
                       " (a swing estimated from the move alone is nearly collinear with the natural frequency)",

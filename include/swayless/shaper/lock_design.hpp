@@ -58,7 +58,7 @@ struct LockContext {
 /// signed velocities), or the fault that refused it.
 template <typename Scalar>
 struct LockDesign {
-  ShaperFault fault = ShaperFault::none;
+  ShaperFault fault = ShaperFault::ok;
   /// The filter, set once it was designed (so also when the move then proves
   /// too short for it); default-constructed (K = 0) otherwise.
   TimeDelayFilter<Scalar> filter;
@@ -68,7 +68,7 @@ struct LockDesign {
   /// (else it reduces it as much as it can), and the mode's residual amplitude predicted.
   bool swing_cancelled = true;
   Scalar residual_swing = 0;
-  bool ok() const noexcept { return fault == ShaperFault::none; }
+  bool ok() const noexcept { return fault == ShaperFault::ok; }
 };
 
 namespace detail {
@@ -80,7 +80,7 @@ ShaperFault check_switches(const ShaperConfig<Scalar>& config, const StaircaseSw
   if (!switches_increasing(sw)) return ShaperFault::schedule_not_representable;
   for (const Scalar v : sw.velocities)
     if (!within_contract(config, v)) return ShaperFault::contract_violation;
-  return ShaperFault::none;
+  return ShaperFault::ok;
 }
 
 /// The acceleration phase that cancels a swing or the first ramp's own transfer
@@ -128,7 +128,7 @@ LockDesign<Scalar> design_swing_cancelling(const ShaperConfig<Scalar>& config, S
   d.switches = {{s1, s2, tc, tc + delays[1], tc + delays[2]},
                 {sign * K * v_max, sign * (K * v_max + a.dv1), sign * v_max, sign * (Scalar(1) - K) * v_max,
                  sign * filter.A2 * v_max}};
-  if ((d.fault = check_switches(config, d.switches)) != ShaperFault::none) return d;
+  if ((d.fault = check_switches(config, d.switches)) != ShaperFault::ok) return d;
   d.swing_cancelled = a.exact;
   const Scalar u[6] = {config.pre_roll - t0, a.u1, a.u2, tc - t0, tc + delays[1] - t0, tc + delays[2] - t0};
   const Scalar dv[6] = {K * v_max, a.dv1, a.dv2, -K * v_max, -filter.A1 * v_max, -filter.A2 * v_max};
@@ -169,7 +169,7 @@ LockDesign<Scalar> design_rest_of_move(const ShaperConfig<Scalar>& config, Scala
     d = try_design_tdf(wn, zeta, config.K, m);
     out.fault = ShaperFault::design_failed;
     if (!d.ok()) return out;
-    out.fault = ShaperFault::none;
+    out.fault = ShaperFault::ok;
   }
   out.extra_periods = m;
   out.filter = d.filter;

@@ -36,11 +36,14 @@ struct LockInfo {
   /// not representable; default-constructed (K = 0) if no filter was designed.
   TimeDelayFilter<Scalar> filter;
   int extra_periods = 0;  ///< m > 0: the paper's failure case was handled by postponing
-  ShaperFault fault = ShaperFault::none;
+  ShaperFault fault = ShaperFault::ok;
   /// The driven-mode fit (identify.hpp) the filter was designed from, when the
   /// shaper used it (a measured trolley, a drive limit, a damping mechanism other
   /// than absolute, a pre-roll or an initial state other than rest).
   bool driven_model = false;
+  /// That fit's result; when it failed, identified.status says why (`refined`
+  /// maps every failure but damping_out_of_range onto singular, and the
+  /// pointwise estimate was used: used_fallback).
   IdentifyResult<Scalar> identified;
   /// The swing the payload had at the start (from the fit; 0 if assumed at rest).
   bool swing_estimated = false;  ///< the fit estimated the initial state and the design used it
@@ -53,5 +56,31 @@ struct LockInfo {
   bool swing_cancelled = true;
   Scalar residual_swing = 0;  ///< predicted residual amplitude of the identified mode after the move
 };
+
+/// The driven-mode fit's result as a RefinedEstimate (LockInfo::refined), for
+/// the lock's `time`: its estimates and standard deviations, and the status
+/// ok, damping_out_of_range, or singular for any other failure of the fit
+/// (LockInfo::identified.status says which).
+template <typename Scalar>
+RefinedEstimate<Scalar> refined_estimate_of(const IdentifyResult<Scalar>& r, Scalar time, bool damping_known) noexcept {
+  RefinedEstimate<Scalar> re;
+  re.wn = r.wn;
+  re.zeta = r.zeta;
+  re.wn_std = r.wn_std;
+  re.zeta_std = r.zeta_std;
+  re.wn_zeta_correlation = r.wn_zeta_correlation;
+  re.offset = r.offset;
+  re.offset_std = r.offset_std;
+  re.noise_std = r.noise_std;
+  re.time = time;
+  re.samples = r.samples;
+  re.outliers = r.outliers;
+  re.iterations = r.iterations;
+  re.damping_fixed = damping_known;
+  re.status = r.ok() ? EstimateStatus::ok
+                     : (r.status == IdentifyStatus::damping_out_of_range ? EstimateStatus::damping_out_of_range
+                                                                         : EstimateStatus::singular);
+  return re;
+}
 
 }  // namespace swayless

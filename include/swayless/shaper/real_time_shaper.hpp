@@ -13,9 +13,10 @@
 ///     eq. 21 solve, the latest valid one in the window — design the TDF from it
 ///     (eqs. 6, 8) and schedule the rest of the staircase: switches at
 ///     T1, T2, t_f, t_f + T1, t_f + T2 (t_f = |x_f| / v_max).
-///     A refined ζ̂ < 0 (possible with noise when ζ ≈ 0) is projected onto ζ = 0
-///     by refitting with ζ held at 0 (LockInfo::damping_clamped). If the refined
-///     fit fails, the pointwise estimate is used (LockInfo::used_fallback).
+///     A refined ζ̂ < 0 (possible with noise when ζ ≈ 0) is reported as ζ = 0
+///     with the unconstrained ω̂n and its standard deviation widened for the
+///     constraint (LockInfo::damping_clamped; clamped_damping_wn_std()). If the
+///     refined fit fails, the pointwise estimate is used (LockInfo::used_fallback).
 ///  4. update() then returns the scheduled velocity; after the last switch, 0.
 ///
 /// Real rigs (ShaperConfig's last block; all off by default, which is exactly
@@ -154,7 +155,7 @@ class RealTimeShaper {
     rejected_in_a_row_ = 0;
     last_time_ = t;
     switch (phase_) {
-      case ShaperPhase::identifying: identify(t, x, x_trolley, trolley_given); break;
+      case ShaperPhase::identifying: identify_sample(t, x, x_trolley, trolley_given); break;
       case ShaperPhase::shaping:
         if (t >= switch_times_[switch_count - 1] + ramp_time_) phase_ = ShaperPhase::finished;
         break;
@@ -232,7 +233,7 @@ class RealTimeShaper {
   /// ends at end_time()).
   /// @throws std::logic_error if the shaper has not locked successfully.
   Profile<Scalar> schedule() const {
-    if (!lock_.locked || lock_.fault != ShaperFault::none)
+    if (!lock_.locked || lock_.fault != ShaperFault::ok)
       SWAYLESS_THROW(std::logic_error, "RealTimeShaper::schedule: no schedule (phase " +
                                            std::string(to_string(phase_)) + ", fault: " + describe(lock_.fault) + ")");
     std::vector<Scalar> times, levels;
@@ -345,7 +346,7 @@ class RealTimeShaper {
   /// True if the lock-time fit must be the driven-mode one (identify.hpp).
   bool uses_driven_model() const noexcept {
     return trolley_measured_ || config_.drive_acceleration || config_.damping != DampingMechanism::absolute ||
-           config_.pre_roll > Scalar(0) || config_.initial_state != InitialStatePolicy::rest || !config_.scale_known;
+           config_.pre_roll > Scalar(0) || config_.initial_state != InitialState::rest || !config_.scale_known;
   }
 
   /// The one place every command passes: enforces the safety contract.
@@ -360,7 +361,8 @@ class RealTimeShaper {
     return {v, phase_};
   }
 
-  void identify(Scalar t, Scalar x, Scalar x_trolley, bool trolley_given) noexcept {
+  /// One sample while identifying: the watchdogs, the estimators, the lock.
+  void identify_sample(Scalar t, Scalar x, Scalar x_trolley, bool trolley_given) noexcept {
     using std::isfinite;
     const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon() *
                        (config_.window_end > Scalar(1) ? config_.window_end : Scalar(1));
@@ -374,10 +376,12 @@ class RealTimeShaper {
       if (!uses_driven_model()) {
         // the paper's model: the ideal step from t = 0 (numbers unchanged)
         accepted = refined_.update(t, x) != EstimateStatus::rejected_sample;
+        if (refined_.dropped_samples() > 0) return fail(ShaperFault::fit_buffer_full);
       } else {
         push_input_knots(t, trolley_given);
         if (identifier_.size() == 0) first_fit_time_ = t;
         accepted = identifier_.push(t, x - trolley, trolley);
+        if (!accepted && identifier_.size() == identifier_.capacity()) return fail(ShaperFault::fit_buffer_full);
         if (accepted) last_fit_time_ = t;
         // the pointwise estimate (the fit's start and the fallback) from the step on
         if (accepted && s > Scalar(0)) refined_.update(s, x, trolley);
@@ -389,89 +393,31 @@ class RealTimeShaper {
     }
     last_sample_time_ = t;
     const auto& e = refined_.pointwise();
-    if (e.valid() && s >= config_.window_start - tol && s <= config_.window_end + tol) candidate_ = e;
+    if (e.ok() && s >= config_.window_start - tol && s <= config_.window_end + tol) candidate_ = e;
     if (s >= config_.window_end - tol) return lock(t);
   }
 
-  /// −2 ln(0.001): the 99.9 % quantile of χ² with 2 degrees of freedom (the
-  /// initial state's two parameters), the detect policy's threshold.
-  static constexpr double swing_detection_chi2 = 13.815510557964274;
-
-  /// The lock-time fit on the driven-mode model (identify.hpp) of every sample
-  /// since the start. False if it faulted the shaper.
+  /// The lock-time fit on the driven-mode model (estimate/mode_identifier.hpp)
+  /// of every sample since the start. False if it faulted the shaper.
   bool lock_driven_fit() noexcept {
-    IdentifyOptions<Scalar> o;
-    o.damping = config_.damping;
-    o.offset_known = config_.offset_known;
-    o.scale_known = config_.scale_known;
-    o.known_damping = config_.known_damping;
-    o.outlier_threshold = config_.outlier_threshold;
-    o.second_mode = config_.second_mode;
-    o.second_mode_share = config_.second_mode_share;
     std::optional<Scalar> hint;
-    if (candidate_.valid()) hint = candidate_.wn;
-    IdentifyResult<Scalar> r;
-    bool swing = false;
-    if (config_.initial_state == InitialStatePolicy::rest) {
-      o.initial_state = InitialState::rest;
-      r = identifier_.fit(o, hint);
-    } else {
-      o.initial_state = InitialState::estimate;
-      r = identifier_.fit(o, hint);
-      swing = true;
-      if (config_.initial_state == InitialStatePolicy::detect) {
-        IdentifyOptions<Scalar> q = o;
-        q.initial_state = InitialState::rest;
-        const IdentifyResult<Scalar> at_rest = identifier_.fit(q, r.valid() ? std::optional<Scalar>(r.wn) : hint);
-        if (at_rest.valid() && r.valid()) {
-          // the swing is estimated only if it explains significantly more of the data
-          const Scalar drop = residual_cost(at_rest) - residual_cost(r);
-          if (!(drop > Scalar(swing_detection_chi2) * r.noise_std * r.noise_std)) {
-            r = at_rest;
-            swing = false;
-          }
-        } else if (at_rest.valid()) {
-          r = at_rest;
-          swing = false;
-        }
-      }
-    }
+    if (candidate_.ok()) hint = candidate_.wn;
+    const IdentifyResult<Scalar> r = identifier_.fit(identify_options(config_), hint);
     lock_.driven_model = true;
     lock_.identified = r;
-    RefinedEstimate<Scalar>& re = lock_.refined;
-    re.wn = r.wn;
-    re.zeta = r.zeta;
-    re.wn_std = r.wn_std;
-    re.zeta_std = r.zeta_std;
-    re.wn_zeta_correlation = r.wn_zeta_correlation;
-    re.offset = r.offset;
-    re.offset_std = r.offset_std;
-    re.noise_std = r.noise_std;
-    re.time = lock_.time;
-    re.samples = r.samples;
-    re.outliers = r.outliers;
-    re.iterations = r.iterations;
-    re.damping_fixed = static_cast<bool>(config_.known_damping);
-    re.status = r.valid() ? EstimateStatus::valid
-                          : (r.status == IdentifyStatus::damping_out_of_range ? EstimateStatus::damping_out_of_range
-                                                                              : EstimateStatus::singular);
-    lock_.damping_clamped = r.valid() && r.damping_clamped;
-    if (r.valid() && !(r.wn_std <= config_.max_relative_std * r.wn)) {
-      re.status = EstimateStatus::too_uncertain;
+    lock_.refined = refined_estimate_of(r, lock_.time, config_.known_damping.has_value());
+    lock_.damping_clamped = r.ok() && r.damping_clamped;
+    if (r.ok() && !(r.wn_std <= config_.max_relative_std * r.wn)) {
+      lock_.refined.status = EstimateStatus::too_uncertain;
       fail(ShaperFault::estimate_too_uncertain);
       return false;
     }
-    if (!r.valid()) {
+    if (!r.ok()) {
       lock_.used_fallback = true;
       return true;
     }
-    lock_.estimate.wn = r.wn;
-    lock_.estimate.zeta = r.zeta;
-    lock_.estimate.time = lock_.time;
-    lock_.estimate.status = EstimateStatus::valid;
-    lock_.estimate.condition = refined_.pointwise().condition;
-    lock_.used = EstimatorKind::refined;
-    if (swing) {
+    use_refined(r.wn, r.zeta, lock_.time);
+    if (r.initial_state_estimated) {
       using std::sqrt;
       const Scalar alpha = r.zeta * r.wn, wd = r.wn * sqrt(Scalar(1) - r.zeta * r.zeta);
       const Scalar q = (r.initial_velocity + alpha * r.initial_position) / wd;
@@ -481,8 +427,38 @@ class RealTimeShaper {
     return true;
   }
 
-  static Scalar residual_cost(const IdentifyResult<Scalar>& r) noexcept {
-    return r.noise_std * r.noise_std * (Scalar(r.samples) - Scalar(r.parameters));
+  /// The lock-time fit of the paper's ideal step (estimate/refined_estimator.hpp).
+  /// False if it faulted the shaper.
+  bool lock_ideal_step_fit() noexcept {
+    lock_.refined = refined_.refine();
+    RefinedEstimate<Scalar>& r = lock_.refined;
+    if (r.status == EstimateStatus::damping_out_of_range && r.zeta < Scalar(0)) {
+      // ζ̂ < 0 (noise on a lightly damped mode): reported as ζ = 0. A ζ-held refit
+      // would report the ζ-known std: its interval held the truth in 2 % of the
+      // clamped runs (crane_driver --wn 3.1 --zeta 0.03 --rate 200 --noise 0.7).
+      detail::clamp_negative_damping(r, config_.max_relative_std);
+      lock_.damping_clamped = true;
+    }
+    // The data say ωn cannot be told: no fallback to the (noisier) pointwise one.
+    if (r.status == EstimateStatus::too_uncertain) {
+      fail(ShaperFault::estimate_too_uncertain);
+      return false;
+    }
+    if (r.ok())
+      use_refined(r.wn, r.zeta, r.time);
+    else
+      lock_.used_fallback = true;
+    return true;
+  }
+
+  /// The refined estimate (wn, zeta) at `time` becomes the one the filter is designed from.
+  void use_refined(Scalar wn, Scalar zeta, Scalar time) noexcept {
+    lock_.estimate.wn = wn;
+    lock_.estimate.zeta = zeta;
+    lock_.estimate.time = time;
+    lock_.estimate.status = EstimateStatus::ok;
+    lock_.estimate.condition = refined_.pointwise().condition;
+    lock_.used = EstimatorKind::refined;
   }
 
   void lock(Scalar t) noexcept {
@@ -493,34 +469,10 @@ class RealTimeShaper {
     if (config_.estimator == EstimatorKind::refined && uses_driven_model()) {
       if (!lock_driven_fit()) return;
     } else if (config_.estimator == EstimatorKind::refined) {
-      lock_.refined = refined_.refine();
-      auto& r = lock_.refined;
-      if (r.status == EstimateStatus::damping_out_of_range && r.zeta < Scalar(0)) {
-        // ζ̂ < 0 (noise on a lightly damped mode): ζ is taken as 0, ω̂ stays the
-        // unconstrained fit's (unbiased) and its std is widened for the
-        // constraint (clamped_damping_wn_std, identify.hpp). The ζ-held refit
-        // reported the ζ-known std: its interval held the truth in 2 % of the
-        // clamped runs (crane_driver --wn 3.1 --zeta 0.03 --rate 200 --noise 0.7).
-        r.wn_std = clamped_damping_wn_std(r.wn_std, r.zeta, r.zeta_std, r.wn_zeta_correlation);
-        r.zeta = Scalar(0);
-        r.status = r.wn_std <= config_.max_relative_std * r.wn ? EstimateStatus::valid : EstimateStatus::too_uncertain;
-        lock_.damping_clamped = true;
-      }
-      // The data say ωn cannot be told: no fallback to the (noisier) pointwise one.
-      if (r.status == EstimateStatus::too_uncertain) return fail(ShaperFault::estimate_too_uncertain);
-      if (r.valid()) {
-        lock_.estimate.wn = r.wn;
-        lock_.estimate.zeta = r.zeta;
-        lock_.estimate.time = r.time;
-        lock_.estimate.status = EstimateStatus::valid;
-        lock_.estimate.condition = refined_.pointwise().condition;
-        lock_.used = EstimatorKind::refined;
-      } else {
-        lock_.used_fallback = true;
-      }
+      if (!lock_ideal_step_fit()) return;
     }
     const ModeEstimate<Scalar>& est = lock_.estimate;
-    if (!est.valid()) return fail(ShaperFault::no_valid_estimate);
+    if (!est.ok()) return fail(ShaperFault::no_valid_estimate);
     LockContext<Scalar> ctx;
     ctx.earliest = t + config_.command_latency;  // the earliest switch the drive can still execute
     ctx.move_time = move_time_;

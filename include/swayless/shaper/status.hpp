@@ -18,7 +18,7 @@ enum class ShaperPhase {
 };
 
 enum class ShaperFault {
-  none,
+  ok,                          ///< no fault
   no_valid_estimate,           ///< no valid estimate inside the window
   late_first_switch,           ///< T̂1 ≤ t_lock and postponing was not allowed or too long
   design_failed,               ///< the TDF could not be designed from the estimate (e.g. K > M/(1+M))
@@ -29,6 +29,10 @@ enum class ShaperFault {
   identification_overrun,      ///< the first step travelled identification_travel_limit of the move before the lock
   schedule_not_representable,  ///< the switch times are not strictly increasing in this Scalar (t_f ≫ T̂)
   contract_violation,          ///< a command broke the safety contract (a defect; 0 was commanded instead)
+  /// the lock-time fit's buffer (ShaperConfig::capacity samples) filled before
+  /// the lock: the config is too small for the rate (fit_samples_for())
+  fit_buffer_full,
+  none = ok,  ///< deprecated spelling of ok (DEPRECATE-AT-END)
 };
 
 template <>
@@ -42,11 +46,11 @@ struct EnumNames<ShaperPhase> {
   static constexpr std::size_t canonical = 4;
 };
 
-/// The fault's identifier ("none", "sample_timeout", …), for logs and JSON: to_string().
+/// The fault's identifier ("ok", "sample_timeout", …), for logs and JSON: to_string().
 template <>
 struct EnumNames<ShaperFault> {
   static constexpr EnumName<ShaperFault> names[] = {
-      {ShaperFault::none, "none"},
+      {ShaperFault::ok, "none"},  // FLIP-AT-END: "ok"
       {ShaperFault::no_valid_estimate, "no_valid_estimate"},
       {ShaperFault::late_first_switch, "late_first_switch"},
       {ShaperFault::design_failed, "design_failed"},
@@ -57,14 +61,16 @@ struct EnumNames<ShaperFault> {
       {ShaperFault::identification_overrun, "identification_overrun"},
       {ShaperFault::schedule_not_representable, "schedule_not_representable"},
       {ShaperFault::contract_violation, "contract_violation"},
+      {ShaperFault::fit_buffer_full, "fit_buffer_full"},
+      {ShaperFault::ok, "ok"},  // FLIP-AT-END: the deprecated "none"
   };
-  static constexpr std::size_t canonical = 11;
+  static constexpr std::size_t canonical = 12;
 };
 
 /// One sentence saying what the fault means, for people.
 inline const char* describe(ShaperFault f) noexcept {
   switch (f) {
-    case ShaperFault::none: return "no fault";
+    case ShaperFault::ok: return "no fault";
     case ShaperFault::no_valid_estimate: return "no valid estimate inside the identification window";
     case ShaperFault::late_first_switch: return "the identified first switch time is already in the past at lock";
     case ShaperFault::design_failed: return "the time-delay filter cannot be designed from the estimate";
@@ -79,6 +85,8 @@ inline const char* describe(ShaperFault f) noexcept {
     case ShaperFault::schedule_not_representable:
       return "the switch times cannot be told apart in this floating-point type (the move is too long for its filter)";
     case ShaperFault::contract_violation: return "a command broke the safety contract (a defect: report it)";
+    case ShaperFault::fit_buffer_full:
+      return "the lock-time fit's sample buffer filled before the lock (raise capacity: fit_samples_for)";
   }
   return "unknown";
 }

@@ -113,6 +113,36 @@ struct ManeuverResult {
   Scalar max_abs_drive_acceleration = 0;  ///< largest |trolley acceleration| of its ramps (0: velocity steps only)
 };
 
+/// The options' own rules, reported (simulate_maneuver() checks them first,
+/// then those that involve the config and the plant): a positive sample rate,
+/// noise ≥ 0, a finite offset and glitch magnitude, fractions of glitches in
+/// [0, 1] and of lost frames and sampling jitter in [0, 1), and stamp errors
+/// below half the shortest sample interval.
+template <typename Scalar>
+validate::Status check(const ManeuverOptions<Scalar>& options, const char* who = "simulate_maneuver") {
+  namespace check = validate::check;
+  using std::isfinite;
+  validate::Status s;
+  if (!(s = check::positive(who, "sample_rate", options.sample_rate))) return s;
+  if (!(s = check::nonnegative(who, "noise", options.noise))) return s;
+  if (!(s = check::finite(who, "offset", options.offset))) return s;
+  if (!(s = check::in_closed_range(who, "outlier fraction", options.outlier_fraction, Scalar(0), Scalar(1)))) return s;
+  if (!(s = check::finite(who, "outlier magnitude", options.outlier_magnitude))) return s;
+  if (!isfinite(options.jitter) || options.jitter < Scalar(0) || !(options.jitter < Scalar(1)))
+    return {validate::message(who, "jitter", "be in [0, 1)", static_cast<double>(options.jitter))};
+  if (!(options.frame_drop >= Scalar(0) && options.frame_drop < Scalar(1)))
+    return {validate::message(who, "frame_drop", "be in [0, 1)", static_cast<double>(options.frame_drop))};
+  const double shortest_interval =
+      (1.0 - static_cast<double>(options.jitter)) / static_cast<double>(options.sample_rate);
+  if (!isfinite(options.timestamp_jitter) || options.timestamp_jitter < Scalar(0) ||
+      !(2.0 * static_cast<double>(options.timestamp_jitter) < shortest_interval))
+    return {validate::message(who, "timestamp_jitter (s)",
+                              "be >= 0 and below half the shortest sample interval (" +
+                                  detail::show_number(shortest_interval) + " s), so that the time stamps increase",
+                              static_cast<double>(options.timestamp_jitter))};
+  return s;
+}
+
 namespace detail {
 
 /// The loop's crane when it is a plant of plant.hpp: the velocity is held
@@ -308,23 +338,7 @@ ManeuverResult<Scalar> run_maneuver(Drive& drive, const ShaperConfig<Scalar>& co
   using std::abs;
   using std::isfinite;
   constexpr const char* who = "simulate_maneuver";
-  validate::positive(who, "sample_rate", options.sample_rate);
-  validate::nonnegative(who, "noise", options.noise);
-  validate::finite(who, "offset", options.offset);
-  validate::in_closed_range(who, "outlier fraction", options.outlier_fraction, Scalar(0), Scalar(1));
-  validate::finite(who, "outlier magnitude", options.outlier_magnitude);
-  if (!isfinite(options.jitter) || options.jitter < Scalar(0) || !(options.jitter < Scalar(1)))
-    validate::fail(who, "jitter", "be in [0, 1)", static_cast<double>(options.jitter));
-  if (!(options.frame_drop >= Scalar(0) && options.frame_drop < Scalar(1)))
-    validate::fail(who, "frame_drop", "be in [0, 1)", static_cast<double>(options.frame_drop));
-  const double shortest_interval =
-      (1.0 - static_cast<double>(options.jitter)) / static_cast<double>(options.sample_rate);
-  if (!isfinite(options.timestamp_jitter) || options.timestamp_jitter < Scalar(0) ||
-      !(2.0 * static_cast<double>(options.timestamp_jitter) < shortest_interval))
-    validate::fail(who, "timestamp_jitter (s)",
-                   "be >= 0 and below half the shortest sample interval (" + detail::show_number(shortest_interval) +
-                       " s), so that the time stamps increase",
-                   static_cast<double>(options.timestamp_jitter));
+  validate::require(check(options, who), who, "options");
   RealTimeShaper<Scalar> shaper(config);
   Drive::check(config);
   observe_steps(options.observe, Scalar(5e-4), drive.wn());  // fail before the run
@@ -439,7 +453,7 @@ ManeuverResult<Scalar> run_maneuver(Drive& drive, const ShaperConfig<Scalar>& co
     (void)shaper.update(shaper.end_time(), std::numeric_limits<Scalar>::quiet_NaN());
   r.lock = shaper.lock_info();
   r.phase = shaper.phase();
-  if (shaper.fault() == ShaperFault::none && shaper.lock_info().locked) {
+  if (shaper.fault() == ShaperFault::ok && shaper.lock_info().locked) {
     r.switch_times.assign(shaper.switch_times().begin(), shaper.switch_times().end());
     r.velocities.assign(shaper.velocities().begin(), shaper.velocities().end());
   }

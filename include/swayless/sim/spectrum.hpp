@@ -15,6 +15,7 @@
 #include <unsupported/Eigen/FFT>
 #include <vector>
 
+#include "swayless/common/enum_names.hpp"
 #include "swayless/common/validate.hpp"
 
 namespace swayless {
@@ -25,8 +26,14 @@ enum class SpectrumWindow {
   hann,         ///< periodic Hann, w_j = ½ (1 − cos(2π j / N)): far less leakage, main lobe 4 bins wide
 };
 
-/// The window's identifier ("rectangular", "hann").
-inline const char* to_string(SpectrumWindow w) noexcept { return w == SpectrumWindow::hann ? "hann" : "rectangular"; }
+template <>
+struct EnumNames<SpectrumWindow> {
+  static constexpr EnumName<SpectrumWindow> names[] = {
+      {SpectrumWindow::rectangular, "rectangular"},
+      {SpectrumWindow::hann, "hann"},
+  };
+  static constexpr std::size_t canonical = 2;
+};
 
 /// The window named by its identifier (as to_string() spells it).
 /// @throws std::invalid_argument naming the value if it names no window.

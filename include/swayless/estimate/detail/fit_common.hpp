@@ -57,8 +57,8 @@ Real grid_step(Real span, Real w) noexcept {
 /// The fits' Levenberg–Marquardt settings: converged well below any statistical
 /// resolution (std(ω̂)/ωn ≥ 1e-5), at most max_iterations steps (≥ 1).
 template <typename Real>
-LevenbergMarquardtSettings<Real> fit_settings(int max_iterations) noexcept {
-  LevenbergMarquardtSettings<Real> settings;
+LevenbergMarquardtOptions<Real> fit_settings(int max_iterations) noexcept {
+  LevenbergMarquardtOptions<Real> settings;
   settings.step_tolerance = Real(1e-8);
   settings.cost_tolerance = Real(1e-10);
   settings.max_iterations = std::max(max_iterations, 1);
@@ -116,7 +116,7 @@ class FitWindow {
       : y_(y), m_(m), h_(h), velocity_(velocity), keep_(keep) {
     using std::abs;
     fit_scale_ = !o.scale_known;
-    fit_state_ = o.initial_state == InitialState::estimate;
+    fit_state_ = o.initial_state != InitialState::rest;  // detect: ModeIdentifier fits both
     fit_offset_ = !o.offset_known;
     if (o.known_damping) zeta_held_ = Real(*o.known_damping);
     initial_velocity_ = Real(o.initial_trolley_velocity);

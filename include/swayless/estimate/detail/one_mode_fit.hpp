@@ -122,7 +122,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
   //    step of a solution already found is in its basin (skipped); a start
   //    whose cost after probe_iterations is still above abandon_ratio times the
   //    best is in a worse basin (abandoned).
-  LevenbergMarquardtSettings<Real> settings = fit_settings<Real>(options.max_iterations);
+  LevenbergMarquardtOptions<Real> settings = fit_settings<Real>(options.max_iterations);
   const int budget = settings.max_iterations;
   const auto evaluate = [&](const Vec& th, Mat& nm, Vec& gr) { return problem.pass(th, nm, gr); };
   const auto in_domain = [&](const Vec& th) { return problem.in_domain(th); };
@@ -139,12 +139,13 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
     if (nl == 2) theta(1) = zeta_start;
     Real c = 0;
     settings.max_iterations = std::min(probe_iterations, limit);
-    int tried = levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
+    const auto probe = levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
+    const int tried = probe.iterations;
     iterations += tried;
-    if (tried == settings.max_iterations && limit > tried) {
+    if (probe.status == LevenbergMarquardtStatus::iteration_limit && limit > tried) {
       if (isfinite(best_cost) && !(c <= Real(abandon_ratio) * best_cost)) return;
       settings.max_iterations = limit - tried;
-      iterations += levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
+      iterations += levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings).iterations;
     }
     if (!isfinite(c)) return;
     const LinVec at_theta = problem.last_linear();
@@ -166,7 +167,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
     theta = best_theta;
     Real c = 0;
     settings.max_iterations = budget;
-    iterations += levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
+    iterations += levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings).iterations;
     best_theta = theta;
     linear = problem.last_linear();
     gram = problem.last_gram();
@@ -215,7 +216,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
     problem.fill(r, problem.full_parameters(best_theta, linear), full_normal, best_cost, kept);
     r.outliers = rejected;
     r.iterations = iterations;
-    if (!problem.damping_held() && r.valid() && r.zeta < Scalar(0)) clamp_negative_damping<Real>(r);
+    if (!problem.damping_held() && r.ok() && r.zeta < Scalar(0)) clamp_negative_damping<Real>(r);
   };
   finish(best);
 
@@ -229,7 +230,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
   const bool midpoint_held =
       options.damping_fit == DampingFit::automatic ||
       (options.damping_fit == DampingFit::declared && options.damping == DampingMechanism::midpoint);
-  if (midpoint_held && best.valid() && kept >= static_cast<std::size_t>(p) + 3) {
+  if (midpoint_held && best.ok() && kept >= static_cast<std::size_t>(p) + 3) {
     problem.set_input_damping_estimated(true);
     const Real noise = Real(best.noise_std);
     Real beta_variance = 0, constraint_variance = 0, wn_constraint_covariance = 0, zeta_constraint_covariance = 0;
@@ -245,7 +246,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
       theta = best_theta;
       Real c = 0;
       settings.max_iterations = budget;
-      iterations += levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings);
+      iterations += levenberg_marquardt(theta, normal, gradient, c, evaluate, in_domain, settings).iterations;
       if (isfinite(c)) {
         best_theta = theta;
         linear = problem.last_linear();
@@ -253,7 +254,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
         best_cost = problem.residual_cost(best_theta, linear);
         IdentifyResult<Scalar> free;
         finish(free);
-        if (free.valid()) return free;
+        if (free.ok()) return free;
       }
     }
     best.iterations = iterations;

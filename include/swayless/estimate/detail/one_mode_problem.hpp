@@ -384,7 +384,7 @@ class DrivenModeProblem : public FitWindow<Scalar> {
     else if (!(zeta < Real(1)))
       r.status = IdentifyStatus::damping_out_of_range;
     else
-      r.status = IdentifyStatus::valid;
+      r.status = IdentifyStatus::ok;
   }
 
  private:

@@ -114,7 +114,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
       insert_by_cost(minima, found, at, [&](std::size_t j) { return cost[j]; });
     }
   }
-  const LevenbergMarquardtSettings<Real> settings = fit_settings<Real>(options.max_iterations);
+  const LevenbergMarquardtOptions<Real> settings = fit_settings<Real>(options.max_iterations);
   const auto evaluate = [&](const NlVec& th, NlMat& nm, NlVec& gr) { return problem.pass(th, nm, gr); };
   const auto in_domain = [&](const NlVec& th) { return problem.in_domain(th); };
   NlVec best_theta;
@@ -129,7 +129,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
     NlMat normal(nl, nl);
     NlVec gradient(nl);
     Real c = 0;
-    iterations += levenberg_marquardt(th, normal, gradient, c, evaluate, in_domain, settings);
+    iterations += levenberg_marquardt(th, normal, gradient, c, evaluate, in_domain, settings).iterations;
     if (!isfinite(c)) continue;
     const typename Problem::LinVec at = problem.last_linear();
     c = problem.residual_cost(th, at);
@@ -151,7 +151,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
   two.zeta_input_damping_sensitivity = one.zeta_input_damping_sensitivity;
   two.outliers = one.outliers;
   two.iterations = iterations;
-  if (!problem.damping_held() && two.valid() && two.zeta < Scalar(0)) clamp_negative_damping<Real>(two);
+  if (!problem.damping_held() && two.ok() && two.zeta < Scalar(0)) clamp_negative_damping<Real>(two);
   return two;
 }
 

@@ -418,7 +418,7 @@ class TwoModeProblem : public FitWindow<Scalar> {
     else if (!(z1 < Real(1)))
       r.status = IdentifyStatus::damping_out_of_range;
     else
-      r.status = IdentifyStatus::valid;
+      r.status = IdentifyStatus::ok;
   }
 
  private:

@@ -48,19 +48,29 @@ struct RigParameters {
 /// Galilean invariant). RigDamping is its old name.
 using RigDamping [[deprecated("use DampingMechanism")]] = DampingMechanism;
 
+/// The parameters' rules, reported: positive lengths (l2 ≥ 0: 0 is a single
+/// pendulum), masses and gravity, damping coefficients ≥ 0.
+template <typename Scalar>
+validate::Status check(const RigParameters<Scalar>& p, const char* who = "RigParameters") {
+  namespace check = validate::check;
+  validate::Status s;
+  if (!(s = check::positive(who, "cable_length l1", p.cable_length))) return s;
+  if (!(s = check::nonnegative(who, "sling_length l2", p.sling_length))) return s;
+  if (!(s = check::positive(who, "hook_mass m1", p.hook_mass))) return s;
+  if (!p.single() && !(s = check::positive(who, "payload_mass m2", p.payload_mass))) return s;
+  if (!(s = check::positive(who, "gravity", p.gravity))) return s;
+  if (!(s = check::nonnegative(who, "pivot_friction", p.pivot_friction))) return s;
+  if (!(s = check::nonnegative(who, "hook_friction", p.hook_friction))) return s;
+  if (!(s = check::nonnegative(who, "hook_drag", p.hook_drag))) return s;
+  if (!(s = check::nonnegative(who, "payload_drag", p.payload_drag))) return s;
+  return s;
+}
+
 namespace detail {
-/// @throws std::invalid_argument naming the parameter.
+/// check() that throws: std::invalid_argument naming the parameter.
 template <typename Scalar>
 void check_rig(const char* who, const RigParameters<Scalar>& p) {
-  validate::positive(who, "cable_length l1", p.cable_length);
-  validate::nonnegative(who, "sling_length l2", p.sling_length);
-  validate::positive(who, "hook_mass m1", p.hook_mass);
-  if (!p.single()) validate::positive(who, "payload_mass m2", p.payload_mass);
-  validate::positive(who, "gravity", p.gravity);
-  validate::nonnegative(who, "pivot_friction", p.pivot_friction);
-  validate::nonnegative(who, "hook_friction", p.hook_friction);
-  validate::nonnegative(who, "hook_drag", p.hook_drag);
-  validate::nonnegative(who, "payload_drag", p.payload_drag);
+  validate::require(check(p, who), who, "rig parameters");
 }
 }  // namespace detail
 
@@ -72,5 +82,17 @@ struct RigOptions {
   Scalar max_step = Scalar(0.02);             ///< longest step, s
   Scalar initial_step = Scalar(1e-3);         ///< first trial step, s
 };
+
+/// The tolerances' rules, reported: all positive and finite.
+template <typename Scalar>
+validate::Status check(const RigOptions<Scalar>& o, const char* who = "RigOptions") {
+  namespace check = validate::check;
+  validate::Status s;
+  if (!(s = check::positive(who, "relative_tolerance", o.relative_tolerance))) return s;
+  if (!(s = check::positive(who, "absolute_tolerance", o.absolute_tolerance))) return s;
+  if (!(s = check::positive(who, "max_step", o.max_step))) return s;
+  if (!(s = check::positive(who, "initial_step", o.initial_step))) return s;
+  return s;
+}
 
 }  // namespace swayless

@@ -196,10 +196,7 @@ class PendulumRig {
     return p;
   }
   static const RigOptions<Scalar>& checked(const RigOptions<Scalar>& o) {
-    validate::positive("PendulumRig", "relative_tolerance", o.relative_tolerance);
-    validate::positive("PendulumRig", "absolute_tolerance", o.absolute_tolerance);
-    validate::positive("PendulumRig", "max_step", o.max_step);
-    validate::positive("PendulumRig", "initial_step", o.initial_step);
+    validate::require(check(o, "PendulumRig"), "PendulumRig", "options");
     return o;
   }
 

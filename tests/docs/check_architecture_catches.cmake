@@ -1,0 +1,37 @@
+# The layout check (check_architecture.cmake) fails where it should: on copies of
+# the tree with one rule broken at a time (a layer including a higher one, a
+# header over the line limit, a forwarding header with code, a header the docs do
+# not list), each of which must make it fail with the rule's message.
+#   cmake -DSOURCE_DIR=... -DWORK_DIR=... -P check_architecture_catches.cmake
+cmake_minimum_required(VERSION 3.16)
+set(cases layering size forwarding unlisted)
+foreach(case IN LISTS cases)
+  set(root ${WORK_DIR}/${case})
+  file(REMOVE_RECURSE ${root})
+  file(MAKE_DIRECTORY ${root}/docs)
+  file(COPY ${SOURCE_DIR}/include DESTINATION ${root})
+  file(COPY ${SOURCE_DIR}/docs/architecture.md DESTINATION ${root}/docs)
+  if(case STREQUAL "layering")
+    file(APPEND ${root}/include/swayless/design/tdf.hpp "#include \"swayless/estimate/identify.hpp\"\n")
+    set(expect "includes swayless/estimate/identify.hpp")
+  elseif(case STREQUAL "size")
+    string(REPEAT "// padding\n" 800 padding)
+    file(APPEND ${root}/include/swayless/common/constants.hpp "${padding}")
+    set(expect "lines \\(at most 700")
+  elseif(case STREQUAL "forwarding")
+    file(APPEND ${root}/include/swayless/tdf.hpp "inline int extra() { return 0; }\n")
+    set(expect "one-line forwarding header")
+  else()
+    file(WRITE ${root}/include/swayless/design/unlisted.hpp "#pragma once\n")
+    set(expect "has no line in docs/architecture.md")
+  endif()
+  execute_process(COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${root} -P ${CMAKE_CURRENT_LIST_DIR}/check_architecture.cmake
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(rc EQUAL 0)
+    message(FATAL_ERROR "check_architecture.cmake passed a tree with the ${case} rule broken")
+  endif()
+  if(NOT "${out}${err}" MATCHES "${expect}")
+    message(FATAL_ERROR "check_architecture.cmake failed the ${case} case without its message (${expect}):\n${out}${err}")
+  endif()
+  message(STATUS "${case}: caught")
+endforeach()
