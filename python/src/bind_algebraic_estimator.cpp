@@ -21,11 +21,7 @@ std::string estimate_repr(const Estimate& e) {
 
 }  // namespace
 
-swayless::StepInput parse_step(const py::handle& h) {
-  using swayless::StepInput;
-  return parse_choice<StepInput>(h, "step", {{"velocity", StepInput::velocity}, {"position", StepInput::position}},
-                                 "StepInput");
-}
+swayless::StepInput parse_step(const py::handle& h) { return parse_enum<swayless::StepInput>(h, "step", "StepInput"); }
 
 void bind_algebraic_estimator(py::module_& m) {
   py::enum_<swayless::StepInput> enum_StepInput(m, "StepInput", py::arithmetic(),

@@ -39,24 +39,8 @@ void set_identify_damping(const py::handle& h, IdOptions& o) {
   o.damping_fit = DampingFit::declared;
 }
 
-/// "rest" or "estimate" (strings only). @throws TypeError / ValueError
-swayless::InitialState parse_initial_state(const py::handle& h) {
-  using swayless::InitialState;
-  return parse_choice<InitialState>(h, "initial_state",
-                                    {{"rest", InitialState::rest}, {"estimate", InitialState::estimate}});
-}
-
 /// An IdentifyStatus from its to_string() identifier (unpickling).
-swayless::IdentifyStatus parse_status(const py::handle& h) {
-  const std::string s = h.cast<std::string>();
-  for (const auto st : {swayless::IdentifyStatus::valid, swayless::IdentifyStatus::no_excitation,
-                        swayless::IdentifyStatus::not_converged, swayless::IdentifyStatus::damping_out_of_range,
-                        swayless::IdentifyStatus::too_short})
-    if (s == swayless::to_string(st)) return st;
-  throw py::value_error(
-      "status must be 'valid', 'no_excitation', 'not_converged', 'damping_out_of_range' or 'too_short', got '" + s +
-      "'");
-}
+swayless::IdentifyStatus parse_status(const py::handle& h) { return parse_enum<swayless::IdentifyStatus>(h, "status"); }
 
 /// The options shared by identify() and identify_cramer_rao_bound(). The
 /// library checks known_damping and max_iterations; the window's ends are
@@ -156,10 +140,12 @@ damping : {'auto', 'estimate', 'absolute', 'relative', 'midpoint'}, default 'aut
     the worst-case bias of either guess); 'estimate': beta fitted in
     [0, 2 zeta wn]; 'auto': estimated where the log carries it, else the
     midpoint (above). Keyword-only, as are the following.
-initial_state : {'rest', 'estimate'}, default 'estimate'
+initial_state : {'rest', 'estimate', 'detect'}, default 'estimate'
     'rest': the payload hangs still at t[0] (r = r' = 0 before any trolley
     motion); 'estimate': r(t[0]) and r'(t[0]) are fitted (a payload already
-    swinging).
+    swinging); 'detect': both are fitted and the swing kept only if it
+    explains significantly more (a chi-square test at 0.1 %;
+    initial_state_estimated says which).
 offset_known : bool, default False
     False: a constant measurement offset is fitted.
 scale_known : bool, default True
@@ -233,8 +219,8 @@ damping : {'auto', 'estimate', 'absolute', 'relative', 'midpoint'}, default 'aut
     parameter; 'auto', the model identify()'s
     rule picks at the truth (estimate if its bound on beta is <= zeta wn, else
     the midpoint). Keyword-only, as are all but t and trolley.
-initial_state : {'rest', 'estimate'}, default 'estimate'
-    As identify(): 'estimate' fits the initial swing.
+initial_state : {'rest', 'estimate', 'detect'}, default 'estimate'
+    As identify(): 'estimate' fits the initial swing ('detect': as 'estimate').
 offset_known : bool, default False
     False: the offset is fitted.
 scale_known : bool, default True
@@ -306,6 +292,8 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
              "r(t[0]), the swing when the log starts (0 with initial_state='rest')"),
       member("initial_velocity", &IdResult::initial_velocity,
              "r'(t[0]) just after t[0] (with initial_state='rest': minus the trolley's velocity jump)"),
+      member("initial_state_estimated", &IdResult::initial_state_estimated,
+             "the fit estimated the initial swing (initial_state='estimate', or 'detect' finding one)"),
       member("noise_std", &IdResult::noise_std, "s: the measurement noise std estimated from the residuals"),
       member("samples", &IdResult::samples, "samples fitted (inside the window)"),
       member("parameters", &IdResult::parameters, "p: the number of parameters fitted"),
@@ -383,7 +371,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       },
       py::arg("t"), py::arg("relative"), py::arg("trolley"), py::kw_only(),
       py::arg("damping") = py::str(identify_damping_default),
-      py::arg("initial_state") = py::str(defaults.initial_state == swayless::InitialState::rest ? "rest" : "estimate"),
+      py::arg("initial_state") = py::str(swayless::to_string(defaults.initial_state)),
       py::arg("offset_known") = defaults.offset_known, py::arg("scale_known") = defaults.scale_known,
       py::arg("known_damping") = py::none(), py::arg("initial_trolley_velocity") = defaults.initial_trolley_velocity,
       py::arg("window") = py::none(), py::arg("max_iterations") = defaults.max_iterations,
@@ -425,7 +413,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       },
       py::arg("t"), py::arg("trolley"), py::kw_only(), py::arg("wn"), py::arg("zeta"), py::arg("sigma"),
       py::arg("damping") = py::str(identify_damping_default),
-      py::arg("initial_state") = py::str(defaults.initial_state == swayless::InitialState::rest ? "rest" : "estimate"),
+      py::arg("initial_state") = py::str(swayless::to_string(defaults.initial_state)),
       py::arg("offset_known") = defaults.offset_known, py::arg("scale_known") = defaults.scale_known,
       py::arg("known_damping") = py::none(), py::arg("initial_trolley_velocity") = defaults.initial_trolley_velocity,
       py::arg("window") = py::none(), py::arg("scale") = 1.0, py::arg("offset") = 0.0,

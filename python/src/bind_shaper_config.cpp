@@ -8,15 +8,11 @@
 namespace swayless_py {
 
 swayless::LateLockPolicy parse_late_lock(const py::handle& h) {
-  using swayless::LateLockPolicy;
-  return parse_choice<LateLockPolicy>(
-      h, "late_lock", {{"postpone", LateLockPolicy::postpone}, {"stop", LateLockPolicy::stop}}, "LateLockPolicy");
+  return parse_enum<swayless::LateLockPolicy>(h, "late_lock", "LateLockPolicy");
 }
 
 swayless::EstimatorKind parse_estimator(const py::handle& h) {
-  using swayless::EstimatorKind;
-  return parse_choice<EstimatorKind>(h, "estimator",
-                                     {{"refined", EstimatorKind::refined}, {"pointwise", EstimatorKind::pointwise}});
+  return parse_enum<swayless::EstimatorKind>(h, "estimator");
 }
 
 swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
@@ -41,7 +37,7 @@ swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
   c.drive_acceleration = k.drive_acceleration;
   c.damping = parse_damping(k.damping);
   c.pre_roll = k.pre_roll;
-  c.initial_state = parse_initial_state_policy(k.initial_state);
+  c.initial_state = parse_initial_state(k.initial_state);
   c.scale_known = k.scale_known;
   c.sharp_first_ramp_up_to = k.sharp_first_ramp_up_to;
   c.second_mode = parse_second_mode(k.second_mode);

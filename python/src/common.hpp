@@ -432,27 +432,27 @@ void int_comparable(py::enum_<E>& e) {
 
 // ---- argument parsing -------------------------------------------------------------
 
-/// One of named choices: the string name of a choice, or (when `enum_name` is
-/// set) the enum value itself. @throws ValueError for an unknown name (listing
-/// the choices), TypeError for anything else.
-template <typename Enum>
-Enum parse_choice(const py::handle& h, const char* what, std::initializer_list<std::pair<const char*, Enum>> choices,
-                  const char* enum_name = nullptr) {
+/// One of named choices [first, last) of (name, value) pairs: the string name of
+/// a choice, or (when `enum_name` is set) the enum value itself. @throws
+/// ValueError for an unknown name (listing the first `listed` choices), TypeError
+/// for anything else.
+template <typename Enum, typename It>
+Enum parse_choice_in(const py::handle& h, const char* what, It first, It last, std::size_t listed,
+                     const char* enum_name) {
   // 'a', 'b' or 'c' (last_or) / 'a', 'b', 'c'
-  const auto join = [&choices](bool last_or) {
+  const auto join = [&](bool last_or) {
     std::string out;
     std::size_t i = 0;
-    for (const auto& c : choices) {
-      if (i > 0) out += (last_or && i + 1 == choices.size()) ? " or " : ", ";
-      out += std::string("'") + c.first + "'";
-      ++i;
+    for (It c = first; c != last && i < listed; ++c, ++i) {
+      if (i > 0) out += (last_or && i + 1 == listed) ? " or " : ", ";
+      out += std::string("'") + c->first + "'";
     }
     return out;
   };
   if (py::isinstance<py::str>(h)) {
     const std::string s = h.cast<std::string>();
-    for (const auto& c : choices)
-      if (s == c.first) return c.second;
+    for (It c = first; c != last; ++c)
+      if (s == c->first) return c->second;
     throw py::value_error(std::string(what) + " must be " + join(true) + ", got '" + s + "'");
   }
   if (enum_name && py::isinstance<Enum>(h)) return h.cast<Enum>();
@@ -461,35 +461,41 @@ Enum parse_choice(const py::handle& h, const char* what, std::initializer_list<s
                        py::str(py::type::of(h)).cast<std::string>());
 }
 
+/// parse_choice_in() over a list of choices (a keyword of the bindings' own, such as identify()'s damping).
+template <typename Enum>
+Enum parse_choice(const py::handle& h, const char* what, std::initializer_list<std::pair<const char*, Enum>> choices,
+                  const char* enum_name = nullptr) {
+  return parse_choice_in<Enum>(h, what, choices.begin(), choices.end(), choices.size(), enum_name);
+}
+
+/// A library enum from its names (swayless::EnumNames: the canonical names, the
+/// deprecated spellings accepted too), or the enum value itself when `enum_name` is set.
+template <typename Enum>
+Enum parse_enum(const py::handle& h, const char* what, const char* enum_name = nullptr) {
+  const auto& names = swayless::EnumNames<Enum>::names;
+  std::vector<std::pair<const char*, Enum>> choices;
+  for (const auto& n : names) choices.emplace_back(n.name, n.value);
+  return parse_choice_in<Enum>(h, what, choices.begin(), choices.end(), swayless::EnumNames<Enum>::canonical,
+                               enum_name);
+}
+
 swayless::StepInput parse_step(const py::handle& h);
 swayless::LateLockPolicy parse_late_lock(const py::handle& h);
 /// "absolute", "relative" or "midpoint" (strings only). @throws TypeError / ValueError
 inline swayless::DampingMechanism parse_damping(const py::handle& h) {
-  using swayless::DampingMechanism;
-  return parse_choice<DampingMechanism>(h, "damping",
-                                        {{"absolute", DampingMechanism::absolute},
-                                         {"relative", DampingMechanism::relative},
-                                         {"midpoint", DampingMechanism::midpoint}});
+  return parse_enum<swayless::DampingMechanism>(h, "damping");
 }
 /// "rest", "estimate" or "detect" (strings only). @throws TypeError / ValueError
-inline swayless::InitialStatePolicy parse_initial_state_policy(const py::handle& h) {
-  using swayless::InitialStatePolicy;
-  return parse_choice<InitialStatePolicy>(h, "initial_state",
-                                          {{"rest", InitialStatePolicy::rest},
-                                           {"estimate", InitialStatePolicy::estimate},
-                                           {"detect", InitialStatePolicy::detect}});
+inline swayless::InitialState parse_initial_state(const py::handle& h) {
+  return parse_enum<swayless::InitialState>(h, "initial_state");
 }
 /// "off", "on" or "automatic" (strings only). @throws TypeError / ValueError
 inline swayless::SecondMode parse_second_mode(const py::handle& h) {
-  using swayless::SecondMode;
-  return parse_choice<SecondMode>(
-      h, "second_mode", {{"off", SecondMode::off}, {"on", SecondMode::on}, {"automatic", SecondMode::automatic}});
+  return parse_enum<swayless::SecondMode>(h, "second_mode");
 }
 /// "chain" or "free" (strings only). @throws TypeError / ValueError
 inline swayless::SecondModeShare parse_second_mode_share(const py::handle& h) {
-  using swayless::SecondModeShare;
-  return parse_choice<SecondModeShare>(h, "second_mode_share",
-                                       {{"chain", SecondModeShare::chain}, {"free", SecondModeShare::free}});
+  return parse_enum<swayless::SecondModeShare>(h, "second_mode_share");
 }
 /// "refined" or "pointwise" (strings only). @throws TypeError / ValueError
 swayless::EstimatorKind parse_estimator(const py::handle& h);

@@ -19,7 +19,7 @@ _EstimatorName = Literal["refined", "pointwise"]
 _DampingName = Literal["absolute", "relative", "midpoint"]
 _IdentifyDampingName = Literal["auto", "estimate", "absolute", "relative", "midpoint"]
 _InitialStatePolicyName = Literal["rest", "estimate", "detect"]
-_InitialStateName = Literal["rest", "estimate"]
+_InitialStateName = Literal["rest", "estimate", "detect"]
 _SecondModeName = Literal["off", "on", "automatic"]
 
 class _IntEnum:
@@ -323,6 +323,8 @@ class IdentifyResult(_Value):
     def initial_position(self) -> float: ...
     @property
     def initial_velocity(self) -> float: ...
+    @property
+    def initial_state_estimated(self) -> bool: ...
     @property
     def noise_std(self) -> float: ...
     @property

@@ -115,6 +115,21 @@ def test_initial_swing_with_a_pre_roll_is_estimated():
     assert not wrong.valid or wrong.noise_std > 1e3 * max(res.noise_std, 1e-9)
 
 
+def test_detect_keeps_the_swing_only_where_the_log_shows_one():
+    rng = np.random.default_rng(3)
+    swing = 6.0
+    r0, v0 = swing * math.cos(2.0), swing * WN * math.sin(2.0)
+    for amplitude, expect in ((1.0, True), (0.0, False)):
+        t, r, trolley = step_log("absolute", start=-0.5, r0=amplitude * r0, v0=amplitude * v0)
+        y = r + 55.0 + rng.normal(0.0, 0.5, t.size)
+        res = swayless.identify(t, y, trolley, damping="absolute", initial_state="detect")
+        assert res.valid and res.initial_state_estimated is expect
+        fixed = swayless.identify(t, y, trolley, damping="absolute", initial_state="estimate" if expect else "rest")
+        # the model detect chose, fitted from another start (the other model's wn): the same minimum
+        assert abs(res.wn - fixed.wn) <= 1e-3 * res.wn_std and res.samples == fixed.samples
+        assert abs(res.wn - WN) <= 3 * res.wn_std
+
+
 def test_window_keeps_only_the_samples_inside():
     t, r, trolley = step_log("absolute", start=-0.2, stop=0.8)
     res = swayless.identify(t, r, trolley, damping="absolute", window=(0.0, 0.6))
@@ -181,7 +196,7 @@ def test_bad_options_raise_value_or_type_error():
         swayless.identify(T, R, X, damping="air")
     with pytest.raises(ValueError, match=r"got 'free'"):
         swayless.identify(T, R, X, damping="free")
-    with pytest.raises(ValueError, match=r"initial_state must be 'rest' or 'estimate', got 'moving'"):
+    with pytest.raises(ValueError, match=r"initial_state must be 'rest', 'estimate' or 'detect', got 'moving'"):
         swayless.identify(T, R, X, initial_state="moving")
     with pytest.raises(TypeError, match="damping must be the string"):
         swayless.identify(T, R, X, damping=1)
@@ -230,7 +245,8 @@ def test_bound_rejects_bad_truth_and_a_motion_without_information():
 
 FIELDS = {
     "wn", "zeta", "wn_std", "zeta_std", "wn_zeta_correlation", "offset", "offset_std", "scale", "scale_std",
-    "initial_position", "initial_velocity", "noise_std", "samples", "parameters", "iterations", "damping_clamped",
+    "initial_position", "initial_velocity", "initial_state_estimated", "noise_std", "samples", "parameters",
+    "iterations", "damping_clamped",
     "status", "outliers", "unclamped_zeta", "unclamped_wn_std", "wn_input_damping_sensitivity",
     "zeta_input_damping_sensitivity", "damping_bias_bound", "input_damping", "input_damping_std",
     "input_damping_fraction", "input_damping_fraction_std", "unclamped_input_damping", "input_damping_estimated",
