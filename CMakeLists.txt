@@ -18,7 +18,7 @@ option(SWAYLESS_BUILD_PYTHON "Build the pybind11 Python module" ${_swayless_top}
 option(SWAYLESS_WERROR "Treat warnings as errors in swayless's own targets" OFF)
 option(SWAYLESS_SANITIZE "Build swayless's own targets with AddressSanitizer + UBSan" OFF)
 option(SWAYLESS_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
-option(SWAYLESS_UNITY_BUILD "Compile swayless_tests and the Python module in unity groups (a full build in less CPU time)" ON)
+option(SWAYLESS_UNITY_BUILD "Compile swayless_tests, the Python module and crane_driver in unity groups (a full build in less CPU time)" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 include(GNUInstallDirs)

@@ -1,8 +1,20 @@
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
-add_executable(crane_driver crane_driver.cpp)
+# One concept a file (crane_driver.cpp's file comment); serial.cpp only with serial ports.
+add_executable(crane_driver crane_driver.cpp options.cpp checks.cpp plants.cpp simulated_run.cpp chain.cpp video.cpp
+               replay.cpp report_json.cpp host_json.cpp output_files.cpp text_report.cpp)
 target_link_libraries(crane_driver PRIVATE swayless_example_cli swayless_warnings nlohmann_json::nlohmann_json)
+# Unity groups: the files that run the shaper each instantiate RealTimeShaper::update and the
+# identification (about 45 s of CPU time a file at -O2), so they compile as one; the flags,
+# checks and reports as another. SWAYLESS_UNITY_BUILD=OFF compiles every file on its own.
+if(SWAYLESS_UNITY_BUILD AND CMAKE_VERSION VERSION_GREATER_EQUAL 3.18)  # GROUP mode: 3.18
+  set_target_properties(crane_driver PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  set_source_files_properties(plants.cpp simulated_run.cpp chain.cpp video.cpp replay.cpp serial.cpp
+                              PROPERTIES UNITY_GROUP crane_driver_modes)
+  set_source_files_properties(crane_driver.cpp options.cpp checks.cpp report_json.cpp host_json.cpp output_files.cpp
+                              text_report.cpp PROPERTIES UNITY_GROUP crane_driver_reports)
+endif()
 
 # The whole chain (full_chain.hpp: rendered frames -> MarkerTracker -> shaper -> SWL1 over
 # a pty -> the firmware's C core): needs OpenCV (aruco) and a POSIX pty; without them
@@ -21,7 +33,7 @@ else()
 endif()
 # --stepper /dev/ttyX: the host on a real serial port (stepper/serial_port.cpp, termios).
 if(UNIX)
-  target_sources(crane_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../stepper/serial_port.cpp)
+  target_sources(crane_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../stepper/serial_port.cpp serial.cpp)
   target_compile_definitions(crane_driver PRIVATE SWAYLESS_CRANE_DRIVER_SERIAL=1)
   # A DeviceModel (stepper/protocol.hpp) on a pseudo-terminal in wall-clock time: the
   # drive the --stepper PATH test talks to.
