@@ -10,7 +10,9 @@
 /// the options of ShaperConfig's real-rig block:
 ///
 ///     --drive-accel MM_S2  --damping absolute|relative|midpoint  --pre-roll S
-///     --initial-state rest|estimate|detect
+///     --initial-state rest|estimate|detect  --sharp-first-ramp-up-to S
+///     --command-latency S  --scale-unknown  --second-mode off|on|automatic
+///     --second-mode-share chain|free
 ///
 /// `--assume-zeta` (the old name of --known-damping) still works and prints a
 /// deprecation warning on stderr. The defaults are the library's

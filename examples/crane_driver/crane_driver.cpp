@@ -22,9 +22,11 @@
 //
 // The shaper's flags (--K, --v-max, --distance, --window, --known-damping,
 // --estimator, --sample-rate, and the real-rig ones --drive-accel, --damping,
-// --pre-roll, --initial-state) are those of examples/common/shaper_options.hpp;
-// --assume-zeta and --rate are their old names. --drive-accel is both the
-// simulated drive's limit and what the shaper is told.
+// --pre-roll, --initial-state, --sharp-first-ramp-up-to, --command-latency,
+// --scale-unknown, --second-mode, --second-mode-share) are those of
+// examples/common/shaper_options.hpp; --assume-zeta and --rate are their old
+// names. --drive-accel is both the simulated drive's limit and what the shaper
+// is told.
 //
 // The camera and the drive (docs/guide.md, "The whole rig in the loop"):
 //   --camera none          the exact swing plus --noise (default)
