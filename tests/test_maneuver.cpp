@@ -50,9 +50,10 @@ TEST_CASE("seeded random plants through the whole closed loop", "[maneuver][rand
     c.distance = 240 * (2 * T + 1.0);
     ManeuverOptions<double> o;
     o.sample_rate = 30 * wn / (2 * M_PI) + 20;  // >= 20 samples per period
-    o.jitter = (i % 2) ? 0.3 : 0.0;
+    o.interval_jitter = (i % 2) ? 0.3 : 0.0;
     o.seed = static_cast<std::uint64_t>(i);
-    INFO("plant " << i << " wn " << wn << " zeta " << zeta << " rate " << o.sample_rate << " jitter " << o.jitter);
+    INFO("plant " << i << " wn " << wn << " zeta " << zeta << " rate " << o.sample_rate << " jitter "
+                  << o.interval_jitter);
     const auto r = simulate_maneuver(LinearModePlant<double>(wn, zeta), c, o);
     REQUIRE(r.phase == ShaperPhase::finished);
     const double pulse_res = residual_amplitude(LinearModePlant<double>(wn, zeta), pulse(c.distance, 240.0));
@@ -70,7 +71,7 @@ TEST_CASE("maneuver options are validated", "[maneuver][errors]") {
   o.noise = -1;
   REQUIRE_THROWS_WITH(simulate_maneuver(LinearModePlant<double>(4.0, 0.0), rig(), o), Catch::Contains("noise"));
   o = {};
-  o.jitter = 1;
+  o.interval_jitter = 1;
   REQUIRE_THROWS_WITH(simulate_maneuver(LinearModePlant<double>(4.0, 0.0), rig(), o), Catch::Contains("jitter"));
 }
 

@@ -19,10 +19,10 @@
 
 TEST_CASE("the old include paths forward to the new headers", "[layout]") {
   using namespace swayless;
-  CHECK(pi<double> > 3.14);                                                 // validate.hpp
+  CHECK(pi<double> > 3.14);                                                  // validate.hpp
   CHECK(input_damping_fraction<double>(DampingMechanism::midpoint) == 0.5);  // driven_mode.hpp
-  CHECK(Dual<double, 2>::variable(2.0, 0).d[0] == 1.0);                     // driven_mode.hpp
-  IteratedIntegrals<double, 3> integrals;                                   // integrals.hpp
+  CHECK(Dual<double, 2>::variable(2.0, 0).d[0] == 1.0);                      // driven_mode.hpp
+  IteratedIntegrals<double, 3> integrals;                                    // integrals.hpp
   CHECK(integrals.count() == 0);
   AlgebraicOptions<double> algebraic;  // algebraic_estimator.hpp
   algebraic.magnitude = 60;
@@ -36,7 +36,7 @@ TEST_CASE("the old include paths forward to the new headers", "[layout]") {
   CHECK(profile.switch_times().size() == 5);
   const RampedProfile<double> ramped(profile, 0.1);  // ramped_profile.hpp
   CHECK(ramped.duration() > profile.duration());
-  CHECK(!to_step_segments(profile).empty());  // stepper_schedule.hpp
+  CHECK(!to_step_segments(profile).empty());       // stepper_schedule.hpp
   const SwingMode<double> mode{4.273, 0.01, 1.0};  // swing_cancellation.hpp
   CHECK(mode.alpha() > 0);
   ShaperConfig<double> config;  // shaper.hpp, which also brought identify()

@@ -270,7 +270,7 @@ TEST_CASE("shaper: refined by default, reports std, projects a negative zeta ont
       ++clamped;
       CHECK(lock.estimate.zeta == 0);
       CHECK(lock.refined.zeta == 0);
-      CHECK_FALSE(lock.refined.damping_fixed);
+      CHECK_FALSE(lock.refined.damping_known);
       // ω̂ is the unconstrained fit's; its std is widened for the constraint
       RefinedEstimator<double> copy = s.refined_estimator();
       const RefinedEstimate<double> free = copy.refine();

@@ -1,7 +1,7 @@
 // identify() with a second mode (IdentifyOptions::second_mode) on the hook-and-
 // payload rig of sim/rig.hpp: the Lagrangian double pendulum with every
 // trigonometric term, integrated by its own RK5(4), not the two-mode model the
-// fit assumes. Checked: the rig's participation factors against two analytic
+// fit assumes. Checked: the rig's first_mode_share factors against two analytic
 // sums, the fit noise-free and with noise against the two-mode Cramér–Rao bound
 // (coverage of the reported std), and that automatic keeps the one-mode fit on
 // a single pendulum.
@@ -30,7 +30,7 @@ namespace {
 // swinging `swing` mm (phase 0) from t = 0, to `samples` / 300 s.
 struct RigLog {
   std::vector<double> t, y, trolley;
-  double wn = 0, zeta = 0, w2 = 0, participation = 1;
+  double wn = 0, zeta = 0, w2 = 0, first_mode_share = 1;
 };
 
 RigLog rig_step(const RigParameters<double>& p, double speed = 240, double acceleration = 0, double step_at = 0,
@@ -53,7 +53,7 @@ RigLog rig_step(const RigParameters<double>& p, double speed = 240, double accel
   log.wn = std::hypot(lin.decay_rate(0), lin.damped_frequency(0));
   log.zeta = lin.damping_ratio(0);
   if (lin.mode_count() > 1) log.w2 = std::hypot(lin.decay_rate(1), lin.damped_frequency(1));
-  log.participation = lin.participation(0);
+  log.first_mode_share = lin.share(0);
   return log;
 }
 
@@ -81,22 +81,22 @@ std::vector<double> noisy(const std::vector<double>& y, double sigma, double off
 
 }  // namespace
 
-TEST_CASE("rig: the participation factors sum to 1 and give the static deflection", "[rig][second-mode]") {
+TEST_CASE("rig: the first_mode_share factors sum to 1 and give the static deflection", "[rig][second-mode]") {
   // Γ1 + Γ2 = 1 (a velocity jump: r' = −Δv) and Σ Γk / ωk² = (l1 + l2) / g (a
   // constant acceleration a tilts both links by a / g), for three geometries.
   for (const double l2 : {120.0, 300.0, 40.0}) {
     RigParameters<double> p;
     p.sling_length = l2;
     const RigLinearisation<double> lin(p);
-    const double g1 = lin.participation(0), g2 = lin.participation(1);
+    const double g1 = lin.share(0), g2 = lin.share(1);
     const double w1 = lin.natural_frequency(0), w2 = lin.natural_frequency(1);
     INFO("l2 " << l2 << ": Gamma " << g1 << ", " << g2);
     CHECK(std::abs(g1 + g2 - 1) < 1e-12);
     CHECK(std::abs(g1 / (w1 * w1) + g2 / (w2 * w2) - (p.cable_length + l2) / p.gravity) <
           1e-12 * (p.cable_length + l2) / p.gravity);
   }
-  CHECK(RigLinearisation<double>(RigParameters<double>{}).participation(0) == Approx(1.0494).epsilon(1e-4));
-  CHECK(RigLinearisation<double>(RigParameters<double>::single_pendulum(500)).participation(0) == 1.0);
+  CHECK(RigLinearisation<double>(RigParameters<double>{}).share(0) == Approx(1.0494).epsilon(1e-4));
+  CHECK(RigLinearisation<double>(RigParameters<double>::single_pendulum(500)).share(0) == 1.0);
 }
 
 TEST_CASE("rig: the payload's share of the first mode is fixed by the two frequencies (the chain)",
@@ -115,7 +115,7 @@ TEST_CASE("rig: the payload's share of the first mode is fixed by the two freque
         p.hook_mass = ratio * p.payload_mass;
         const RigLinearisation<double> lin(p);
         const double w1 = lin.natural_frequency(0), w2 = lin.natural_frequency(1);
-        const double g1 = lin.participation(0), g2 = lin.participation(1);
+        const double g1 = lin.share(0), g2 = lin.share(1);
         INFO("l1 " << l1 << " l2 " << l2 << " m1/m2 " << ratio << ": Gamma1 " << g1 << ", w1 " << w1 << ", w2 " << w2);
         CHECK(std::abs(g1 * w1 * w1 + g2 * w2 * w2) <= 1e-9 * w2 * w2);
         CHECK(std::abs(detail::TwoModeProblem<double>::chain_share(w1, w2) - g1) <= 1e-9 * g1);
@@ -134,8 +134,8 @@ TEST_CASE("identify: two modes on the double-pendulum rig, noise-free", "[identi
     const auto one = identify(log.t, y, log.trolley, rig_options(SecondMode::off));
     const auto two = identify(log.t, y, log.trolley, rig_options(SecondMode::on));
     INFO("speed " << speed << ": one mode: wn " << one.wn << "; two modes: wn " << two.wn << " +- " << two.wn_std
-                  << ", w2 " << two.second_wn << ", Gamma1 " << two.participation << " (rig: wn " << log.wn << ", w2 "
-                  << log.w2 << ", Gamma1 " << log.participation << ")");
+                  << ", w2 " << two.second_wn << ", Gamma1 " << two.first_mode_share << " (rig: wn " << log.wn
+                  << ", w2 " << log.w2 << ", Gamma1 " << log.first_mode_share << ")");
     REQUIRE(one.ok());
     REQUIRE(two.ok());
     CHECK_FALSE(one.second_mode);
@@ -145,7 +145,7 @@ TEST_CASE("identify: two modes on the double-pendulum rig, noise-free", "[identi
     CHECK(swayless_test::rel_err(one.wn, log.wn) > 0.03);
     CHECK(swayless_test::rel_err(two.wn, log.wn) < (linear ? 1e-4 : 5e-3));
     CHECK(swayless_test::rel_err(two.second_wn, log.w2) < (linear ? 1e-3 : 0.02));
-    CHECK(std::abs(two.participation - log.participation) < (linear ? 1e-4 : 2e-3));
+    CHECK(std::abs(two.first_mode_share - log.first_mode_share) < (linear ? 1e-4 : 2e-3));
     CHECK(std::abs(two.offset - 55) < (linear ? 1e-3 : 0.05));
     CHECK(two.parameters == 4);  // ω1, ζ1, ω2, offset; Γ1 = ω2² / (ω2² − ω1²) (the chain)
     // the gain estimated too: g free, g = 1
@@ -156,7 +156,7 @@ TEST_CASE("identify: two modes on the double-pendulum rig, noise-free", "[identi
     CHECK(free_gain.parameters == 5);
     CHECK(swayless_test::rel_err(free_gain.wn, log.wn) < (linear ? 1e-4 : 5e-3));
     CHECK(std::abs(free_gain.scale - 1) < (linear ? 1e-3 : 0.02));
-    CHECK(std::abs(free_gain.participation - log.participation) < (linear ? 1e-3 : 5e-3));
+    CHECK(std::abs(free_gain.first_mode_share - log.first_mode_share) < (linear ? 1e-3 : 5e-3));
     // the free shares: Γ1 (and with the gain, g Γ1 and g Γ2) linear parameters
     for (const bool scale_known : {true, false}) {
       IdentifyOptions<double> f = rig_options(SecondMode::on);
@@ -166,7 +166,7 @@ TEST_CASE("identify: two modes on the double-pendulum rig, noise-free", "[identi
       REQUIRE(free_share.ok());
       CHECK(free_share.parameters == (scale_known ? 5 : 6));
       CHECK(swayless_test::rel_err(free_share.wn, log.wn) < (linear ? 1e-4 : 5e-3));
-      CHECK(std::abs(free_share.participation - log.participation) < (linear ? 1e-3 : 5e-3));
+      CHECK(std::abs(free_share.first_mode_share - log.first_mode_share) < (linear ? 1e-3 : 5e-3));
     }
   }
 }
@@ -184,13 +184,13 @@ TEST_CASE("identify: two modes behind a ramping drive, noise-free: the true basi
       o.offset_known = offset_known;
       const auto two = identify(log.t, log.y, log.trolley, o);
       INFO(acceleration << " mm/s^2, offset known " << offset_known << ": wn " << two.wn << ", w2 " << two.second_wn
-                        << ", Gamma1 " << two.participation << " (rig: wn " << log.wn << ", w2 " << log.w2
-                        << ", Gamma1 " << log.participation << ")");
+                        << ", Gamma1 " << two.first_mode_share << " (rig: wn " << log.wn << ", w2 " << log.w2
+                        << ", Gamma1 " << log.first_mode_share << ")");
       REQUIRE(two.ok());
       CHECK(two.second_mode);
       CHECK(swayless_test::rel_err(two.wn, log.wn) < 1e-3);
       CHECK(swayless_test::rel_err(two.second_wn, log.w2) < 5e-3);
-      CHECK(std::abs(two.participation - log.participation) < 2e-3);
+      CHECK(std::abs(two.first_mode_share - log.first_mode_share) < 2e-3);
     }
 }
 
@@ -234,7 +234,7 @@ TEST_CASE("identify: two modes with 0.5 mm noise: efficient, honest, Gamma1 reco
   truth.zeta = log.zeta;
   truth.offset = 55;
   truth.second_wn = log.w2;
-  truth.participation = log.participation;
+  truth.first_mode_share = log.first_mode_share;
   const double sigma = 0.5;
   const double crlb = cramer_rao_bound(log.t, log.trolley, o, truth, sigma).wn_std;
   DrivenModeTruth<double> one_truth = truth;
@@ -251,7 +251,7 @@ TEST_CASE("identify: two modes with 0.5 mm noise: efficient, honest, Gamma1 reco
     const double e = r.wn - log.wn;
     sum += e;
     sum2 += e * e;
-    gamma_sum += r.participation;
+    gamma_sum += r.first_mode_share;
     covered += std::abs(e) <= 1.96 * r.wn_std;
     IdentifyOptions<double> a = o;
     a.second_mode = SecondMode::automatic;
@@ -260,8 +260,8 @@ TEST_CASE("identify: two modes with 0.5 mm noise: efficient, honest, Gamma1 reco
   const double n = runs, bias = sum / n, rms = std::sqrt(sum2 / n), coverage = covered / n;
   INFO("two-mode CRLB " << 100 * crlb / log.wn << " % (one-mode " << 100 * crlb_one / log.wn << " %), RMS error "
                         << 100 * rms / log.wn << " %, bias " << 100 * bias / log.wn << " %, coverage " << coverage
-                        << ", mean Gamma1 " << gamma_sum / n << " (rig " << log.participation << "), automatic chose "
-                        << selected << "/" << runs);
+                        << ", mean Gamma1 " << gamma_sum / n << " (rig " << log.first_mode_share
+                        << "), automatic chose " << selected << "/" << runs);
   CHECK(crlb > crlb_one);  // the second mode's parameters cost information
   // near-efficient: the RMS error (bias included) within 1.3 of the bound. The
   // non-linear fit on 0.6 s has a finite-sample bias (+1.3 % here, +1.25 % over
@@ -269,7 +269,7 @@ TEST_CASE("identify: two modes with 0.5 mm noise: efficient, honest, Gamma1 reco
   // mean is not checked against the bound.
   CHECK(rms <= 1.3 * crlb);
   CHECK(coverage >= 0.85);
-  CHECK(std::abs(gamma_sum / n - log.participation) < 0.01);
+  CHECK(std::abs(gamma_sum / n - log.first_mode_share) < 0.01);
   // automatic's power on this rig: the one-mode bias (−5 %) against the
   // test's σ (√(σ²two − σ²one) ≈ 1.5 %) is a noncentrality of ~12 for χ²₁
   CHECK(selected >= runs / 2);

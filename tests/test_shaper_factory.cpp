@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "swayless/shaper/real_time_shaper.hpp"
+#include "swayless/core.hpp"
 #include "test_helpers.hpp"
 
 using namespace swayless;
@@ -54,10 +54,10 @@ std::vector<Mutation<Scalar>> bad_configs() {
       {"sharp_first_ramp_up_to NaN", [nan](C& c) { c.sharp_first_ramp_up_to = nan; }},
       {"damping 7", [](C& c) { c.damping = static_cast<DampingMechanism>(7); }},
       {"pre_roll < 0", [](C& c) { c.pre_roll = Scalar(-1); }},
-      {"initial_state 9", [](C& c) { c.initial_state = static_cast<InitialStatePolicy>(9); }},
+      {"initial_state 9", [](C& c) { c.initial_state = static_cast<InitialState>(9); }},
       {"second_mode 5", [](C& c) { c.second_mode = static_cast<SecondMode>(5); }},
       {"command_latency < 0", [](C& c) { c.command_latency = Scalar(-0.01); }},
-      {"initial_state estimate without a pre-roll", [](C& c) { c.initial_state = InitialStatePolicy::estimate; }},
+      {"initial_state estimate without a pre-roll", [](C& c) { c.initial_state = InitialState::estimate; }},
       {"the first step travels past the limit", [](C& c) { c.identification_travel_limit = Scalar(0.05); }},
   };
 }
@@ -183,4 +183,109 @@ TEST_CASE("set_fatal_handler returns the previous handler; null restores the def
   const FatalHandler original = set_fatal_handler(mine);
   CHECK(set_fatal_handler(nullptr) == mine);
   CHECK(set_fatal_handler(original) == original);  // null installed the default, which is the original
+}
+
+namespace {
+/// Every enumerator of E round-trips through its name; a cast integer that is no
+/// enumerator has no name, fails one_of with the list of names, and no text
+/// outside the table parses.
+template <typename E>
+void check_enum_names(std::initializer_list<E> all, const char* choices) {
+  for (const E e : all) {
+    const std::string name = to_string(e);
+    INFO(name);
+    CHECK(name != "unknown");
+    E back = static_cast<E>(99);
+    CHECK(from_string(name, back));
+    CHECK(back == e);
+    CHECK(is_enumerator(e));
+    CHECK(validate::check::one_of("who", "what", e).ok());
+  }
+  const E bad = static_cast<E>(99);
+  CHECK(std::string(to_string(bad)) == "unknown");
+  CHECK_FALSE(is_enumerator(bad));
+  CHECK(validate::check::one_of("who", "what", bad).message ==
+        std::string("who: what must be ") + choices + ", got 99");
+  E untouched = *all.begin();
+  CHECK_FALSE(from_string("no such name", untouched));
+  CHECK(untouched == *all.begin());
+  CHECK(enum_choices<E>() == choices);
+}
+}  // namespace
+
+TEST_CASE("every public enum has one table of names: to_string, from_string, one_of", "[enum][factory]") {
+  check_enum_names({DampingMechanism::absolute, DampingMechanism::relative, DampingMechanism::midpoint},
+                   "absolute, relative or midpoint");
+  check_enum_names({InitialState::rest, InitialState::estimate, InitialState::detect}, "rest, estimate or detect");
+  check_enum_names({DampingFit::declared, DampingFit::estimated, DampingFit::automatic},
+                   "declared, estimated or automatic");
+  check_enum_names({SecondMode::off, SecondMode::on, SecondMode::automatic}, "off, on or automatic");
+  check_enum_names({SecondModeShare::chain, SecondModeShare::free}, "chain or free");
+  check_enum_names({IdentifyStatus::ok, IdentifyStatus::no_excitation, IdentifyStatus::not_converged,
+                    IdentifyStatus::damping_out_of_range, IdentifyStatus::too_short},
+                   "ok, no_excitation, not_converged, damping_out_of_range or too_short");
+  check_enum_names({EstimateStatus::not_yet_valid, EstimateStatus::ok, EstimateStatus::singular,
+                    EstimateStatus::nonpositive_stiffness, EstimateStatus::damping_out_of_range,
+                    EstimateStatus::rejected_sample, EstimateStatus::too_uncertain},
+                   "not_yet_valid, ok, singular, nonpositive_stiffness, damping_out_of_range, rejected_sample or "
+                   "too_uncertain");
+  check_enum_names({StepInput::velocity, StepInput::position}, "velocity or position");
+  check_enum_names({SampleStatus::ok, SampleStatus::rejected_time, SampleStatus::rejected_value},
+                   "ok, rejected_time or rejected_value");
+  check_enum_names({DesignStatus::ok, DesignStatus::natural_frequency_not_positive, DesignStatus::damping_out_of_range,
+                    DesignStatus::gain_out_of_range, DesignStatus::negative_amplitude,
+                    DesignStatus::extra_periods_out_of_range, DesignStatus::not_representable},
+                   "ok, natural_frequency_not_positive, damping_out_of_range, gain_out_of_range, negative_amplitude, "
+                   "extra_periods_out_of_range or not_representable");
+  check_enum_names({LateLockPolicy::postpone, LateLockPolicy::stop}, "postpone or stop");
+  check_enum_names({EstimatorKind::refined, EstimatorKind::pointwise}, "refined or pointwise");
+  check_enum_names({ShaperPhase::identifying, ShaperPhase::shaping, ShaperPhase::finished, ShaperPhase::faulted},
+                   "identifying, shaping, finished or faulted");
+  check_enum_names(
+      {LevenbergMarquardtStatus::ok, LevenbergMarquardtStatus::stalled, LevenbergMarquardtStatus::iteration_limit},
+      "ok, stalled or iteration_limit");
+  // success is spelled ok; the older spellings still parse, to the same value
+  EstimateStatus es = EstimateStatus::singular;
+  CHECK((from_string("valid", es) && es == EstimateStatus::ok));
+  IdentifyStatus is = IdentifyStatus::too_short;
+  CHECK((from_string("valid", is) && is == IdentifyStatus::ok));
+  SampleStatus ss = SampleStatus::rejected_time;
+  CHECK((from_string("accepted", ss) && ss == SampleStatus::ok));
+  ShaperFault sf = ShaperFault::sample_timeout;
+  CHECK((from_string("none", sf) && sf == ShaperFault::ok));
+  CHECK(std::string(to_string(ShaperFault::ok)) == "ok");
+  CHECK(std::string(to_string(ShaperFault::fit_buffer_full)) == "fit_buffer_full");
+}
+
+TEST_CASE("every options struct checks itself with the rules its constructor throws on", "[factory]") {
+  IdentifyOptions<double> io;
+  io.damping = static_cast<DampingMechanism>(7);  // was never range-checked: silently the midpoint
+  CHECK(check(io, "identify").message == "identify: damping must be absolute, relative or midpoint, got 7");
+  CHECK_THROWS_WITH(validate_identify_options("identify", io), check(io, "identify").message);
+  io = {};
+  io.initial_state = static_cast<InitialState>(5);
+  CHECK(check(io).message == "IdentifyOptions: initial_state must be rest, estimate or detect, got 5");
+  io = {};
+  io.window = std::make_pair(1.0, 0.5);
+  CHECK(check(io).message.find("window end must be after the window start 1") != std::string::npos);
+
+  RefinedOptions<double> ro;
+  ro.magnitude = 60;
+  CHECK(check(ro).ok());
+  ro.capacity = 3;
+  CHECK(check(ro).message == thrown_message([&] { RefinedEstimator<double>{ro}; }));
+  CHECK(check(ro).message.find("capacity") != std::string::npos);
+
+  AlgebraicOptions<double> ao;
+  ao.input = static_cast<StepInput>(4);
+  CHECK(check(ao).message == thrown_message([&] { AlgebraicEstimator<double>{ao}; }));
+  CHECK(check(ao).message == "AlgebraicEstimator: step input must be velocity or position, got 4");
+
+  ShaperConfig<double> sc;
+  sc.estimator = static_cast<EstimatorKind>(3);
+  CHECK(check(sc).message == "RealTimeShaper: estimator must be refined or pointwise, got 3");
+  CHECK(check(sc).message == thrown_message([&] { RealTimeShaper<double>{sc}; }));
+  sc = {};
+  sc.late_lock = static_cast<LateLockPolicy>(2);
+  CHECK(check(sc).message == "RealTimeShaper: late_lock must be postpone or stop, got 2");
 }

@@ -372,7 +372,7 @@ TEST_CASE("an acceleration-limited drive on the Lagrangian rig: the first ramp a
       c.drive_acceleration = accel;
       if (swing > 0) {
         c.pre_roll = 0.5;
-        c.initial_state = InitialStatePolicy::estimate;
+        c.initial_state = InitialState::estimate;
       }
       RigPlant<double> plant(p, accel);
       if (swing > 0) plant.swing(swing, 1.3);
@@ -399,7 +399,7 @@ TEST_CASE("an acceleration-limited drive on the Lagrangian rig: the first ramp a
 TEST_CASE("an already swinging payload: the move cancels the swing it had and the one it excites",
           "[shaper][rig][swing]") {
   const double phases[] = {0.0, 1.3, 2.6, 3.9, 5.2};
-  for (const auto policy : {InitialStatePolicy::estimate, InitialStatePolicy::detect}) {
+  for (const auto policy : {InitialState::estimate, InitialState::detect}) {
     for (const double phase : phases) {
       for (const double accel : {0.0, 2000.0, 800.0}) {
         CAPTURE(to_string(policy), phase, accel);
@@ -447,7 +447,7 @@ TEST_CASE("command_latency: no switch earlier than the lock plus the latency", "
       CAPTURE(latency, phase);
       ShaperConfig<double> c = rig_config();
       c.pre_roll = 0.5;
-      c.initial_state = InitialStatePolicy::estimate;
+      c.initial_state = InitialState::estimate;
       c.command_latency = latency;
       RigPlant<double> plant(p);
       plant.swing(6, phase);
@@ -487,7 +487,7 @@ TEST_CASE("a filter designed for a payload at rest leaves an initial swing swing
   // the reference the previous case improves on: the same swing, the paper's design
   ShaperConfig<double> c = rig_config();
   c.pre_roll = 0.5;
-  c.initial_state = InitialStatePolicy::estimate;
+  c.initial_state = InitialState::estimate;
   Rig rig;
   rig.r0 = 6;
   const RigRun cancelled = run(c, rig);
@@ -503,7 +503,7 @@ TEST_CASE("a filter designed for a payload at rest leaves an initial swing swing
 TEST_CASE("detect keeps the paper's design for a payload at rest", "[shaper][rig][swing]") {
   ShaperConfig<double> c = rig_config();
   c.pre_roll = 0.5;
-  c.initial_state = InitialStatePolicy::detect;
+  c.initial_state = InitialState::detect;
   Rig rig;
   rig.noise = 0.5;
   int swings_seen = 0;
@@ -539,7 +539,7 @@ TEST_CASE("backward moves on a real rig mirror the forward ones", "[shaper][rig]
   c.distance = -600;
   c.drive_acceleration = 2000;
   c.pre_roll = 0.5;
-  c.initial_state = InitialStatePolicy::estimate;
+  c.initial_state = InitialState::estimate;
   Rig rig;
   rig.r0 = 4;
   rig.v0 = 10;
@@ -572,7 +572,7 @@ TEST_CASE("real-rig options are validated", "[shaper][rig][validation]") {
   c.pre_roll = -0.1;
   CHECK_THAT(message(c), Catch::Contains("pre_roll") && Catch::Contains("-0.1"));
   c = rig_config();
-  c.initial_state = InitialStatePolicy::estimate;
+  c.initial_state = InitialState::estimate;
   CHECK_THAT(message(c), Catch::Contains("pre_roll") && Catch::Contains("estimate"));
   c = rig_config();
   c.damping = static_cast<DampingMechanism>(7);
@@ -583,7 +583,7 @@ TEST_CASE("the real-rig update path does not allocate", "[shaper][rig][alloc]") 
   ShaperConfig<double> c = rig_config();
   c.drive_acceleration = 2000;
   c.pre_roll = 0.5;
-  c.initial_state = InitialStatePolicy::detect;
+  c.initial_state = InitialState::detect;
   RealTimeShaper<double> sh(c);
   Rig rig;
   rig.r0 = 3;

@@ -226,7 +226,7 @@ enum class Outcome { valid, flagged, invalid };
 // its values are included in the statistics. Anything else: no estimate (counted).
 Outcome classify(EstimateStatus s, double wn, double zeta) {
   if (!std::isfinite(wn) || !(wn > 0)) return Outcome::invalid;
-  if (s == EstimateStatus::valid) return Outcome::valid;
+  if (s == EstimateStatus::ok) return Outcome::valid;
   if (s == EstimateStatus::damping_out_of_range && std::isfinite(zeta) && zeta < 0) return Outcome::flagged;
   return Outcome::invalid;
 }
@@ -403,7 +403,7 @@ CellResult run_cell(const Config& cfg, const Scenario& sc, int runs, Progress& p
 
   auto check_refined = [&](const swayless::RefinedEstimate<double>& r) {
     if (!std::isfinite(r.wn) || !std::isfinite(r.zeta) || !std::isfinite(r.wn_std)) ++res.refined_nan;
-    if (r.valid() && !(r.wn > 0 && r.zeta >= 0 && r.zeta < 1 && std::isfinite(r.wn_std)))
+    if (r.ok() && !(r.wn > 0 && r.zeta >= 0 && r.zeta < 1 && std::isfinite(r.wn_std)))
       ++res.refined_unflagged_invalid;
   };
 

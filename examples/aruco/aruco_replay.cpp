@@ -264,7 +264,7 @@ int main(int argc, char** argv) {
   int code = 0;
   if (o.expect_wn && (!lock.locked || !(std::abs(lock.estimate.wn / *o.expect_wn - 1) <= o.tolerance))) code = 1;
   if (o.max_rms_mm && (err_n == 0 || !(rms <= *o.max_rms_mm))) code = 1;
-  if (!lock.locked || shaper->fault() != ShaperFault::none) code = 1;
+  if (!lock.locked || shaper->fault() != ShaperFault::ok) code = 1;
   if (o.json) {
     auto num = [](double v) {
       if (!std::isfinite(v)) return std::string("null");
@@ -299,7 +299,7 @@ int main(int argc, char** argv) {
   std::cout << "locked at t = " << lock.time << " s: wn = " << lock.estimate.wn
             << " rad/s, zeta = " << lock.estimate.zeta << (sc.known_damping ? " (assumed)" : "") << ", condition "
             << lock.estimate.condition << ", std(wn) " << wn_std << " rad/s\n";
-  if (shaper->fault() != ShaperFault::none) {
+  if (shaper->fault() != ShaperFault::ok) {
     std::cout << "shaper fault: " << to_string(shaper->fault()) << "\n";
     return 1;
   }

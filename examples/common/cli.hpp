@@ -9,6 +9,8 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <swayless/common/enum_names.hpp>
+#include <type_traits>
 
 namespace swayless::examples {
 
@@ -39,5 +41,33 @@ constexpr int exit_bad_input = 2;
 inline const CLI::Validator non_empty(
     [](std::string& s) -> std::string { return s.empty() ? "needs a number, got an empty value" : std::string(); }, "",
     "NON_EMPTY");
+
+/// The canonical names of a library enum in CLI11's choice syntax, "{a,b,c}".
+template <typename E>
+std::string enum_choice_list() {
+  std::string names = "{";
+  for (std::size_t i = 0; i < EnumNames<E>::canonical; ++i)
+    names += (i > 0 ? "," : "") + std::string(EnumNames<E>::names[i].name);
+  return names + "}";
+}
+
+/// Registers `--flag` for a library enum: one of its names (swayless::from_string:
+/// the canonical names, the deprecated spellings accepted; "x not in {a,b,c}"
+/// otherwise), stored into `value` as it is parsed; the help shows the names and
+/// the default by name.
+template <typename E>
+CLI::Option* add_enum_option(CLI::App& app, const std::string& flag, E& value, const std::string& help) {
+  const std::string names = enum_choice_list<E>();
+  const CLI::Validator named(
+      [names](std::string& s) -> std::string {
+        E e{};
+        return from_string(s, e) ? std::string() : s + " not in " + names;
+      },
+      names, "ENUM");
+  return app.add_option_function<std::string>(
+                flag, [&value](const std::string& s) { from_string(s, value); }, help)
+      ->check(named)
+      ->default_str(to_string(value));
+}
 
 }  // namespace swayless::examples

@@ -139,10 +139,8 @@ class ShaperOptions {
           std::cerr << program_ << ": warning: --assume-zeta is deprecated, use --known-damping\n";
         })
         ->excludes(known);
-    app.add_option("--estimator", estimator_,
-                   "refined: least-squares fit at lock (default); pointwise: the paper's eq. 21 solve at lock")
-        ->check(CLI::IsMember({to_string(EstimatorKind::refined), to_string(EstimatorKind::pointwise)}))
-        ->capture_default_str();
+    add_enum_option(app, "--estimator", config_.estimator,
+                    "refined: least-squares fit at lock (default); pointwise: the paper's eq. 21 solve at lock");
     add_sample_rate_option(app, sample_rate_, "measurement rate, Hz");
   }
 
@@ -152,22 +150,16 @@ class ShaperOptions {
                    "the drive's acceleration limit, mm/s^2, declared to the shaper: every velocity change is then a "
                    "ramp of one duration (default: an ideal drive, velocity steps)")
         ->check(non_empty);
-    app.add_option("--damping", damping_,
-                   "where the shaper assumes the damping acts: absolute (air drag, the paper's eq. 15), relative "
-                   "(on the swing), midpoint (not known)")
-        ->check(CLI::IsMember({to_string(DampingMechanism::absolute), to_string(DampingMechanism::relative),
-                               to_string(DampingMechanism::midpoint)}))
-        ->capture_default_str();
+    add_enum_option(app, "--damping", config_.damping,
+                    "where the shaper assumes the damping acts: absolute (air drag, the paper's eq. 15), relative "
+                    "(on the swing), midpoint (not known)");
     app.add_option("--pre-roll", config_.pre_roll,
                    "seconds the shaper watches the payload (commanding 0) before it steps; times count from its start")
         ->check(non_empty)
         ->capture_default_str();
-    app.add_option("--initial-state", initial_state_,
-                   "the payload at the start: rest, estimate (it may swing; needs --pre-roll), detect (estimate the "
-                   "swing only if the pre-roll shows one)")
-        ->check(CLI::IsMember({to_string(InitialStatePolicy::rest), to_string(InitialStatePolicy::estimate),
-                               to_string(InitialStatePolicy::detect)}))
-        ->capture_default_str();
+    add_enum_option(app, "--initial-state", config_.initial_state,
+                    "the payload at the start: rest, estimate (it may swing; needs --pre-roll), detect (estimate the "
+                    "swing only if the pre-roll shows one)");
     app.add_option("--sharp-first-ramp-up-to", config_.sharp_first_ramp_up_to,
                    "with --drive-accel: the first step ramps at the drive's limit only while v_max/accel is at most "
                    "S seconds (a slower drive ramps every change over v_max/accel)")
@@ -180,17 +172,12 @@ class ShaperOptions {
     app.add_flag("--scale-unknown", scale_unknown_,
                  "the measurement's gain is unknown and estimated with the mode (arbitrary units, or the payload's "
                  "share of the first mode on a hook-and-payload rig)");
-    app.add_option("--second-mode", second_mode_,
-                   "a second mode of the same input in the lock-time fit (a hook-and-payload rig): off, on, "
-                   "automatic (fitted where the log resolves it and it explains significantly more)")
-        ->check(
-            CLI::IsMember({to_string(SecondMode::off), to_string(SecondMode::on), to_string(SecondMode::automatic)}))
-        ->capture_default_str();
-    app.add_option("--second-mode-share", second_mode_share_,
-                   "the two-mode fit's share of the first mode: chain (fixed by the two frequencies: the camera on "
-                   "the payload of a hook-and-payload rig), free (fitted: a marker anywhere else)")
-        ->check(CLI::IsMember({to_string(SecondModeShare::chain), to_string(SecondModeShare::free)}))
-        ->capture_default_str();
+    add_enum_option(app, "--second-mode", config_.second_mode,
+                    "a second mode of the same input in the lock-time fit (a hook-and-payload rig): off, on, "
+                    "automatic (fitted where the log resolves it and it explains significantly more)");
+    add_enum_option(app, "--second-mode-share", config_.second_mode_share,
+                    "the two-mode fit's share of the first mode: chain (fixed by the two frequencies: the camera on "
+                    "the payload of a hook-and-payload rig), free (fitted: a marker anywhere else)");
   }
 
   /// The ShaperConfig of the parsed options, as the library accepts it: RealTimeShaper
@@ -203,19 +190,8 @@ class ShaperOptions {
     const std::vector<double> w = parse_number_pair(window_, "--window");
     c.window_start = w[0];
     c.window_end = w[1];
-    c.estimator = estimator_ == to_string(EstimatorKind::pointwise) ? EstimatorKind::pointwise : EstimatorKind::refined;
-    for (const DampingMechanism m :
-         {DampingMechanism::absolute, DampingMechanism::relative, DampingMechanism::midpoint})
-      if (damping_ == to_string(m)) c.damping = m;
-    for (const InitialStatePolicy p :
-         {InitialStatePolicy::rest, InitialStatePolicy::estimate, InitialStatePolicy::detect})
-      if (initial_state_ == to_string(p)) c.initial_state = p;
     c.scale_known = !scale_unknown_;
     c.command_latency = command_latency_.value_or(c.command_latency);
-    for (const SecondMode m : {SecondMode::off, SecondMode::on, SecondMode::automatic})
-      if (second_mode_ == to_string(m)) c.second_mode = m;
-    c.second_mode_share =
-        second_mode_share_ == to_string(SecondModeShare::free) ? SecondModeShare::free : SecondModeShare::chain;
     RealTimeShaper<double>{c};  // the library's checks, before the window is used below
     // the fit keeps every sample from the shaper's start: the pre-roll's too
     if (c.estimator == EstimatorKind::refined) c.capacity = fit_buffer(c.pre_roll, c.window_end);
@@ -243,13 +219,8 @@ class ShaperOptions {
   std::string program_;
   ShaperConfig<double> config_;
   std::string window_;
-  std::string estimator_ = to_string(ShaperConfig<double>{}.estimator);
-  std::string damping_ = to_string(ShaperConfig<double>{}.damping);
-  std::string initial_state_ = to_string(ShaperConfig<double>{}.initial_state);
   bool scale_unknown_ = false;
   std::optional<double> command_latency_;
-  std::string second_mode_ = to_string(ShaperConfig<double>{}.second_mode);
-  std::string second_mode_share_ = to_string(ShaperConfig<double>{}.second_mode_share);
   double sample_rate_ = 300;  // Hz, the paper's camera
 };
 

@@ -65,7 +65,7 @@ swayless::ManeuverResult<double> run_chain(const CranePlant& plant, swayless::Sh
   co.offset = o.offset.value_or(0.0);
   co.sample_rate = o.shaper.sample_rate();
   co.frame_drop = o.frame_drop;
-  co.timestamp_jitter = o.jitter;
+  co.timestamp_jitter = o.timestamp_jitter;
   co.wire_error = o.wire_error;
   co.seed = o.seed;
   FullChainReport rep;

@@ -156,7 +156,7 @@ void check_serial_flags(const Options& o) {
       "plus --noise and --offset)";
   if (o.outliers != 0) fail("--outliers " + show_number(o.outliers) + needs);
   if (o.frame_drop != 0) fail("--frame-drop " + show_number(o.frame_drop) + needs);
-  if (o.jitter != 0) fail("--jitter " + show_number(o.jitter) + needs);
+  if (o.timestamp_jitter != 0) fail("--jitter " + show_number(o.timestamp_jitter) + needs);
   if (o.encoder) fail("--encoder " + *o.encoder + needs);
   if (o.log_path || o.plot_dir) fail(std::string(o.log_path ? "--log" : "--plot") + needs);
 }

@@ -59,7 +59,7 @@ def study(driver, flags, seeds):
     for seed in seeds:
         r = run(driver, flags, seed)
         est, truth = r["estimate"], r["plant"]["wn"]
-        if est.get("wn") is None or est.get("wn_std") is None or not r["lock"] or est.get("status") != "valid":
+        if est.get("wn") is None or est.get("wn_std") is None or not r["lock"] or est.get("status") != "ok":
             failed += 1
             continue
         e = est["wn"] - truth

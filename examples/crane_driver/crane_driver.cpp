@@ -95,7 +95,9 @@ void emit(const nlohmann::json& j, const Options& o, void (*print)(const nlohman
     print(j);
 }
 
-bool shaper_ok(const nlohmann::json& j) { return j["shaper"]["fault"].get<std::string>() == "none"; }
+bool shaper_ok(const nlohmann::json& j) {
+  return j["shaper"]["fault"].get<std::string>() == swayless::to_string(swayless::ShaperFault::ok);
+}
 
 /// A recorded or live camera (--camera video:DIR, realsense): exit 3 on a shaper fault
 /// or a real drive's move that did not complete.

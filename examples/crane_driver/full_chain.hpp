@@ -379,7 +379,7 @@ ManeuverResult<double> run_full_chain(Plant plant, const ShaperConfig<double>& c
     (void)shaper.update(shaper.end_time(), std::numeric_limits<double>::quiet_NaN());
   r.lock = shaper.lock_info();
   r.phase = shaper.phase();
-  if (shaper.fault() == ShaperFault::none && shaper.lock_info().locked) {
+  if (shaper.fault() == ShaperFault::ok && shaper.lock_info().locked) {
     r.switch_times.assign(shaper.switch_times().begin(), shaper.switch_times().end());
     r.velocities.assign(shaper.velocities().begin(), shaper.velocities().end());
   }

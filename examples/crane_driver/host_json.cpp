@@ -34,7 +34,7 @@ nlohmann::json dry_run_json(const Options& o, const swayless::ShaperConfig<doubl
   std::vector<HostLine> lines =
       maneuver_lines(shaper.first_step_velocity(), config.pre_roll, t_lock, from_step, stepper::LinkConfig{},
                      shaper.ramp_time(), config.drive_acceleration ? shaper.first_ramp_time() : 0.0);
-  if (lk.locked && lk.fault != ShaperFault::none)
+  if (lk.locked && lk.fault != ShaperFault::ok)
     lines.push_back({lk.time, "stop", stepper::encode_stop(stepper::parse_line(lines.back().line).message.seq + 1)});
   StaircaseExtent e;
   if (from_step) e = staircase_extent(staircase_from_start(*from_step, config.pre_roll));

@@ -74,7 +74,8 @@ void add_crane_options(CLI::App& app, Options& o) {
       ->capture_default_str();
   add_number(app, "--frame-drop", o.frame_drop, "probability that a camera frame is lost, in [0, 1)")
       ->capture_default_str();
-  add_number(app, "--jitter", o.jitter, "camera time stamps off by up to +-S seconds (uniform)")->capture_default_str();
+  add_number(app, "--jitter", o.timestamp_jitter, "camera time stamps off by up to +-S seconds (uniform)")
+      ->capture_default_str();
   app.add_option("--encoder", o.encoder,
                  "feed the shaper the simulated trolley position (default: on for double and single, off otherwise)")
       ->check(CLI::IsMember({"on", "off"}));

@@ -33,7 +33,7 @@ struct Options {
   double swing_phase = 0;                // rad
   std::string rig_damping = "absolute";  // the simulated rig's mechanism
   double frame_drop = 0;                 // probability a frame is lost
-  double jitter = 0;                     // s, +- uniform time stamp error
+  double timestamp_jitter = 0;           // --jitter, s: +- uniform time stamp error (ManeuverOptions::timestamp_jitter)
   std::optional<std::string> encoder;    // on|off; unset: on for the rig plants
   // the rig in the loop (full_chain.hpp)
   std::string camera = "none";                   // synthetic | none | video:DIR | realsense

@@ -47,7 +47,7 @@ PlantInfo rig_info(const swayless::RigLinearisation<double>& lin, double request
   if (lin.mode_count() > 1) {
     info.second_wn = std::hypot(lin.decay_rate(1), lin.damped_frequency(1));
     info.second_zeta = lin.damping_ratio(1);
-    info.participation = lin.participation(0);
+    info.first_mode_share = lin.share(0);
   }
   return info;
 }
@@ -131,7 +131,7 @@ double driven_crlb_on(const Plant& plant, const swayless::ManeuverResult<double>
   truth.wn = info.wn;
   truth.zeta = info.zeta;
   truth.second_wn = info.second_wn;
-  truth.participation = info.participation;
+  truth.first_mode_share = info.first_mode_share;
   truth.offset = o.offset.value_or(0.0);
   std::tie(truth.initial_position, truth.initial_velocity) = initial_swing_state(plant);
   try {

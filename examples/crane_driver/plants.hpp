@@ -27,7 +27,7 @@ struct PlantInfo {
   double wn_undamped = 0;   ///< the rig's undamped ω1 (= wn for linear and pendulum)
   double requested_wn = 0;  ///< --wn (or its default), as the messages name it
   std::optional<double> second_wn, second_zeta;
-  double participation = 1;  ///< Γ1, the first mode's share of the payload's response (rig.hpp)
+  double first_mode_share = 1;  ///< Γ1, the first mode's share of the payload's response (rig.hpp)
 };
 
 /// One of the plants, at its state at the start.

@@ -31,13 +31,13 @@ nlohmann::json second_mode_json(const swayless::LockInfo<double>& lk, const sway
   const auto& id = lk.identified;
   return {{"setting", to_string(config.second_mode)},
           {"share", to_string(config.second_mode_share)},
-          {"share_from_frequencies", lk.driven_model && id.participation_from_frequencies},
+          {"share_from_frequencies", lk.driven_model && id.share_from_frequencies},
           {"fitted", lk.driven_model && id.second_mode},
           {"wn", id.second_mode ? num(id.second_wn) : nlohmann::json(nullptr)},
           {"wn_std", id.second_mode ? num(id.second_wn_std) : nlohmann::json(nullptr)},
-          {"participation", num(id.participation)},
-          {"participation_std", num(id.participation_std)},
-          {"true_participation", info.participation},
+          {"first_mode_share", num(id.first_mode_share)},
+          {"first_mode_share_std", num(id.first_mode_share_std)},
+          {"true_first_mode_share", info.first_mode_share},
           {"statistic", num(id.second_mode_statistic)},
           {"p_value", num(id.second_mode_p_value)}};
 }
@@ -50,7 +50,7 @@ nlohmann::json estimate_json(const Options& o, const PlantInfo& info, const sway
   const auto& e = lk.estimate;
   nlohmann::json je = {
       {"wn", num(e.wn)},   {"zeta", num(e.zeta)},           {"condition", num(e.condition)},
-      {"t_lock", lk.time}, {"status", to_string(e.status)}, {"damping_assumed", config.known_damping.has_value()}};
+      {"t_lock", lk.time}, {"status", to_string(e.status)}, {"damping_known", config.known_damping.has_value()}};
   const auto& rf = lk.refined;
   je["estimator"] = to_string(lk.used);
   je["fallback_to_pointwise"] = lk.used_fallback;
@@ -89,7 +89,7 @@ nlohmann::json shaper_json(const swayless::ManeuverResult<double>& r, const sway
   using namespace swayless;
   nlohmann::json js = {{"phase", to_string(r.phase)},
                        {"fault", to_string(r.lock.fault)},
-                       {"fault_message", r.lock.fault == ShaperFault::none ? "" : describe(r.lock.fault)},
+                       {"fault_message", r.lock.fault == ShaperFault::ok ? "" : describe(r.lock.fault)},
                        {"extra_periods", r.lock.extra_periods}};
   js["damping"] = to_string(config.damping);
   js["pre_roll"] = config.pre_roll;
@@ -103,7 +103,7 @@ nlohmann::json shaper_json(const swayless::ManeuverResult<double>& r, const sway
 void add_schedule(nlohmann::json& j, const swayless::ManeuverResult<double>& r,
                   const swayless::ShaperConfig<double>& config) {
   using namespace swayless;
-  if (r.lock.fault == ShaperFault::none && !r.switch_times.empty()) {
+  if (r.lock.fault == ShaperFault::ok && !r.switch_times.empty()) {
     const double ramp_time = RealTimeShaper<double>(config).ramp_time();
     const double first_ramp_time = RealTimeShaper<double>(config).first_ramp_time();
     j["filter"] = {{"K", r.lock.filter.K}, {"T", r.lock.filter.T}, {"A1", r.lock.filter.A1}, {"A2", r.lock.filter.A2}};
@@ -133,7 +133,7 @@ nlohmann::json samples_json(const Options& o, const swayless::ManeuverOptions<do
                        {"offset", o.offset ? nlohmann::json(*o.offset) : nlohmann::json(nullptr)},
                        {"outliers", o.outliers}};
   jm["frame_drop"] = o.frame_drop;
-  jm["jitter"] = o.jitter;
+  jm["jitter"] = o.timestamp_jitter;
   jm["dropped_frames"] = r.dropped_frames;
   jm["encoder"] = mo.encoder;
   return jm;
@@ -242,7 +242,7 @@ nlohmann::json shaped_schedule_json(const swayless::LockInfo<double>& lk, swayle
                    {"t_lock", lk.time},
                    {"status", to_string(e.status)},
                    {"estimator", to_string(lk.used)},
-                   {"damping_assumed", config.known_damping.has_value()},
+                   {"damping_known", config.known_damping.has_value()},
                    {"wn_std", refined ? num(lk.refined.wn_std) : nlohmann::json(nullptr)},
                    {"zeta_std", refined ? num(lk.refined.zeta_std) : nlohmann::json(nullptr)},
                    {"noise_std", refined ? num(lk.refined.noise_std) : nlohmann::json(nullptr)},
@@ -252,13 +252,13 @@ nlohmann::json shaped_schedule_json(const swayless::LockInfo<double>& lk, swayle
       {"locked", lk.locked}, {"time", lk.time}, {"driven_model", lk.driven_model}, {"extra_periods", lk.extra_periods}};
   j["shaper"] = {{"phase", to_string(phase)},
                  {"fault", to_string(lk.fault)},
-                 {"fault_message", lk.fault == ShaperFault::none ? "" : describe(lk.fault)},
+                 {"fault_message", lk.fault == ShaperFault::ok ? "" : describe(lk.fault)},
                  {"pre_roll", config.pre_roll},
                  {"command_latency", config.command_latency}};
   j["filter"] = nullptr;
   j["profile"] = nullptr;
   j["schedule"] = nullptr;
-  if (lk.fault == ShaperFault::none && !switch_times.empty()) {
+  if (lk.fault == ShaperFault::ok && !switch_times.empty()) {
     j["filter"] = {{"K", lk.filter.K}, {"T", lk.filter.T}, {"A1", lk.filter.A1}, {"A2", lk.filter.A2}};
     j["profile"] = {{"switch_times", switch_times}, {"velocities", velocities}};
     const Profile<double> from_step = examples::schedule_from_step(switch_times, velocities, config.pre_roll);
@@ -287,10 +287,10 @@ nlohmann::json replay_json(const std::string& path, std::size_t rows, const sway
                    {"driven_model", lk.driven_model}};
   j["shaper"] = {{"phase", to_string(shaper.phase())},
                  {"fault", to_string(lk.fault)},
-                 {"fault_message", lk.fault == ShaperFault::none ? "" : describe(lk.fault)}};
+                 {"fault_message", lk.fault == ShaperFault::ok ? "" : describe(lk.fault)}};
   j["filter"] = nullptr;
   j["profile"] = nullptr;
-  if (lk.fault == ShaperFault::none) {
+  if (lk.fault == ShaperFault::ok) {
     j["filter"] = {{"K", lk.filter.K}, {"T", lk.filter.T}, {"A1", lk.filter.A1}, {"A2", lk.filter.A2}};
     j["profile"] = {{"switch_times", std::vector<double>(shaper.switch_times().begin(), shaper.switch_times().end())},
                     {"velocities", std::vector<double>(shaper.velocities().begin(), shaper.velocities().end())}};

@@ -181,7 +181,7 @@ def run_row(driver, flags, seeds, extra=()):
         j = json.loads(p.stdout)
         err = j["estimate"]["wn_error_percent"]
         fault = j["shaper"]["fault"]
-        if fault != "none":
+        if fault != "ok":
             err = None  # the move was not shaped on an estimate: the error counts as infinite
         runs.append({
             "seed": seed,
@@ -202,7 +202,7 @@ def summarise(cls, name, flags, runs):
     errs = [r["wn_error"] for r in runs]
     reds = [r["reduction"] for r in runs]
     crlbs = [r["crlb"] for r in runs if r["crlb"] is not None]
-    completed = [r for r in runs if r["fault"] == "none"]
+    completed = [r for r in runs if r["fault"] == "ok"]
     target_err, target_red = TARGETS[cls]
     s = {
         "class": cls,

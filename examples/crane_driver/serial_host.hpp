@@ -267,7 +267,7 @@ SerialHostReport run_serial_host(Camera& camera, const ShaperConfig<double>& con
   rep.retries = link.retries_used();
   r.lock = shaper.lock_info();
   r.phase = shaper.phase();
-  if (shaper.fault() == ShaperFault::none && shaper.lock_info().locked) {
+  if (shaper.fault() == ShaperFault::ok && shaper.lock_info().locked) {
     r.switch_times.assign(shaper.switch_times().begin(), shaper.switch_times().end());
     r.velocities.assign(shaper.velocities().begin(), shaper.velocities().end());
   }

@@ -43,7 +43,7 @@ swayless::ManeuverOptions<double> maneuver_options(const Options& o) {
   mo.offset = o.offset.value_or(0.0);
   mo.outlier_fraction = o.outliers;
   mo.frame_drop = o.frame_drop;
-  mo.timestamp_jitter = o.jitter;
+  mo.timestamp_jitter = o.timestamp_jitter;
   mo.encoder = o.encoder ? *o.encoder == "on" : rig_plant(o);
   mo.record = true;  // the samples of the fit, for its Cramér–Rao bound
   return mo;

@@ -60,7 +60,7 @@ print(f"pendulum: reduction {p['reduction_percent']:.4f} %")
 # Other flags are honoured.
 K_ARGS = ("--zeta", "0", "--window", "0.3,0.5", "--K", "0.4", "--distance", "-900", "--v-max", "300")
 k = json_run("--known-damping", "0", "--sample-rate", "100", *K_ARGS)
-check(k["estimate"]["zeta"] == 0 and k["estimate"]["damping_assumed"], "known damping used")
+check(k["estimate"]["zeta"] == 0 and k["estimate"]["damping_known"], "known damping used")
 check(abs(k["final_position"] + 900) < 0.1, "negative move")
 check(abs(k["filter"]["K"] - 0.4) < 1e-12, "K flag")
 check(k["reduction_percent"] >= 99.0, f"K=0.4 run reduction {k['reduction_percent']}")
@@ -346,7 +346,7 @@ SWING = ("--plant", "single", "--initial-swing", "6", "--swing-phase", "1", "--p
 det = json_run(*SWING, "--initial-state", "detect")
 check(det["lock"]["swing_estimated"] and abs(det["lock"]["initial_swing"] - 6) < 0.1,
       f"detect: swing {det['lock']['swing_estimated']}, {det['lock']['initial_swing']} mm (set 6)")
-check(det["lock"]["identified"]["status"] == "valid" and det["lock"]["identified"]["wn_std"] > 0, "identified fields")
+check(det["lock"]["identified"]["status"] == "ok" and det["lock"]["identified"]["wn_std"] > 0, "identified fields")
 check(det["plant"]["initial_swing"] == 6 and det["plant"]["swing_phase"] == 1, "swing echoed")
 est = json_run(*SWING, "--initial-state", "estimate")
 check(est["lock"]["swing_estimated"], "estimate: swing estimated")

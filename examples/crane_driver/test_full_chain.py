@@ -142,9 +142,14 @@ check(not ch["completed"] and ch["stop_reason"].startswith("link: ") and ch["dev
       f"6 % wire errors: stopped by the watchdog, at rest: {ch}")
 safe_commands(j, "6 % wire errors")
 dead_link_at = j["final_position"]
+# the same stop in the human-readable report: exit 3 with the report (it once read the filter of a move that
+# stopped before the lock and exited 1)
+p = run("--camera", "none", "--stepper", "sim", "--noise", "0.5", "--wire-error", "0.06", "--seed", "1")
+check(p.returncode == 3 and "no filter: the move stopped before the shaper locked" in p.stdout,
+      f"6 % wire errors, text report: exit {p.returncode}, stderr {p.stderr!r}")
 j = json_run("--camera", "none", "--stepper", "sim", "--plant", "double", "--estimator", "pointwise", codes=(3,))
 ch = j["chain"]
-check(j["shaper"]["fault"] != "none" and ch["stop_reason"].startswith("shaper: ") and ch["device_state"] == 3
+check(j["shaper"]["fault"] != "ok" and ch["stop_reason"].startswith("shaper: ") and ch["device_state"] == 3
       and not ch["completed"] and "still moving" not in ch["stop_reason"],
       f"shaper fault: X, stopped at rest: {j['shaper']['fault']} {ch}")
 print(f"stops: dead link at {dead_link_at:.2f} mm by the watchdog; shaper fault {j['shaper']['fault']} at "
@@ -180,7 +185,7 @@ with tempfile.TemporaryDirectory() as tmp:
     # the replay: the same identification and design from the recorded frames
     orig = json_run(*CHAIN, "--seed", "4", "--log", path)
     rep = json_run("--input", path, "--command-latency", "0.05")
-    check(rep["shaper"]["fault"] == "none" and abs(rep["estimate"]["t_lock"] - orig["estimate"]["t_lock"]) <= 1e-9,
+    check(rep["shaper"]["fault"] == "ok" and abs(rep["estimate"]["t_lock"] - orig["estimate"]["t_lock"]) <= 1e-9,
           f"--input: locked at {rep['estimate']['t_lock']} as the run did ({orig['estimate']['t_lock']})")
     check(abs(rep["estimate"]["wn"] - orig["estimate"]["wn"]) <= 1e-6 * orig["estimate"]["wn"],
           f"--input: wn {rep['estimate']['wn']} as the run's {orig['estimate']['wn']}")

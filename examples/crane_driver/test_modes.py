@@ -139,7 +139,7 @@ if args.part == "video":
               f"{c['tracker_rms_error_mm']} mm rms about {c['tracker_offset_mm']} mm, lock at "
               f"{j['estimate']['t_lock']} s, {j['schedule']['total_steps']} steps")
         check(abs(err) <= tol, f"{what}: |wn/4.273 - 1| = {abs(err)} <= {tol}")
-        check(j["open_loop"] and j["lock"]["locked"] and j["shaper"]["fault"] == "none" and j["host"] is None,
+        check(j["open_loop"] and j["lock"]["locked"] and j["shaper"]["fault"] == "ok" and j["host"] is None,
               f"{what}: locked, open loop, no host: {j['lock']} {j['shaper']}")
         check(c["missed"] == 0 and c["frames"] == c["frames_tracked"], f"{what}: every frame tracked: {c}")
         check(j["schedule"]["total_steps"] == 6000 and len(j["profile"]["switch_times"]) == 5,

@@ -92,8 +92,8 @@ void print_estimate(std::ostringstream& s, const nlohmann::json& j) {
   const auto& e = j["estimate"];
   if (print_identified(s, e))
     s << "wn = " << e["wn"].get<double>() << " rad/s, zeta = " << e["zeta"].get<double>()
-      << (e["damping_assumed"].get<bool>() ? " (assumed)" : "") << ", cond(B) = " << e["condition"].get<double>()
-      << " [" << e["estimator"].get<std::string>() << "]\n";
+      << (e["damping_known"].get<bool>() ? " (assumed)" : "") << ", cond(B) = " << e["condition"].get<double>() << " ["
+      << e["estimator"].get<std::string>() << "]\n";
   if (!e["wn_std"].is_null())
     s << "  uncertainty: std(wn) = " << show_number(e["wn_std"].get<double>())
       << " rad/s, std(zeta) = " << show_number(e["zeta_std"].get<double>())
@@ -116,14 +116,17 @@ void print_estimate(std::ostringstream& s, const nlohmann::json& j) {
 /// print_human(): the shaper's fault (and the fit it did not use), or the filter and profile.
 void print_design(std::ostringstream& s, const nlohmann::json& j) {
   const auto& sh = j["shaper"];
-  if (sh["fault"].get<std::string>() != "none") {
+  if (sh["fault"].get<std::string>() != swayless::to_string(swayless::ShaperFault::ok)) {
     const auto& fit = j["estimate"]["refined_fit"];
-    if (!fit.is_null() && fit["status"].get<std::string>() != "valid" && !fit["wn"].is_null())
+    if (!fit.is_null() && fit["status"].get<std::string>() != swayless::to_string(swayless::EstimateStatus::ok) &&
+        !fit["wn"].is_null())
       s << "  refined fit (not used): wn = " << fit["wn"].get<double>() << " rad/s, std(wn) = "
         << (fit["wn_std"].is_null() ? std::string("n/a") : show_number(fit["wn_std"].get<double>())) << " rad/s ["
         << fit["status"].get<std::string>() << "]\n";
     s << "SHAPER FAULT: " << sh["fault_message"].get<std::string>() << " [" << sh["fault"].get<std::string>()
       << "] — the trolley was stopped at " << j["final_position"].get<double>() << " mm\n";
+  } else if (j["filter"].is_null()) {  // the chain stopped before the lock (a lost link), no fault of the shaper's
+    s << "no filter: the move stopped before the shaper locked\n";
   } else {
     print_filter(s, j["filter"]);
     if (sh["extra_periods"].get<int>() > 0)
@@ -234,11 +237,11 @@ void print_open_run(const nlohmann::json& j) {
   const auto& e = j["estimate"];
   if (print_identified(s, e))
     s << "wn = " << e["wn"].get<double>() << " rad/s, zeta = " << e["zeta"].get<double>()
-      << (e["damping_assumed"].get<bool>() ? " (assumed)" : "") << " [" << e["estimator"].get<std::string>() << "]"
+      << (e["damping_known"].get<bool>() ? " (assumed)" : "") << " [" << e["estimator"].get<std::string>() << "]"
       << (e["wn_std"].is_null() ? std::string() : ", std(wn) = " + show_number(e["wn_std"].get<double>()) + " rad/s")
       << "\n";
   const auto& sh = j["shaper"];
-  if (sh["fault"].get<std::string>() != "none") {
+  if (sh["fault"].get<std::string>() != swayless::to_string(swayless::ShaperFault::ok)) {
     s << "SHAPER FAULT: " << sh["fault_message"].get<std::string>() << " [" << sh["fault"].get<std::string>() << "]\n";
   } else {
     print_filter(s, j["filter"]);
@@ -259,7 +262,7 @@ void print_replay(const nlohmann::json& j) {
   if (print_identified(s, e))
     s << "wn = " << e["wn"].get<double>() << " rad/s, zeta = " << e["zeta"].get<double>() << " ["
       << e["estimator"].get<std::string>() << "]\n";
-  if (j["shaper"]["fault"].get<std::string>() != "none") {
+  if (j["shaper"]["fault"].get<std::string>() != swayless::to_string(swayless::ShaperFault::ok)) {
     s << "SHAPER FAULT: " << j["shaper"]["fault_message"].get<std::string>() << "\n";
   } else {
     print_profile(s, j["profile"]);

@@ -74,7 +74,7 @@ nlohmann::json run_video(const Options& o) {
          show_number(config.pre_roll + config.window_end) + " s: no lock");
   const LockInfo<double>& lk = shaper.lock_info();
   std::vector<double> switch_times, velocities;
-  if (lk.fault == ShaperFault::none) {
+  if (lk.fault == ShaperFault::ok) {
     switch_times.assign(shaper.switch_times().begin(), shaper.switch_times().end());
     velocities.assign(shaper.velocities().begin(), shaper.velocities().end());
   }

@@ -255,7 +255,7 @@ std::vector<double> fitted_model(const Log& log, const swayless::IdentifyOptions
   using namespace swayless;
   const std::size_t n = log.t.size();
   std::vector<double> model(n, std::numeric_limits<double>::quiet_NaN());
-  if (!r.valid()) return model;
+  if (!r.ok()) return model;
   std::size_t first = 0, last = n;
   if (io.window) {
     while (first < n && !(log.t[first] >= io.window->first)) ++first;
@@ -282,7 +282,7 @@ std::vector<double> fitted_model(const Log& log, const swayless::IdentifyOptions
 std::string verdict(const swayless::IdentifyResult<double>& r) {
   using swayless::IdentifyStatus;
   switch (r.status) {
-    case IdentifyStatus::valid: {
+    case IdentifyStatus::ok: {
       char percent[32];
       std::snprintf(percent, sizeof percent, "%.3g", 100 * r.wn_std / r.wn);
       std::string s = std::string("valid: wn known to ") + percent + " % (1 sigma)";
@@ -323,7 +323,7 @@ nlohmann::ordered_json num(double v) {
 nlohmann::ordered_json to_json(const Options& o, const Log& log, const swayless::IdentifyOptions<double>& io,
                                const swayless::IdentifyResult<double>& r, double residual_rms) {
   using namespace swayless;
-  const bool ok = r.valid();
+  const bool ok = r.ok();
   nlohmann::ordered_json j;
   j["wn"] = num(r.wn);
   j["wn_std"] = num(r.wn_std);
@@ -642,7 +642,7 @@ int main(int argc, char** argv) {
     if (o.fit_csv) write_fit_table(*o.fit_csv, "--fit-csv", log, model);
     if (o.plot) {
       std::string title = o.log.substr(o.log.find_last_of('/') + 1) + ": ";
-      if (r.valid())
+      if (r.ok())
         title += "wn = " + show_number(std::round(r.wn * 1e4) / 1e4) + " +- " +
                  show_number(std::round(r.wn_std * 1e4) / 1e4) +
                  " rad/s, zeta = " + show_number(std::round(r.zeta * 1e4) / 1e4) + " (" +
@@ -657,7 +657,7 @@ int main(int argc, char** argv) {
       std::cout << j.dump(2) << "\n";
     else
       print_report(j);
-    return r.valid() ? 0 : exit_not_valid;
+    return r.ok() ? 0 : exit_not_valid;
   } catch (const std::invalid_argument& e) {
     fail(swayless::examples::flag_message(e.what()));
   } catch (const std::exception& e) {

@@ -188,7 +188,7 @@ def part_accuracy():
         err = abs(d["wn"] - sc.wn) / sc.wn
         print(f"{name} noise-free: wn {d['wn']:.8f} (true {sc.wn}), relative error {err:.2e}, "
               f"zeta {d['zeta']:.6f} (true {sc.zeta}), offset {d['offset']:.5f}")
-        check(d["valid"] and d["status"] == "valid", f"{name} noise-free valid")
+        check(d["valid"] and d["status"] == "ok", f"{name} noise-free valid")
         check(err <= 1e-4, f"{name} noise-free wn relative error {err:.2e} <= 1e-4")
         check(abs(d["zeta"] - sc.zeta) <= 1e-3, f"{name} noise-free zeta {d['zeta']} vs {sc.zeta}")
         check(abs(d["offset"] - offset) <= 1e-2, f"{name} noise-free offset {d['offset']} vs {offset}")
@@ -323,7 +323,7 @@ def part_format():
     # the report
     p = run(ref_log, *A_ARGS)
     check(p.returncode == 0, f"report exit {p.returncode}")
-    for word in ("wn", "+-", "rad/s", "Hz", "zeta", "offset", "noise std", "initial swing", "status: valid",
+    for word in ("wn", "+-", "rad/s", "Hz", "zeta", "offset", "noise std", "initial swing", "status: ok",
                  "verdict"):
         check(word in p.stdout, f"report has {word!r}")
     print(p.stdout)
@@ -334,7 +334,7 @@ def part_format():
     write_log(path("still.csv"), TIMES, [rng.gauss(0, 0.5) for _ in TIMES], [0.0] * len(TIMES))
     p = run(path("still.csv"), "--json", "--initial-state", "rest")
     d = json.loads(p.stdout) if p.stdout else None
-    check(d is not None and p.returncode == 3 and not d["valid"] and d["status"] != "valid"
+    check(d is not None and p.returncode == 3 and not d["valid"] and d["status"] != "ok"
           and not d["verdict"].startswith("valid"),
           f"still log: exit {p.returncode}, {d and (d['status'], d['verdict'])}")
     if d:

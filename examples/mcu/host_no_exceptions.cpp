@@ -48,7 +48,7 @@ int main() {
       y.push_back(swayless::velocity_step_response(t.back(), 4.273f, 0.01f, 60.0f).x - xi.back());
     }
     const auto mode = swayless::identify(t, y, xi);
-    expect(profile.duration() > 3.0f && !segments.empty() && mode.valid() && std::abs(mode.wn - 4.273f) < 0.01f,
+    expect(profile.duration() > 3.0f && !segments.empty() && mode.ok() && std::abs(mode.wn - 4.273f) < 0.01f,
            "design_tdf, staircase, RampedProfile, to_step_segments and identify run");
   }
   swayless::ShaperConfig<float> good;

@@ -37,7 +37,7 @@ swayless::ShaperConfig<Scalar> config() {
 template <typename Scalar>
 struct Run {
   swayless::ShaperPhase phase = swayless::ShaperPhase::identifying;
-  swayless::ShaperFault fault = swayless::ShaperFault::none;
+  swayless::ShaperFault fault = swayless::ShaperFault::ok;
   Scalar lock_time = 0, wn = 0, zeta = 0, wn_std = 0;
   std::array<Scalar, 5> switch_times{}, velocities{};
   Scalar end_time = 0, final_trolley = 0, final_payload = 0;

@@ -257,7 +257,7 @@ def main():
     # 10 % timing jitter; zeta assumed 0 (known-damping estimator, as in the paper).
     wn_p, zeta_p = EXP_WN_TRUE, 0.002
     rt = swayless.simulate_maneuver("pendulum", wn_p, zeta_p, K=K, v_max=V_MAX, distance=X_F, window=WINDOW,
-                                    sample_rate=300, noise=0.5, jitter=0.1, seed=3, known_damping=0.0)
+                                    sample_rate=300, noise=0.5, interval_jitter=0.1, seed=3, known_damping=0.0)
     cases = [
         ("pulse", swayless.pulse(X_F, V_MAX), "#7f7f7f", "-"),
         ("TDF at the paper's estimate 3.779 rad/s",

@@ -34,7 +34,7 @@ void bind_algebraic_estimator(py::module_& m) {
       m, "EstimateStatus", py::arithmetic(),
       "What an estimate is worth. The int codes are those of AlgebraicEstimator.run().status.");
   enum_EstimateStatus.value("not_yet_valid", swayless::EstimateStatus::not_yet_valid, "fewer than 4 samples, or t <= 0")
-      .value("valid", swayless::EstimateStatus::valid, "wn > 0 and 0 <= zeta < 1")
+      .value("ok", swayless::EstimateStatus::ok, "a valid estimate: wn > 0 and 0 <= zeta < 1")
       .value("singular", swayless::EstimateStatus::singular, "the matrix is singular to working precision")
       .value("nonpositive_stiffness", swayless::EstimateStatus::nonpositive_stiffness, "the solve gave wn^2 <= 0")
       .value("damping_out_of_range", swayless::EstimateStatus::damping_out_of_range, "the solve gave zeta < 0 or >= 1")
@@ -42,11 +42,12 @@ void bind_algebraic_estimator(py::module_& m) {
              "the sample was not finite, negative-time, not later than the last, or of the other update() form "
              "than the run's first; ignored")
       .value("too_uncertain", swayless::EstimateStatus::too_uncertain,
-             "refined fit only: std(wn)/wn above the accepted limit (the data cannot tell wn)");
+             "refined fit only: std(wn)/wn above the accepted limit (the data cannot tell wn)")
+      .value("valid", swayless::EstimateStatus::ok, "deprecated spelling of ok");
   int_comparable(enum_EstimateStatus);
 
   py::class_<Estimate> estimate(m, "ModeEstimate", R"doc(
-One estimate of the mode. wn and zeta are meaningful only when status is valid.
+One estimate of the mode. wn and zeta are meaningful only when status is ok.
 A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)doc");
   const auto estimate_fields =
       std::make_tuple(member("wn", &Estimate::wn, "natural frequency, rad/s (NaN until a solve gave one)"),
@@ -56,7 +57,8 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
                       member("time", &Estimate::time, "time of the sample it was computed at, s"),
                       member("status", &Estimate::status, "EstimateStatus"));
   picklable_value_object(estimate, estimate_fields);
-  estimate.def_property_readonly("valid", &Estimate::valid, "status == EstimateStatus.valid")
+  estimate.def_property_readonly("ok", &Estimate::ok, "status == EstimateStatus.ok")
+      .def_property_readonly("valid", &Estimate::ok, "status == EstimateStatus.ok (the older name of ok)")
       .def("__repr__", &estimate_repr);
 
   py::class_<EstimatorRun> run(m, "EstimatorRun", R"doc(
@@ -68,14 +70,13 @@ arrays). A value object: compares equal by value, pickles, to_dict().)doc");
       member("condition", &EstimatorRun::condition, "float64 array: condition number after each sample"),
       member("time", &EstimatorRun::time, "float64 array: estimate.time after each sample"),
       member("status", &EstimatorRun::status,
-             "int8 array of EstimateStatus codes (compare with int(EstimateStatus.valid))"));
+             "int8 array of EstimateStatus codes (compare with int(EstimateStatus.ok))"));
   picklable_value_object(run, run_fields);
-  run.def_property_readonly(
-         "valid",
-         [](const EstimatorRun& r) {
-           return r.status.attr("__eq__")(static_cast<int>(swayless::EstimateStatus::valid));
-         },
-         "bool array: status == valid")
+  const auto ok_mask = [](const EstimatorRun& r) {
+    return r.status.attr("__eq__")(static_cast<int>(swayless::EstimateStatus::ok));
+  };
+  run.def_property_readonly("ok", ok_mask, "bool array: status == ok")
+      .def_property_readonly("valid", ok_mask, "bool array: status == ok (the older name of ok)")
       .def("__len__", [](const EstimatorRun& r) { return r.wn.shape(0); })
       .def("__repr__", [](const EstimatorRun& r) { return samples_repr("EstimatorRun", r.time); });
 

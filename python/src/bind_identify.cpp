@@ -271,7 +271,7 @@ The result of identify(): the least-squares fit of the driven mode to a log,
 with standard deviations from the covariance s^2 (J^T J)^-1 at the solution,
 s^2 = sum r^2 / (n - p).
 
-status: 'valid' (wn > 0, 0 <= zeta < 1, covariance finite); 'no_excitation'
+status: 'ok' (a valid fit: wn > 0, 0 <= zeta < 1, covariance finite); 'no_excitation'
 (the log does not tell the parameters apart); 'not_converged' (no fit
 converged inside wn > 0, |zeta| < 1); 'damping_out_of_range' (zeta >= 1);
 'too_short' (fewer samples than parameters + 2 after outlier rejection). The
@@ -331,10 +331,10 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       member("second_wn", &IdResult::second_wn, "the second mode's natural frequency, rad/s (NaN: one mode)"),
       member("second_wn_std", &IdResult::second_wn_std, "its standard deviation, rad/s"),
       member("second_zeta", &IdResult::second_zeta, "the second mode's damping ratio, held at zeta wn / second_wn"),
-      member("participation", &IdResult::participation,
+      member("first_mode_share", &IdResult::first_mode_share,
              "Gamma1, the first mode's share of the payload's response (1 for one mode)"),
-      member("participation_std", &IdResult::participation_std, "its standard deviation (0 for one mode)"),
-      member("participation_from_frequencies", &IdResult::participation_from_frequencies,
+      member("first_mode_share_std", &IdResult::first_mode_share_std, "its standard deviation (0 for one mode)"),
+      member("share_from_frequencies", &IdResult::share_from_frequencies,
              "the two-mode fit's Gamma1 is the chain's w2^2 / (w2^2 - w1^2) (second_mode_share='chain'; "
              "False: fitted)"),
       member("second_mode_statistic", &IdResult::second_mode_statistic,
@@ -343,9 +343,19 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       computed(
           "status", [](const IdResult& r) { return std::string(swayless::to_string(r.status)); },
           [](IdResult& r, const py::handle& h) { r.status = parse_status(h); },
-          "'valid', 'no_excitation', 'not_converged', 'damping_out_of_range' or 'too_short'"));
+          "'ok', 'no_excitation', 'not_converged', 'damping_out_of_range' or 'too_short'"));
   picklable_value_object(result, result_fields);
-  result.def_property_readonly("valid", &IdResult::valid, "status == 'valid'").def("__repr__", &identify_repr);
+  result.def_property_readonly("ok", &IdResult::ok, "status == 'ok'")
+      .def_property_readonly("valid", &IdResult::ok, "status == 'ok' (the older name of ok)")
+      .def_property_readonly(
+          "participation", [](const IdResult& r) { return r.first_mode_share; }, "the older name of first_mode_share")
+      .def_property_readonly(
+          "participation_std", [](const IdResult& r) { return r.first_mode_share_std; },
+          "the older name of first_mode_share_std")
+      .def_property_readonly(
+          "participation_from_frequencies", [](const IdResult& r) { return r.share_from_frequencies; },
+          "the older name of share_from_frequencies")
+      .def("__repr__", &identify_repr);
 
   // ---- identify() ---------------------------------------------------------------------
   const IdOptions defaults;

@@ -102,9 +102,10 @@ ValueError
 void bind_integrals(py::module_& m) {
   py::enum_<swayless::SampleStatus> enum_SampleStatus(m, "SampleStatus", py::arithmetic(),
                                                       "Result of feeding one sample to an integrator.");
-  enum_SampleStatus.value("accepted", swayless::SampleStatus::accepted, "sample used")
+  enum_SampleStatus.value("ok", swayless::SampleStatus::ok, "sample used")
       .value("rejected_time", swayless::SampleStatus::rejected_time, "t not finite or not after the previous sample")
-      .value("rejected_value", swayless::SampleStatus::rejected_value, "x not finite");
+      .value("rejected_value", swayless::SampleStatus::rejected_value, "x not finite")
+      .value("accepted", swayless::SampleStatus::ok, "deprecated spelling of ok");
   int_comparable(enum_SampleStatus);
 
   bind_integrals_class<swayless::IteratedIntegrals<double, 3>>(

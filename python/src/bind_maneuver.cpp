@@ -57,9 +57,9 @@ Maneuver run_maneuver(const Plant& plant, const swayless::ShaperConfig<double>& 
 }
 
 Maneuver simulate(const py::object& plant, std::optional<double> wn, std::optional<double> zeta, double sample_rate,
-                  double noise, double jitter, std::optional<std::uint64_t> seed, const py::object& rng, bool record,
-                  double observe, double offset, double outlier_fraction, double outlier_magnitude,
-                  long long max_simulated_samples, ShaperKwargs k) {
+                  double noise, double interval_jitter, std::optional<double> jitter, std::optional<std::uint64_t> seed,
+                  const py::object& rng, bool record, double observe, double offset, double outlier_fraction,
+                  double outlier_magnitude, long long max_simulated_samples, ShaperKwargs k) {
   constexpr const char* who = "simulate_maneuver";
   // The fit's buffer holds the whole window at this rate unless told otherwise.
   if (!k.capacity) k.capacity = static_cast<long long>(swayless::fit_samples_for(k.window.second, sample_rate));
@@ -74,7 +74,11 @@ Maneuver simulate(const py::object& plant, std::optional<double> wn, std::option
   swayless::ManeuverOptions<double> o;
   o.sample_rate = sample_rate;
   o.noise = noise;
-  o.jitter = jitter;
+  o.interval_jitter = interval_jitter;
+  if (jitter) {  // the old name of interval_jitter
+    PyErr_WarnEx(PyExc_DeprecationWarning, "simulate_maneuver: jitter is deprecated, use interval_jitter", 1);
+    o.interval_jitter = *jitter;
+  }
   o.seed = seed_from(seed, rng, who);
   o.record = record;
   o.observe = observe;
@@ -117,10 +121,13 @@ sample_rate : float, default 300
     Measurement rate, Hz. Keyword-only, as are all that follow.
 noise : float, default 0
     Standard deviation of white Gaussian measurement noise (length units).
-jitter : float, default 0
-    In [0, 1): each sample interval is (1 + jitter u) / sample_rate, u ~ U[-1, 1].
+interval_jitter : float, default 0
+    In [0, 1): each sample interval is (1 + interval_jitter u) / sample_rate,
+    u ~ U[-1, 1] (the frames come unevenly; their time stamps are exact).
+jitter : float, optional
+    Deprecated: the old name of interval_jitter.
 seed : int, optional
-    Seeds noise, jitter and glitches (default 1). Not together with rng.
+    Seeds noise, the interval jitter and glitches (default 1). Not together with rng.
 rng : numpy.random.Generator, optional
     Draws the seed instead (one draw over the uint64 range): the same
     generator state gives the same run, and successive calls differ.
@@ -251,8 +258,9 @@ pickles, to_dict() (nested: lock and trace as dicts).)doc");
   const auto simulate_args = std::tuple_cat(
       std::make_tuple(py::arg("plant") = "linear", py::arg("wn") = py::none(), py::arg("zeta") = py::none(),
                       py::kw_only(), py::arg("sample_rate") = sim.sample_rate, py::arg("noise") = sim.noise,
-                      py::arg("jitter") = sim.jitter, py::arg("seed") = py::none(), py::arg("rng") = py::none(),
-                      py::arg("record") = true, py::arg("observe") = sim.observe, py::arg("offset") = sim.offset,
+                      py::arg("interval_jitter") = sim.interval_jitter, py::arg("jitter") = py::none(),
+                      py::arg("seed") = py::none(), py::arg("rng") = py::none(), py::arg("record") = true,
+                      py::arg("observe") = sim.observe, py::arg("offset") = sim.offset,
                       py::arg("outlier_fraction") = sim.outlier_fraction,
                       py::arg("outlier_magnitude") = sim.outlier_magnitude,
                       py::arg("max_simulated_samples") = static_cast<long long>(sim.max_simulated_samples)),
@@ -261,8 +269,8 @@ pickles, to_dict() (nested: lock and trace as dicts).)doc");
       [&](auto&&... args) {
         m.def("simulate_maneuver",
               taking_shaper_kwargs<const py::object&, std::optional<double>, std::optional<double>, double, double,
-                                   double, std::optional<std::uint64_t>, const py::object&, bool, double, double,
-                                   double, double, long long>(&simulate),
+                                   double, std::optional<double>, std::optional<std::uint64_t>, const py::object&, bool,
+                                   double, double, double, double, long long>(&simulate),
               args..., simulate_doc);
       },
       simulate_args);

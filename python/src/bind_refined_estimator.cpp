@@ -110,7 +110,7 @@ starting point or a degenerate fit). The numbers are meaningful only when valid.
 A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)doc");
   const auto estimate_fields = std::make_tuple(
       member("wn", &RefinedEst::wn, "natural frequency, rad/s (NaN if no fit)"),
-      member("zeta", &RefinedEst::zeta, "damping ratio (the fixed value when damping_fixed)"),
+      member("zeta", &RefinedEst::zeta, "damping ratio (the known value when damping_known)"),
       member("wn_std", &RefinedEst::wn_std, "standard deviation of wn from the fit's covariance, rad/s"),
       member("zeta_std", &RefinedEst::zeta_std, "standard deviation of zeta (0 when zeta was not fitted)"),
       member("wn_zeta_correlation", &RefinedEst::wn_zeta_correlation,
@@ -122,11 +122,14 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       member("samples", &RefinedEst::samples, "samples in the fit (after outlier rejection)"),
       member("outliers", &RefinedEst::outliers, "samples rejected as outliers"),
       member("iterations", &RefinedEst::iterations, "Levenberg-Marquardt iterations, all rounds"),
-      member("damping_fixed", &RefinedEst::damping_fixed,
-             "zeta was not fitted (known at construction, or refine(fixed_damping=...))"),
+      member("damping_known", &RefinedEst::damping_known,
+             "zeta was not fitted (known at construction, or refine(known_damping=...))"),
       member("status", &RefinedEst::status, "EstimateStatus"));
   picklable_value_object(estimate, estimate_fields);
-  estimate.def_property_readonly("valid", &RefinedEst::valid, "status == EstimateStatus.valid")
+  estimate.def_property_readonly("ok", &RefinedEst::ok, "status == EstimateStatus.ok")
+      .def_property_readonly("valid", &RefinedEst::ok, "status == EstimateStatus.ok (the older name of ok)")
+      .def_property_readonly(
+          "damping_fixed", [](const RefinedEst& e) { return e.damping_known; }, "the older name of damping_known")
       .def("__repr__", &refined_repr);
 
   // ---- RefinedEstimator -----------------------------------------------------------
@@ -257,14 +260,18 @@ ValueError
     For arrays that are not 1-D or have different lengths.)doc")
       .def(
           "refine",
-          [](Refined& e, std::optional<double> fixed_damping) {
-            // The library's refine() is noexcept and does not check fixed_damping.
-            if (fixed_damping)
-              swayless::validate::damping_ratio("RefinedEstimator.refine", "fixed_damping", *fixed_damping);
+          [](Refined& e, std::optional<double> known_damping, std::optional<double> fixed_damping) {
+            if (fixed_damping) {  // the old name of known_damping
+              PyErr_WarnEx(PyExc_DeprecationWarning, "refine: fixed_damping is deprecated, use known_damping", 1);
+              if (!known_damping) known_damping = fixed_damping;
+            }
+            // The library's refine() is noexcept and does not check known_damping.
+            if (known_damping)
+              swayless::validate::damping_ratio("RefinedEstimator.refine", "known_damping", *known_damping);
             py::gil_scoped_release release;
-            return e.refine(fixed_damping);
+            return e.refine(known_damping);
           },
-          py::arg("fixed_damping") = py::none(), R"doc(
+          py::arg("known_damping") = py::none(), py::arg("fixed_damping") = py::none(), R"doc(
 Fit all stored samples (see the class docstring). O(n) per iteration, GIL
 released; the stored samples are kept (refine() can be called again, e.g. after
 more samples). Fewer than p + 4 stored samples (p = fitted parameters) give
@@ -272,10 +279,11 @@ status not_yet_valid.
 
 Parameters
 ----------
+known_damping : float or None, default None
+    Hold zeta at this value, in [0, 1) (overrides the fit of zeta and the
+    estimator's known_damping).
 fixed_damping : float or None, default None
-    Hold zeta at this value, in [0, 1) (overrides the fit of zeta and a known
-    zeta). The shaper uses fixed_damping=0 to project a fitted zeta < 0
-    (possible with noise when zeta ~ 0) onto the bound zeta = 0.
+    Deprecated: the old name of known_damping.
 
 Returns
 -------
@@ -285,7 +293,7 @@ RefinedEstimate
 Raises
 ------
 ValueError
-    On fixed_damping outside [0, 1).)doc")
+    On known_damping outside [0, 1).)doc")
       .def("reset", &Refined::reset, "Forget all samples (a new experiment; the step is again at t = 0).")
       .def_property_readonly(
           "pointwise", [](const Refined& e) { return e.pointwise(); },

@@ -15,7 +15,7 @@ void bind_shaper_status(py::module_& m) {
   int_comparable(enum_ShaperPhase);
 
   py::enum_<swayless::ShaperFault> enum_ShaperFault(m, "ShaperFault", py::arithmetic(), "Why the shaper faulted.");
-  enum_ShaperFault.value("none", swayless::ShaperFault::none)
+  enum_ShaperFault.value("ok", swayless::ShaperFault::ok, "no fault")
       .value("no_valid_estimate", swayless::ShaperFault::no_valid_estimate, "no valid estimate inside the window")
       .value("late_first_switch", swayless::ShaperFault::late_first_switch,
              "T1 <= t_lock and postponing was not allowed or too long")
@@ -32,7 +32,10 @@ void bind_shaper_status(py::module_& m) {
       .value("schedule_not_representable", swayless::ShaperFault::schedule_not_representable,
              "the switch times cannot be told apart in this floating-point type")
       .value("contract_violation", swayless::ShaperFault::contract_violation,
-             "a command broke the safety contract (a defect; 0 was commanded instead)");
+             "a command broke the safety contract (a defect; 0 was commanded instead)")
+      .value("fit_buffer_full", swayless::ShaperFault::fit_buffer_full,
+             "the lock-time fit's sample buffer filled before the lock (raise capacity)")
+      .value("none", swayless::ShaperFault::ok, "deprecated spelling of ok");
   int_comparable(enum_ShaperFault);
 }
 

@@ -11,7 +11,7 @@ from conftest import PAPER_WN, PAPER_ZETA
 
 def test_simulate_maneuver_paper_section_2b():
     r = swayless.simulate_maneuver(plant="linear", wn=PAPER_WN, zeta=PAPER_ZETA, K=0.25, v_max=240, distance=600,
-                                   window=(0.35, 0.45), sample_rate=100, noise=0.0, jitter=0.0, seed=1, record=True)
+                                   window=(0.35, 0.45), sample_rate=100, noise=0.0, interval_jitter=0.0, seed=1, record=True)
     assert r.phase == swayless.ShaperPhase.finished
     e = r.lock.estimate
     assert abs(e.wn / PAPER_WN - 1) <= 1e-5 and abs(e.zeta / PAPER_ZETA - 1) <= 1e-4
@@ -29,18 +29,26 @@ def test_simulate_maneuver_paper_section_2b():
     assert pulse_swing > 1000 * r.residual_amplitude
 
 
+def test_simulate_maneuver_accepts_the_old_jitter_keyword_with_a_warning():
+    kw = dict(sample_rate=300, noise=0.2, seed=7)
+    new = swayless.simulate_maneuver("pendulum", 4.273, 0.0, interval_jitter=0.2, **kw)
+    with pytest.warns(DeprecationWarning, match="interval_jitter"):
+        old = swayless.simulate_maneuver("pendulum", 4.273, 0.0, jitter=0.2, **kw)
+    assert old.lock.estimate.wn == new.lock.estimate.wn and old.end_time == new.end_time
+
+
 def test_simulate_maneuver_pendulum_noise_jitter_and_plant_objects():
-    r = swayless.simulate_maneuver("pendulum", 4.273, 0.0, sample_rate=300, noise=0.2, jitter=0.2, seed=7,
+    r = swayless.simulate_maneuver("pendulum", 4.273, 0.0, sample_rate=300, noise=0.2, interval_jitter=0.2, seed=7,
                                    known_damping=0.0)
     assert r.phase == swayless.ShaperPhase.finished
     assert r.lock.estimate.zeta == 0.0
     assert r.lock.estimate.wn == pytest.approx(4.273, rel=0.05)
     assert not np.array_equal(r.trace.measured, r.trace.payload)
-    r2 = swayless.simulate_maneuver("pendulum", 4.273, 0.0, sample_rate=300, noise=0.2, jitter=0.2, seed=7,
+    r2 = swayless.simulate_maneuver("pendulum", 4.273, 0.0, sample_rate=300, noise=0.2, interval_jitter=0.2, seed=7,
                                     known_damping=0.0)
     assert np.array_equal(r.trace.measured, r2.trace.measured)  # seeded
     plant = swayless.PendulumPlant(4.273, 0.0)
-    r3 = swayless.simulate_maneuver(plant, sample_rate=300, noise=0.2, jitter=0.2, seed=7, known_damping=0.0)
+    r3 = swayless.simulate_maneuver(plant, sample_rate=300, noise=0.2, interval_jitter=0.2, seed=7, known_damping=0.0)
     assert np.array_equal(r.trace.measured, r3.trace.measured)
     assert plant.time == 0.0  # the object passed in is copied, not advanced
     quiet = swayless.simulate_maneuver("linear", 4.0, 0.0, record=False)
@@ -58,7 +66,7 @@ def test_simulate_maneuver_pendulum_noise_jitter_and_plant_objects():
         (dict(plant=3), TypeError, "plant must be"),
         (dict(plant="linear", wn=6.0, zeta=0.0, sample_rate=0.0), ValueError, "rate must be positive"),
         (dict(plant="linear", wn=6.0, zeta=0.0, noise=-1.0), ValueError, "noise must be >= 0"),
-        (dict(plant="linear", wn=6.0, zeta=0.0, jitter=1.0), ValueError, r"jitter must be in \[0, 1\)"),
+        (dict(plant="linear", wn=6.0, zeta=0.0, interval_jitter=1.0), ValueError, r"interval_jitter must be in \[0, 1\)"),
         (dict(plant="linear", wn=6.0, zeta=0.0, K=2.0), ValueError, "first-step gain"),
         (dict(plant="linear", wn=6.0, zeta=0.0, seed=-1), TypeError, ""),
     ],

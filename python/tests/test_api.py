@@ -227,7 +227,7 @@ def results():
     run = swayless.AlgebraicEstimator("velocity", 60.0).run(T, traj.payload)
     estimate_fields = {"wn", "zeta", "condition", "time", "status"}
     refined_fields = {"wn", "zeta", "wn_std", "zeta_std", "wn_zeta_correlation", "offset", "offset_std", "noise_std",
-                      "time", "samples", "outliers", "iterations", "damping_fixed", "status"}
+                      "time", "samples", "outliers", "iterations", "damping_known", "status"}
     lock_fields = {"locked", "time", "estimate", "refined", "used", "damping_clamped", "used_fallback", "filter",
                    "extra_periods", "fault", "driven_model", "identified", "swing_estimated", "initial_swing",
                    "swing_cancelled", "residual_swing"}
@@ -344,7 +344,7 @@ def test_a_faulted_lock_pickles_without_a_filter():
 
 def test_to_dict_of_a_lock_is_json_with_identifiers():
     d = json.loads(json.dumps(quick_maneuver().lock.to_dict()))
-    assert d["used"] == "refined" and d["fault"] == "none" and d["estimate"]["status"] == "valid"
+    assert d["used"] == "refined" and d["fault"] == "ok" and d["estimate"]["status"] == "ok"
     assert d["filter"]["K"] == 0.25
 
 

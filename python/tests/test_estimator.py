@@ -115,7 +115,7 @@ def test_rejected_samples():
 def test_status_enum_compares_with_int_codes():
     assert S.valid == int(S.valid) and int(S.valid) == S.valid
     assert S.valid != S.singular and S.valid != swayless.ShaperPhase.shaping
-    assert S.valid.name == "valid"
+    assert S.ok.name == "ok" and S.valid == S.ok  # the older name of ok
     codes = np.array([0, 1, 2], dtype=np.int8)
     np.testing.assert_array_equal(codes == S.valid, [False, True, False])
     assert {S.valid: 1}[S.valid] == 1

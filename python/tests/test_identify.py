@@ -79,7 +79,7 @@ def test_the_simulated_rig_is_the_closed_form_response():
 def test_noise_free_step_gives_wn_to_1e_4(damping):
     t, r, trolley = step_log(damping)
     res = swayless.identify(t, r, trolley, damping=damping, initial_state="rest", offset_known=True)
-    assert res.valid and res.status == "valid"
+    assert res.valid and res.ok and res.status == "ok"
     assert abs(res.wn - WN) <= 1e-4 * WN
     assert abs(res.zeta - ZETA) <= 1e-4
     assert res.samples == t.size and res.parameters == 2
@@ -250,8 +250,8 @@ FIELDS = {
     "status", "outliers", "unclamped_zeta", "unclamped_wn_std", "wn_input_damping_sensitivity",
     "zeta_input_damping_sensitivity", "damping_bias_bound", "input_damping", "input_damping_std",
     "input_damping_fraction", "input_damping_fraction_std", "unclamped_input_damping", "input_damping_estimated",
-    "input_damping_clamped", "second_mode", "second_wn", "second_wn_std", "second_zeta", "participation",
-    "participation_std", "participation_from_frequencies", "second_mode_statistic", "second_mode_p_value",
+    "input_damping_clamped", "second_mode", "second_wn", "second_wn_std", "second_zeta", "first_mode_share",
+    "first_mode_share_std", "share_from_frequencies", "second_mode_statistic", "second_mode_p_value",
 }
 
 
@@ -263,7 +263,7 @@ def noisy_result(seed=1):
 def test_result_repr_eq_pickle_to_dict():
     res = noisy_result()
     text = repr(res)
-    assert text.startswith("IdentifyResult(wn=") and text.endswith("status='valid')") and "offset=" in text
+    assert text.startswith("IdentifyResult(wn=") and text.endswith("status='ok')") and "offset=" in text
     assert "\n" not in text and len(text) < 400
     back = pickle.loads(pickle.dumps(res))
     assert type(back) is swayless.IdentifyResult and back is not res
@@ -280,7 +280,7 @@ def test_result_repr_eq_pickle_to_dict():
     assert set(back_d) == set(d)
     for k, v in d.items():
         assert back_d[k] == v or (math.isnan(v) and math.isnan(back_d[k])), k
-    assert d["status"] == "valid" and isinstance(d["samples"], int)
+    assert d["status"] == "ok" and isinstance(d["samples"], int)
     assert d["parameters"] == 5  # wn, zeta, r(t0), r'(t0), offset
     for k, v in d.items():
         assert v == getattr(res, k) or (math.isnan(v) and math.isnan(getattr(res, k))), k

@@ -96,14 +96,14 @@ def test_refine_is_exact_on_noise_free_data(s1_truth):
     assert e.valid and e.status == ES.valid
     assert abs(e.wn / S1["wn"] - 1) < 1e-9
     assert abs(e.zeta - S1["zeta"]) < 1e-9
-    assert e.samples == len(t) and e.outliers == 0 and not e.damping_fixed
+    assert e.samples == len(t) and e.outliers == 0 and not e.damping_known
     assert e.offset == 0 and e.offset_std == 0 and e.time == pytest.approx(0.6)
     assert e.wn_std < 1e-9 and e.noise_std < 1e-9
     # known damping: wn alone, zeta_std = 0
     k = swayless.RefinedEstimator(S1["V"], known_damping=S1["zeta"])
     k.feed(t, x)
     ek = k.refine()
-    assert ek.valid and ek.damping_fixed and ek.zeta == S1["zeta"] and ek.zeta_std == 0
+    assert ek.valid and ek.damping_known and ek.zeta == S1["zeta"] and ek.zeta_std == 0
     assert abs(ek.wn / S1["wn"] - 1) < 1e-9
 
 
@@ -198,14 +198,16 @@ def test_capacity_dropped_samples_reset_and_rejected_samples(s1_truth):
     assert "RefinedEstimator(magnitude=60" in repr(est)
 
 
-def test_fixed_damping_and_outlier_rejection(s1_truth):
+def test_known_damping_and_outlier_rejection(s1_truth):
     t, x = s1_truth
     rng = np.random.default_rng(11)
     y = x + rng.normal(0, 1, t.size)
     est = swayless.RefinedEstimator(60.0)
     est.feed(t, y)
-    e0 = est.refine(fixed_damping=0.0)
-    assert e0.damping_fixed and e0.zeta == 0.0 and e0.zeta_std == 0.0 and e0.valid
+    e0 = est.refine(known_damping=0.0)
+    with pytest.warns(DeprecationWarning, match="known_damping"):
+        assert est.refine(fixed_damping=0.0) == e0  # the old keyword
+    assert e0.damping_known and e0.zeta == 0.0 and e0.zeta_std == 0.0 and e0.valid
     # 1 % of +-20 mm glitches: rejected
     glitch = y.copy()
     idx = rng.choice(t.size, 4, replace=False)
@@ -259,7 +261,7 @@ def test_shaper_projects_a_negative_zeta_onto_zero_and_exposes_its_estimator():
             clamped += 1
             # zeta taken as 0; wn the unconstrained fit's, its std widened for the constraint
             free = copy.refine()
-            assert lock.estimate.zeta == 0 == lock.refined.zeta and not lock.refined.damping_fixed
+            assert lock.estimate.zeta == 0 == lock.refined.zeta and not lock.refined.damping_known
             assert free.zeta < 0 and free.wn == lock.refined.wn == lock.estimate.wn
             assert lock.refined.wn_std >= free.wn_std
             assert -1 <= free.wn_zeta_correlation <= 1
@@ -324,8 +326,8 @@ def test_error_paths():
     with pytest.raises(ValueError, match="same length"):
         est.run([0, 1, 2], [0, 1])
     for bad in (1.0, -0.1, float("nan")):
-        with pytest.raises(ValueError, match="fixed_damping"):
-            est.refine(fixed_damping=bad)
+        with pytest.raises(ValueError, match="known_damping"):
+            est.refine(known_damping=bad)
     with pytest.raises(ValueError, match="wn"):
         swayless.velocity_step_response(0.1, 0.0, 0.0, 60.0)
     with pytest.raises(ValueError, match="zeta"):

@@ -381,9 +381,9 @@ def test_second_mode_share_reaches_the_lock_time_fit(share):
     fit = sh.lock_info.identified
     assert fit.valid and fit.second_mode
     # chain: Gamma1 is w2^2 / (w2^2 - w1^2) of the fitted frequencies; free: a fitted linear parameter
-    assert fit.participation_from_frequencies == (share == "chain")
+    assert fit.share_from_frequencies == (share == "chain")
     # the log is the model (noise-free, RK4 at 6 kHz): both fits are exact to round-off
-    assert fit.participation == pytest.approx(g1, rel=1e-9)
+    assert fit.first_mode_share == pytest.approx(g1, rel=1e-9)
     assert fit.wn == pytest.approx(4.34, rel=1e-9) and fit.zeta == pytest.approx(0.01, rel=1e-7)
     assert fit.second_wn == pytest.approx(20.0, rel=1e-9)
 

@@ -211,7 +211,7 @@ void fuzz_algebraic(Input& in) {
 template <typename Scalar>
 void check_refined(const RefinedEstimator<Scalar>& est, const RefinedEstimate<Scalar>& e, bool held) {
   const bool fixed = held || est.options().known_damping.has_value();
-  SWAYLESS_FUZZ_CHECK(e.damping_fixed == fixed, "damping_fixed %d, expected %d", int(e.damping_fixed), int(fixed));
+  SWAYLESS_FUZZ_CHECK(e.damping_known == fixed, "damping_known %d, expected %d", int(e.damping_known), int(fixed));
   if (!e.ok()) return;
   SWAYLESS_FUZZ_CHECK(std::isfinite(e.wn) && e.wn > Scalar(0), "refine: valid with wn = %.17g", double(e.wn));
   SWAYLESS_FUZZ_CHECK(e.zeta >= Scalar(0) && e.zeta < Scalar(1), "refine: valid with zeta = %.17g", double(e.zeta));

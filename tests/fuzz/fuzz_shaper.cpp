@@ -139,7 +139,7 @@ ShaperConfig<Scalar> make_config(Input& in, int style, bool& measured_trolley) {
       default: break;
     }
     const std::uint8_t state = in.byte() % 4;
-    c.initial_state = state == 3 ? static_cast<InitialStatePolicy>(9) : static_cast<InitialStatePolicy>(state);
+    c.initial_state = state == 3 ? static_cast<InitialState>(9) : static_cast<InitialState>(state);
   }
   const std::uint8_t samples = in.byte();
   c.capacity = samples < 8 ? std::size_t(samples) : std::size_t(8 + in.u32() % (4096 - 8 + 1));
@@ -259,12 +259,16 @@ void run(Input& in, int tail, int style) {
   bool measured_trolley = false;
   const ShaperConfig<Scalar> cfg = make_config<Scalar>(in, style, measured_trolley);
   std::optional<RealTimeShaper<Scalar>> shaper;
+  const validate::Status checked = check(cfg);  // the same rule set, reported
   try {
     shaper.emplace(cfg);
   } catch (const std::invalid_argument& e) {
     if (verbose()) std::fprintf(stderr, "configuration refused: %s\n", e.what());
+    SWAYLESS_FUZZ_CHECK(checked.message == e.what(), "check() said '%s', the constructor '%s'", checked.message.c_str(),
+                        e.what());
     return;  // the configuration was refused, as documented
   }
+  SWAYLESS_FUZZ_CHECK(checked.ok(), "check() refused a config the constructor accepted: %s", checked.message.c_str());
   // The crane mode the shaper identifies.
   double wn, zeta;
   switch (in.byte() % 8) {

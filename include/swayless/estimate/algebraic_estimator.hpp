@@ -77,7 +77,7 @@ enum class EstimateStatus {
   damping_out_of_range,   ///< the solve gave ζ < 0 or ζ ≥ 1
   rejected_sample,        ///< not finite, not later than the last, or the other update() form than the run's; ignored
   too_uncertain,          ///< refined fit only: std(ωn)/ωn above the accepted limit (the data cannot tell ωn)
-  valid = ok,             // deprecated spelling (DEPRECATE-AT-END)
+  valid [[deprecated("use ok")]] = ok,
 };
 
 /// The status's names ("ok", "singular", …): to_string(), from_string().
@@ -85,13 +85,13 @@ template <>
 struct EnumNames<EstimateStatus> {
   static constexpr EnumName<EstimateStatus> names[] = {
       {EstimateStatus::not_yet_valid, "not_yet_valid"},
-      {EstimateStatus::ok, "valid"},  // FLIP-AT-END: "ok"
+      {EstimateStatus::ok, "ok"},
       {EstimateStatus::singular, "singular"},
       {EstimateStatus::nonpositive_stiffness, "nonpositive_stiffness"},
       {EstimateStatus::damping_out_of_range, "damping_out_of_range"},
       {EstimateStatus::rejected_sample, "rejected_sample"},
       {EstimateStatus::too_uncertain, "too_uncertain"},
-      {EstimateStatus::ok, "ok"},  // FLIP-AT-END: the deprecated "valid"
+      {EstimateStatus::ok, "valid"},  // deprecated spelling
   };
   static constexpr std::size_t canonical = 7;
 };
@@ -106,7 +106,7 @@ struct ModeEstimate {
   Scalar time = Scalar(0);                                     ///< time of the sample it was computed at
   EstimateStatus status = EstimateStatus::not_yet_valid;
   bool ok() const noexcept { return status == EstimateStatus::ok; }
-  bool valid() const noexcept { return ok(); }  // deprecated: use ok() (DEPRECATE-AT-END)
+  [[deprecated("use ok()")]] bool valid() const noexcept { return ok(); }
 };
 
 /// Settings of an estimator.

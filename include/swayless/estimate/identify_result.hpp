@@ -19,18 +19,18 @@ enum class IdentifyStatus {
   not_converged,         ///< no fit converged inside the domain (ωn > 0, |ζ| < 1)
   damping_out_of_range,  ///< ζ̂ ≥ 1 (no oscillatory mode)
   too_short,             ///< fewer samples (inside the window, after outlier rejection) than p + 2
-  valid = ok,            // deprecated spelling (DEPRECATE-AT-END)
+  valid [[deprecated("use ok")]] = ok,
 };
 
 template <>
 struct EnumNames<IdentifyStatus> {
   static constexpr EnumName<IdentifyStatus> names[] = {
-      {IdentifyStatus::ok, "valid"},  // FLIP-AT-END: "ok"
+      {IdentifyStatus::ok, "ok"},
       {IdentifyStatus::no_excitation, "no_excitation"},
       {IdentifyStatus::not_converged, "not_converged"},
       {IdentifyStatus::damping_out_of_range, "damping_out_of_range"},
       {IdentifyStatus::too_short, "too_short"},
-      {IdentifyStatus::ok, "ok"},  // FLIP-AT-END: the deprecated "valid"
+      {IdentifyStatus::ok, "valid"},  // deprecated spelling
   };
   static constexpr std::size_t canonical = 5;
 };
@@ -88,17 +88,17 @@ struct IdentifyResult {
   Scalar second_wn = nan, second_wn_std = nan;  ///< ω̂2 and its std (two-mode fit)
   Scalar second_zeta = nan;                     ///< ζ2 = ζ̂1 ω̂1 / ω̂2, held (the first mode's decay rate)
   /// Γ1, the first mode's share of the unit response (Γ2 = 1 − Γ1), and its std:
-  /// 1 / 0 for the one-mode fit. participation_from_frequencies: the chain's
+  /// 1 / 0 for the one-mode fit. share_from_frequencies: the chain's
   /// Γ1 = ω̂2² / (ω̂2² − ω̂1²) (SecondModeShare::chain; false: fitted).
-  Scalar participation = 1, participation_std = 0;
-  bool participation_from_frequencies = false;
+  Scalar first_mode_share = 1, first_mode_share_std = 0;
+  bool share_from_frequencies = false;
   /// SecondMode::automatic: the test statistic (ω̂1,two − ω̂1,one)² / (σ²two − σ²one)
   /// (docs/identify.md, "A second mode") and its χ²₁ p-value (NaN when the two-mode
   /// fit was not tried or failed).
   Scalar second_mode_statistic = nan, second_mode_p_value = nan;
   IdentifyStatus status = IdentifyStatus::not_converged;
   bool ok() const noexcept { return status == IdentifyStatus::ok; }
-  bool valid() const noexcept { return ok(); }  // deprecated: use ok() (DEPRECATE-AT-END)
+  [[deprecated("use ok()")]] bool valid() const noexcept { return ok(); }
 };
 
 namespace detail {

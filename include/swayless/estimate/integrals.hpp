@@ -36,16 +36,16 @@ enum class SampleStatus {
   ok,              ///< sample used
   rejected_time,   ///< t not finite, or not strictly after the previous sample
   rejected_value,  ///< x not finite
-  accepted = ok,   // deprecated spelling (DEPRECATE-AT-END)
+  accepted [[deprecated("use ok")]] = ok,
 };
 
 template <>
 struct EnumNames<SampleStatus> {
   static constexpr EnumName<SampleStatus> names[] = {
-      {SampleStatus::ok, "accepted"},  // FLIP-AT-END: "ok"
+      {SampleStatus::ok, "ok"},
       {SampleStatus::rejected_time, "rejected_time"},
       {SampleStatus::rejected_value, "rejected_value"},
-      {SampleStatus::ok, "ok"},  // FLIP-AT-END: the deprecated "accepted"
+      {SampleStatus::ok, "accepted"},  // deprecated spelling
   };
   static constexpr std::size_t canonical = 3;
 };

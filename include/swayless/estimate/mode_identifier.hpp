@@ -158,9 +158,9 @@ class ModeIdentifier {
     const Real cost_two = Real(two.noise_std) * Real(two.noise_std) * (Real(two.samples) - Real(two.parameters));
     // one-sided: a pendulum's second mode enters with Γ2 < 0 (file comment),
     // and it must be resolved: Γ̂1 − 1 significant at the same level
-    const Real share = Real(two.participation) - Real(1);  // −Γ2
+    const Real share = Real(two.first_mode_share) - Real(1);  // −Γ2
     const bool resolved =
-        share >= second_mode_resolution_z * Real(two.participation_std) && share >= Real(second_mode_min_share);
+        share >= second_mode_resolution_z * Real(two.first_mode_share_std) && share >= Real(second_mode_min_share);
     if (!(isfinite(statistic) && p_value <= second_mode_significance && cost_two < cost_one && resolved)) return one;
     if (options.second_mode_share == SecondModeShare::free) return two;
     IdentifyResult<Scalar> chain = detail::two_mode::fit(buffers_, options, one);

@@ -102,10 +102,10 @@ struct RefinedEstimate {
   std::size_t samples = 0;                                      ///< samples in the fit (after rejection)
   std::size_t outliers = 0;                                     ///< samples rejected
   int iterations = 0;
-  bool damping_fixed = false;  ///< ζ was not fitted (known, or fixed by the caller)
+  bool damping_known = false;  ///< ζ was not fitted (known, or fixed by the caller)
   EstimateStatus status = EstimateStatus::not_yet_valid;
   bool ok() const noexcept { return status == EstimateStatus::ok; }
-  bool valid() const noexcept { return ok(); }  // deprecated: use ok() (DEPRECATE-AT-END)
+  [[deprecated("use ok()")]] bool valid() const noexcept { return ok(); }
 };
 
 /// The options' rules, reported: a finite non-zero step magnitude, a known
@@ -192,14 +192,14 @@ class RefinedEstimator {
   const Options& options() const noexcept { return options_; }
 
   /// Fit all stored samples (see file comment). noexcept, no allocation.
-  /// @param fixed_damping if set, ζ is held at this value (overrides the fit of ζ;
-  ///        used to project a slightly negative ζ̂ onto ζ = 0).
-  Estimate refine(std::optional<Scalar> fixed_damping = std::nullopt) noexcept {
+  /// @param known_damping if set, ζ is held at this value (overrides the fit of
+  ///        ζ and the options' known_damping).
+  Estimate refine(std::optional<Scalar> known_damping = std::nullopt) noexcept {
     Estimate e;
     e.time = n_ > 0 ? t_[n_ - 1] : Scalar(0);
-    const std::optional<Scalar> zeta_fixed = fixed_damping ? fixed_damping : options_.known_damping;
-    e.damping_fixed = zeta_fixed.has_value();
-    if (fixed_damping && !(*fixed_damping >= Scalar(0) && *fixed_damping < Scalar(1))) {
+    const std::optional<Scalar> zeta_fixed = known_damping ? known_damping : options_.known_damping;
+    e.damping_known = zeta_fixed.has_value();
+    if (known_damping && !(*known_damping >= Scalar(0) && *known_damping < Scalar(1))) {
       e.status = EstimateStatus::damping_out_of_range;  // a held ζ outside [0, 1) (or NaN): no fit
       return e;
     }

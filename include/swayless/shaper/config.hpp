@@ -57,7 +57,7 @@ struct EnumNames<EstimatorKind> {
 
 /// What the shaper assumes about the swing when it starts: InitialState
 /// (identify_options.hpp), its old name.
-using InitialStatePolicy = InitialState;  // deprecated: use InitialState (DEPRECATE-AT-END)
+using InitialStatePolicy [[deprecated("use InitialState")]] = InitialState;
 
 template <typename Scalar>
 struct ShaperConfig {

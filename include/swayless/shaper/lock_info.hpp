@@ -76,7 +76,7 @@ RefinedEstimate<Scalar> refined_estimate_of(const IdentifyResult<Scalar>& r, Sca
   re.samples = r.samples;
   re.outliers = r.outliers;
   re.iterations = r.iterations;
-  re.damping_fixed = damping_known;
+  re.damping_known = damping_known;
   re.status = r.ok() ? EstimateStatus::ok
                      : (r.status == IdentifyStatus::damping_out_of_range ? EstimateStatus::damping_out_of_range
                                                                          : EstimateStatus::singular);

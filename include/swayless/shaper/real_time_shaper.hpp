@@ -524,7 +524,8 @@ template <typename Scalar>
 struct ShaperOrError {
   std::optional<RealTimeShaper<Scalar>> shaper;  ///< set iff status is ok
   validate::Status status;                       ///< the constructor's message when the config is rejected
-  explicit operator bool() const noexcept { return shaper.has_value(); }
+  bool ok() const noexcept { return shaper.has_value(); }
+  explicit operator bool() const noexcept { return ok(); }
 };
 
 template <typename Scalar>

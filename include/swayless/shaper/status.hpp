@@ -32,7 +32,7 @@ enum class ShaperFault {
   /// the lock-time fit's buffer (ShaperConfig::capacity samples) filled before
   /// the lock: the config is too small for the rate (fit_samples_for())
   fit_buffer_full,
-  none = ok,  ///< deprecated spelling of ok (DEPRECATE-AT-END)
+  none [[deprecated("use ok")]] = ok,
 };
 
 template <>
@@ -50,7 +50,7 @@ struct EnumNames<ShaperPhase> {
 template <>
 struct EnumNames<ShaperFault> {
   static constexpr EnumName<ShaperFault> names[] = {
-      {ShaperFault::ok, "none"},  // FLIP-AT-END: "ok"
+      {ShaperFault::ok, "ok"},
       {ShaperFault::no_valid_estimate, "no_valid_estimate"},
       {ShaperFault::late_first_switch, "late_first_switch"},
       {ShaperFault::design_failed, "design_failed"},
@@ -62,7 +62,7 @@ struct EnumNames<ShaperFault> {
       {ShaperFault::schedule_not_representable, "schedule_not_representable"},
       {ShaperFault::contract_violation, "contract_violation"},
       {ShaperFault::fit_buffer_full, "fit_buffer_full"},
-      {ShaperFault::ok, "ok"},  // FLIP-AT-END: the deprecated "none"
+      {ShaperFault::ok, "none"},  // deprecated spelling
   };
   static constexpr std::size_t canonical = 12;
 };

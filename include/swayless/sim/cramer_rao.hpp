@@ -139,9 +139,28 @@ struct DrivenModeTruth {
   /// share Γ1 (Γ2 = 1 − Γ1) and the second mode's free response. Used by the
   /// bound when options.second_mode is not off.
   std::optional<Scalar> second_wn;
-  Scalar participation = 1;
+  Scalar first_mode_share = 1;
   Scalar second_initial_position = 0, second_initial_velocity = 0;
 };
+
+namespace detail {
+/// The bound from a fit problem's normal matrix at the truth: the covariance
+/// σ²(JᵀJ)⁻¹ (into `cov`), the stds of ωn, ζ (unless known) and the offset
+/// (unless known; at `offset_index`). @throws std::invalid_argument(singular)
+/// when the information is singular.
+template <typename Scalar, typename Fit, typename Mat>
+CramerRaoBound<Scalar> bound_from_information(const Fit& fit, const Mat& normal, Scalar sigma, bool offset_known,
+                                              int offset_index, Mat& cov, const std::string& singular) {
+  using Real = typename Fit::Real;
+  using std::sqrt;
+  if (!normal.allFinite() || !fit.covariance(normal, Real(sigma * sigma), cov)) throw std::invalid_argument(singular);
+  CramerRaoBound<Scalar> b;
+  b.wn_std = Scalar(sqrt(cov(0, 0)));
+  if (!fit.damping_known()) b.zeta_std = Scalar(sqrt(cov(1, 1)));
+  if (!offset_known) b.offset_std = Scalar(sqrt(cov(offset_index, offset_index)));
+  return b;
+}
+}  // namespace detail
 
 /// CRLB of the parameters identify() fits with `options` (which parameters are
 /// free, the damping mechanism, the window) from the relative displacement
@@ -178,7 +197,7 @@ CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const 
   if (options.second_mode != SecondMode::off && truth.second_wn) {
     // the two-mode model (identify.hpp, "A second mode") at the truth, β of options.damping
     validate::positive(who, "second_wn", *truth.second_wn);
-    validate::finite(who, "participation", truth.participation);
+    validate::finite(who, "first_mode_share", truth.first_mode_share);
     using Two = detail::TwoModeProblem<Scalar>;
     using Real = typename Two::Real;
     std::vector<Real> h(n), velocity(n), store(9 * n);
@@ -191,9 +210,9 @@ CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const 
                                   " parameters need more than " + std::to_string(n) + " samples");
     typename Two::NlVec th(fit.nonlinear());
     th(0) = Real(truth.wn);
-    if (!fit.damping_held()) th(1) = Real(truth.zeta);
+    if (!fit.damping_known()) th(1) = Real(truth.zeta);
     th(fit.nonlinear() - 1) = Real(*truth.second_wn);
-    const auto c = fit.linear_for(Real(truth.scale), Real(truth.participation), Real(truth.initial_position),
+    const auto c = fit.linear_for(Real(truth.scale), Real(truth.first_mode_share), Real(truth.initial_position),
                                   Real(truth.initial_velocity), Real(truth.second_initial_position),
                                   Real(truth.second_initial_velocity), Real(truth.offset));
     typename Two::Gram g;
@@ -201,16 +220,11 @@ CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const 
     typename Two::Mat normal, cov;
     typename Two::Vec gradient;
     fit.full(g, th, c, normal, gradient);
-    if (!normal.allFinite() || !fit.covariance(normal, Real(sigma * sigma), cov))
-      throw std::invalid_argument(std::string(who) +
-                                  ": the Fisher information of the two-mode model is singular: these samples and this "
-                                  "trolley motion do not tell its parameters apart");
-    CramerRaoBound<Scalar> b;
-    using std::sqrt;
-    b.wn_std = Scalar(sqrt(cov(0, 0)));
-    if (!fit.damping_held()) b.zeta_std = Scalar(sqrt(cov(1, 1)));
-    if (!options.offset_known) b.offset_std = Scalar(sqrt(cov(fit.parameters() - 1, fit.parameters() - 1)));
-    return b;
+    return detail::bound_from_information<Scalar>(
+        fit, normal, sigma, options.offset_known, fit.parameters() - 1, cov,
+        std::string(who) +
+            ": the Fisher information of the two-mode model is singular: these samples and this "
+            "trolley motion do not tell its parameters apart");
   }
   using Problem = detail::DrivenModeProblem<Scalar>;
   using Real = typename Problem::Real;
@@ -220,7 +234,7 @@ CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const 
   using Mat = typename Problem::Mat;
   Vec nonlinear(fit.nonlinear());
   nonlinear(0) = Real(truth.wn);
-  if (!fit.damping_held()) nonlinear(1) = Real(truth.zeta);
+  if (!fit.damping_known()) nonlinear(1) = Real(truth.zeta);
   const Real fraction = truth.input_damping_fraction ? Real(*truth.input_damping_fraction)
                                                      : input_damping_fraction<Real>(options.damping);
   const Real beta = Real(2) * fraction * Real(truth.zeta) * Real(truth.wn);
@@ -232,24 +246,19 @@ CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const 
     const auto linear = fit.linear_for(Real(truth.scale), Real(truth.initial_position), Real(truth.initial_velocity),
                                        Real(truth.offset), beta);
     typename Problem::Gram gram;
-    fit.responses(nonlinear(0), fit.damping_held() ? fit.held_damping() : nonlinear(1), gram);
+    fit.responses(nonlinear(0), fit.damping_known() ? fit.known_damping() : nonlinear(1), gram);
     fit.derivatives(nonlinear, linear, gram);
     Mat normal;
     Vec gradient;
     fit.full(gram, linear, normal, gradient);
     const int p = fit.parameters();
     Mat cov;
-    if (!normal.allFinite() || !fit.covariance(normal, Real(sigma * sigma), cov))
-      throw std::invalid_argument(std::string(who) +
-                                  ": the Fisher information is singular: these samples and this trolley motion do not "
-                                  "tell the fitted parameters apart");
-    CramerRaoBound<Scalar> b;
+    CramerRaoBound<Scalar> b = detail::bound_from_information<Scalar>(
+        fit, normal, sigma, options.offset_known, p - (fit.input_damping_estimated() ? 2 : 1), cov,
+        std::string(who) +
+            ": the Fisher information is singular: these samples and this trolley motion do not "
+            "tell the fitted parameters apart");
     using std::sqrt;
-    b.wn_std = Scalar(sqrt(cov(0, 0)));
-    if (!fit.damping_held()) b.zeta_std = Scalar(sqrt(cov(1, 1)));
-    if (!options.offset_known)
-      b.offset_std =
-          Scalar(sqrt(cov(p - (fit.input_damping_estimated() ? 2 : 1), p - (fit.input_damping_estimated() ? 2 : 1))));
     if (fit.input_damping_estimated()) {
       // β = (g·β)/g (delta method, as identify())
       const Real g = Real(truth.scale);

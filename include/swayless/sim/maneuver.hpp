@@ -61,9 +61,11 @@ template <typename Scalar>
 struct ManeuverOptions {
   Scalar sample_rate = Scalar(300);  ///< measurement rate, Hz
   Scalar noise = Scalar(0);          ///< std of white Gaussian measurement noise (length unit)
-  Scalar jitter = Scalar(0);         ///< each sample interval is (1 + jitter·u)/sample_rate, u ~ U[−1, 1]; in [0, 1)
-  std::uint64_t seed = 1;            ///< seeds noise and jitter
-  Scalar offset = Scalar(0);         ///< constant added to every measurement (mounting offset)
+  /// Each sample interval is (1 + interval_jitter·u)/sample_rate, u ~ U[−1, 1]: the
+  /// frames themselves come unevenly (their stamps are right); in [0, 1).
+  Scalar interval_jitter = Scalar(0);
+  std::uint64_t seed = 1;                 ///< seeds noise and the interval jitter
+  Scalar offset = Scalar(0);              ///< constant added to every measurement (mounting offset)
   Scalar outlier_fraction = Scalar(0);    ///< fraction of samples hit by a glitch
   Scalar outlier_magnitude = Scalar(20);  ///< a glitch adds ±outlier_magnitude (random sign)
   bool record = false;                    ///< keep per-sample traces
@@ -116,7 +118,7 @@ struct ManeuverResult {
 /// The options' own rules, reported (simulate_maneuver() checks them first,
 /// then those that involve the config and the plant): a positive sample rate,
 /// noise ≥ 0, a finite offset and glitch magnitude, fractions of glitches in
-/// [0, 1] and of lost frames and sampling jitter in [0, 1), and stamp errors
+/// [0, 1] and of lost frames and interval jitter in [0, 1), and stamp errors
 /// below half the shortest sample interval.
 template <typename Scalar>
 validate::Status check(const ManeuverOptions<Scalar>& options, const char* who = "simulate_maneuver") {
@@ -128,12 +130,13 @@ validate::Status check(const ManeuverOptions<Scalar>& options, const char* who =
   if (!(s = check::finite(who, "offset", options.offset))) return s;
   if (!(s = check::in_closed_range(who, "outlier fraction", options.outlier_fraction, Scalar(0), Scalar(1)))) return s;
   if (!(s = check::finite(who, "outlier magnitude", options.outlier_magnitude))) return s;
-  if (!isfinite(options.jitter) || options.jitter < Scalar(0) || !(options.jitter < Scalar(1)))
-    return {validate::message(who, "jitter", "be in [0, 1)", static_cast<double>(options.jitter))};
+  if (!isfinite(options.interval_jitter) || options.interval_jitter < Scalar(0) ||
+      !(options.interval_jitter < Scalar(1)))
+    return {validate::message(who, "interval_jitter", "be in [0, 1)", static_cast<double>(options.interval_jitter))};
   if (!(options.frame_drop >= Scalar(0) && options.frame_drop < Scalar(1)))
     return {validate::message(who, "frame_drop", "be in [0, 1)", static_cast<double>(options.frame_drop))};
   const double shortest_interval =
-      (1.0 - static_cast<double>(options.jitter)) / static_cast<double>(options.sample_rate);
+      (1.0 - static_cast<double>(options.interval_jitter)) / static_cast<double>(options.sample_rate);
   if (!isfinite(options.timestamp_jitter) || options.timestamp_jitter < Scalar(0) ||
       !(2.0 * static_cast<double>(options.timestamp_jitter) < shortest_interval))
     return {validate::message(who, "timestamp_jitter (s)",
@@ -343,13 +346,13 @@ ManeuverResult<Scalar> run_maneuver(Drive& drive, const ShaperConfig<Scalar>& co
   Drive::check(config);
   observe_steps(options.observe, Scalar(5e-4), drive.wn());  // fail before the run
   const double longest_interval =
-      (1.0 + static_cast<double>(options.jitter)) / static_cast<double>(options.sample_rate);
+      (1.0 + static_cast<double>(options.interval_jitter)) / static_cast<double>(options.sample_rate);
   if (!(longest_interval < static_cast<double>(shaper.config().sample_timeout)))
-    throw std::invalid_argument(
-        "simulate_maneuver: the sample interval (1 + jitter) / rate = " + detail::show_number(longest_interval) +
-        " s is not shorter than the shaper's sample_timeout " +
-        detail::show_number(static_cast<double>(shaper.config().sample_timeout)) +
-        " s: every sample would time out (raise the rate)");
+    throw std::invalid_argument("simulate_maneuver: the sample interval (1 + interval_jitter) / rate = " +
+                                detail::show_number(longest_interval) +
+                                " s is not shorter than the shaper's sample_timeout " +
+                                detail::show_number(static_cast<double>(shaper.config().sample_timeout)) +
+                                " s: every sample would time out (raise the rate)");
   // The move lasts at least t_f (plus the filter, unknown until the lock).
   const double t_f_d = static_cast<double>(validate::move_time(who, config.distance, config.v_max));
   const double samples_needed =
@@ -380,8 +383,9 @@ ManeuverResult<Scalar> run_maneuver(Drive& drive, const ShaperConfig<Scalar>& co
       throw std::logic_error("simulate_maneuver: ran past max_simulated_samples = " +
                              std::to_string(options.max_simulated_samples));
     if (k > 0) {
-      const Scalar step = options.jitter > Scalar(0) ? h * (Scalar(1) + options.jitter * Scalar(uniform(rng))) : h;
-      const Scalar t_next = options.jitter > Scalar(0) ? t + step : Scalar(k) * h;
+      const Scalar step =
+          options.interval_jitter > Scalar(0) ? h * (Scalar(1) + options.interval_jitter * Scalar(uniform(rng))) : h;
+      const Scalar t_next = options.interval_jitter > Scalar(0) ? t + step : Scalar(k) * h;
       drive.advance(t_next, shaper, command);
       t = t_next;
     }

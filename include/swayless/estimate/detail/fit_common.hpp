@@ -108,7 +108,7 @@ class FitWindow {
     return true;
   }
 
-  bool damping_held() const noexcept { return zeta_held_.has_value(); }
+  bool damping_known() const noexcept { return zeta_held_.has_value(); }
 
  protected:
   FitWindow(const Scalar* t, const Scalar* y, const Scalar* xi, std::size_t m, Real* h, Real* velocity,

@@ -100,7 +100,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
     best.status = IdentifyStatus::too_short;
     return best;
   }
-  const Real zeta_start = problem.damping_held() ? problem.held_damping() : Real(0.02);
+  const Real zeta_start = problem.damping_known() ? problem.known_damping() : Real(0.02);
 
   // 1. the grid of ωn, its three lowest local minima
   const Real span = Real(b.t[last - 1]) - Real(b.t[first]);
@@ -216,7 +216,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
     problem.fill(r, problem.full_parameters(best_theta, linear), full_normal, best_cost, kept);
     r.outliers = rejected;
     r.iterations = iterations;
-    if (!problem.damping_held() && r.ok() && r.zeta < Scalar(0)) clamp_negative_damping<Real>(r);
+    if (!problem.damping_known() && r.ok() && r.zeta < Scalar(0)) clamp_negative_damping<Real>(r);
   };
   finish(best);
 

@@ -42,7 +42,7 @@ class DrivenModeProblem : public FitWindow<Scalar> {
  public:
   using Real = IdentifyReal<Scalar>;
   using Base::covariance;
-  using Base::damping_held;
+  using Base::damping_known;
   using Mat = IdMat<Real>;
   using Vec = IdVec<Real>;
   using D = Dual<Real, 2>;
@@ -86,7 +86,7 @@ class DrivenModeProblem : public FitWindow<Scalar> {
 
   int parameters() const noexcept { return nonlinear_ + q_; }
   int nonlinear() const noexcept { return nonlinear_; }
-  Real held_damping() const noexcept { return zeta_held_ ? *zeta_held_ : Real(0); }
+  Real known_damping() const noexcept { return zeta_held_ ? *zeta_held_ : Real(0); }
   Real zeta_of(const Vec& theta) const noexcept { return zeta_held_ ? *zeta_held_ : theta(1); }
 
   /// The responses' part of the Gram matrix (u × u) at (ωn, ζ), one sweep in plain numbers.

@@ -151,7 +151,7 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
   two.zeta_input_damping_sensitivity = one.zeta_input_damping_sensitivity;
   two.outliers = one.outliers;
   two.iterations = iterations;
-  if (!problem.damping_held() && two.ok() && two.zeta < Scalar(0)) clamp_negative_damping<Real>(two);
+  if (!problem.damping_known() && two.ok() && two.zeta < Scalar(0)) clamp_negative_damping<Real>(two);
   return two;
 }
 

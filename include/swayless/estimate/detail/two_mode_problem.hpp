@@ -39,7 +39,7 @@ class TwoModeProblem : public FitWindow<Scalar> {
  public:
   using Real = IdentifyReal<Scalar>;
   using Base::covariance;
-  using Base::damping_held;
+  using Base::damping_known;
   static constexpr int signals = 20, max_linear = 7, max_parameters = 10;
   /// At most this many values of ω1 in grid().
   static constexpr std::size_t max_grid_rows = detail::max_grid_rows;
@@ -315,17 +315,17 @@ class TwoModeProblem : public FitWindow<Scalar> {
   /// The linear parameters for given values (for the Cramér–Rao bound): the
   /// gain g, Γ1, each mode's free response (r(t_0), r'(t_0⁺) of its unit-gain
   /// response), the offset.
-  LinVec linear_for(Real scale, Real participation, Real r1, Real v1, Real r2, Real v2, Real offset) const noexcept {
+  LinVec linear_for(Real scale, Real first_mode_share, Real r1, Real v1, Real r2, Real v2, Real offset) const noexcept {
     LinVec c(q_);
     int i = 0;
-    const Real k1 = scale * participation, k2 = scale * (Real(1) - participation);
+    const Real k1 = scale * first_mode_share, k2 = scale * (Real(1) - first_mode_share);
     if (chain_) {
       if (fit_scale_) c(i++) = scale;
     } else if (fit_scale_) {
       c(i++) = k1;
       c(i++) = k2;
     } else {
-      c(i++) = participation;
+      c(i++) = first_mode_share;
     }
     if (fit_state_) {
       c(i++) = k1 * r1;
@@ -364,15 +364,15 @@ class TwoModeProblem : public FitWindow<Scalar> {
     r.wn_zeta_correlation = Scalar(zeta_held_ ? Real(0) : cov(0, 1) / (wn_std * sqrt(cov(1, 1))));
     const Signal k = model(th, c);
     int i = n;
-    r.participation_from_frequencies = chain_;
+    r.share_from_frequencies = chain_;
     if (chain_) {
       // Γ1(ω1, ω2): its std by the delta method through ω̂1, ω̂2
       const Real w2 = wn2(th);
       Vec b = Vec::Zero(p);
       b(0) = chain_share_dw1(w1, w2);
       b(n - 1) = chain_share_dw2(w1, w2);
-      r.participation = Scalar(chain_share(w1, w2));
-      r.participation_std = Scalar(sqrt(std::max(Real(b.dot(cov * b)), Real(0))));
+      r.first_mode_share = Scalar(chain_share(w1, w2));
+      r.first_mode_share_std = Scalar(sqrt(std::max(Real(b.dot(cov * b)), Real(0))));
       if (fit_scale_) {
         r.scale = Scalar(c(0));
         r.scale_std = Scalar(sqrt(cov(i, i)));
@@ -387,12 +387,12 @@ class TwoModeProblem : public FitWindow<Scalar> {
       b(i + 1) = -c(0) / (g * g);
       r.scale = Scalar(g);
       r.scale_std = Scalar(sqrt(std::max(Real(a.dot(cov * a)), Real(0))));
-      r.participation = Scalar(c(0) / g);
-      r.participation_std = Scalar(sqrt(std::max(Real(b.dot(cov * b)), Real(0))));
+      r.first_mode_share = Scalar(c(0) / g);
+      r.first_mode_share_std = Scalar(sqrt(std::max(Real(b.dot(cov * b)), Real(0))));
       i += 2;
     } else {
-      r.participation = Scalar(c(0));
-      r.participation_std = Scalar(sqrt(cov(i, i)));
+      r.first_mode_share = Scalar(c(0));
+      r.first_mode_share_std = Scalar(sqrt(cov(i, i)));
       i += 1;
     }
     if (fit_state_) {

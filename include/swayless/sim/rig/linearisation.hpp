@@ -141,7 +141,7 @@ class RigLinearisation {
   /// Γ_k = φ_kᵀ b / (φ_kᵀ M0 φ_k), φ_k the mode shape of mode_shape() and
   /// b = (M l1, m2 l2) the input. Γ1 + Γ2 = 1 (a velocity jump moves both masses
   /// with the trolley's old speed: r' jumps by −Δv); a single pendulum: {1, 0}.
-  Scalar participation(int k) const noexcept {
+  Scalar share(int k) const noexcept {
     if (!valid(k)) return Scalar(0);
     if (modes_ == 1) return Scalar(1);
     const Scalar m2 = p_.payload_mass, M = p_.hook_mass + m2;
