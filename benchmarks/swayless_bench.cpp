@@ -553,3 +553,108 @@ void identify_log(benchmark::State& state) {
 BENCHMARK(identify_log)->ArgName("case")->DenseRange(0, 6)->Unit(benchmark::kMicrosecond)->Apply(common);
 
 BENCHMARK_MAIN();
+
+// ---- the library's defaults: the adaptive lock's per-frame cost ----------------------
+
+namespace {
+
+/// Frames of the first step as a rig feeds them with every real-rig option on:
+/// 1 s of idle frames (listen()), then the step response of the driven mode
+/// (ωn, ζ = 0.01, relative damping, the drive ramping at 800 mm/s² to 60 mm/s,
+/// its encoder fed), σ noise, a 55 mm offset, 2 % of the frames lost, ±0.3 ms
+/// stamps; enough frames for any lock. 8 seeds.
+struct DefaultFrames {
+  struct Move {
+    std::vector<double> t, x, trolley;
+    std::size_t idle = 0;
+  };
+  std::vector<Move> moves;
+  swayless::ShaperConfig<double> config;
+
+  static DefaultFrames make(double wn, double rate, double sigma, double v_max, double distance) {
+    DefaultFrames d;
+    d.config.K = 0.25;
+    d.config.v_max = v_max;
+    d.config.distance = distance;
+    d.config.drive_acceleration = 800;
+    const double V = d.config.K * v_max, tr = V / 800, zeta = 0.01;
+    const double duration = 0.45 * distance / V;  // past the identification deadline
+    for (std::uint64_t seed = 0; seed < 8; ++seed) {
+      std::mt19937_64 rng(700 + seed);
+      std::normal_distribution<double> gauss(0, sigma);
+      std::uniform_real_distribution<double> unit(0, 1), jitter(-0.3e-3, 0.3e-3);
+      Move m;
+      std::vector<double> t, xi;
+      for (int k = 0; k / rate < 1.0 + duration; ++k) t.push_back(k / rate);
+      for (double s : t) {
+        const double u = s - 1.0;
+        xi.push_back(u < 0 ? 0.0 : u < tr ? 0.5 * 800 * u * u : 0.5 * 800 * tr * tr + V * (u - tr));
+      }
+      std::vector<double> f(t.size()), fr(t.size()), fv(t.size());
+      swayless::driven_mode_responses(t.data(), xi.data(), t.size(), wn, zeta, 0.0, 0.0, f.data(), fr.data(),
+                                      fv.data());
+      for (std::size_t k = 0; k < t.size(); ++k) {
+        m.t.push_back(t[k] + (k == 0 ? 0.0 : jitter(rng)));
+        m.x.push_back(unit(rng) < 0.02 ? std::nan("") : f[k] + xi[k] + 55 + gauss(rng));
+        m.trolley.push_back(xi[k]);
+        if (t[k] < 1.0) ++m.idle;
+      }
+      d.moves.push_back(std::move(m));
+    }
+    return d;
+  }
+  static const DefaultFrames& get(int variant) {
+    static const DefaultFrames d[2] = {make(4.262, 300, 0.5, 240, 600), make(0.9905, 30, 3, 1000, 20000)};
+    return d[variant];
+  }
+};
+
+}  // namespace
+
+/// shaper_default_frame: one frame through a RealTimeShaper with the library's
+/// defaults (the adaptive lock, the damping and the swing decided by the data,
+/// the offset unknown), listen() for the idle frames, then update() with the
+/// encoder until the lock; each iteration is one frame, timed alone (the reset
+/// between moves is not). Counters: the per-frame latency over all frames
+/// (p50/p99/p99.9/max, µs), the lock frame's (lock_p50_us, lock_max_us), the
+/// trial fits per move and the lock time. Arg 0: the lab rope (ωn 4.26, 300 Hz,
+/// σ 0.5 mm); 1: a 10 m rope (ωn 0.99, 30 Hz, σ 3 mm, 1 m/s, 20 m).
+void shaper_default_frame(benchmark::State& state) {
+  const DefaultFrames& d = DefaultFrames::get(static_cast<int>(state.range(0)));
+  swayless::RealTimeShaper<double> shaper(d.config);
+  std::vector<double> us, lock_us, trials, elapsed;
+  us.reserve(1 << 18);
+  std::size_t move = 0, k = 0;
+  for (auto _ : state) {
+    const DefaultFrames::Move& m = d.moves[move];
+    const bool idle = k < m.idle;
+    const auto start = std::chrono::steady_clock::now();
+    const auto c = idle ? shaper.listen(m.t[k], m.x[k], m.trolley[k]) : shaper.update(m.t[k], m.x[k], m.trolley[k]);
+    const auto stop = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(c);
+    const double dt = std::chrono::duration<double, std::micro>(stop - start).count();
+    if (us.size() < us.capacity()) us.push_back(dt);
+    ++k;
+    if (c.phase != swayless::ShaperPhase::identifying && c.phase != swayless::ShaperPhase::listening) {
+      lock_us.push_back(dt);
+      trials.push_back(shaper.lock_info().trials);
+      elapsed.push_back(shaper.lock_info().elapsed);
+    }
+    if (k == m.t.size() ||
+        (c.phase != swayless::ShaperPhase::identifying && c.phase != swayless::ShaperPhase::listening)) {
+      state.PauseTiming();
+      shaper.reset();
+      k = 0;
+      move = (move + 1) % d.moves.size();
+      state.ResumeTiming();
+    }
+  }
+  report_latency(state, us);
+  if (!lock_us.empty()) {
+    state.counters["lock_p50_us"] = percentile(lock_us, 0.5);
+    state.counters["lock_max_us"] = max_of(lock_us);
+    state.counters["trials_per_move"] = percentile(trials, 0.5);
+    state.counters["lock_elapsed_s"] = percentile(elapsed, 0.5);
+  }
+}
+BENCHMARK(shaper_default_frame)->ArgName("rig")->DenseRange(0, 1)->Unit(benchmark::kMicrosecond)->Apply(common);

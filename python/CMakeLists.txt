@@ -112,6 +112,11 @@ add_test(NAME python_example_refined_estimator
   WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 set_tests_properties(python_example_refined_estimator PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 600)
 
+add_test(NAME python_example_lock_tradeoff
+  COMMAND "${Python_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/examples/python/lock_tradeoff.py" --check
+  WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+set_tests_properties(python_example_lock_tradeoff PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 600)
+
 add_test(NAME python_example_window_choice
   COMMAND "${Python_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/examples/python/window_choice.py" --check
   WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")

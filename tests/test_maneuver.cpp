@@ -10,7 +10,7 @@ using namespace swayless;
 
 namespace {
 ShaperConfig<double> rig() {
-  ShaperConfig<double> c;  // defaults: K 0.25, v_max 240, 600 mm
+  ShaperConfig<double> c = ShaperConfig<double>::paper();  // defaults: K 0.25, v_max 240, 600 mm
   c.window_start = 0.35;
   c.window_end = 0.6;
   return c;
@@ -42,7 +42,7 @@ TEST_CASE("seeded random plants through the whole closed loop", "[maneuver][rand
   for (int i = 0; i < plants; ++i) {
     const double wn = uw(rng), zeta = uz(rng);
     const double T = M_PI / (wn * std::sqrt(1 - zeta * zeta));
-    ShaperConfig<double> c;
+    ShaperConfig<double> c = ShaperConfig<double>::paper();
     c.window_start = 0.5 * T;
     c.window_end = 0.8 * T;  // lock before the first switch
     c.K = 0.25;
@@ -89,7 +89,7 @@ TEST_CASE("recorded traces are consistent", "[maneuver]") {
 
 TEST_CASE("1 mm camera noise over 100 seeds: median reduction >= 99.5 %, 5th percentile >= 98 %", "[maneuver][noise]") {
   // The crane driver's default run with --noise 1 --seed 1..100 (the paper's experiment: 92.81 %).
-  ShaperConfig<double> c;
+  ShaperConfig<double> c = ShaperConfig<double>::paper();
   c.window_start = 0.35;
   c.window_end = 0.6;
   const double pulse_res = residual_amplitude(LinearModePlant<double>(4.273, 0.01), pulse(600.0, 240.0));

@@ -248,7 +248,7 @@ TEST_CASE("too few samples, bad options", "[refined][errors]") {
 }
 
 TEST_CASE("shaper: refined by default, reports std, projects a negative zeta onto 0", "[refined][shaper]") {
-  ShaperConfig<double> c;
+  ShaperConfig<double> c = ShaperConfig<double>::paper();
   c.window_start = 0.35;
   c.window_end = 0.6;
   int clamped = 0, runs = 0;
@@ -293,7 +293,7 @@ TEST_CASE("shaper: the lock's wn_std covers the truth, also where zeta is clampe
   // --noise 0.7 --window 0.35,0.7), on the analytic response of the eq. 15
   // model. With the old ζ-held refit after a clamp, ω̂ ± 1.96 wn_std held the
   // truth in 76 % of the runs (2 % of the clamped ones).
-  ShaperConfig<double> c;
+  ShaperConfig<double> c = ShaperConfig<double>::paper();
   c.window_start = 0.35;
   c.window_end = 0.7;
   const double wn = 3.1, zeta = 0.03, sigma = 0.7, rate = 200;

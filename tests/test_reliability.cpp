@@ -36,7 +36,7 @@ void require_contract(const RealTimeShaper<Scalar>& s, const ShaperCommand<Scala
 
 template <typename Scalar>
 ShaperConfig<Scalar> rig_config() {
-  ShaperConfig<Scalar> c;
+  ShaperConfig<Scalar> c = ShaperConfig<Scalar>::paper();
   c.K = Scalar(0.25);
   c.v_max = Scalar(240);
   c.distance = Scalar(600);
@@ -315,14 +315,14 @@ TEST_CASE("the postponement count is computed without integer overflow", "[relia
   CHECK(late.switches.switch_times[0] > 1.0);
 }
 
-TEST_CASE("a fit buffer that fills before the lock faults on both lock paths, before anything moves far",
+TEST_CASE("a fit buffer that fills before the lock: the ideal-step fit faults, the driven-mode fit thins it",
           "[reliability][shaper]") {
   // 300 Hz with a 0.6 s window needs ~181 samples (fit_samples_for); 100 are stored.
   const auto run = [](ShaperConfig<double> cfg, bool trolley) {
     cfg.capacity = 100;
     RealTimeShaper<double> s(cfg);
     int k = 0;
-    for (; s.phase() == ShaperPhase::identifying && k < 1000; ++k) {
+    for (; (s.phase() == ShaperPhase::identifying || s.phase() == ShaperPhase::shaping) && k < 3000; ++k) {
       const double t = k / 300.0, step = std::max(t - cfg.pre_roll, 0.0);
       const double x = swayless_test::velocity_step_response(step, 4.273, 0.01, s.first_step_velocity());
       if (trolley)
@@ -330,21 +330,29 @@ TEST_CASE("a fit buffer that fills before the lock faults on both lock paths, be
       else
         s.update(t, x);
     }
-    CHECK(s.fault() == ShaperFault::fit_buffer_full);
-    CHECK(s.phase() == ShaperPhase::faulted);
-    CHECK(s.update(k / 300.0, 0.0).velocity == 0.0);
-    return k;
+    return std::make_pair(k, s.lock_info());
   };
-  SECTION("the paper's ideal step (RefinedEstimator)") { CHECK(run(rig_config<double>(), false) == 101); }
-  SECTION("the driven mode (a measured trolley, ModeIdentifier)") { CHECK(run(rig_config<double>(), true) <= 101); }
+  SECTION("the paper's ideal step (RefinedEstimator): fit_buffer_full") {
+    const auto r = run(rig_config<double>(), false);
+    CHECK(r.first == 101);
+    CHECK(r.second.fault == ShaperFault::fit_buffer_full);
+  }
+  SECTION("the driven mode (a measured trolley, ModeIdentifier): thinned, locked at the window's end") {
+    const auto r = run(rig_config<double>(), true);
+    CHECK(r.second.fault == ShaperFault::ok);
+    CHECK(r.second.locked);
+    CHECK(r.second.identified.samples < 100);
+    CHECK(std::abs(r.second.estimate.wn / 4.273 - 1) < 1e-6);
+  }
   SECTION("the driven mode with a pre-roll") {
     auto cfg = rig_config<double>();
     cfg.pre_roll = 0.2;
     cfg.damping = DampingMechanism::relative;
-    CHECK(run(cfg, false) <= 101);
+    const auto r = run(cfg, false);
+    CHECK(r.second.fault == ShaperFault::ok);
+    CHECK(r.second.locked);
   }
-  std::string text = to_string(ShaperFault::fit_buffer_full);
-  CHECK(text == "fit_buffer_full");
+  CHECK(std::string(to_string(ShaperFault::fit_buffer_full)) == "fit_buffer_full");
   CHECK(std::string(describe(ShaperFault::fit_buffer_full)).find("fit_samples_for") != std::string::npos);
 }
 

@@ -328,7 +328,7 @@ TEST_CASE("ModeIdentifier: the two-mode fit without allocating; its option is ch
   CHECK_THROWS_WITH(identify(log.t, y, log.trolley, o), "identify: second_mode_share must be chain or free, got 5");
   CHECK(std::string(to_string(SecondModeShare::chain)) == "chain");
   CHECK(std::string(to_string(SecondModeShare::free)) == "free");
-  ShaperConfig<double> c;
+  ShaperConfig<double> c = ShaperConfig<double>::paper();
   c.second_mode_share = static_cast<SecondModeShare>(5);
   CHECK_THROWS_WITH(RealTimeShaper<double>(c), Catch::Contains("second_mode_share") && Catch::Contains("got 5"));
 }

@@ -11,7 +11,7 @@ using swayless_test::rel_err;
 
 namespace {
 ShaperConfig<double> paper_config() {
-  ShaperConfig<double> c;
+  ShaperConfig<double> c = ShaperConfig<double>::paper();
   c.K = 0.25;
   c.v_max = 240;
   c.distance = 600;
@@ -105,9 +105,9 @@ TEST_CASE("shaper faults instead of moving wrongly", "[shaper]") {
   }
   SECTION("move shorter than the identified filter") {
     auto c = paper_config();
-    c.distance = 200;  // t_f = 0.833 s < 2T = 1.005 s
+    c.distance = 200;  // t_f = 0.833 s < T1 = 1.005 s
     RealTimeShaper<double> s(c);
-    feed_until_lock(s, 2 * M_PI, 0.1, 100);
+    feed_until_lock(s, M_PI, 0.1, 100);
     CHECK(s.fault() == ShaperFault::move_too_short);
     CHECK(std::string(describe(s.fault())).find("t_f") != std::string::npos);
     CHECK(std::string(to_string(s.fault())) == "move_too_short");
@@ -144,7 +144,7 @@ TEST_CASE("negative moves and float shapers", "[shaper][float]") {
   CHECK(r.final_trolley_position == Approx(-600).epsilon(1e-12));
   CHECK(r.phase == ShaperPhase::finished);
 
-  ShaperConfig<float> cf;
+  ShaperConfig<float> cf = ShaperConfig<float>::paper();
   cf.window_start = 0.35f;
   cf.window_end = 0.6f;
   RealTimeShaper<float> sf(cf);

@@ -66,7 +66,7 @@ template <typename Scalar>
 void check_reports_the_constructors_message() {
   for (const auto& [name, mutate] : bad_configs<Scalar>()) {
     CAPTURE(name);
-    ShaperConfig<Scalar> c;
+    ShaperConfig<Scalar> c = ShaperConfig<Scalar>::paper();
     mutate(c);
     const std::string thrown = thrown_message([&] { RealTimeShaper<Scalar> s(c); });
     REQUIRE(!thrown.empty());
@@ -89,7 +89,7 @@ TEST_CASE("create() and check_config() report what the constructor throws", "[sh
 
 TEST_CASE("check_config() covers the estimators the shaper holds (K v_max underflowing to 0)", "[shaper][factory]") {
   // Every field is valid alone, but the refined estimator's step K·v_max is 0 in float.
-  ShaperConfig<float> c;
+  ShaperConfig<float> c = ShaperConfig<float>::paper();
   c.K = 1e-30f;
   c.v_max = 1e-20f;
   REQUIRE(c.K * c.v_max == 0.0f);
@@ -103,7 +103,7 @@ TEST_CASE("check_config() covers the estimators the shaper holds (K v_max underf
 }
 
 TEST_CASE("create() of a valid config gives the shaper the constructor gives", "[shaper][factory]") {
-  ShaperConfig<double> c;
+  ShaperConfig<double> c = ShaperConfig<double>::paper();
   c.window_end = 0.45;
   const validate::Status ok = RealTimeShaper<double>::check_config(c);
   CHECK(ok.ok());
@@ -237,10 +237,16 @@ TEST_CASE("every public enum has one table of names: to_string, from_string, one
                     DesignStatus::extra_periods_out_of_range, DesignStatus::not_representable},
                    "ok, natural_frequency_not_positive, damping_out_of_range, gain_out_of_range, negative_amplitude, "
                    "extra_periods_out_of_range or not_representable");
-  check_enum_names({LateLockPolicy::postpone, LateLockPolicy::stop}, "postpone or stop");
+  check_enum_names({LateLockPolicy::postpone, LateLockPolicy::stop, LateLockPolicy::reschedule},
+                   "postpone, stop or reschedule");
+  check_enum_names({LockTiming::adaptive, LockTiming::window}, "adaptive or window");
+  check_enum_names(
+      {LockReason::none, LockReason::window_end, LockReason::precision, LockReason::deadline, LockReason::first_switch},
+      "none, window_end, precision, deadline or first_switch");
   check_enum_names({EstimatorKind::refined, EstimatorKind::pointwise}, "refined or pointwise");
-  check_enum_names({ShaperPhase::identifying, ShaperPhase::shaping, ShaperPhase::finished, ShaperPhase::faulted},
-                   "identifying, shaping, finished or faulted");
+  check_enum_names({ShaperPhase::identifying, ShaperPhase::shaping, ShaperPhase::finished, ShaperPhase::faulted,
+                    ShaperPhase::listening},
+                   "identifying, shaping, finished, faulted or listening");
   check_enum_names(
       {LevenbergMarquardtStatus::ok, LevenbergMarquardtStatus::stalled, LevenbergMarquardtStatus::iteration_limit},
       "ok, stalled or iteration_limit");
@@ -281,11 +287,17 @@ TEST_CASE("every options struct checks itself with the rules its constructor thr
   CHECK(check(ao).message == thrown_message([&] { AlgebraicEstimator<double>{ao}; }));
   CHECK(check(ao).message == "AlgebraicEstimator: step input must be velocity or position, got 4");
 
-  ShaperConfig<double> sc;
+  ShaperConfig<double> sc = ShaperConfig<double>::paper();
   sc.estimator = static_cast<EstimatorKind>(3);
   CHECK(check(sc).message == "RealTimeShaper: estimator must be refined or pointwise, got 3");
   CHECK(check(sc).message == thrown_message([&] { RealTimeShaper<double>{sc}; }));
-  sc = {};
-  sc.late_lock = static_cast<LateLockPolicy>(2);
-  CHECK(check(sc).message == "RealTimeShaper: late_lock must be postpone or stop, got 2");
+  sc = ShaperConfig<double>::paper();
+  sc.late_lock = static_cast<LateLockPolicy>(7);
+  CHECK(check(sc).message == "RealTimeShaper: late_lock must be postpone, stop or reschedule, got 7");
+  sc = ShaperConfig<double>{};
+  sc.lock_timing = static_cast<LockTiming>(4);
+  CHECK(check(sc).message == "RealTimeShaper: lock_timing must be adaptive or window, got 4");
+  sc = ShaperConfig<double>{};
+  sc.target_residual = 1.5;
+  CHECK(check(sc).message == "RealTimeShaper: target_residual must be in (0, 1), got 1.5");
 }

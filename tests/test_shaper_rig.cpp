@@ -190,7 +190,7 @@ double pulse_residual(const ShaperConfig<double>& config, const Rig& rig) {
 bool completed(const RigRun& r) { return r.phase == ShaperPhase::shaping || r.phase == ShaperPhase::finished; }
 
 ShaperConfig<double> rig_config() {
-  ShaperConfig<double> c;  // the defaults: K 0.25, 240 mm/s, 600 mm, window (0.35, 0.6)
+  ShaperConfig<double> c = ShaperConfig<double>::paper();  // the defaults: K 0.25, 240 mm/s, 600 mm, window (0.35, 0.6)
   c.capacity = 8192;
   return c;
 }
@@ -468,7 +468,7 @@ TEST_CASE("command_latency: no switch earlier than the lock plus the latency", "
   // are postponed by a period (the late-lock rule), where without it they are not;
   // the swing is cancelled either way.
   for (const double latency : {0.0, 0.05}) {
-    ShaperConfig<double> c;
+    ShaperConfig<double> c = ShaperConfig<double>::paper();
     c.window_end = 0.7;
     c.distance = 1500;  // long enough for the postponed filter (2 T̂ more)
     c.command_latency = latency;
@@ -478,7 +478,7 @@ TEST_CASE("command_latency: no switch earlier than the lock plus the latency", "
     CHECK(r.switch_times.front() >= r.lock.time + latency);
     CHECK(r.residual_amplitude <= 1e-6);  // mm, noise-free on eq. 15
   }
-  ShaperConfig<double> bad;
+  ShaperConfig<double> bad = ShaperConfig<double>::paper();
   bad.command_latency = -0.01;
   CHECK_THROWS_WITH(RealTimeShaper<double>(bad), Catch::Contains("command_latency") && Catch::Contains("-0.01"));
 }

@@ -53,7 +53,7 @@ using namespace swayless::aruco;
 
 struct Options {
   // --known-damping 0 by default: the paper's experiment fixes ζ = 0.
-  examples::ShaperOptions shaper{"aruco_replay", 0.0};
+  examples::ShaperOptions shaper{"aruco_replay", 0.0, "paper"};
   double wn = 4.273;  // rad/s, the rig (L = 0.53 m)
   double zeta = 0.0;
   bool estimate_zeta = false;

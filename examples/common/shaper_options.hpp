@@ -3,6 +3,7 @@
 /// The shaper's command-line options, one set of names for every example
 /// program, and the one place that turns them into a ShaperConfig:
 ///
+///     --preset default|paper  --lock adaptive|window  --target-residual R
 ///     --K  --v-max  --distance  --window LO,HI  --known-damping Z  --estimator
 ///     --sample-rate HZ (alias --rate)
 ///
@@ -16,7 +17,9 @@
 ///
 /// `--assume-zeta` (the old name of --known-damping) still works and prints a
 /// deprecation warning on stderr. The defaults are the library's
-/// (ShaperConfig<double>{}), so a CLI default cannot drift from the core's.
+/// (ShaperConfig<double>{}, or ShaperConfig<double>::paper() with --preset
+/// paper: every field no flag set), so a CLI default cannot drift from the
+/// core's. --window implies --lock window.
 ///
 /// Validation stays in the library: config() only parses what CLI11 cannot
 /// (the LO,HI pair); RealTimeShaper, fit_samples_for and the simulation check
@@ -110,8 +113,9 @@ class ShaperOptions {
  public:
   /// `program` prefixes the deprecation warning; `known_damping` is the default
   /// of --known-damping (none: estimate ζ).
-  explicit ShaperOptions(std::string program, std::optional<double> known_damping = std::nullopt)
-      : program_(std::move(program)) {
+  explicit ShaperOptions(std::string program, std::optional<double> known_damping = std::nullopt,
+                         std::string preset = "default")
+      : program_(std::move(program)), preset_(std::move(preset)) {
     config_.known_damping = known_damping;
     window_ = detail::show_number(config_.window_start) + "," + detail::show_number(config_.window_end);
   }
@@ -119,6 +123,19 @@ class ShaperOptions {
   /// Registers the options of the file comment on `app`, bound to this object
   /// (which must outlive the parse and stay where it is).
   void add_to(CLI::App& app) {
+    app.add_option("--preset", preset_,
+                   "default: the library's defaults (the shaper decides when to lock, the damping, the swing, the "
+                   "offset); paper: the paper's algorithm (its window, model and filter; ShaperConfig::paper())")
+        ->check(CLI::IsMember({"default", "paper"}))
+        ->capture_default_str();
+    lock_ = add_enum_option(app, "--lock", lock_timing_,
+                            "when to lock: adaptive (as soon as the estimate is precise enough for the move; the "
+                            "default preset) or window (at the end of --window; the paper preset)");
+    app.add_option("--target-residual", config_.target_residual,
+                   "--lock adaptive: lock once the filter leaves at most this fraction of the unshaped swing over "
+                   "the estimate's 95 % interval")
+        ->check(non_empty)
+        ->capture_default_str();
     app.add_option("--K", config_.K, "first-step gain K of the filter, in (0, 1]")
         ->check(non_empty)
         ->capture_default_str();
@@ -126,8 +143,9 @@ class ShaperOptions {
     app.add_option("--distance", config_.distance, "move length, mm (negative: backwards)")
         ->check(non_empty)
         ->capture_default_str();
-    app.add_option("--window", window_, "identification window LO,HI, s from the step (lock at HI)")
-        ->capture_default_str();
+    window_option_ = app.add_option("--window", window_,
+                                    "identification window LO,HI, s from the step (lock at HI; implies --lock window)")
+                         ->capture_default_str();
     std::string known_help = "known damping ratio: estimate wn alone";
     if (!config_.known_damping) known_help += " (default: estimate zeta too)";
     CLI::Option* known = app.add_option("--known-damping", config_.known_damping, known_help)->check(non_empty);
@@ -150,16 +168,18 @@ class ShaperOptions {
                    "the drive's acceleration limit, mm/s^2, declared to the shaper: every velocity change is then a "
                    "ramp of one duration (default: an ideal drive, velocity steps)")
         ->check(non_empty);
-    add_enum_option(app, "--damping", config_.damping,
-                    "where the shaper assumes the damping acts: absolute (air drag, the paper's eq. 15), relative "
-                    "(on the swing), midpoint (not known)");
+    damping_ =
+        add_enum_option(app, "--damping", config_.damping,
+                        "where the shaper assumes the damping acts: absolute (air drag, the paper's eq. 15), relative "
+                        "(on the swing), midpoint (not known)");
     app.add_option("--pre-roll", config_.pre_roll,
                    "seconds the shaper watches the payload (commanding 0) before it steps; times count from its start")
         ->check(non_empty)
         ->capture_default_str();
-    add_enum_option(app, "--initial-state", config_.initial_state,
-                    "the payload at the start: rest, estimate (it may swing; needs --pre-roll), detect (estimate the "
-                    "swing only if the pre-roll shows one)");
+    initial_state_ = add_enum_option(
+        app, "--initial-state", config_.initial_state,
+        "the payload at the start: rest, estimate (it may swing; needs --pre-roll), detect (estimate the "
+        "swing only if the pre-roll shows one)");
     app.add_option("--sharp-first-ramp-up-to", config_.sharp_first_ramp_up_to,
                    "with --drive-accel: the first step ramps at the drive's limit only while v_max/accel is at most "
                    "S seconds (a slower drive ramps every change over v_max/accel)")
@@ -187,6 +207,20 @@ class ShaperOptions {
   ///         naming a bad value (flag_message() adds the flag).
   ShaperConfig<double> config() const {
     ShaperConfig<double> c = config_;
+    if (paper()) {  // the paper's values where no flag set them
+      const ShaperConfig<double> p = ShaperConfig<double>::paper();
+      c.late_lock = p.late_lock;
+      c.offset_known = p.offset_known;
+      c.capacity = p.capacity;
+      c.damping_fit = p.damping_fit;
+      if (!given(damping_)) c.damping = p.damping;
+      if (!given(initial_state_)) c.initial_state = p.initial_state;
+    } else if (given(damping_)) {
+      c.damping_fit = DampingFit::declared;  // --damping declares the mechanism
+    }
+    c.lock_timing = given(lock_)                         ? lock_timing_
+                    : (paper() || given(window_option_)) ? LockTiming::window
+                                                         : LockTiming::adaptive;
     const std::vector<double> w = parse_number_pair(window_, "--window");
     c.window_start = w[0];
     c.window_end = w[1];
@@ -194,9 +228,14 @@ class ShaperOptions {
     c.command_latency = command_latency_.value_or(c.command_latency);
     RealTimeShaper<double>{c};  // the library's checks, before the window is used below
     // the fit keeps every sample from the shaper's start: the pre-roll's too
-    if (c.estimator == EstimatorKind::refined) c.capacity = fit_buffer(c.pre_roll, c.window_end);
+    // (the adaptive lock thins its buffer instead)
+    if (c.estimator == EstimatorKind::refined && c.lock_timing == LockTiming::window)
+      c.capacity = fit_buffer(c.pre_roll, c.window_end);
     return c;
   }
+
+  /// --preset paper.
+  bool paper() const noexcept { return preset_ == "paper"; }
 
   double sample_rate() const noexcept { return sample_rate_; }
   bool command_latency_given() const noexcept { return command_latency_.has_value(); }
@@ -216,8 +255,16 @@ class ShaperOptions {
     }
   }
 
+  static bool given(const CLI::Option* o) { return o != nullptr && o->count() > 0; }
+
   std::string program_;
+  std::string preset_;
   ShaperConfig<double> config_;
+  LockTiming lock_timing_ = LockTiming::adaptive;
+  CLI::Option* lock_ = nullptr;
+  CLI::Option* window_option_ = nullptr;
+  CLI::Option* damping_ = nullptr;
+  CLI::Option* initial_state_ = nullptr;
   std::string window_;
   bool scale_unknown_ = false;
   std::optional<double> command_latency_;

@@ -82,6 +82,14 @@ add_test(NAME example_crane_driver
 add_test(NAME example_crane_driver_rig_targets
   COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/rig_targets.py $<TARGET_FILE:crane_driver> --check --seeds 5)
 
+# Any rig by default (default_targets.py): crane_driver with nothing but the move declared
+# on the independent rig; every run completes on target, the medians meet the targets of
+# docs/guide.md (3 seeds here; the table in the guide is its 20-seed run).
+add_test(NAME example_crane_driver_default_targets
+  COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/default_targets.py $<TARGET_FILE:crane_driver> --check
+          --seeds 3)
+set_tests_properties(example_crane_driver_default_targets PROPERTIES TIMEOUT 600)
+
 # The reported wn_std on the shipped path (coverage_study.py): over 200 seeds per
 # scenario the interval wn +- 1.96 wn_std must hold the truth at a rate consistent
 # with 93-97 % (>= 90 % in the runs whose zeta was clamped to 0). 1000 seeds:

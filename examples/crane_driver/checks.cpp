@@ -109,6 +109,14 @@ void check_modes(const Options& o, const CLI::App& app) {
   if (o.input && (video_camera(o) || hardware_mode(o)))
     fail("--input " + *o.input + " replays a log (no camera, no stepper): drop --camera " + o.camera +
          (hardware_mode(o) ? " and --stepper/--dry-run" : ""));
+  if (o.listen && (o.camera != "none" || o.stepper != "none" || o.dry_run || o.input))
+    fail("--listen " + show_number(*o.listen) +
+         " feeds idle frames of the simulated crane (--camera none --stepper none, not --dry-run or --input); "
+         "use --pre-roll for the other modes");
+  if (o.listen && !(std::isfinite(*o.listen) && *o.listen >= 0))
+    fail("--listen: the idle time must be a finite number of seconds >= 0, got " + show_number(*o.listen));
+  if (o.listen && *o.listen > 0 && app.count("--pre-roll") > 0)
+    fail("--listen " + show_number(*o.listen) + " with --pre-roll: the idle frames are the pre-roll; give one");
   if (video_camera(o) || o.camera == "realsense") check_replaced_crane_flags(o, app);
   if (video_camera(o)) check_recording_modes(o);
   if (hardware_mode(o)) check_hardware_mode(o);
@@ -143,11 +151,14 @@ void check_simulable(const Options& o, double wn) {
 }
 
 void check_feasible(const PlantInfo& p, const swayless::ShaperConfig<double>& config) {
+  // the staircase needs its first switch inside the move (t_f > T1; profile.hpp)
   const auto exact = swayless::design_tdf(p.wn, p.zeta, config.K);
   const double tf = swayless::validate::move_time("crane_driver", config.distance, config.v_max);
-  if (!(tf > exact.duration()))
+  const double first_switch = exact.delays()[1];
+  if (!(tf > first_switch))
     fail("infeasible move: t_f = |distance| / v_max = " + show_number(tf) +
-         " s must exceed 2T = " + show_number(exact.duration()) + " s of the plant (wn = " + show_number(p.wn) + ")");
+         " s must exceed the filter's first switch T1 = " + show_number(first_switch) +
+         " s of the plant (wn = " + show_number(p.wn) + ")");
 }
 
 void check_serial_flags(const Options& o) {

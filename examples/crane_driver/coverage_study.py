@@ -48,7 +48,8 @@ ONE_SIDED = {"single-pendulum rig, beta = 0 not declared (midpoint), 1 mm"}
 
 
 def run(driver, flags, seed):
-    out = subprocess.run([driver, *flags, "--seed", str(seed), "--json"], capture_output=True, text=True)
+    out = subprocess.run([driver, "--preset", "paper", *flags, "--seed", str(seed), "--json"], capture_output=True,
+                         text=True)
     if out.returncode not in (0, 3):
         raise SystemExit(f"{driver} {' '.join(flags)} --seed {seed}: exit {out.returncode}: {out.stderr.strip()}")
     return json.loads(out.stdout)

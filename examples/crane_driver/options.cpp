@@ -50,6 +50,10 @@ void add_crane_options(CLI::App& app, Options& o) {
   add_number(app, "--zeta", o.zeta, "damping ratio of the simulated crane's (first) mode")->capture_default_str();
   o.shaper.add_to(app);
   o.shaper.add_rig_options_to(app);
+  add_number(app, "--listen", o.listen,
+             "seconds of idle camera frames before the move is commanded: the shaper listens (the swing, the "
+             "camera's zero and the noise from them) and steps at the first frame after (default: 1 with --preset "
+             "default on the simulated crane, 0 otherwise)");
   add_number(app, "--noise", o.noise, "measurement noise std, mm")->capture_default_str();
   app.add_option("--seed", o.seed, "random seed of the measurement noise (a non-negative integer)")
       ->check(non_negative_integer)

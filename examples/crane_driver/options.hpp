@@ -17,7 +17,7 @@ namespace crane_driver {
 
 /// The simulated crane and its camera; the shaper's options are in `shaper`.
 struct Options {
-  swayless::examples::ShaperOptions shaper{"crane_driver"};
+  swayless::examples::ShaperOptions shaper{"crane_driver"};  // --preset default
   /// rad/s; unset: the paper's rig 4.273 (L = 0.53 m) for linear and pendulum,
   /// the default rig's first mode (rig.hpp, 4.3413) for double and single
   std::optional<double> wn;
@@ -44,6 +44,7 @@ struct Options {
   std::optional<std::string> log_path;
   std::optional<std::string> plot_dir;
   std::optional<std::string> input;  // replay a --log file
+  std::optional<double> listen;      // s of idle frames before the move; unset: listen_seconds()
 };
 
 /// Registers every flag of crane_driver on `app`, bound to `o` (which must outlive
@@ -59,6 +60,15 @@ inline bool serial_stepper(const Options& o) { return o.stepper != "sim" && o.st
 inline bool hardware_mode(const Options& o) { return o.dry_run || serial_stepper(o); }
 /// The simulated chain of full_chain.hpp (rendered frames and/or the simulated stepper).
 inline bool full_chain(const Options& o) { return o.camera == "synthetic" || o.stepper == "sim"; }
+/// Seconds of idle camera frames the simulated crane's shaper listens to before the
+/// move: --listen, else 1 s with --preset default on the simulated crane (--camera
+/// none, --stepper none, not a hardware mode), 0 otherwise.
+inline double listen_seconds(const Options& o) {
+  if (o.listen) return *o.listen;
+  const bool simulated = o.camera == "none" && o.stepper == "none" && !o.dry_run && !o.input;
+  return simulated && !o.shaper.paper() && !(o.shaper.config().pre_roll > 0) ? 1.0 : 0.0;
+}
+
 /// The rig plants of sim/rig.hpp (--plant double or single).
 inline bool rig_plant(const Options& o) { return o.plant == "double" || o.plant == "single"; }
 

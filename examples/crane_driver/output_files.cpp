@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "crane_driver/exit_codes.hpp"
+#include "crane_driver/report_json.hpp"
 
 namespace crane_driver {
 
@@ -32,7 +33,7 @@ void write_log(const std::string& path, const swayless::ManeuverResult<double>& 
 nlohmann::json write_plots(const std::string& dir, const CranePlant& plant, const swayless::ManeuverResult<double>& r,
                            const swayless::ShaperConfig<double>& config, const std::vector<double>& shaped_imu,
                            const nlohmann::json& report) {
-  const std::vector<double> pulse_imu = imu_after_pulse(plant, config);
+  const std::vector<double> pulse_imu = imu_after_pulse(plant, config, step_start(r, config));
   const std::string run_csv = dir + "/run.csv", imu_csv = dir + "/after_move.csv";
   write_log(run_csv, r);
   std::ofstream f(imu_csv);

@@ -64,7 +64,7 @@ std::pair<double, double> initial_swing_state(const swayless::RigPlant<double>& 
 
 /// pulse_residual() on the plants of plant.hpp, from rest at t = 0, an ideal drive.
 template <typename Plant>
-PulseResidual pulse_residual_on(const Plant& plant, const swayless::ShaperConfig<double>& config) {
+PulseResidual pulse_residual_on(const Plant& plant, const swayless::ShaperConfig<double>& config, double) {
   using namespace swayless;
   const Profile<double> p = pulse(config.distance, config.v_max);
   PulseResidual r;
@@ -78,13 +78,14 @@ PulseResidual pulse_residual_on(const Plant& plant, const swayless::ShaperConfig
 
 /// pulse_residual() on the rig from its state at the start (it may swing), the pulse
 /// from the pre-roll on, executed by the same drive (ramped at its limit).
-PulseResidual pulse_residual_on(const swayless::RigPlant<double>& plant, const swayless::ShaperConfig<double>& config) {
+PulseResidual pulse_residual_on(const swayless::RigPlant<double>& plant, const swayless::ShaperConfig<double>& config,
+                                double start) {
   using namespace swayless;
   PendulumRig<double> rig = plant.rig();
   const double tf = validate::move_time("crane_driver", config.distance, config.v_max);
   const double v = config.distance > 0 ? config.v_max : -config.v_max;
-  const auto motion = PiecewiseLinearVelocity<double>::staircase({config.pre_roll, config.pre_roll + tf}, {v, 0.0},
-                                                                 plant.drive_acceleration());
+  const auto motion =
+      PiecewiseLinearVelocity<double>::staircase({start, start + tf}, {v, 0.0}, plant.drive_acceleration());
   rig.advance_to(motion.times().back(), motion);
   // as simulate_maneuver: the amplitudes after the first observation step (the
   // drive's last step to 0 acts there)
@@ -176,8 +177,8 @@ SimulatedCrane make_crane(const Options& o) {
   return {LinearModePlant<double>(wn, o.zeta), info};
 }
 
-PulseResidual pulse_residual(const CranePlant& plant, const swayless::ShaperConfig<double>& config) {
-  return std::visit([&](const auto& p) { return pulse_residual_on(p, config); }, plant);
+PulseResidual pulse_residual(const CranePlant& plant, const swayless::ShaperConfig<double>& config, double start) {
+  return std::visit([&](const auto& p) { return pulse_residual_on(p, config, start); }, plant);
 }
 
 double driven_crlb(const CranePlant& plant, const swayless::ManeuverResult<double>& r,
@@ -189,12 +190,12 @@ std::vector<double> imu_after_move(const CranePlant& plant, const swayless::Prof
   return std::visit([&](const auto& p) { return imu_after_move_on(p, motion); }, plant);
 }
 
-std::vector<double> imu_after_pulse(const CranePlant& plant, const swayless::ShaperConfig<double>& config) {
+std::vector<double> imu_after_pulse(const CranePlant& plant, const swayless::ShaperConfig<double>& config,
+                                    double start) {
   using namespace swayless;
   const double tf = validate::move_time("crane_driver", config.distance, config.v_max);
   const double v = config.distance > 0 ? config.v_max : -config.v_max;
-  return imu_after_move(plant, config.pre_roll > 0 ? Profile<double>({config.pre_roll, config.pre_roll + tf}, {0.0, v})
-                                                   : Profile<double>({tf}, {v}));
+  return imu_after_move(plant, start > 0 ? Profile<double>({start, start + tf}, {0.0, v}) : Profile<double>({tf}, {v}));
 }
 
 }  // namespace crane_driver

@@ -54,8 +54,9 @@ struct PulseResidual {
 
 /// The unshaped pulse on `plant`: on the plants of plant.hpp from rest at t = 0, an
 /// ideal drive; on the rig from its state at the start (it may swing), the pulse from
-/// the pre-roll on, executed by the same drive (ramped at its limit).
-PulseResidual pulse_residual(const CranePlant& plant, const swayless::ShaperConfig<double>& config);
+/// `start` on (the shaped run's step: after the pre-roll or the idle frames),
+/// executed by the same drive (ramped at its limit).
+PulseResidual pulse_residual(const CranePlant& plant, const swayless::ShaperConfig<double>& config, double start);
 
 /// The Cramér–Rao bound on ωn of the driven-mode fit the shaper made at the lock
 /// (its samples, its trolley input, its model and free parameters) at the true
@@ -68,7 +69,8 @@ double driven_crlb(const CranePlant& plant, const swayless::ManeuverResult<doubl
 /// under `motion` (a velocity staircase from the plant's start: level k until times[k], then 0).
 std::vector<double> imu_after_move(const CranePlant& plant, const swayless::Profile<double>& motion);
 
-/// The same after the unshaped pulse (from the pre-roll on).
-std::vector<double> imu_after_pulse(const CranePlant& plant, const swayless::ShaperConfig<double>& config);
+/// The same after the unshaped pulse (from `start` on, as pulse_residual()).
+std::vector<double> imu_after_pulse(const CranePlant& plant, const swayless::ShaperConfig<double>& config,
+                                    double start);
 
 }  // namespace crane_driver

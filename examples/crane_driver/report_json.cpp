@@ -92,9 +92,14 @@ nlohmann::json shaper_json(const swayless::ManeuverResult<double>& r, const sway
                        {"fault_message", r.lock.fault == ShaperFault::ok ? "" : describe(r.lock.fault)},
                        {"extra_periods", r.lock.extra_periods}};
   js["damping"] = to_string(config.damping);
+  js["damping_fit"] = to_string(config.damping_fit);
   js["pre_roll"] = config.pre_roll;
   js["initial_state"] = to_string(config.initial_state);
   js["command_latency"] = config.command_latency;
+  js["lock_timing"] = to_string(config.lock_timing);
+  js["target_residual"] = config.target_residual;
+  js["late_lock"] = to_string(config.late_lock);
+  js["offset_known"] = config.offset_known;
   return js;
 }
 
@@ -180,8 +185,9 @@ double reduction(double shaped, double pulse) { return 100.0 * (1.0 - shaped / p
 swayless::Profile<double> executed_staircase(const swayless::ManeuverResult<double>& r,
                                              const swayless::ShaperConfig<double>& config) {
   std::vector<double> times, levels;
-  if (config.pre_roll > 0) {
-    times.push_back(config.pre_roll);
+  const double step = step_start(r, config);
+  if (step > 0) {
+    times.push_back(step);
     levels.push_back(0.0);
   }
   times.insert(times.end(), r.switch_times.begin(), r.switch_times.end());
@@ -211,6 +217,18 @@ nlohmann::json lock_json(const swayless::LockInfo<double>& lk) {
   nlohmann::json jl = {{"driven_model", lk.driven_model},     {"swing_estimated", lk.swing_estimated},
                        {"initial_swing", lk.initial_swing},   {"swing_cancelled", lk.swing_cancelled},
                        {"residual_swing", lk.residual_swing}, {"identified", nullptr}};
+  // what the shaper decided, and when
+  jl["reason"] = to_string(lk.reason);
+  jl["time"] = lk.time;
+  jl["step_time"] = lk.step_time;
+  jl["elapsed"] = lk.elapsed;
+  jl["listened"] = lk.listened;
+  jl["trials"] = lk.trials;
+  jl["predicted_residual"] = num(lk.predicted_residual);
+  jl["non_oscillatory"] = lk.non_oscillatory;
+  jl["damping_estimated"] = lk.driven_model && lk.identified.input_damping_estimated;
+  jl["input_damping_fraction"] = lk.driven_model ? num(lk.identified.input_damping_fraction) : nullptr;
+  jl["modes"] = lk.driven_model && lk.identified.second_mode ? 2 : 1;
   if (lk.driven_model) {
     const IdentifyResult<double>& id = lk.identified;
     jl["identified"] = {{"status", to_string(id.status)},
@@ -261,7 +279,8 @@ nlohmann::json shaped_schedule_json(const swayless::LockInfo<double>& lk, swayle
   if (lk.fault == ShaperFault::ok && !switch_times.empty()) {
     j["filter"] = {{"K", lk.filter.K}, {"T", lk.filter.T}, {"A1", lk.filter.A1}, {"A2", lk.filter.A2}};
     j["profile"] = {{"switch_times", switch_times}, {"velocities", velocities}};
-    const Profile<double> from_step = examples::schedule_from_step(switch_times, velocities, config.pre_roll);
+    const Profile<double> from_step =
+        examples::schedule_from_step(switch_times, velocities, lk.step_time > 0 ? lk.step_time : config.pre_roll);
     std::int64_t steps = 0;
     for (const auto& s : to_step_segments(from_step)) steps += s.steps;
     j["schedule"] = {{"switch_times_from_step", from_step.switch_times()},

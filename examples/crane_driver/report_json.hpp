@@ -28,6 +28,12 @@ nlohmann::json num(double v);
 double reduction(double shaped, double pulse);
 
 /// The staircase from the shaper's start (its pre-roll at 0, the first step, the switches).
+/// When the run's first step was commanded: the shaper's (anchored) step time,
+/// else the pre-roll.
+inline double step_start(const swayless::ManeuverResult<double>& r, const swayless::ShaperConfig<double>& config) {
+  return r.lock.step_time > 0 ? r.lock.step_time : config.pre_roll;
+}
+
 swayless::Profile<double> executed_staircase(const swayless::ManeuverResult<double>& r,
                                              const swayless::ShaperConfig<double>& config);
 

@@ -22,7 +22,7 @@ namespace {
 /// checks of what only the simulation needs, and of the hardware modes' travel limits.
 swayless::ShaperConfig<double> simulation_config(const Options& o, const PlantInfo& info) {
   swayless::ShaperConfig<double> config = o.shaper.config();
-  config.offset_known = !o.offset.has_value();
+  config.offset_known = config.offset_known && !o.offset.has_value();  // --preset default: unknown
   check_rig_flags(o, config);
   check_simulable(o, info.requested_wn);
   check_feasible(info, config);
@@ -46,6 +46,7 @@ swayless::ManeuverOptions<double> maneuver_options(const Options& o) {
   mo.timestamp_jitter = o.timestamp_jitter;
   mo.encoder = o.encoder ? *o.encoder == "on" : rig_plant(o);
   mo.record = true;  // the samples of the fit, for its Cramér–Rao bound
+  mo.listen = listen_seconds(o);
   return mo;
 }
 
@@ -69,7 +70,7 @@ nlohmann::json run(const SimulatedCrane& crane, const Options& o) {
   const ManeuverResult<double> r =
       full_chain(o) ? run_chain(crane.plant, config, o, chain, chain_imu)
                     : std::visit([&](const auto& plant) { return simulate_maneuver(plant, config, mo); }, crane.plant);
-  const PulseResidual pulse = pulse_residual(crane.plant, config);
+  const PulseResidual pulse = pulse_residual(crane.plant, config, step_start(r, config));
   nlohmann::json j = maneuver_json(o, info, config, mo, r, pulse, driven_crlb(crane.plant, r, config, o, info));
   j["chain"] = chain;
   if (o.dry_run) {

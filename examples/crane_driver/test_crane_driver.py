@@ -18,6 +18,9 @@ passed = 0
 
 
 def run(*args, timeout=120):
+    # the checks below are of the paper's preset (its numbers); test_defaults() those of the default
+    if "--preset" not in args:
+        args = ("--preset", "paper", *args)
     return subprocess.run([DRIVER, *args], capture_output=True, text=True, timeout=timeout)
 
 
@@ -98,20 +101,28 @@ late = json_run("--window", "0.35,0.9", "--distance", "1200")
 check(late["shaper"]["extra_periods"] >= 1, "late lock postpones")
 check(late["reduction_percent"] >= 99.9, f"late lock still cancels: {late['reduction_percent']}")
 check(abs(late["final_position"] - 1200) <= 0.1, "late lock reaches the target")
-# ... and when the postponed filter no longer fits the move, the shaper stops (exit 3).
-short = run("--json", "--window", "0.35,0.9")
+# ... a move that ends before the postponed filter does (T1 < t_f <= T2: the staircase's
+# changes reordered) is still shaped exactly ...
+within = json_run("--window", "0.35,0.9")
+check(within["shaper"]["extra_periods"] == 1 and within["reduction_percent"] >= 99.9
+      and abs(within["final_position"] - 600) <= 0.1, f"t_f <= T2 still cancels: {within['reduction_percent']}")
+short_move = json_run("--distance", "200")  # t_f = 0.83 s < T2 = 1.47 s of the paper's rig
+check(short_move["reduction_percent"] >= 99.9 and abs(short_move["final_position"] - 200) <= 0.1,
+      f"a move shorter than the filter is shaped: {short_move['reduction_percent']}")
+# ... and when the postponed filter no longer fits the move (t_f <= T1), the shaper stops (exit 3).
+short = run("--json", "--window", "0.35,0.9", "--distance", "500")
 check(short.returncode == 3, f"postponed filter too long: exit {short.returncode} (want 3)")
 sj = json.loads(short.stdout)
 check(sj["shaper"]["phase"] == "faulted" and sj["shaper"]["fault"] == "move_too_short"
       and "t_f" in sj["shaper"].get("fault_message", ""), f"fault reported: {sj['shaper']}")
-check(sj["profile"] is None and sj["final_position"] < 600, "no profile executed, trolley stopped short")
+check(sj["profile"] is None and sj["final_position"] < 500, "no profile executed, trolley stopped short")
 
 # Human-readable output.
 h = run()
 check(h.returncode == 0 and "reduction" in h.stdout and "switch time" in h.stdout, "human output")
 
 # Bad input: exit 2, one line naming the value.
-for args, needle in [(("--K", "1.5"), "1.5"), (("--K", "0"), "0"), (("--distance", "200"), "t_f"),
+for args, needle in [(("--K", "1.5"), "1.5"), (("--K", "0"), "0"), (("--distance", "150"), "t_f"),
                      (("--wn", "-3"), "-3"), (("--zeta", "1.2"), "1.2"), (("--sample-rate", "0"), "--sample-rate"),
                      (("--window", "0.5,0.4"), "window"), (("--plant", "rocket"), "rocket"),
                      (("--v-max", "abc"), "abc"), (("--bogus",), "bogus"), (("--noise", "-1"), "noise")]:
@@ -419,7 +430,7 @@ for args, needles in [
         (("--encoder", "maybe"), ("--encoder", "maybe")),
         (("--pre-roll", "-1"), ("--pre-roll", "-1")),
         (("--pre-roll", "nan"), ("--pre-roll", "nan")),
-        (("--initial-state", "detect"), ("--pre-roll", "detect", "got 0")),
+        (("--initial-state", "estimate"), ("--pre-roll", "estimate", "got 0")),
         (("--plant", "double", "--initial-state", "estimate"), ("--pre-roll", "estimate")),
         (("--initial-state", "bogus"), ("--initial-state", "bogus")),
         (("--plant", "double", "--wn", "-2"), ("--wn", "-2")),
@@ -431,6 +442,58 @@ for args, needles in [
 for flag in ("--drive-accel", "--pre-roll", "--initial-swing", "--swing-phase", "--frame-drop", "--jitter"):
     bad_input((flag, ""), flag)
     bad_input((flag + "=",), flag)
+
+
+# --preset default (crane_driver without flags): the shaper decides when to lock, listens
+# 1 s before the move, and the JSON and the report say what it decided.
+def test_defaults():
+    for flags in ((), ("--plant", "single", "--rig-damping", "relative", "--noise", "0.5", "--offset", "55",
+                       "--initial-swing", "6", "--swing-phase", "1"),
+                  ("--plant", "double", "--noise", "0.5", "--drive-accel", "800")):
+        p = run("--preset", "default", "--json", *flags)
+        check(p.returncode == 0, f"default {flags}: exit {p.returncode}, stderr {p.stderr!r}")
+        if p.returncode != 0:
+            continue
+        j = json.loads(p.stdout)
+        lk = j["lock"]
+        check(j["shaper"]["lock_timing"] == "adaptive" and j["shaper"]["damping_fit"] == "automatic"
+              and j["shaper"]["late_lock"] == "reschedule" and j["shaper"]["initial_state"] == "detect",
+              f"default {flags}: the library's defaults: {j['shaper']}")
+        check(lk["reason"] in ("precision", "first_switch"), f"default {flags}: lock reason {lk['reason']}")
+        check(abs(lk["listened"] - 1.0) < 0.01 and abs(lk["step_time"] - 1.0) < 0.01,
+              f"default {flags}: listened {lk['listened']} s, step at {lk['step_time']} s")
+        check(abs(lk["elapsed"] - (lk["time"] - lk["step_time"])) < 1e-9, f"default {flags}: elapsed")
+        check(lk["trials"] >= 3 and lk["predicted_residual"] is not None, f"default {flags}: trials {lk['trials']}")
+        check(j["shaper"]["phase"] == "finished" and abs(j["final_position_error"]) < 0.1,
+              f"default {flags}: finished on target ({j['final_position_error']})")
+        check(j["residual"]["first_mode_reduction_percent"] > 99, f"default {flags}: reduction "
+              f"{j['residual']['first_mode_reduction_percent']}")
+        if "--initial-swing" in flags:
+            check(lk["swing_estimated"], f"default {flags}: the swing detected")
+    h = run("--preset", "default")
+    check(h.returncode == 0 and "decided: locked" in h.stdout and "listened 1 s" in h.stdout,
+          f"default report says what the shaper decided: {h.stdout!r}")
+    # --window alone is the paper's fixed window on the default model
+    w = json.loads(run("--preset", "default", "--json", "--window", "0.35,0.6").stdout)
+    check(w["shaper"]["lock_timing"] == "window" and w["lock"]["reason"] == "window_end"
+          and abs(w["lock"]["elapsed"] - 0.6) < 0.01, f"--window implies --lock window: {w['lock']}")
+    a = json.loads(run("--preset", "default", "--json", "--window", "0.35,0.6", "--lock", "adaptive").stdout)
+    check(a["shaper"]["lock_timing"] == "adaptive", "--lock adaptive overrides")
+    # the paper preset: the paper's window, model and filter
+    pp = json.loads(run("--preset", "paper", "--json").stdout)
+    check(pp["shaper"]["lock_timing"] == "window" and pp["shaper"]["damping_fit"] == "declared"
+          and pp["lock"]["listened"] == 0, f"--preset paper: {pp['shaper']}")
+    # --listen: refused where there are no simulated idle frames, or with a pre-roll
+    for args, needles in [(("--preset", "default", "--listen", "-1"), ("--listen", "-1")),
+                          (("--preset", "default", "--listen", "1", "--pre-roll", "0.5"), ("--listen 1", "--pre-roll")),
+                          (("--preset", "default", "--listen", "1", "--camera", "synthetic"), ("--listen 1",)),
+                          (("--preset", "bogus",), ("--preset", "bogus")),
+                          (("--lock", "bogus",), ("--lock", "bogus")),
+                          (("--target-residual", "2", "--preset", "default"), ("target_residual", "2"))]:
+        bad_input(args, *needles)
+
+
+test_defaults()
 
 print(f"{passed} passed, {len(failures)} failed")
 sys.exit(1 if failures else 0)

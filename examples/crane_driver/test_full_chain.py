@@ -34,6 +34,8 @@ CHAIN = ("--camera", "synthetic", "--stepper", "sim")
 
 
 def run(*a, timeout=300):
+    if "--preset" not in a:  # the paper's preset: the numbers of the README's rows
+        a = ("--preset", "paper", *a)
     return subprocess.run([args.driver, *a], capture_output=True, text=True, timeout=timeout)
 
 

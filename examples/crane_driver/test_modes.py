@@ -39,6 +39,8 @@ LIMITS = ("--travel-min", "-10", "--travel-max", "700")
 
 
 def run(*a, timeout=120):
+    if "--preset" not in a:  # the paper's preset: the numbers these checks were written for
+        a = ("--preset", "paper", *a)
     return subprocess.run([args.driver, *a], capture_output=True, text=True, timeout=timeout)
 
 

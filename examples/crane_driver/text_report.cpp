@@ -101,6 +101,20 @@ void print_estimate(std::ostringstream& s, const nlohmann::json& j) {
       << " mm, outliers rejected: " << e["outliers_rejected"].get<int>()
       << (e["damping_clamped"].get<bool>() ? ", fitted zeta < 0 projected to 0" : "") << "\n";
   const auto& lk = j["lock"];
+  if (lk.contains("reason") && lk["reason"].get<std::string>() != "none") {
+    // what the shaper decided: when it locked and why, what it listened to, the model it chose
+    s << "  decided: locked " << show_number(lk["elapsed"].get<double>()) << " s after the step ("
+      << lk["reason"].get<std::string>();
+    if (lk["trials"].get<int>() > 0) s << ", " << lk["trials"].get<int>() << " trial fits";
+    s << ")";
+    if (lk["listened"].get<double>() > 0) s << ", listened " << show_number(lk["listened"].get<double>()) << " s";
+    if (lk["driven_model"].get<bool>())
+      s << ", damping " << (lk["damping_estimated"].get<bool>() ? "estimated" : "declared") << ", "
+        << lk["modes"].get<int>() << (lk["modes"].get<int>() == 1 ? " mode" : " modes") << ", swing "
+        << (lk["swing_estimated"].get<bool>() ? "detected" : "none");
+    if (lk["non_oscillatory"].get<bool>()) s << ", no oscillation: the move finished without a filter";
+    s << "\n";
+  }
   if (lk["swing_estimated"].get<bool>())
     s << "  initial swing: " << lk["initial_swing"].get<double>() << " mm at the start, "
       << (lk["swing_cancelled"].get<bool>() ? "cancelled by the acceleration phase"

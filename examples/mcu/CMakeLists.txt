@@ -40,7 +40,7 @@ set(_mcu_includes -I${PROJECT_SOURCE_DIR}/include)
 foreach(dir IN LISTS _mcu_eigen)
   list(APPEND _mcu_includes -isystem ${dir})
 endforeach()
-file(GLOB _mcu_core_headers ${PROJECT_SOURCE_DIR}/include/swayless/*.hpp)
+file(GLOB_RECURSE _mcu_core_headers ${PROJECT_SOURCE_DIR}/include/swayless/*.hpp)
 set(_mcu_sources ${CMAKE_CURRENT_SOURCE_DIR}/main_mcu.cpp ${CMAKE_CURRENT_SOURCE_DIR}/startup.cpp)
 # (-Wno-maybe-uninitialized: GCC 12's false positive on Eigen's SelfAdjointEigenSolver
 # inlined into identify.hpp at -O2; -Wno-psabi: its note on a changed ABI of GCC 7.1.)

@@ -24,11 +24,14 @@ constexpr double plant_wn = 4.273, plant_zeta = 0.01, rate = 300.0;
 constexpr double observe_s = 1.0;  ///< the plant runs on this long after the move's end
 constexpr std::size_t max_samples = 4000;
 
-/// The shaper's default configuration, with a fit buffer sized for the 0.6 s window at
-/// 300 Hz (fit_samples_for() would give 4096: 96 KiB of float buffers a small part lacks).
+/// The paper's configuration (ShaperConfig::paper(): its window, model and filter), with
+/// a fit buffer sized for the 0.6 s window at 300 Hz (fit_samples_for() would give 4096:
+/// 96 KiB of float buffers a small part lacks). The library's defaults (the adaptive
+/// lock's trial fits, the driven-mode fit with every decision automatic) cost far more
+/// per frame on this core: README.md.
 template <typename Scalar>
 swayless::ShaperConfig<Scalar> config() {
-  swayless::ShaperConfig<Scalar> c;
+  swayless::ShaperConfig<Scalar> c = swayless::ShaperConfig<Scalar>::paper();
   c.capacity = 256;
   return c;
 }

@@ -22,7 +22,8 @@
 // while faulted, a completed move more than one step (0.1 mm) from its target,
 // a faulted move whose trolley did not stop, a stop later than the documented
 // bound (sample_timeout + one frame after the last usable sample, or one frame
-// after the window for a lock-time fault). Exit code 2: bad flags.
+// after the latest lock for a lock-time fault: the adaptive lock's deadline, the
+// library's default, or the window's end). Exit code 2: bad flags.
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -202,9 +203,15 @@ void run_one(Plant plant, double distance, const Faults& f, double rate, std::mt
     if (fault == ShaperFault::sample_timeout) {
       latency = fault_time - (last_usable + timeout);
     } else if (lock.locked) {
+      // the latest lock: the window's end, or the adaptive lock's deadline (lock_timing.hpp)
+      const double step = static_cast<double>(lock.step_time);
+      const double latest_lock = config.lock_timing == LockTiming::window
+                                     ? step + static_cast<double>(config.window_end)
+                                     : step + AdaptiveLock<double>::deadline_share *
+                                                  (static_cast<double>(shaper.identification_deadline()) - step);
       latency = fault_time - static_cast<double>(lock.time);
-      if (static_cast<double>(lock.time) > static_cast<double>(config.window_end) + timeout + h * (1 + f.jitter))
-        latency = static_cast<double>(lock.time) - static_cast<double>(config.window_end) - timeout;
+      if (static_cast<double>(lock.time) > latest_lock + timeout + h * (1 + f.jitter))
+        latency = static_cast<double>(lock.time) - latest_lock - timeout;
     }
     tally.worst_stop_latency = std::max(tally.worst_stop_latency, latency);
     if (latency > h * (1 + f.jitter)) ++tally.late_stop;

@@ -29,7 +29,22 @@ Shaper.lock_info, ManeuverResult.lock. A value object: compares equal by value,
 pickles, and converts to a dict with to_dict().)doc");
   const auto lock_fields = std::make_tuple(
       member("locked", &Lock::locked, "whether the lock has happened"),
-      member("time", &Lock::time, "t of the sample that triggered the lock, s"),
+      member("time", &Lock::time, "t of the sample that triggered the lock, s (the caller's clock)"),
+      computed(
+          "reason", [](const Lock& l) { return std::string(swayless::to_string(l.reason)); },
+          [](Lock& l, const py::handle& h) { l.reason = parse_enum<swayless::LockReason>(h, "reason"); },
+          "why the shaper locked then: 'window_end' (lock_timing 'window'), 'precision' (a trial fit met "
+          "target_residual), 'first_switch' (the last sample from which the filter's first switch can still be "
+          "scheduled), 'deadline' (the first step's travel), 'none' (not locked)"),
+      member("step_time", &Lock::step_time, "t at which the first step was commanded, s (the caller's clock)"),
+      member("elapsed", &Lock::elapsed, "time - step_time: how long the identification took, s"),
+      member("listened", &Lock::listened, "seconds of idle samples before the step (listen() or a pre-roll)"),
+      member("trials", &Lock::trials, "lock_timing 'adaptive': trial fits before the lock"),
+      member("predicted_residual", &Lock::predicted_residual,
+             "the filter's largest residual over wn +- 1.96 wn_std, a fraction of the unshaped swing (NaN if not "
+             "evaluated)"),
+      member("non_oscillatory", &Lock::non_oscillatory,
+             "the fit found no oscillation to cancel (zeta >= 0.98): the move was finished without a filter"),
       member("estimate", &Lock::estimate,
              "the ModeEstimate the filter was designed from (wn, zeta of the refined fit when used == "
              "'refined'; its condition is the pointwise estimator's at the lock)"),

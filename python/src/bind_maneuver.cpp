@@ -59,13 +59,17 @@ Maneuver run_maneuver(const Plant& plant, const swayless::ShaperConfig<double>& 
 Maneuver simulate(const py::object& plant, std::optional<double> wn, std::optional<double> zeta, double sample_rate,
                   double noise, double interval_jitter, std::optional<double> jitter, std::optional<std::uint64_t> seed,
                   const py::object& rng, bool record, double observe, double offset, double outlier_fraction,
-                  double outlier_magnitude, long long max_simulated_samples, ShaperKwargs k) {
+                  double outlier_magnitude, long long max_simulated_samples, double listen, ShaperKwargs k) {
   constexpr const char* who = "simulate_maneuver";
-  // The fit's buffer holds the whole window at this rate unless told otherwise.
-  if (!k.capacity) k.capacity = static_cast<long long>(swayless::fit_samples_for(k.window.second, sample_rate));
+  // With a window, the fit's buffer holds the whole of it (and the pre-roll) at this
+  // rate unless told otherwise; the adaptive lock thins the library's default buffer.
+  if (!k.capacity && shaper_config(k).lock_timing == swayless::LockTiming::window)
+    k.capacity =
+        static_cast<long long>(swayless::fit_samples_for(k.pre_roll + shaper_config(k).window_end, sample_rate));
   // Like the crane driver's --offset: an offset the caller adds must be declared
   // known or unknown to the estimator; guessing either way silently is wrong.
-  if (!k.offset_known && std::isfinite(offset) && offset != 0.0)
+  // (the default preset does not know it anyway)
+  if (!k.offset_known && shaper_config(k).offset_known && std::isfinite(offset) && offset != 0.0)
     throw py::value_error("simulate_maneuver: offset = " + fmt(offset) +
                           " is added to the measurements; say whether the estimator knows it: pass "
                           "offset_known=False to have it estimated (what the crane driver's --offset does), "
@@ -86,6 +90,7 @@ Maneuver simulate(const py::object& plant, std::optional<double> wn, std::option
   o.outlier_fraction = outlier_fraction;
   o.outlier_magnitude = outlier_magnitude;
   o.max_simulated_samples = to_count(max_simulated_samples, who, "max_simulated_samples");
+  o.listen = listen;
   if (py::isinstance<py::str>(plant)) {
     const std::string name = plant.cast<std::string>();
     if (name != "linear" && name != "pendulum")
@@ -148,20 +153,25 @@ max_simulated_samples : int, default 1000000
     its memory): a move that needs more (t_f * sample_rate, or the scheduled
     end * sample_rate at the lock) raises ValueError instead of running. Not
     the Shaper's capacity (the fit's buffer).
-K, v_max, distance, window, known_damping, late_lock, max_extra_periods, estimator : see Shaper
-    The Shaper configuration, with the Shaper's defaults (window (0.35, 0.6)).
+listen : float, default 0
+    Seconds of idle frames before the move: Shaper.listen() for every frame
+    before t = listen, update() from the first frame at or after it (the step).
+preset, K, v_max, distance, window, lock_timing, target_residual, trial_spacing, known_damping, late_lock, max_extra_periods, estimator : see Shaper
+    The Shaper configuration, with the Shaper's defaults (preset "default":
+    the adaptive lock; preset="paper" or a window: the window (0.35, 0.6)).
 outlier_threshold, max_relative_std, sample_timeout, max_consecutive_rejected, identification_travel_limit : see Shaper
     The Shaper's safety settings, with its defaults.
-drive_acceleration, damping, pre_roll, initial_state, scale_known, sharp_first_ramp_up_to, second_mode, second_mode_share, command_latency : see Shaper
-    The Shaper's real-rig settings, with its defaults (the paper's ideal model).
+drive_acceleration, damping, damping_fit, pre_roll, initial_state, scale_known, sharp_first_ramp_up_to, second_mode, second_mode_share, command_latency : see Shaper
+    The Shaper's real-rig settings, with its defaults.
 offset_known : bool, optional
     Whether the estimator knows the offset (False: the refined fit estimates
-    it, lock.refined.offset). Default: True when offset == 0; with a non-zero
-    offset it must be given, else ValueError (the crane driver's --offset
-    always means offset_known=False).
+    it, lock.refined.offset). Default: the preset's (the default preset
+    False; the paper's True, and then with a non-zero offset it must be given,
+    else ValueError: the crane driver's --offset always means offset_known=False).
 capacity : int, optional
-    The fit's buffer; None (default) sizes it for the window at this rate
-    (fit_samples_for: ValueError beyond 2**20 samples).
+    The fit's buffer; None (default): with lock_timing "window" sized for the
+    pre-roll and the window at this rate (fit_samples_for: ValueError beyond
+    2**20 samples), else the Shaper's (the adaptive lock thins it).
 
 Returns
 -------
@@ -263,14 +273,15 @@ pickles, to_dict() (nested: lock and trace as dicts).)doc");
                       py::arg("observe") = sim.observe, py::arg("offset") = sim.offset,
                       py::arg("outlier_fraction") = sim.outlier_fraction,
                       py::arg("outlier_magnitude") = sim.outlier_magnitude,
-                      py::arg("max_simulated_samples") = static_cast<long long>(sim.max_simulated_samples)),
+                      py::arg("max_simulated_samples") = static_cast<long long>(sim.max_simulated_samples),
+                      py::arg("listen") = sim.listen),
       shaper_kwargs_args(py::none(), py::none()));
   std::apply(
       [&](auto&&... args) {
         m.def("simulate_maneuver",
               taking_shaper_kwargs<const py::object&, std::optional<double>, std::optional<double>, double, double,
                                    double, std::optional<double>, std::optional<std::uint64_t>, const py::object&, bool,
-                                   double, double, double, double, long long>(&simulate),
+                                   double, double, double, double, long long, double>(&simulate),
               args..., simulate_doc);
       },
       simulate_args);

@@ -17,11 +17,18 @@ const char* shaper_doc = R"doc(
 The real-time identify-then-shape state machine of the paper's Algorithm 1
 (C++ RealTimeShaper<double>, shaper.hpp).
 
-1. From t = 0 command the first step K v_max.
+0. Optionally listen(t, x) while the crane is idle: the idle history is the
+   fit's pre-roll (the swing, the camera's zero, the noise level); the first
+   update() after it is the step. Times are then the caller's clock.
+1. From t = 0 (or the first update() after listening) command the first step
+   K v_max.
 2. Feed every measured payload position (t, x) to the algebraic estimator
-   (eq. 21, or eq. 20 alone with known_damping); inside window = (lo, hi) keep
-   the latest valid estimate. Every sample is also stored (up to capacity).
-3. At the first sample with t >= hi ("lock") take the estimate:
+   (eq. 21, or eq. 20 alone with known_damping). Every sample is also stored.
+3. Lock (lock_info.reason): by default (lock_timing="adaptive") at the first
+   trial fit precise enough for the move (target_residual), or at the last
+   sample from which the filter's first switch can still be scheduled, or at
+   the first step's travel deadline; with lock_timing="window" (the paper; a
+   window= given implies it) at the first sample with t >= hi. The estimate:
    estimator="refined" (default): the least-squares fit of all samples since
    the step (RefinedEstimator; reaches the Cramer-Rao bound, reports wn_std);
    estimator="pointwise": the paper's eq. 21 solve, the latest valid one in
@@ -33,14 +40,22 @@ The real-time identify-then-shape state machine of the paper's Algorithm 1
 4. Then command the scheduled staircase; 0 after the last switch.
 
 If the identified first switch is already past at lock (the paper's failure
-case), late_lock="postpone" postpones both delays by the fewest whole damped
-periods m <= max_extra_periods (lock_info.extra_periods = m); "stop" faults.
-A fault commands velocity 0 from then on; .fault names the reason.
+case), late_lock="reschedule" (default) designs the rest of the move from the
+lock; "postpone" (the paper's preset) postpones both delays by the fewest whole
+damped periods m <= max_extra_periods (lock_info.extra_periods = m); "stop"
+faults. A non-oscillatory mode (zeta >= 0.98 identified) finishes the move
+without a filter (lock_info.non_oscillatory). A fault commands velocity 0 from
+then on; .fault names the reason.
 
-All arguments are keyword-only.
+All arguments are keyword-only. The defaults decide from the data what a user
+does not know (preset="default"); preset="paper" is the paper's algorithm
+exactly (ShaperConfig::paper(): its window, its model, its filter). Arguments
+left at None take the preset's value.
 
 Parameters
 ----------
+preset : {"default", "paper"}, default "default"
+    The defaults of every argument left at None (see above).
 K : float, default 0.25
     First-step gain, in (0, 1]: the first command is K v_max.
 v_max : float, default 240
@@ -48,26 +63,39 @@ v_max : float, default 240
 distance : float, default 600
     Signed move length (length units), non-zero; t_f = |distance| / v_max must
     exceed the window end.
-window : (float, float), default (0.35, 0.6)
-    Identification window (lo, hi), s from the step: the lock happens at the
-    first sample with t >= hi. The longer default window puts more of the
-    first swing into the fit, for a far smaller residual swing under camera
-    noise (ShaperConfig::window_end in shaper.hpp, docs/guide.md).
+window : (float, float) or None, default None
+    Identification window (lo, hi), s from the step, of lock_timing="window":
+    the lock happens at the first sample with t >= hi. Given, it implies
+    lock_timing="window"; None: (0.35, 0.6), used only by that timing.
+lock_timing : {"adaptive", "window"} or None, default None
+    When to lock: "adaptive" as soon as the estimate is precise enough
+    (target_residual), "window" at the window's end. None: "window" if a
+    window is given or preset="paper", else "adaptive".
+target_residual : float, default 0.001
+    lock_timing="adaptive": lock once the filter designed from a trial fit
+    leaves at most this fraction of the unshaped swing anywhere in the
+    estimate's 95 % interval, in (0, 1) (0.001: std(wn)/wn <= 1 % at K = 1/4).
+    Larger locks sooner (a shorter move) for a larger residual.
+trial_spacing : float, default 0.1
+    lock_timing="adaptive": a trial fit every trial_spacing of the elapsed
+    time, > 0.
 known_damping : float or None, default None
     Known damping ratio in [0, 1): identify wn alone (eq. 20).
-late_lock : {"postpone", "stop"} or LateLockPolicy, default "postpone"
-    What to do when the identified first switch is already past at the lock.
+late_lock : {"reschedule", "postpone", "stop"} or LateLockPolicy or None, default None
+    What to do when the identified first switch is already past at the lock
+    (None: "reschedule"; the paper's preset "postpone").
 max_extra_periods : int, default 4
     Longest postponement, damped periods, in [0, 1000].
 estimator : {"refined", "pointwise"}, default "refined"
     Which estimate the lock takes.
-offset_known : bool, default True
+offset_known : bool or None, default None (the default preset False, the paper's True)
     False: the measurements carry an unknown constant offset (camera-to-marker
     mounting), fitted by the refined estimator (and removed from the pointwise
     one by subtracting the first sample).
-capacity : int, default 4096
-    Samples stored for the fit (allocated here), in [8, 2**20]; should cover
-    window_end * sample rate.
+capacity : int or None, default None (1024; the paper's preset 4096)
+    Samples stored for the fit (allocated here), in [8, 2**20]. The
+    driven-mode fit thins a full buffer (every other sample); the paper's
+    ideal-step fit needs window_end * sample rate.
 outlier_threshold : float, default 4.5
     Outlier rejection of the fit, in robust standard deviations (<= 0: off).
 max_relative_std : float, default 0.25
@@ -93,19 +121,28 @@ drive_acceleration : float or None, default None
     (ramp_time > sharp_first_ramp_up_to) ramps every change over ramp_time:
     the staircase convolved with a boxcar, which keeps the filter's zeros.
     The identification uses the ramped input. None: ideal velocity steps.
-damping : {"absolute", "relative", "midpoint"}, default "absolute"
-    Where the swing's damping acts: "absolute" on the payload's absolute
-    velocity (air drag; the paper's eq. 15), "relative" on the swing itself
-    (rope, hook and pivot friction), "midpoint" when not known (halfway).
+damping : {"absolute", "relative", "midpoint"} or None, default None
+    Declares where the swing's damping acts: "absolute" on the payload's
+    absolute velocity (air drag; the paper's eq. 15), "relative" on the swing
+    itself (rope, hook and pivot friction), "midpoint" when not known
+    (halfway). Given, damping_fit is "declared". None: the preset's (the
+    default decides from the data, damping_fit="automatic"; the paper's
+    "absolute").
+damping_fit : {"declared", "estimated", "automatic"} or None, default None
+    The damping mechanism of the lock-time fit: "declared" (damping=),
+    "estimated" (fitted), "automatic" (fitted where the data resolve it; the
+    default preset's).
 pre_roll : float, default 0
     Seconds the shaper watches the payload, commanding 0, before it steps.
     Times passed to update() count from the shaper's start; the window counts
     from the step.
-initial_state : {"rest", "estimate", "detect"}, default "rest"
+initial_state : {"rest", "estimate", "detect"} or None, default None
     The payload's swing at the start: "rest" assumes it hangs still (the
-    paper); "estimate" fits the swing it has and designs the move to cancel it
-    too; "detect" fits both and estimates the swing only if the pre-roll shows
-    one (a chi-square test at 0.1 %). Anything but "rest" needs pre_roll > 0.
+    paper's preset); "estimate" fits the swing it has and designs the move to
+    cancel it too; "detect" (the default preset) fits both and estimates the
+    swing only if the idle samples (listen(), or a pre-roll) show one (a
+    chi-square test at 0.1 %). With lock_timing="window", "estimate" needs
+    pre_roll > 0.
 scale_known : bool, default True
     False: the gain of the measurement is unknown and estimated with the mode
     (a signal in arbitrary units, or the payload's share of the first mode on
@@ -146,7 +183,8 @@ known_damping=), max_samples= (use capacity=).
 
 Examples
 --------
->>> sh = swayless.Shaper(K=0.25, v_max=240, distance=600, window=(0.35, 0.6))
+>>> sh = swayless.Shaper(K=0.25, v_max=240, distance=600)
+>>> sh.listen(t_idle, x_idle)      # while the crane is idle (optional)
 >>> v, phase = sh.update(t, x)     # per sample, in the control loop
 >>> v_arr, phase_arr = sh.run(t_arr, x_arr)   # or whole arrays (offline)
 )doc";
@@ -160,8 +198,36 @@ void bind_real_time_shaper(py::module_& m) {
         shaper.def(py::init(taking_shaper_kwargs<>([](const ShaperKwargs& k) { return Shaper(shaper_config(k)); })),
                    py::kw_only(), args...);
       },
-      shaper_kwargs_args(py::int_(swayless::ShaperConfig<double>{}.capacity), py::bool_(true)));
+      shaper_kwargs_args(py::none(), py::none()));
   shaper
+      .def(
+          "listen",
+          [](Shaper& s, double t, double x, std::optional<double> trolley) {
+            const auto c = trolley ? s.listen(t, x, *trolley) : s.listen(t, x);
+            return py::make_tuple(c.velocity, c.phase);
+          },
+          py::arg("t"), py::arg("x"), py::arg("trolley") = py::none(), R"doc(
+Feed one payload position measured while the crane is idle, before the move
+(a camera runs before a move is commanded). Nothing is commanded: returns
+(0.0, ShaperPhase.listening). The idle history is the fit's pre-roll: the
+swing the payload has, the camera's zero and the noise level come from it.
+The first listen() sets the shaper's origin (times are the caller's clock, any
+origin); the first update() after it is the step. After the step, listen() is
+update().
+
+Parameters
+----------
+t : float
+    Time stamp, the caller's clock, s.
+x : float
+    Measured absolute payload position (NaN for a lost frame).
+trolley : float, optional
+    The measured trolley position at t (an encoder).
+
+Returns
+-------
+(velocity, phase) : (float, ShaperPhase)
+)doc")
       .def(
           "update",
           [](Shaper& s, double t, double x, std::optional<double> trolley) {
@@ -261,6 +327,10 @@ Returns
 float or numpy.ndarray
     The velocity, of t's shape.)doc")
       .def("reset", &Shaper::reset, "Start a new move (the shaper's start is again t = 0).")
+      .def_property_readonly("start_time", &Shaper::start_time,
+                             "s, the shaper's origin: the first listen()'s time (0 if it never listened)")
+      .def_property_readonly("step_time", &Shaper::step_time,
+                             "s, when the first step is (or will be) commanded, the caller's clock")
       .def_property_readonly("ramp_time", &Shaper::ramp_time,
                              "s, the ramp of every velocity change after the first (0 without drive_acceleration)")
       .def_property_readonly("end_time", &Shaper::end_time,

@@ -11,7 +11,8 @@ void bind_shaper_status(py::module_& m) {
   enum_ShaperPhase.value("identifying", swayless::ShaperPhase::identifying, "commanding K v_max, estimating")
       .value("shaping", swayless::ShaperPhase::shaping, "locked; following the scheduled staircase")
       .value("finished", swayless::ShaperPhase::finished, "after the last switch; commanding 0")
-      .value("faulted", swayless::ShaperPhase::faulted, "stopped (velocity 0), see Shaper.fault");
+      .value("faulted", swayless::ShaperPhase::faulted, "stopped (velocity 0), see Shaper.fault")
+      .value("listening", swayless::ShaperPhase::listening, "idle before the move (Shaper.listen); commanding 0");
   int_comparable(enum_ShaperPhase);
 
   py::enum_<swayless::ShaperFault> enum_ShaperFault(m, "ShaperFault", py::arithmetic(), "Why the shaper faulted.");
@@ -20,7 +21,7 @@ void bind_shaper_status(py::module_& m) {
       .value("late_first_switch", swayless::ShaperFault::late_first_switch,
              "T1 <= t_lock and postponing was not allowed or too long")
       .value("design_failed", swayless::ShaperFault::design_failed, "the TDF could not be designed from the estimate")
-      .value("move_too_short", swayless::ShaperFault::move_too_short, "t_f <= T2")
+      .value("move_too_short", swayless::ShaperFault::move_too_short, "t_f <= T1, or no room after a late lock")
       .value("estimate_too_uncertain", swayless::ShaperFault::estimate_too_uncertain,
              "the refined fit's std(wn)/wn exceeds max_relative_std")
       .value("sample_timeout", swayless::ShaperFault::sample_timeout,

@@ -481,6 +481,8 @@ Enum parse_enum(const py::handle& h, const char* what, const char* enum_name = n
 
 swayless::StepInput parse_step(const py::handle& h);
 swayless::LateLockPolicy parse_late_lock(const py::handle& h);
+swayless::LockTiming parse_lock_timing(const py::handle& h);
+swayless::DampingFit parse_damping_fit(const py::handle& h);
 /// "absolute", "relative" or "midpoint" (strings only). @throws TypeError / ValueError
 inline swayless::DampingMechanism parse_damping(const py::handle& h) {
   return parse_enum<swayless::DampingMechanism>(h, "damping");
@@ -518,9 +520,9 @@ std::uint64_t seed_from(std::optional<std::uint64_t> seed, const py::object& rng
 /// ShaperConfig's fields (window = (window_start, window_end)).
 struct ShaperKwargs {
   double K, v_max, distance;
-  std::pair<double, double> window;
+  std::optional<std::pair<double, double>> window;  ///< None: the library's (and lock_timing 'adaptive')
   std::optional<double> known_damping;
-  py::object late_lock;
+  py::object late_lock;  ///< None: the preset's
   int max_extra_periods;
   py::object estimator;
   std::optional<bool> offset_known;   ///< None: true (simulate_maneuver: depends on the offset)
@@ -529,14 +531,18 @@ struct ShaperKwargs {
   long long max_consecutive_rejected;
   double identification_travel_limit;
   std::optional<double> drive_acceleration;
-  py::object damping;
+  py::object damping;  ///< None: the preset's
   double pre_roll;
-  py::object initial_state;
+  py::object initial_state;  ///< None: the preset's
   bool scale_known;
   double sharp_first_ramp_up_to;
   py::object second_mode;
   py::object second_mode_share;
   double command_latency;
+  py::object lock_timing;  ///< None: 'window' if a window is given, else 'adaptive'
+  double target_residual, trial_spacing;
+  py::object damping_fit;  ///< None: the preset's ('declared' when damping is given)
+  py::object preset;       ///< 'default' (ShaperConfig{}) or 'paper' (ShaperConfig::paper())
 };
 
 /// The pybind11 arguments of ShaperKwargs, in its order, with ShaperConfig<double>'s
@@ -545,21 +551,22 @@ struct ShaperKwargs {
 inline auto shaper_kwargs_args(const py::object& capacity_default, const py::object& offset_known_default) {
   const swayless::ShaperConfig<double> d;
   return std::make_tuple(
-      py::arg("K") = d.K, py::arg("v_max") = d.v_max, py::arg("distance") = d.distance,
-      py::arg("window") = std::make_pair(d.window_start, d.window_end), py::arg("known_damping") = py::none(),
-      py::arg("late_lock") = py::str(d.late_lock == swayless::LateLockPolicy::postpone ? "postpone" : "stop"),
+      py::arg("K") = d.K, py::arg("v_max") = d.v_max, py::arg("distance") = d.distance, py::arg("window") = py::none(),
+      py::arg("known_damping") = py::none(), py::arg("late_lock") = py::none(),
       py::arg("max_extra_periods") = d.max_extra_periods,
       py::arg("estimator") = py::str(swayless::to_string(d.estimator)), py::arg("offset_known") = offset_known_default,
       py::arg("capacity") = capacity_default, py::arg("outlier_threshold") = d.outlier_threshold,
       py::arg("max_relative_std") = d.max_relative_std, py::arg("sample_timeout") = d.sample_timeout,
       py::arg("max_consecutive_rejected") = static_cast<long long>(d.max_consecutive_rejected),
       py::arg("identification_travel_limit") = d.identification_travel_limit,
-      py::arg("drive_acceleration") = py::none(), py::arg("damping") = py::str(swayless::to_string(d.damping)),
-      py::arg("pre_roll") = d.pre_roll, py::arg("initial_state") = py::str(swayless::to_string(d.initial_state)),
-      py::arg("scale_known") = d.scale_known, py::arg("sharp_first_ramp_up_to") = d.sharp_first_ramp_up_to,
+      py::arg("drive_acceleration") = py::none(), py::arg("damping") = py::none(), py::arg("pre_roll") = d.pre_roll,
+      py::arg("initial_state") = py::none(), py::arg("scale_known") = d.scale_known,
+      py::arg("sharp_first_ramp_up_to") = d.sharp_first_ramp_up_to,
       py::arg("second_mode") = py::str(swayless::to_string(d.second_mode)),
       py::arg("second_mode_share") = py::str(swayless::to_string(d.second_mode_share)),
-      py::arg("command_latency") = d.command_latency);
+      py::arg("command_latency") = d.command_latency, py::arg("lock_timing") = py::none(),
+      py::arg("target_residual") = d.target_residual, py::arg("trial_spacing") = d.trial_spacing,
+      py::arg("damping_fit") = py::none(), py::arg("preset") = py::str("default"));
 }
 
 /// f(head..., ShaperKwargs) as a function of (head..., the ShaperKwargs fields),
@@ -568,13 +575,15 @@ inline auto shaper_kwargs_args(const py::object& capacity_default, const py::obj
 template <typename... Head, typename F>
 auto taking_shaper_kwargs(F f) {
   return
-      [f](Head... head, double K, double v_max, double distance, std::pair<double, double> window,
+      [f](Head... head, double K, double v_max, double distance, std::optional<std::pair<double, double>> window,
           std::optional<double> known_damping, const py::object& late_lock, int max_extra_periods,
           const py::object& estimator, std::optional<bool> offset_known, std::optional<long long> capacity,
           double outlier_threshold, double max_relative_std, double sample_timeout, long long max_consecutive_rejected,
           double identification_travel_limit, std::optional<double> drive_acceleration, const py::object& damping,
           double pre_roll, const py::object& initial_state, bool scale_known, double sharp_first_ramp_up_to,
-          const py::object& second_mode, const py::object& second_mode_share, double command_latency) {
+          const py::object& second_mode, const py::object& second_mode_share, double command_latency,
+          const py::object& lock_timing, double target_residual, double trial_spacing, const py::object& damping_fit,
+          const py::object& preset) {
         return f(std::forward<Head>(head)..., ShaperKwargs{K,
                                                            v_max,
                                                            distance,
@@ -598,7 +607,12 @@ auto taking_shaper_kwargs(F f) {
                                                            sharp_first_ramp_up_to,
                                                            second_mode,
                                                            second_mode_share,
-                                                           command_latency});
+                                                           command_latency,
+                                                           lock_timing,
+                                                           target_residual,
+                                                           trial_spacing,
+                                                           damping_fit,
+                                                           preset});
       };
 }
 

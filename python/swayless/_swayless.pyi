@@ -72,12 +72,14 @@ class DesignStatus(_IntEnum):
 class LateLockPolicy(_IntEnum):
     postpone: LateLockPolicy
     stop: LateLockPolicy
+    reschedule: LateLockPolicy
 
 class ShaperPhase(_IntEnum):
     identifying: ShaperPhase
     shaping: ShaperPhase
     finished: ShaperPhase
     faulted: ShaperPhase
+    listening: ShaperPhase
 
 class ShaperFault(_IntEnum):
     ok: ShaperFault
@@ -514,6 +516,20 @@ class LockInfo(_Value):
     @property
     def time(self) -> float: ...
     @property
+    def reason(self) -> Literal["none", "window_end", "precision", "deadline", "first_switch"]: ...
+    @property
+    def step_time(self) -> float: ...
+    @property
+    def elapsed(self) -> float: ...
+    @property
+    def listened(self) -> float: ...
+    @property
+    def trials(self) -> int: ...
+    @property
+    def predicted_residual(self) -> float: ...
+    @property
+    def non_oscillatory(self) -> bool: ...
+    @property
     def estimate(self) -> ModeEstimate: ...
     @property
     def refined(self) -> RefinedEstimate: ...
@@ -551,32 +567,42 @@ class Shaper:
         K: float = 0.25,
         v_max: float = 240.0,
         distance: float = 600.0,
-        window: Tuple[float, float] = (0.35, 0.6),
+        window: Optional[Tuple[float, float]] = None,
         known_damping: Optional[float] = None,
-        late_lock: Union[str, LateLockPolicy] = "postpone",
+        late_lock: Union[str, LateLockPolicy, None] = None,
         max_extra_periods: int = 4,
         estimator: _EstimatorName = "refined",
-        offset_known: bool = True,
-        capacity: int = 4096,
+        offset_known: Optional[bool] = None,
+        capacity: Optional[int] = None,
         outlier_threshold: float = 4.5,
         max_relative_std: float = 0.25,
         sample_timeout: float = 0.2,
         max_consecutive_rejected: int = 32,
         identification_travel_limit: float = 0.5,
         drive_acceleration: Optional[float] = None,
-        damping: _DampingName = "absolute",
+        damping: Optional[_DampingName] = None,
         pre_roll: float = 0.0,
-        initial_state: _InitialStatePolicyName = "rest",
+        initial_state: Optional[_InitialStatePolicyName] = None,
         scale_known: bool = True,
         sharp_first_ramp_up_to: float = 0.5,
         second_mode: _SecondModeName = "automatic",
         second_mode_share: Literal["chain", "free"] = "chain",
         command_latency: float = 0.0,
+        lock_timing: Optional[Literal["adaptive", "window"]] = None,
+        target_residual: float = 0.001,
+        trial_spacing: float = 0.1,
+        damping_fit: Optional[Literal["declared", "estimated", "automatic"]] = None,
+        preset: Literal["default", "paper"] = "default",
     ) -> None: ...
+    def listen(self, t: float, x: float, trolley: Optional[float] = None) -> Tuple[float, ShaperPhase]: ...
     def update(self, t: float, x: float, trolley: Optional[float] = None) -> Tuple[float, ShaperPhase]: ...
     def run(
         self, t: npt.ArrayLike, x: npt.ArrayLike, trolley: Optional[npt.ArrayLike] = None
     ) -> Tuple[_F64, _I8]: ...
+    @property
+    def start_time(self) -> float: ...
+    @property
+    def step_time(self) -> float: ...
     @property
     def ramp_time(self) -> float: ...
     @property
@@ -777,12 +803,13 @@ def simulate_maneuver(
     outlier_fraction: float = 0.0,
     outlier_magnitude: float = 20.0,
     max_simulated_samples: int = 1000000,
+    listen: float = 0.0,
     K: float = 0.25,
     v_max: float = 240.0,
     distance: float = 600.0,
-    window: Tuple[float, float] = (0.35, 0.6),
+    window: Optional[Tuple[float, float]] = None,
     known_damping: Optional[float] = None,
-    late_lock: Union[str, LateLockPolicy] = "postpone",
+    late_lock: Union[str, LateLockPolicy, None] = None,
     max_extra_periods: int = 4,
     estimator: _EstimatorName = "refined",
     offset_known: Optional[bool] = None,
@@ -793,14 +820,19 @@ def simulate_maneuver(
     max_consecutive_rejected: int = 32,
     identification_travel_limit: float = 0.5,
     drive_acceleration: Optional[float] = None,
-    damping: _DampingName = "absolute",
+    damping: Optional[_DampingName] = None,
     pre_roll: float = 0.0,
-    initial_state: _InitialStatePolicyName = "rest",
+    initial_state: Optional[_InitialStatePolicyName] = None,
     scale_known: bool = True,
     sharp_first_ramp_up_to: float = 0.5,
     second_mode: _SecondModeName = "automatic",
     second_mode_share: Literal["chain", "free"] = "chain",
     command_latency: float = 0.0,
+    lock_timing: Optional[Literal["adaptive", "window"]] = None,
+    target_residual: float = 0.001,
+    trial_spacing: float = 0.1,
+    damping_fit: Optional[Literal["declared", "estimated", "automatic"]] = None,
+    preset: Literal["default", "paper"] = "default",
 ) -> ManeuverResult: ...
 def residual_amplitude(
     plant: Union[LinearModePlant, PendulumPlant], profile: Profile, observe: float = 0.0, dt: float = 5e-4

@@ -27,10 +27,49 @@ def quick_maneuver(**kw):
 
 def test_default_window_is_0_35_to_0_6_everywhere():
     assert swayless.Shaper().window == (0.35, 0.6)
-    r = swayless.simulate_maneuver("linear", 4.273, 0.01, record=False)
-    assert r.lock.time == pytest.approx(0.6)  # the first sample at t >= 0.6 s, 300 Hz
+    r = swayless.simulate_maneuver("linear", 4.273, 0.01, record=False, preset="paper")
+    assert r.lock.time == pytest.approx(0.6) and r.lock.reason == "window_end"  # the first sample at t >= 0.6 s
     for f in (swayless.Shaper, swayless.simulate_maneuver):
-        assert inspect.signature(f).parameters["window"].default == (0.35, 0.6)
+        assert inspect.signature(f).parameters["window"].default is None  # the window of lock_timing="window"
+        assert inspect.signature(f).parameters["preset"].default == "default"
+
+
+def test_the_default_preset_decides_when_to_lock_and_the_paper_preset_is_the_paper():
+    d = swayless.simulate_maneuver("linear", 4.273, 0.01, noise=0.5, seed=2, record=False)
+    assert d.lock.reason in ("precision", "first_switch") and d.lock.trials >= 3
+    assert d.lock.elapsed == pytest.approx(d.lock.time - d.lock.step_time)
+    assert d.lock.predicted_residual <= 4 * 0.001 and d.phase == swayless.ShaperPhase.finished
+    p = swayless.simulate_maneuver("linear", 4.273, 0.01, noise=0.5, seed=2, record=False, preset="paper")
+    assert p.lock.reason == "window_end" and p.lock.trials == 0 and not p.lock.driven_model
+    sh, pp = swayless.Shaper(), swayless.Shaper(preset="paper")
+    assert sh.late_lock == swayless.LateLockPolicy.reschedule and pp.late_lock == swayless.LateLockPolicy.postpone
+    assert not sh.offset_known and pp.offset_known and sh.capacity == 1024 and pp.capacity == 4096
+    # a window given is the paper's fixed window on the default model
+    w = swayless.simulate_maneuver("linear", 4.273, 0.01, noise=0.5, seed=2, record=False, window=(0.35, 0.6))
+    assert w.lock.reason == "window_end" and w.lock.time == pytest.approx(0.6)
+    with pytest.raises(ValueError, match="preset"):
+        swayless.Shaper(preset="bogus")
+
+
+def test_listen_then_update_on_the_callers_clock():
+    sh = swayless.Shaper(K=0.25, v_max=240, distance=600)
+    origin = 1000.0
+    for k in range(300):
+        v, phase = sh.listen(origin + k / 300, 0.0)
+        assert v == 0.0 and phase == swayless.ShaperPhase.listening
+    assert sh.start_time == origin
+    t = origin + 1.0 + np.arange(1, 900) / 300
+    x = swayless.velocity_step_response(t - origin - 1.0, 4.273, 0.01, 60.0)[0]
+    for ti, xi in zip(t, x):
+        sh.update(ti, xi)
+        if sh.phase != swayless.ShaperPhase.identifying:
+            break
+    info = sh.lock_info
+    assert sh.phase == swayless.ShaperPhase.shaping and info.reason == "precision"
+    assert info.step_time == pytest.approx(origin + 1.0 + 1 / 300) and sh.step_time == info.step_time
+    assert info.listened == pytest.approx(1.0 + 1 / 300, abs=1e-9)
+    assert sh.switch_times[0] > info.time > origin
+    assert abs(info.estimate.wn / 4.273 - 1) < 1e-3
 
 
 # ---- renamed keywords and attributes ------------------------------------------------------
@@ -196,6 +235,7 @@ def test_signatures_are_introspectable():
         "offset_known", "capacity", "outlier_threshold", "max_relative_std", "sample_timeout",
         "max_consecutive_rejected", "identification_travel_limit", "drive_acceleration", "damping", "pre_roll",
         "initial_state", "scale_known", "sharp_first_ramp_up_to", "second_mode", "second_mode_share", "command_latency",
+        "lock_timing", "target_residual", "trial_spacing", "damping_fit", "preset",
     ]
     assert all(p.kind == p.KEYWORD_ONLY for p in sig.parameters.values())
     sm = inspect.signature(swayless.simulate_maneuver).parameters
@@ -230,7 +270,8 @@ def results():
                       "time", "samples", "outliers", "iterations", "damping_known", "status"}
     lock_fields = {"locked", "time", "estimate", "refined", "used", "damping_clamped", "used_fallback", "filter",
                    "extra_periods", "fault", "driven_model", "identified", "swing_estimated", "initial_swing",
-                   "swing_cancelled", "residual_swing"}
+                   "swing_cancelled", "residual_swing", "reason", "step_time", "elapsed", "listened", "trials",
+                   "predicted_residual", "non_oscillatory"}
     trace_fields = {"t", "measured", "payload", "trolley", "command", "wn", "zeta", "condition", "status"}
     return {
         "TimeDelayFilter": (TDF, {"K", "A1", "A2", "T", "extra_periods", "wn", "zeta"}),

@@ -250,7 +250,7 @@ def test_shaper_projects_a_negative_zeta_onto_zero_and_exposes_its_estimator():
     x = plant_response(t, 4.273, 0.0, 60.0)
     clamped = 0
     for seed in range(40):
-        sh = swayless.Shaper(window=(0.35, 0.6), capacity=512)
+        sh = swayless.Shaper(window=(0.35, 0.6), capacity=512, preset="paper")
         assert sh.capacity == 512 and sh.offset_known and sh.outlier_threshold == 4.5
         sh.run(t, x + np.random.default_rng(seed).normal(0, 1, t.size))
         lock = sh.lock_info
@@ -271,7 +271,7 @@ def test_shaper_projects_a_negative_zeta_onto_zero_and_exposes_its_estimator():
 
 
 def test_simulate_maneuver_offset_outliers_and_estimator():
-    base = dict(plant="linear", wn=4.273, zeta=0.0, noise=1.0, seed=7, window=(0.35, 0.6))
+    base = dict(plant="linear", wn=4.273, zeta=0.0, noise=1.0, seed=7, window=(0.35, 0.6), preset="paper")
     r = swayless.simulate_maneuver(**base, offset=55.0, offset_known=False)
     assert r.lock.used == "refined" and r.phase == swayless.ShaperPhase.finished
     assert abs(r.lock.refined.offset - 55.0) < 4 * r.lock.refined.offset_std

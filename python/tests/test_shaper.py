@@ -11,7 +11,7 @@ P = swayless.ShaperPhase
 
 
 def paper_shaper(**kw):
-    args = dict(K=PAPER_K, v_max=PAPER_VMAX, distance=PAPER_XF, window=PAPER_WINDOW)
+    args = dict(K=PAPER_K, v_max=PAPER_VMAX, distance=PAPER_XF, window=PAPER_WINDOW, preset="paper")
     args.update(kw)
     return swayless.Shaper(**args)
 
@@ -39,7 +39,8 @@ def closed_loop(shaper, plant, rate=100.0):
 def test_closed_loop_in_python_matches_simulate_maneuver_bit_for_bit():
     sh = paper_shaper()
     t, x, cmd, _ = closed_loop(sh, swayless.LinearModePlant(PAPER_WN, PAPER_ZETA))
-    r = swayless.simulate_maneuver("linear", PAPER_WN, PAPER_ZETA, window=PAPER_WINDOW, sample_rate=100, record=True)
+    r = swayless.simulate_maneuver("linear", PAPER_WN, PAPER_ZETA, window=PAPER_WINDOW, sample_rate=100, record=True,
+                                   preset="paper")
     n = len(t)
     assert n == len(r.trace.t)
     assert np.array_equal(t, r.trace.t)
@@ -134,7 +135,7 @@ def test_schedule_before_lock_raises():
         (dict(known_damping=1.2), ValueError, "known damping ratio must be in"),
         (dict(max_extra_periods=-1), ValueError, r"max_extra_periods must be in \[0, 1000\]"),
         (dict(distance=50.0), ValueError, "must last longer than the identification window"),
-        (dict(late_lock="later"), ValueError, "late_lock must be 'postpone' or 'stop'"),
+        (dict(late_lock="later"), ValueError, "late_lock must be 'postpone', 'stop' or 'reschedule'"),
         (dict(late_lock=1), TypeError, "late_lock must be"),
         (dict(window=(0.1, 0.2, 0.3)), TypeError, ""),
         (dict(window=0.4), TypeError, ""),
@@ -262,14 +263,16 @@ def test_real_rig_keywords_and_properties():
     assert swayless.Shaper(drive_acceleration=150.0, sharp_first_ramp_up_to=2.0).first_ramp_time == pytest.approx(0.4)
     with pytest.raises(ValueError, match="sharp_first_ramp_up_to"):
         swayless.Shaper(sharp_first_ramp_up_to=-1.0)
-    d = swayless.Shaper()
-    assert d.drive_acceleration is None and d.damping == "absolute" and d.pre_roll == 0 and d.initial_state == "rest"
+    d = swayless.Shaper()  # the default preset: the swing detected from idle samples, the damping from the data
+    assert d.drive_acceleration is None and d.pre_roll == 0 and d.initial_state == "detect"
+    p = swayless.Shaper(preset="paper")
+    assert p.damping == "absolute" and p.initial_state == "rest"
 
 
 @pytest.mark.parametrize("kw, words", [
     (dict(drive_acceleration=0.0), ["drive_acceleration", "got 0"]),
     (dict(pre_roll=-1.0), ["pre_roll", "-1"]),
-    (dict(initial_state="estimate"), ["pre_roll", "estimate"]),
+    (dict(initial_state="estimate", preset="paper"), ["pre_roll", "estimate"]),
     (dict(damping="drag"), ["damping", "'drag'"]),
     (dict(initial_state="swinging", pre_roll=0.5), ["initial_state", "'swinging'"]),
 ])
@@ -286,7 +289,7 @@ def test_command_latency_keeps_every_switch_after_the_lock_plus_the_latency():
     # lock + 0.05 s, not after lock + 0.2 s: that latency postpones it by a period.
     for latency, extra in ((0.0, 0), (0.05, 0), (0.2, 1)):
         r = swayless.simulate_maneuver("linear", 4.273, 0.01, sample_rate=300.0, window=(0.35, 0.6),
-                                       distance=1500.0, command_latency=latency)
+                                       distance=1500.0, command_latency=latency, preset="paper")
         assert r.phase == P.finished
         assert r.switch_times[0] >= r.lock.time + latency
         assert r.lock.extra_periods == extra
@@ -298,7 +301,7 @@ def test_command_latency_keeps_every_switch_after_the_lock_plus_the_latency():
 
 
 def test_ramped_drive_and_relative_damping_are_identified_exactly():
-    sh = swayless.Shaper(drive_acceleration=2000.0, damping="relative")
+    sh = swayless.Shaper(drive_acceleration=2000.0, damping="relative", preset="paper")
     assert _rig_until_lock(sh, beta_fraction=0.0) == P.shaping
     lock = sh.lock_info
     assert lock.driven_model and lock.identified.valid
@@ -374,7 +377,7 @@ def _two_mode_rig_until_lock(shaper, w1=4.34, w2=20.0, zeta1=0.01, rate=300.0):
 
 @pytest.mark.parametrize("share", ["chain", "free"])
 def test_second_mode_share_reaches_the_lock_time_fit(share):
-    sh = swayless.Shaper(second_mode="on", second_mode_share=share)
+    sh = swayless.Shaper(second_mode="on", second_mode_share=share, preset="paper")
     assert sh.second_mode_share == share
     phase, g1 = _two_mode_rig_until_lock(sh)
     assert phase == P.shaping

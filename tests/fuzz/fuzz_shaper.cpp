@@ -65,9 +65,13 @@ using swayless_fuzz::verbose;
 
 // style 0, 3: random geometry; 1: the paper's rig (K = 1/4, 240 mm/s, window
 // [0.35, 0.45] s), a longer move at times; 2: the same with ζ known and near 1.
+// adaptive (the first byte's bit 6): the library's defaults (the adaptive lock,
+// the damping decided by the data, detect, the offset unknown) with a random
+// target and trial spacing, else the paper's preset (inputs without the bit
+// decode as before).
 template <typename Scalar>
-ShaperConfig<Scalar> make_config(Input& in, int style, bool& measured_trolley) {
-  ShaperConfig<Scalar> c;
+ShaperConfig<Scalar> make_config(Input& in, int style, bool& measured_trolley, bool adaptive) {
+  ShaperConfig<Scalar> c = adaptive ? ShaperConfig<Scalar>{} : ShaperConfig<Scalar>::paper();
   double K = 0.25, v_max = 240, start = 0.35, end = 0.45, magnitude = 600;
   const bool backwards = in.boolean();
   if (style == 1 || style == 2) {
@@ -155,6 +159,17 @@ ShaperConfig<Scalar> make_config(Input& in, int style, bool& measured_trolley) {
 #else
   (void)timeout;  // the same bytes are read either way
 #endif
+  if (adaptive) {
+    switch (in.byte() % 8) {
+      case 5: c.lock_timing = LockTiming::window; break;
+      case 6: c.target_residual = to_scalar<Scalar>(in.special()); break;
+      case 7: c.target_residual = to_scalar<Scalar>(in.log_uniform(1e-9, 2)); break;
+      default: c.target_residual = to_scalar<Scalar>(in.log_uniform(1e-4, 0.1));
+    }
+    c.trial_spacing = in.byte() % 8 == 7 ? to_scalar<Scalar>(in.special()) : to_scalar<Scalar>(in.log_uniform(1e-3, 2));
+    const std::uint8_t policy = in.byte() % 4;
+    c.late_lock = policy == 3 ? static_cast<LateLockPolicy>(7) : static_cast<LateLockPolicy>(policy);
+  }
   return c;
 }
 
@@ -255,9 +270,9 @@ class Checker {
 };
 
 template <typename Scalar>
-void run(Input& in, int tail, int style) {
+void run(Input& in, int tail, int style, bool adaptive, bool listen) {
   bool measured_trolley = false;
-  const ShaperConfig<Scalar> cfg = make_config<Scalar>(in, style, measured_trolley);
+  const ShaperConfig<Scalar> cfg = make_config<Scalar>(in, style, measured_trolley, adaptive);
   std::optional<RealTimeShaper<Scalar>> shaper;
   const validate::Status checked = check(cfg);  // the same rule set, reported
   try {
@@ -325,6 +340,22 @@ void run(Input& in, int tail, int style) {
     if (std::isfinite(t)) last_t = t;
   };
 
+  // listen (the first byte's bit 7): idle frames before the move, nothing commanded
+  if (listen) {
+    const int n = in.byte() * 4;
+    for (int i = 0; i < n; ++i) {
+      step(dt);
+      const Scalar t = to_scalar<Scalar>(now), x = to_scalar<Scalar>(measure());
+      const ShaperCommand<Scalar> cmd =
+          measured_trolley ? shaper->listen(t, x, to_scalar<Scalar>(plant.trolley_position())) : shaper->listen(t, x);
+      SWAYLESS_FUZZ_CHECK(cmd.velocity == Scalar(0) && cmd.phase == ShaperPhase::listening,
+                          "listen(%.17g) commanded %.17g in phase %s", double(t), double(cmd.velocity),
+                          to_string(cmd.phase));
+      check.after_update(t, x, cmd);
+      held = 0;
+      if (std::isfinite(t)) last_t = t;
+    }
+  }
   for (int k = 0; k < kMaxUpdates; ++k) {
     const ShaperPhase phase = shaper->phase();
     if ((phase == ShaperPhase::finished || phase == ShaperPhase::faulted) && ++after_end > kAfterEnd) break;
@@ -403,12 +434,14 @@ void run(Input& in, int tail, int style) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   Input in(data, size);
   // bit 0: float; bits 1-3: after the bytes, 0-4 clean frames, 5-6 lost frames
-  // while time advances, 7 no more updates; bits 4-5: configuration style
+  // while time advances, 7 no more updates; bits 4-5: configuration style;
+  // bit 6: the library's defaults (else the paper's preset); bit 7: idle frames first (listen())
   const std::uint8_t b = in.byte();
   const int tail = (b >> 1) & 7, style = (b >> 4) & 3;
+  const bool adaptive = (b & 64) != 0, listen = (b & 128) != 0;
   if (b & 1)
-    run<float>(in, tail, style);
+    run<float>(in, tail, style, adaptive, listen);
   else
-    run<double>(in, tail, style);
+    run<double>(in, tail, style, adaptive, listen);
   return 0;
 }

@@ -93,7 +93,10 @@ Profile<Scalar> pulse(Scalar distance, Scalar v_max) {
 }
 
 /// The five switches of TDF ⊗ pulse as fixed-size arrays (noexcept, no
-/// allocation; shared by staircase() and the real-time shaper). Assumes t_f > T2.
+/// allocation; shared by staircase() and the real-time shaper). Assumes t_f > T1:
+/// for T1 < t_f ≤ T2 (a move shorter than the filter, a long period) the pulse's
+/// end comes before the filter's last impulse, and the same five changes, in
+/// time order, give the levels K, K + A1, A1, 1 − K, A2.
 template <typename Scalar>
 struct StaircaseSwitches {
   std::array<Scalar, 5> switch_times{};
@@ -113,6 +116,10 @@ StaircaseSwitches<Scalar> staircase_switches(const TimeDelayFilter<Scalar>& filt
   auto level = [](Scalar fraction) {  // NaN maps to 0
     return fraction > Scalar(1) ? Scalar(1) : (fraction > Scalar(0) ? fraction : Scalar(0));
   };
+  if (!(tf > d[2]))
+    return {{d[1], tf, d[2], tf + d[1], tf + d[2]},
+            {s * level(filter.K), s * level(filter.K + filter.A1), s * level(filter.A1),
+             s * level(Scalar(1) - filter.K), s * level(filter.A2)}};
   return {
       {d[1], d[2], tf, tf + d[1], tf + d[2]},
       {s * level(filter.K), s * level(filter.K + filter.A1), s, s * level(Scalar(1) - filter.K), s * level(filter.A2)}};

@@ -48,6 +48,15 @@ class ModeIdentifier {
 
   std::size_t size() const noexcept { return buffers_.n; }
   std::size_t capacity() const noexcept { return buffers_.capacity; }
+  /// The time of stored sample i < size().
+  Scalar time(std::size_t i) const noexcept { return buffers_.t[i]; }
+
+  /// A full buffer made room: every other measured sample dropped (the first and
+  /// the newest kept, input-only samples kept); the fit then sees the whole
+  /// history at half the rate. Returns how many were dropped.
+  std::size_t thin() noexcept { return buffers_.thin(); }
+  /// Drops the `count` oldest samples (a bounded history of idle samples).
+  void drop_oldest(std::size_t count) noexcept { buffers_.drop_oldest(count); }
 
   /// Fits the stored samples (those inside options.window if set): the one-mode
   /// fit, then the two-mode one where options.second_mode asks for it

@@ -27,8 +27,11 @@ namespace swayless {
 /// What the shaper does when the identified first switch is already past at
 /// the lock (the paper's failure case, T̂ ≤ t_lock).
 enum class LateLockPolicy {
-  postpone,  ///< postpone the delays by whole damped periods (still cancels the mode)
+  postpone,  ///< postpone the delays by whole damped periods (still cancels the mode; the paper's filter, m > 0)
   stop,      ///< fault and stop
+  /// design the acceleration phase after the lock, as many periods on as it
+  /// takes (swing_cancellation.hpp), the deceleration the plain TDF: any lock time
+  reschedule,
 };
 
 template <>
@@ -36,6 +39,24 @@ struct EnumNames<LateLockPolicy> {
   static constexpr EnumName<LateLockPolicy> names[] = {
       {LateLockPolicy::postpone, "postpone"},
       {LateLockPolicy::stop, "stop"},
+      {LateLockPolicy::reschedule, "reschedule"},
+  };
+  static constexpr std::size_t canonical = 3;
+};
+
+/// When the shaper locks its estimate (LockInfo::reason says why it locked when it did).
+enum class LockTiming {
+  /// as soon as the estimate is precise enough for the move (target_residual),
+  /// at the latest by the deadline of the first step's travel: any period, any rate
+  adaptive,
+  window,  ///< the paper's: at the first sample with t ≥ window_end after the step
+};
+
+template <>
+struct EnumNames<LockTiming> {
+  static constexpr EnumName<LockTiming> names[] = {
+      {LockTiming::adaptive, "adaptive"},
+      {LockTiming::window, "window"},
   };
   static constexpr std::size_t canonical = 2;
 };
@@ -59,13 +80,30 @@ struct EnumNames<EstimatorKind> {
 /// (identify_options.hpp), its old name.
 using InitialStatePolicy [[deprecated("use InitialState")]] = InitialState;
 
+/// Everything a RealTimeShaper is told. The defaults serve a rig nobody
+/// described (the damping mechanism, the swing at the start, the camera's zero
+/// and the time to lock are the data's to decide; docs/guide.md, "Any rig by
+/// default"); ShaperConfig::paper() is the paper's Algorithm 1 exactly.
 template <typename Scalar>
 struct ShaperConfig {
   Scalar K = Scalar(0.25);        ///< first-step gain, (0, 1]
   Scalar v_max = Scalar(240);     ///< maximum trolley speed (> 0)
   Scalar distance = Scalar(600);  ///< signed move length (≠ 0)
-  /// Identification window [start, end], s from the step. The lock happens at the
-  /// first sample with t ≥ window_end. The refined fit uses every sample from the
+  /// When to lock: adaptive (default) or the paper's fixed window below.
+  LockTiming lock_timing = LockTiming::adaptive;
+  /// adaptive: lock at the first trial fit whose filter leaves at most this
+  /// fraction of the unshaped swing anywhere in ω̂n ± 1.96 std(ω̂n) (the 95 %
+  /// interval, residual_vibration() of design/tdf.hpp; lock_timing.hpp adds a
+  /// quarter period and two agreeing trials). In (0, 1). The default 0.1 % is
+  /// std(ω̂n)/ω̂n ≤ 1 % at K = 1/4; a larger target locks sooner (a shorter
+  /// first step, a shorter move) for a larger residual (docs/guide.md).
+  Scalar target_residual = Scalar(0.001);
+  /// adaptive: a trial fit at least this fraction of the time since the step
+  /// after the previous one (one fit every 10 % of the elapsed time: a few tens
+  /// over any identification, whatever the period); > 0.
+  Scalar trial_spacing = Scalar(0.1);
+  /// Identification window [start, end], s from the step (LockTiming::window).
+  /// The lock happens at the first sample with t ≥ window_end. The refined fit uses every sample from the
   /// step to the lock; window_start only gates the pointwise (eq. 21) candidate,
   /// which is the estimate with EstimatorKind::pointwise and the fallback otherwise.
   /// The default ends at 0.6 s: with 1 mm camera noise (ωn = 4.273, ζ = 0.01,
@@ -75,18 +113,25 @@ struct ShaperConfig {
   Scalar window_start = Scalar(0.35);
   Scalar window_end = Scalar(0.6);
   std::optional<Scalar> known_damping;  ///< set to estimate ωn alone
-  LateLockPolicy late_lock = LateLockPolicy::postpone;
+  /// The identified first switch already past at the lock: design after the
+  /// lock (reschedule, default), postpone by whole periods (the paper's filter,
+  /// at most max_extra_periods) or stop.
+  LateLockPolicy late_lock = LateLockPolicy::reschedule;
   int max_extra_periods = 4;
   EstimatorKind estimator = EstimatorKind::refined;
-  /// false: the measurements carry an unknown constant offset, estimated by the
-  /// refined fit (and removed from the pointwise one by subtracting the first sample).
-  bool offset_known = true;
+  /// false (default): the measurements carry an unknown constant offset (a
+  /// camera's zero is not the rope's rest), estimated by the fit (and removed
+  /// from the pointwise one by subtracting the first sample).
+  bool offset_known = false;
   /// Samples stored for the lock-time fit (allocated at construction); enough for
   /// (pre_roll + window_end) · rate samples (fit_samples_for(pre_roll + window_end, rate)):
   /// with a pre-roll the fit keeps every sample from the shaper's start. A
-  /// buffer that fills before the lock faults the shaper (fit_buffer_full, on
-  /// either fit: the paper's ideal step and the driven mode of a real rig).
-  std::size_t capacity = 4096;
+  /// buffer that fills before the lock: the driven-mode fit (every config but
+  /// the paper's) thins it, every other sample dropped, and goes on (any rate,
+  /// any period: the fit's cost stays bounded); the paper's ideal-step fit
+  /// faults the shaper (fit_buffer_full). Idle samples (listen()) keep at most
+  /// the newest half of it.
+  std::size_t capacity = 1024;
   /// Outlier rejection threshold of the refined fit, robust standard deviations (≤ 0: off).
   Scalar outlier_threshold = Scalar(4.5);
   /// The refined estimate is used only if std(ωn) ≤ max_relative_std · ωn (else
@@ -142,15 +187,23 @@ struct ShaperConfig {
   /// rule). ≥ 0; 0: a drive in the same process.
   Scalar command_latency = Scalar(0);
   /// Where the damping acts (driven_mode.hpp): absolute is eq. 15; relative
-  /// (rope, pivot) is β = 0; midpoint when not known.
+  /// (rope, pivot) is β = 0; midpoint when not known. Used as declared with
+  /// damping_fit = declared; automatic (default) decides from the data.
   DampingMechanism damping = DampingMechanism::absolute;
+  /// How the driven-mode fit treats the damping mechanism (IdentifyOptions::damping_fit):
+  /// automatic (default: β estimated where the log carries it, else the
+  /// midpoint with its bias bound in std(ω̂n)), declared (`damping`), estimated.
+  DampingFit damping_fit = DampingFit::automatic;
   /// Seconds the shaper watches the payload before it steps (commanding 0);
   /// update() times count from the shaper's start, the window from the step.
   Scalar pre_roll = Scalar(0);
-  /// The payload's state at the start; anything but rest needs a pre-roll
-  /// (without one the swing is nearly collinear with ωn: the CRLB of ω̂ grows
-  /// about tenfold).
-  InitialState initial_state = InitialState::rest;
+  /// The payload's state at the start: detect (default) fits it both at rest
+  /// and swinging and keeps the swing where the data show one; idle samples
+  /// (listen(), or a pre-roll) are what tell it (without them the swing is nearly
+  /// collinear with ωn: the CRLB of ω̂ grows about tenfold, and the adaptive
+  /// lock waits for it). With LockTiming::window, estimate needs a pre-roll; detect
+  /// without idle samples takes the payload at rest.
+  InitialState initial_state = InitialState::detect;
   /// false: the measurement's gain is unknown and estimated with the mode
   /// (IdentifyOptions::scale_known): a signal in arbitrary units, or the
   /// payload's share of the first mode on a hook-and-payload rig (1.05 on the
@@ -168,6 +221,21 @@ struct ShaperConfig {
   /// chain, Γ1 = ω2² / (ω2² − ω1²), for the payload at the end of hook and rope
   /// (the camera on the payload); free, a fitted Γ1 (a marker elsewhere).
   SecondModeShare second_mode_share = SecondModeShare::chain;
+
+  /// The paper's Algorithm 1 (its model, its window, its filter) with the
+  /// refined fit: the defaults before the adaptive ones, kept so that the
+  /// paper's numbers are reproduced exactly (the README says which rows use it).
+  static ShaperConfig paper() {
+    ShaperConfig c;
+    c.lock_timing = LockTiming::window;
+    c.late_lock = LateLockPolicy::postpone;
+    c.offset_known = true;
+    c.capacity = 4096;
+    c.damping = DampingMechanism::absolute;
+    c.damping_fit = DampingFit::declared;
+    c.initial_state = InitialState::rest;
+    return c;
+  }
 };
 
 /// The refined fit's options for a config (the paper's ideal velocity step of
@@ -187,12 +255,13 @@ RefinedOptions<Scalar> refined_options(const ShaperConfig<Scalar>& c) {
 }
 
 /// The driven-mode fit's options for a config (identify_options.hpp): the
-/// damping mechanism declared, the offset, scale and known ζ as the config
+/// damping mechanism and its fit, the offset, scale and known ζ as the config
 /// says, the outlier threshold, the second mode and the initial state.
 template <typename Scalar>
 IdentifyOptions<Scalar> identify_options(const ShaperConfig<Scalar>& c) {
   IdentifyOptions<Scalar> o;
   o.damping = c.damping;
+  o.damping_fit = c.damping_fit;
   o.offset_known = c.offset_known;
   o.scale_known = c.scale_known;
   o.known_damping = c.known_damping;
@@ -242,7 +311,12 @@ validate::Status check(const ShaperConfig<Scalar>& c) {
   if (!isfinite(c.identification_travel_limit) || !(c.identification_travel_limit > Scalar(0)) ||
       c.identification_travel_limit > Scalar(1))
     return failed("identification_travel_limit", "be in (0, 1]", c.identification_travel_limit);
-  if (!(tf > c.window_end))
+  if (!(s = validate::check::one_of(who, "lock_timing", c.lock_timing))) return s;
+  const bool window = c.lock_timing == LockTiming::window;
+  if (!window && (!isfinite(c.target_residual) || !(c.target_residual > Scalar(0)) || !(c.target_residual < Scalar(1))))
+    return failed("target_residual", "be in (0, 1)", c.target_residual);
+  if (!window && !(s = validate::check::positive(who, "trial_spacing", c.trial_spacing))) return s;
+  if (window && !(tf > c.window_end))
     return failed("window_end",
                   "end before the move does (t_f = |distance| / v_max = " + show_number(static_cast<double>(tf)) +
                       " s must last longer than the identification window)",
@@ -260,13 +334,14 @@ validate::Status check(const ShaperConfig<Scalar>& c) {
   if (!(s = validate::check::one_of(who, "second_mode_share", c.second_mode_share))) return s;
   if (!(s = validate::check::one_of(who, "estimator", c.estimator))) return s;
   if (!(s = validate::check::one_of(who, "late_lock", c.late_lock))) return s;
-  if (c.initial_state != InitialState::rest && !(c.pre_roll > Scalar(0)))
+  if (!(s = validate::check::one_of(who, "damping_fit", c.damping_fit))) return s;
+  if (window && c.initial_state == InitialState::estimate && !(c.pre_roll > Scalar(0)))
     return failed("pre_roll (s)",
                   std::string("be > 0 when initial_state is ") + to_string(c.initial_state) +
                       " (a swing estimated from the move alone is nearly collinear with the natural frequency)",
                   c.pre_roll);
   const Scalar travel = c.window_end * c.K * c.v_max, allowed = c.identification_travel_limit * tf * c.v_max;
-  if (!(travel < allowed))
+  if (window && !(travel < allowed))
     return failed("window_end",
                   "come before the first step travels identification_travel_limit * |distance| = " +
                       show_number(static_cast<double>(allowed)) + " (it travels " +

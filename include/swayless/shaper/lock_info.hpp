@@ -4,6 +4,10 @@
 /// reports about its lock (LockInfo): the estimate the filter was designed
 /// from, the fits behind it, the filter, and the fault if there was one.
 
+#include <cstddef>
+#include <limits>
+
+#include "swayless/common/enum_names.hpp"
 #include "swayless/design/tdf.hpp"
 #include "swayless/estimate/algebraic_estimator.hpp"
 #include "swayless/estimate/identify_result.hpp"
@@ -19,11 +23,46 @@ struct ShaperCommand {
   ShaperPhase phase = ShaperPhase::identifying;
 };
 
+/// Why the shaper locked when it did.
+enum class LockReason {
+  none,        ///< not locked
+  window_end,  ///< LockTiming::window: the end of the identification window
+  precision,   ///< LockTiming::adaptive: a trial fit met ShaperConfig::target_residual
+  deadline,    ///< LockTiming::adaptive: the first step's travel allows no later lock
+  /// LockTiming::adaptive: the last sample at which the filter's first switch
+  /// (of the latest trial's estimate, after command_latency) can still be
+  /// scheduled, the estimate close enough to the target (lock_timing.hpp)
+  first_switch,
+};
+
+template <>
+struct EnumNames<LockReason> {
+  static constexpr EnumName<LockReason> names[] = {
+      {LockReason::none, "none"},
+      {LockReason::window_end, "window_end"},
+      {LockReason::precision, "precision"},
+      {LockReason::deadline, "deadline"},
+      {LockReason::first_switch, "first_switch"},
+  };
+  static constexpr std::size_t canonical = 5;
+};
+
 /// What happened at lock time.
 template <typename Scalar>
 struct LockInfo {
   bool locked = false;
-  Scalar time = 0;                                ///< t of the sample that triggered the lock
+  Scalar time = 0;                       ///< t of the sample that triggered the lock (the caller's clock)
+  LockReason reason = LockReason::none;  ///< why then
+  Scalar step_time = 0;                  ///< t at which the first step was commanded (the caller's clock)
+  Scalar elapsed = 0;                    ///< time − step_time: how long the identification took
+  Scalar listened = 0;                   ///< seconds of idle samples before the step (listen() or a pre-roll)
+  int trials = 0;                        ///< LockTiming::adaptive: trial fits before the lock
+  /// The filter's largest residual over ω̂n ± 1.96 std(ω̂n), a fraction of the
+  /// unshaped swing (the adaptive lock's measure; NaN if not evaluated)
+  Scalar predicted_residual = std::numeric_limits<Scalar>::quiet_NaN();
+  /// The fit found no oscillation (ζ̂ ≥ 1): the move was finished as a plain
+  /// step to v_max and a stop, no filter
+  bool non_oscillatory = false;
   ModeEstimate<Scalar> estimate;                  ///< the estimate the filter was designed from (ωn, ζ, cond, t)
   RefinedEstimate<Scalar> refined;                ///< the refined fit (status not_yet_valid if only pointwise was used)
   EstimatorKind used = EstimatorKind::pointwise;  ///< where `estimate` came from

@@ -2,69 +2,49 @@
 /// @file real_time_shaper.hpp
 /// The real-time identify-then-shape state machine of the paper's Algorithm 1.
 ///
-///  1. From t = 0 command the first step K·v_max (the TDF's first amplitude).
+///  0. Optionally listen(t, x): idle samples before the move (the camera runs
+///     before a move is commanded) give the fit the swing the payload has, the
+///     camera's zero and the noise level; the first update() is then the step.
+///  1. Command the first step K·v_max (the TDF's first amplitude), from t = 0,
+///     after a pre-roll, or at the first update() after listening.
 ///  2. Feed every measured payload position (t, x) to the algebraic estimator
-///     (eq. 21, or eq. 20 alone with a known ζ); inside the window
-///     [window_start, window_end] keep the latest valid estimate.
-///  3. At the first sample with t ≥ window_end ("lock"), take the estimate —
-///     EstimatorKind::refined (default): the least-squares fit of all samples
-///     since the step (estimate/refined_estimator.hpp), which reaches the Cramér–Rao bound
-///     and reports its standard deviation; EstimatorKind::pointwise: the paper's
-///     eq. 21 solve, the latest valid one in the window — design the TDF from it
-///     (eqs. 6, 8) and schedule the rest of the staircase: switches at
-///     T1, T2, t_f, t_f + T1, t_f + T2 (t_f = |x_f| / v_max).
-///     A refined ζ̂ < 0 (possible with noise when ζ ≈ 0) is reported as ζ = 0
-///     with the unconstrained ω̂n and its standard deviation widened for the
-///     constraint (LockInfo::damping_clamped; clamped_damping_wn_std()). If the
-///     refined fit fails, the pointwise estimate is used (LockInfo::used_fallback).
-///  4. update() then returns the scheduled velocity; after the last switch, 0.
+///     (eq. 21, or eq. 20 alone with a known ζ) and store it for the fit.
+///  3. Lock (LockInfo::reason): LockTiming::adaptive (default) at the first
+///     trial fit precise enough for the move, or at the deadline of the first
+///     step's travel (lock_timing.hpp); LockTiming::window at the first sample
+///     with t ≥ window_end. The estimate: the least-squares fit of the samples
+///     (EstimatorKind::refined; at the Cramér–Rao bound, with its standard
+///     deviation) — the paper's ideal step (estimate/refined_estimator.hpp) on
+///     the paper's model, the driven mode of a real rig (estimate/mode_identifier.hpp:
+///     any sampled trolley motion, the damping mechanism, a swing at the start,
+///     the offset, a second mode) on any other config — or the paper's eq. 21
+///     solve (pointwise). A ζ̂ < 0 is reported as ζ = 0 with ω̂n unconstrained and
+///     its std widened (damping_clamped); a failed fit falls back to the
+///     pointwise estimate (used_fallback); ζ̂ ≥ 1 finishes the move without a
+///     filter (non_oscillatory).
+///  4. Design the rest of the move (lock_design.hpp): the TDF of eqs. 2, 6, 8 and
+///     its staircase, for a late lock, a swing or a ramped first step the
+///     acceleration phase designed after the lock (swing_cancellation.hpp).
+///     update() then returns the scheduled velocity; after the last switch, 0.
+/// ShaperConfig::paper() is the paper's algorithm exactly (its window, model
+/// and filter); the defaults decide from the data what a user does not know.
 ///
-/// Real rigs (ShaperConfig's last block; all off by default, which is exactly
-/// the paper's model above):
-///  - drive_acceleration: every velocity change is a ramp; the first step at
-///    the drive's limit (τ0 = K·v_max / a, so the identification sees a step as
-///    sharp as the drive can make), the later ones over one duration
-///    τ = v_max / a, and the rest of the move is designed for the first ramp's
-///    own transfer (swing_cancellation.hpp);
-///  - update(t, x, x_trolley): the measured trolley is the identification's input;
-///  - damping: where the damping acts (driven_mode.hpp);
-///  - pre_roll: the shaper watches (commanding 0) before it steps;
-///  - initial_state estimate / detect: the payload may already swing; the
-///    acceleration phase is then designed to cancel that swing as well
-///    (swing_cancellation.hpp; LockInfo::swing_estimated, swing_cancelled).
-/// With any of these the lock-time fit is the driven-mode one of identify.hpp
-/// (ModeIdentifier: exact for any sampled trolley motion; the pointwise eq. 21
-/// estimate, fed the trolley's motion, is its start value and fallback).
+/// A fault (no valid estimate, an infeasible design, a move too short for the
+/// filter, a watchdog) commands velocity 0 from that sample on: the trolley
+/// stops where it is rather than run a profile designed on a wrong or missing
+/// estimate; fault() names the reason.
 ///
-/// The paper's failure case, T̂ ≤ t_lock (the first switch is already in the past
-/// when the estimate is locked), is detected and handled by LateLockPolicy
-/// (lock_design.hpp; lock_info().extra_periods reports the postponement). A
-/// fault (also: no valid estimate in the window, an infeasible design, a move
-/// too short for the filter) commands velocity 0 from that sample on: the
-/// trolley stops where it is rather than run a profile designed on a wrong or
-/// missing estimate; fault() names the reason.
+/// Safety contract (docs/reliability.md, checked on every command in checked()):
+/// finite, of the move's sign or 0, |v| ≤ v_max exactly (also in float), exactly 0
+/// once faulted (contract_violation otherwise). While identifying the watchdogs
+/// fault and stop: sample_timeout (pass x = NaN for a lost frame: its time still
+/// counts), max_consecutive_rejected unusable times, identification_travel_limit,
+/// max_relative_std (estimate_too_uncertain). After the lock the schedule depends
+/// on time alone; the caller must keep calling update() (or the drive execute the
+/// exact schedule: switch_times(), velocities(), schedule()).
 ///
-/// Safety contract (docs/reliability.md), checked on every command at one place
-/// in update(): the command is finite, has the sign of the move (or is 0), and
-/// |v| ≤ v_max exactly (also in float); once faulted it is exactly 0 until
-/// reset(). A command that would break it faults the shaper (contract_violation)
-/// and 0 is commanded instead. While identifying, the sample stream is watched:
-/// no accepted sample for more than `sample_timeout` s (pass x = NaN for a lost
-/// frame: its time still counts), more than `max_consecutive_rejected` samples in
-/// a row without a usable time, or the first step travelling
-/// `identification_travel_limit` of the move before the lock, each fault and stop.
-/// A refined estimate whose std(ωn)/ωn exceeds `max_relative_std` is not used
-/// (estimate_too_uncertain). After the lock the schedule depends on time alone:
-/// lost measurements no longer matter, a lost clock (non-finite or backwards
-/// times) still faults. The caller must keep calling update(); if it cannot (a
-/// dead host), the drive's own watchdog has to stop the motor.
-///
-/// Commands are evaluated at sample times by update(t, x). A drive that can time
-/// its own switches (a stepper controller with a timer) should execute the exact
-/// schedule (switch_times(), velocities(), or schedule()) after the lock instead
-/// of sampling update(): that removes the up-to-one-sample timing error.
-///
-/// Construction validates and throws; update() is noexcept and never allocates.
+/// Construction validates and throws; listen() and update() are noexcept and
+/// never allocate.
 
 #include <array>
 #include <cmath>
@@ -82,15 +62,15 @@
 #include "swayless/estimate/mode_identifier.hpp"
 #include "swayless/estimate/refined_estimator.hpp"
 #include "swayless/model/damping_mechanism.hpp"
+#include "swayless/shaper/commanded_motion.hpp"
 #include "swayless/shaper/config.hpp"
 #include "swayless/shaper/lock_design.hpp"
 #include "swayless/shaper/lock_info.hpp"
+#include "swayless/shaper/lock_timing.hpp"
+#include "swayless/shaper/shaper_or_error.hpp"
 #include "swayless/shaper/status.hpp"
 
 namespace swayless {
-
-template <typename Scalar>
-struct ShaperOrError;
 
 template <typename Scalar>
 class RealTimeShaper {
@@ -101,17 +81,28 @@ class RealTimeShaper {
   /// @throws std::invalid_argument naming the bad value (check_config(); create()
   ///         does not throw).
   explicit RealTimeShaper(const Config& config)
-      : config_(validated(config)), refined_(refined_options(config_)), identifier_(config_.capacity) {
+      : config_(validated(config)),
+        refined_(refined_options(config_)),
+        identifier_(config_.capacity),
+        timer_(config_.trial_spacing) {
     reset();
   }
 
-  /// Start a new move (the step is again at t = 0).
+  /// Start a new move: the shaper forgets every sample and waits again for
+  /// listen() or the first update() (without listening, the step is again at t = 0).
   void reset() noexcept {
     refined_.reset();
     identifier_.clear();
+    timer_.reset();
     trolley_measured_ = false;
+    listened_ = false;
+    stepped_ = false;
+    start_time_ = Scalar(0);
+    step_time_ = config_.pre_roll;
+    deadline_ = step_time_ + travel_time_;
     first_fit_time_ = last_fit_time_ = Scalar(0);
     candidate_ = ModeEstimate<Scalar>{};
+    hint_.reset();
     lock_ = LockInfo<Scalar>{};
     phase_ = ShaperPhase::identifying;
     rejected_ = 0;
@@ -119,17 +110,31 @@ class RealTimeShaper {
     last_time_ = Scalar(0);
     last_sample_time_ = Scalar(0);
     switch_times_.fill(Scalar(0));
+    caller_switch_times_.fill(Scalar(0));
     velocities_.fill(Scalar(0));
-    last_velocity_ = velocity_at(Scalar(0));
+    last_velocity_ = local_velocity(Scalar(0));
   }
 
-  /// Feed the payload position x measured at time t (from the step, x from rest)
-  /// and get the velocity to command now. A sample with a non-finite x (pass NaN
+  /// Feed x (the payload's absolute position, as update()) measured at t while the
+  /// crane is idle, before the move: commands 0 (phase listening). The idle history
+  /// is the fit's pre-roll (the swing, the camera's zero, the noise level: no
+  /// pre_roll or initial_state to declare; the newest half of `capacity` kept). The
+  /// first listen() sets the origin (times are the caller's clock); the first
+  /// update() is the step. After the step listen() is update().
+  ShaperCommand<Scalar> listen(Scalar t, Scalar x) noexcept { return listen_sample(t, x, Scalar(0), false); }
+  /// The same with the trolley position measured at t (an encoder).
+  ShaperCommand<Scalar> listen(Scalar t, Scalar x, Scalar x_trolley) noexcept {
+    return listen_sample(t, x, x_trolley, true);
+  }
+
+  /// Feed the payload position x measured at time t (from the step, x from rest;
+  /// after listen(): the caller's clock, the first update() being the step) and
+  /// get the velocity to command now. A sample with a non-finite x (pass NaN
   /// for a lost frame) or one the estimator rejects is counted in
   /// rejected_samples(); its time still drives the schedule and the timeouts. A
-  /// time that is not finite, negative, or before the previous one is unusable:
-  /// the previous command is repeated, and too many in a row fault the shaper.
-  /// Every command returned satisfies the safety contract (file comment).
+  /// time that is not finite, before the start, or before the previous one is
+  /// unusable: the previous command is repeated, and too many in a row fault the
+  /// shaper. Every command returned satisfies the safety contract (file comment).
   ShaperCommand<Scalar> update(Scalar t, Scalar x) noexcept { return update_sample(t, x, Scalar(0), false); }
 
   /// The same with the trolley position measured at t (encoder, step count; the
@@ -143,56 +148,109 @@ class RealTimeShaper {
   }
 
  private:
-  ShaperCommand<Scalar> update_sample(Scalar t, Scalar x, Scalar x_trolley, bool trolley_given) noexcept {
+  /// A usable time (finite, not before the start or the previous sample), as
+  /// the shaper's own time from its start; false counts a rejected sample.
+  bool usable(Scalar t, Scalar& local) noexcept {
     using std::isfinite;
-    if (!isfinite(t) || t < Scalar(0) || t < last_time_) {
+    local = t - start_time_;
+    if (!isfinite(local) || local < Scalar(0) || local < last_time_) {
       ++rejected_;
       if (++rejected_in_a_row_ > config_.max_consecutive_rejected &&
           (phase_ == ShaperPhase::identifying || phase_ == ShaperPhase::shaping))
         fail(ShaperFault::sample_stream_lost);
-      return checked(last_velocity_);
+      return false;
     }
     rejected_in_a_row_ = 0;
-    last_time_ = t;
+    last_time_ = local;
+    return true;
+  }
+
+  ShaperCommand<Scalar> listen_sample(Scalar t, Scalar x, Scalar x_trolley, bool trolley_given) noexcept {
+    using std::isfinite;
+    if (!listened_) {
+      if (phase_ != ShaperPhase::identifying || stepped_ || identifier_.size() > 0 || rejected_ > 0)
+        return update_sample(t, x, x_trolley, trolley_given);  // the move has begun
+      if (!isfinite(t)) {
+        ++rejected_;
+        return {Scalar(0), phase_};
+      }
+      listened_ = true;
+      start_time_ = t;
+      phase_ = ShaperPhase::listening;
+    }
+    if (phase_ != ShaperPhase::listening) return update_sample(t, x, x_trolley, trolley_given);
+    Scalar local;
+    if (!usable(t, local)) return {Scalar(0), phase_};
+    if (trolley_given) trolley_measured_ = true;
+    const Scalar trolley = trolley_given ? x_trolley : Scalar(0);
+    if (!(isfinite(x) && isfinite(trolley))) {
+      ++rejected_;
+      return {Scalar(0), phase_};
+    }
+    if (identifier_.size() >= identifier_.capacity() / 2) {  // the newest half of the buffer for idle history
+      identifier_.drop_oldest(identifier_.capacity() / 4);
+      first_fit_time_ = identifier_.size() > 0 ? identifier_.time(0) : local;
+    }
+    if (identifier_.size() == 0) first_fit_time_ = local;
+    if (identifier_.push(local, x - trolley, trolley)) {
+      last_fit_time_ = local;
+      last_sample_time_ = local;
+    } else {
+      ++rejected_;
+    }
+    return {Scalar(0), phase_};
+  }
+
+  ShaperCommand<Scalar> update_sample(Scalar t, Scalar x, Scalar x_trolley, bool trolley_given) noexcept {
+    Scalar local;
+    if (!usable(t, local)) return checked(last_velocity_);
+    if (phase_ == ShaperPhase::listening) {  // the step, now
+      phase_ = ShaperPhase::identifying;
+      start_step(local);
+    } else if (!stepped_ && phase_ == ShaperPhase::identifying && local >= step_time_ - step_tolerance()) {
+      // the first step is commanded at this sample: with a pre-roll, the schedule counts
+      // from it (from pre_roll itself when the sample is there but for rounding)
+      // (without a pre-roll or listen() the step is at t = 0, the paper's convention)
+      start_step(config_.pre_roll > Scalar(0) && local > step_time_ + step_tolerance() ? local : step_time_);
+    }
     switch (phase_) {
-      case ShaperPhase::identifying: identify_sample(t, x, x_trolley, trolley_given); break;
+      case ShaperPhase::identifying: identify_sample(local, x, x_trolley, trolley_given); break;
       case ShaperPhase::shaping:
-        if (t >= switch_times_[switch_count - 1] + ramp_time_) phase_ = ShaperPhase::finished;
+        if (local >= switch_times_[switch_count - 1] + ramp_time_) phase_ = ShaperPhase::finished;
         break;
       case ShaperPhase::finished:
-      case ShaperPhase::faulted: break;
+      case ShaperPhase::faulted:
+      case ShaperPhase::listening: break;
     }
-    return checked(velocity_at(t));
+    return checked(local_velocity(local));
+  }
+
+  Scalar step_tolerance() const noexcept {  // a sample this close to pre_roll is at it (the rounding of k/rate)
+    return Scalar(64) * std::numeric_limits<Scalar>::epsilon() * (step_time_ > Scalar(1) ? step_time_ : Scalar(1));
+  }
+
+  /// The first step starts at `at` (the shaper's time).
+  void start_step(Scalar at) noexcept {
+    stepped_ = true;
+    step_time_ = at;
+    deadline_ = step_time_ + travel_time_;
+    lock_.step_time = start_time_ + at;
+    lock_.listened = listened_ ? at - (identifier_.size() > 0 ? identifier_.time(0) : at) : config_.pre_roll;
   }
 
  public:
-  /// The command for time t under the current state (no side effects): 0 during
-  /// the pre-roll, then K·v_max while identifying, the scheduled staircase after
-  /// the lock, 0 when faulted; with a declared drive_acceleration the first step
-  /// is a ramp of first_ramp_time() and every later velocity change one of
-  /// ramp_time() (piecewise linear, bending only at pre_roll, pre_roll +
-  /// first_ramp_time() and every switch s and s + ramp_time()).
-  Scalar velocity_at(Scalar t) const noexcept {
-    switch (phase_) {
-      case ShaperPhase::identifying:
-        return first_step_velocity() * ramp_fraction(t - config_.pre_roll, first_ramp_time_);
-      case ShaperPhase::faulted: return Scalar(0);
-      case ShaperPhase::shaping:
-      case ShaperPhase::finished: return scheduled_velocity(t);
-    }
-    return Scalar(0);
-  }
+  /// The command for time t under the current state (no side effects): 0 while
+  /// listening and during the pre-roll, then K·v_max while identifying, the
+  /// scheduled staircase after the lock, 0 when faulted; with a declared
+  /// drive_acceleration the first step is a ramp of first_ramp_time() and every
+  /// later velocity change one of ramp_time() (piecewise linear, bending only at
+  /// the step, the step + first_ramp_time() and every switch s and s + ramp_time()).
+  Scalar velocity_at(Scalar t) const noexcept { return local_velocity(t - start_time_); }
 
   /// The trolley position the commands of velocity_at() give from the start
   /// (while identifying: the first step, ramped if declared); the identification's
   /// input when the trolley is not measured.
-  Scalar commanded_trolley_position(Scalar t) const noexcept {
-    const Scalar s = t - config_.pre_roll;
-    if (!(s > Scalar(0))) return Scalar(0);
-    const Scalar tau = first_ramp_time_;
-    if (!(tau > Scalar(0))) return first_step_velocity() * s;
-    return first_step_velocity() * (s < tau ? s * s / (Scalar(2) * tau) : s - tau / Scalar(2));
-  }
+  Scalar commanded_trolley_position(Scalar t) const noexcept { return local_trolley_position(t - start_time_); }
 
   /// τ = v_max / drive_acceleration of every velocity change after the first
   /// step, i.e. of every scheduled switch (0 without a declared drive_acceleration).
@@ -200,8 +258,15 @@ class RealTimeShaper {
   /// τ0 = K·v_max / drive_acceleration of the first step (0 without a declared
   /// drive_acceleration): it ramps at the drive's limit.
   Scalar first_ramp_time() const noexcept { return first_ramp_time_; }
-  /// Time from the shaper's start at which the move ends (last switch + ramp_time()); valid after a lock.
-  Scalar end_time() const noexcept { return switch_times_[switch_count - 1] + ramp_time_; }
+  /// Time at which the move ends (last switch + ramp_time()); valid after a lock.
+  Scalar end_time() const noexcept { return start_time_ + switch_times_[switch_count - 1] + ramp_time_; }
+  /// The shaper's origin: the first listen()'s time (0 if it never listened; schedule() counts from it).
+  Scalar start_time() const noexcept { return start_time_; }
+  /// When the first step is (or, before it, will be) commanded, the caller's
+  /// clock: the first update() after listening, the first sample at or after
+  /// pre_roll, else the start.
+  Scalar step_time() const noexcept { return start_time_ + step_time_; }
+  bool stepped() const noexcept { return stepped_; }  ///< the first step has been commanded
 
   ShaperPhase phase() const noexcept { return phase_; }
   ShaperFault fault() const noexcept { return lock_.fault; }
@@ -219,26 +284,26 @@ class RealTimeShaper {
   }
   const Config& config() const noexcept { return config_; }
   std::size_t rejected_samples() const noexcept { return rejected_; }
-  /// Time from the start at which identification gives up (identification_overrun):
-  /// pre_roll + identification_travel_limit · |distance| / (K · v_max).
-  Scalar identification_deadline() const noexcept { return deadline_; }
+  /// Time at which identification gives up (identification_overrun): the step +
+  /// identification_travel_limit · |distance| / (K · v_max).
+  Scalar identification_deadline() const noexcept { return start_time_ + deadline_; }
   /// Scheduled switches (valid after a successful lock), the paper's convention.
-  const std::array<Scalar, switch_count>& switch_times() const noexcept { return switch_times_; }
+  const std::array<Scalar, switch_count>& switch_times() const noexcept { return caller_switch_times_; }
   const std::array<Scalar, switch_count>& velocities() const noexcept { return velocities_; }
-  /// The scheduled staircase as a Profile from the start (allocates; not for the
-  /// real-time loop): with a pre-roll its first segment is the pre-roll at 0;
-  /// with a declared drive_acceleration the drive executes it with the first
-  /// step ramped over first_ramp_time() and every later change over ramp_time()
-  /// (RampedProfile(schedule(), ramp_time(), first_ramp_time()); the move then
-  /// ends at end_time()).
+  /// The scheduled staircase as a Profile from the shaper's start (start_time();
+  /// allocates; not for the real-time loop): before the step its first segment
+  /// is at 0; with a declared drive_acceleration the drive executes it with the
+  /// first step ramped over first_ramp_time() and every later change over
+  /// ramp_time() (RampedProfile(schedule(), ramp_time(), first_ramp_time()); the
+  /// move then ends at end_time()).
   /// @throws std::logic_error if the shaper has not locked successfully.
   Profile<Scalar> schedule() const {
     if (!lock_.locked || lock_.fault != ShaperFault::ok)
       SWAYLESS_THROW(std::logic_error, "RealTimeShaper::schedule: no schedule (phase " +
                                            std::string(to_string(phase_)) + ", fault: " + describe(lock_.fault) + ")");
     std::vector<Scalar> times, levels;
-    if (config_.pre_roll > Scalar(0)) {
-      times.push_back(config_.pre_roll);
+    if (step_time_ > Scalar(0)) {
+      times.push_back(step_time_);
       levels.push_back(Scalar(0));
     }
     times.insert(times.end(), switch_times_.begin(), switch_times_.end());
@@ -273,63 +338,33 @@ class RealTimeShaper {
     phase_ = ShaperPhase::faulted;
   }
 
-  /// τ = v_max / a_max of the later changes. The drive's acceleration on them is
-  /// (v(t) − v(t − τ))/τ with v their staircase (the schedule less the first
-  /// step, which is a0 = K·v_max from pre_roll on), and the schedule stays within
-  /// [0, v_max]: so it never exceeds a_max, whatever the identified filter (a τ
-  /// from the largest single step alone would let two changes closer than τ add
-  /// up); the first ramp (slope exactly a_max) ends before the first switch, and
-  /// while the later ramps overlap the span [pre_roll, pre_roll + τ] their sum
-  /// less a0/τ is (v(t) − a0)/τ ∈ [−a0/τ, (v_max − a0)/τ].
-  static Scalar ramp_time_for(const Config& c) noexcept {
-    if (!c.drive_acceleration) return Scalar(0);
-    return c.v_max / *c.drive_acceleration;
+  /// velocity_at() at the shaper's time t.
+  Scalar local_velocity(Scalar t) const noexcept {
+    switch (phase_) {
+      case ShaperPhase::identifying: return first_step_velocity() * ramp_fraction(t - step_time_, first_ramp_time_);
+      case ShaperPhase::faulted:
+      case ShaperPhase::listening: return Scalar(0);
+      case ShaperPhase::shaping:
+      case ShaperPhase::finished: return scheduled_velocity(t);
+    }
+    return Scalar(0);
   }
 
-  /// τ0 = K·v_max / a_max of the first step: the drive's limit, exactly; the
-  /// common τ for a slow drive (τ > sharp_first_ramp_up_to).
-  static Scalar first_ramp_time_for(const Config& c) noexcept {
-    if (!c.drive_acceleration) return Scalar(0);
-    const Scalar common = ramp_time_for(c);
-    if (!(common <= c.sharp_first_ramp_up_to)) return common;
-    return c.K * c.v_max / *c.drive_acceleration;
+  /// commanded_trolley_position() at the shaper's time t.
+  Scalar local_trolley_position(Scalar t) const noexcept {
+    if (phase_ == ShaperPhase::listening) return Scalar(0);
+    return first_step_position(t - step_time_, first_step_velocity(), first_ramp_time_);
   }
 
-  /// Share of a velocity change made s after it starts: 0 before, 1 after the
-  /// ramp of duration tau (a step when tau is 0: 1 from s = 0 on).
-  static Scalar ramp_fraction(Scalar s, Scalar tau) noexcept {
-    if (s < Scalar(0)) return Scalar(0);
-    if (!(tau > Scalar(0)) || s >= tau) return Scalar(1);
-    return s / tau;
-  }
-
-  /// The scheduled staircase (switch_times_, velocities_ after the first step at
-  /// pre_roll), the first step ramped over first_ramp_time_, each later change
-  /// over ramp_time_.
+  /// The scheduled staircase after the first step (commanded_motion.hpp).
   Scalar scheduled_velocity(Scalar t) const noexcept {
-    if (t < config_.pre_roll) return Scalar(0);
-    if (!(ramp_time_ > Scalar(0))) {
-      for (std::size_t i = 0; i < switch_count; ++i)
-        if (t < switch_times_[i]) return velocities_[i];
-      return Scalar(0);
-    }
-    // the staircase convolved with the boxcar: a sum of ramped changes
-    Scalar v = first_step_velocity() * ramp_fraction(t - config_.pre_roll, first_ramp_time_);
-    for (std::size_t i = 0; i < switch_count; ++i) {
-      const Scalar next = i + 1 < switch_count ? velocities_[i + 1] : Scalar(0);
-      v += (next - velocities_[i]) * ramp_fraction(t - switch_times_[i], ramp_time_);
-    }
-    // the exact value lies between 0 and ±v_max; clamp the rounding of the sum
-    const Scalar top = signed_v_max();
-    if (top > Scalar(0)) return v < Scalar(0) ? Scalar(0) : (v > top ? top : v);
-    return v > Scalar(0) ? Scalar(0) : (v < top ? top : v);
+    return staircase_velocity(t, step_time_, first_step_velocity(), first_ramp_time_, ramp_time_, switch_times_,
+                              velocities_, signed_v_max());
   }
 
-  /// Input-only samples (no measurement) where the trolley's motion has a break
-  /// between two frames, so that the fit's piecewise-linear trolley is exact
-  /// there: the start of the move (t = 0 without a pre-roll: the trolley rests
-  /// at 0 before it), and, for the commanded input, the start and end of the
-  /// first step's ramp (pre_roll, pre_roll + first_ramp_time()).
+  /// Input-only samples (no measurement) at the trolley's breaks between frames, for
+  /// an exact piecewise-linear input: t = 0 without a pre-roll (at rest before it)
+  /// and, commanded, the first ramp's start and end (step, step + first_ramp_time()).
   void push_input_knots(Scalar t, bool trolley_given) noexcept {
     const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
     if (identifier_.size() == 0 && t > Scalar(0) && !(config_.pre_roll > Scalar(0))) {
@@ -339,14 +374,18 @@ class RealTimeShaper {
       }
     }
     if (trolley_given || identifier_.size() == 0) return;
-    for (const Scalar b : {config_.pre_roll, config_.pre_roll + first_ramp_time_})
-      if (b > last_fit_time_ && b < t && identifier_.push(b, nan, commanded_trolley_position(b))) last_fit_time_ = b;
+    for (const Scalar b : {step_time_, step_time_ + first_ramp_time_})
+      if (b > last_fit_time_ && b < t && identifier_.push(b, nan, local_trolley_position(b))) last_fit_time_ = b;
   }
 
-  /// True if the lock-time fit must be the driven-mode one (identify.hpp).
+  /// True if the lock-time fit must be the driven-mode one (estimate/mode_identifier.hpp):
+  /// every config but the paper's model (an ideal step from a payload at rest,
+  /// damping absolute and declared, the paper's window).
   bool uses_driven_model() const noexcept {
-    return trolley_measured_ || config_.drive_acceleration || config_.damping != DampingMechanism::absolute ||
-           config_.pre_roll > Scalar(0) || config_.initial_state != InitialState::rest || !config_.scale_known;
+    return trolley_measured_ || listened_ || config_.drive_acceleration ||
+           config_.damping != DampingMechanism::absolute || config_.damping_fit != DampingFit::declared ||
+           config_.pre_roll > Scalar(0) || config_.initial_state != InitialState::rest || !config_.scale_known ||
+           config_.lock_timing != LockTiming::window;
   }
 
   /// The one place every command passes: enforces the safety contract.
@@ -361,6 +400,17 @@ class RealTimeShaper {
     return {v, phase_};
   }
 
+  /// Stores a sample for the driven-mode fit; a full buffer is thinned first
+  /// (ShaperConfig::capacity). False if it was not stored.
+  bool store(Scalar t, Scalar x, Scalar trolley, bool trolley_given) noexcept {
+    push_input_knots(t, trolley_given);
+    if (identifier_.size() + 3 > identifier_.capacity()) identifier_.thin();
+    if (identifier_.size() == 0) first_fit_time_ = t;
+    if (!identifier_.push(t, x - trolley, trolley)) return false;
+    last_fit_time_ = t;
+    return true;
+  }
+
   /// One sample while identifying: the watchdogs, the estimators, the lock.
   void identify_sample(Scalar t, Scalar x, Scalar x_trolley, bool trolley_given) noexcept {
     using std::isfinite;
@@ -369,8 +419,8 @@ class RealTimeShaper {
     if (t - last_sample_time_ > config_.sample_timeout) return fail(ShaperFault::sample_timeout);
     if (t >= deadline_) return fail(ShaperFault::identification_overrun);
     if (trolley_given) trolley_measured_ = true;
-    const Scalar trolley = trolley_given ? x_trolley : commanded_trolley_position(t);
-    const Scalar s = t - config_.pre_roll;  // from the step
+    const Scalar trolley = trolley_given ? x_trolley : local_trolley_position(t);
+    const Scalar s = t - step_time_;  // from the step
     bool accepted = isfinite(x) && isfinite(trolley);
     if (accepted) {
       if (!uses_driven_model()) {
@@ -378,11 +428,8 @@ class RealTimeShaper {
         accepted = refined_.update(t, x) != EstimateStatus::rejected_sample;
         if (refined_.dropped_samples() > 0) return fail(ShaperFault::fit_buffer_full);
       } else {
-        push_input_knots(t, trolley_given);
-        if (identifier_.size() == 0) first_fit_time_ = t;
-        accepted = identifier_.push(t, x - trolley, trolley);
+        accepted = store(t, x, trolley, trolley_given);
         if (!accepted && identifier_.size() == identifier_.capacity()) return fail(ShaperFault::fit_buffer_full);
-        if (accepted) last_fit_time_ = t;
         // the pointwise estimate (the fit's start and the fallback) from the step on
         if (accepted && s > Scalar(0)) refined_.update(s, x, trolley);
       }
@@ -391,23 +438,73 @@ class RealTimeShaper {
       ++rejected_;
       return;
     }
+    const Scalar interval = t - last_sample_time_;
     last_sample_time_ = t;
     const auto& e = refined_.pointwise();
-    if (e.ok() && s >= config_.window_start - tol && s <= config_.window_end + tol) candidate_ = e;
-    if (s >= config_.window_end - tol) return lock(t);
+    if (config_.lock_timing == LockTiming::window) {
+      if (e.ok() && s >= config_.window_start - tol && s <= config_.window_end + tol) candidate_ = e;
+      if (s >= config_.window_end - tol) return lock(t, LockReason::window_end);
+      return;
+    }
+    if (e.ok() && s > Scalar(0)) candidate_ = e;
+    if (s >= Scalar(AdaptiveLock<Scalar>::deadline_share) * travel_time_) return lock(t, LockReason::deadline);
+    if (timer_.sample(s - first_ramp_time_) && trial_fit(s)) return lock(t, LockReason::precision);
+    // the next sample may come too late for the first switch: lock now if the estimate is close enough
+    if (s + config_.command_latency + Scalar(2) * interval >= timer_.switch_deadline())
+      return lock(t, LockReason::first_switch);
   }
+
+  /// LockTiming::adaptive: a one-mode fit of the samples so far; true if it is
+  /// enough to lock on (AdaptiveLock::judge, lock_timing.hpp).
+  bool trial_fit(Scalar s) noexcept {
+    IdentifyOptions<Scalar> o = identify_options(config_);
+    o.second_mode = SecondMode::off;  // the lock's own fit decides on a second mode
+    if (o.initial_state == InitialState::detect)
+      o.initial_state = idle_history() ? InitialState::estimate : InitialState::rest;
+    if (!hint_ && candidate_.ok()) hint_ = candidate_.wn;
+    const IdentifyResult<Scalar> r = identifier_.fit(o, hint_);
+    ++lock_.trials;
+    if (r.ok()) hint_ = r.wn;
+    bool enough = false;
+    lock_.predicted_residual = timer_.judge(r, s - first_ramp_time_, config_.K, config_.target_residual,
+                                            first_step_velocity(), mean_interval(), enough);
+    return enough;
+  }
+
+  /// The mean interval of the stored samples (after thinning, theirs).
+  Scalar mean_interval() const noexcept {
+    const std::size_t n = identifier_.size();
+    return n > 1 ? (last_fit_time_ - first_fit_time_) / Scalar(n - 1) : Scalar(0);
+  }
+
+  /// Idle samples before the step: listened, or a pre-roll.
+  bool idle_history() const noexcept { return listened_ || config_.pre_roll > Scalar(0); }
 
   /// The lock-time fit on the driven-mode model (estimate/mode_identifier.hpp)
   /// of every sample since the start. False if it faulted the shaper.
   bool lock_driven_fit() noexcept {
-    std::optional<Scalar> hint;
-    if (candidate_.ok()) hint = candidate_.wn;
-    const IdentifyResult<Scalar> r = identifier_.fit(identify_options(config_), hint);
+    std::optional<Scalar> hint = hint_;
+    if (!hint && candidate_.ok()) hint = candidate_.wn;
+    IdentifyOptions<Scalar> o = identify_options(config_);  // no idle samples: no swing to detect (trial_fit)
+    if (o.initial_state == InitialState::detect && !idle_history()) o.initial_state = InitialState::rest;
+    IdentifyResult<Scalar> r = identifier_.fit(o, hint);
+    // at a precision (or first-switch) lock the last trial was good enough: a full fit that fails
+    // (or leaves the oscillatory domain) does not overrule it
+    const IdentifyResult<Scalar>* trial = timer_.latest();
+    if ((lock_.reason == LockReason::precision || lock_.reason == LockReason::first_switch) && trial &&
+        (!r.ok() || r.zeta >= Scalar(non_oscillatory_zeta) || !(r.wn_std <= config_.max_relative_std * r.wn)))
+      r = *trial;
     lock_.driven_model = true;
     lock_.identified = r;
     lock_.refined = refined_estimate_of(r, lock_.time, config_.known_damping.has_value());
     lock_.damping_clamped = r.ok() && r.damping_clamped;
-    if (r.ok() && !(r.wn_std <= config_.max_relative_std * r.wn)) {
+    // no oscillation the log can show (ζ̂ at the fit's bound 0.99, or beyond 1): nothing to cancel
+    if (r.status == IdentifyStatus::damping_out_of_range || (r.ok() && r.zeta >= non_oscillatory_zeta)) {
+      lock_.non_oscillatory = true;
+      return true;
+    }
+    if (r.ok() && !(r.wn_std <= config_.max_relative_std * r.wn &&
+                    AdaptiveLock<Scalar>::resolved(r, first_step_velocity(), mean_interval()))) {  // or noise
       lock_.refined.status = EstimateStatus::too_uncertain;
       fail(ShaperFault::estimate_too_uncertain);
       return false;
@@ -417,6 +514,8 @@ class RealTimeShaper {
       return true;
     }
     use_refined(r.wn, r.zeta, lock_.time);
+    if (lock_timing_adaptive())
+      lock_.predicted_residual = AdaptiveLock<Scalar>::predicted_residual(config_.K, r.wn, r.zeta, r.wn_std);
     if (r.initial_state_estimated) {
       using std::sqrt;
       const Scalar alpha = r.zeta * r.wn, wd = r.wn * sqrt(Scalar(1) - r.zeta * r.zeta);
@@ -426,6 +525,12 @@ class RealTimeShaper {
     }
     return true;
   }
+
+  /// A driven-mode fit whose ζ̂ reaches this has no oscillation to cancel (the
+  /// fit's domain ends at 0.99).
+  static constexpr double non_oscillatory_zeta = 0.98;
+
+  bool lock_timing_adaptive() const noexcept { return config_.lock_timing == LockTiming::adaptive; }
 
   /// The lock-time fit of the paper's ideal step (estimate/refined_estimator.hpp).
   /// False if it faulted the shaper.
@@ -461,9 +566,12 @@ class RealTimeShaper {
     lock_.used = EstimatorKind::refined;
   }
 
-  void lock(Scalar t) noexcept {
+  /// The lock at the sample at t (the shaper's time) for `reason`.
+  void lock(Scalar t, LockReason reason) noexcept {
     lock_.locked = true;
-    lock_.time = t;
+    lock_.time = start_time_ + t;
+    lock_.reason = reason;
+    lock_.elapsed = t - step_time_;
     lock_.estimate = candidate_;
     lock_.used = EstimatorKind::pointwise;
     if (config_.estimator == EstimatorKind::refined && uses_driven_model()) {
@@ -471,9 +579,8 @@ class RealTimeShaper {
     } else if (config_.estimator == EstimatorKind::refined) {
       if (!lock_ideal_step_fit()) return;
     }
-    const ModeEstimate<Scalar>& est = lock_.estimate;
-    if (!est.ok()) return fail(ShaperFault::no_valid_estimate);
     LockContext<Scalar> ctx;
+    ctx.step_time = step_time_;
     ctx.earliest = t + config_.command_latency;  // the earliest switch the drive can still execute
     ctx.move_time = move_time_;
     ctx.ramp_time = ramp_time_;
@@ -482,11 +589,19 @@ class RealTimeShaper {
     ctx.swing_time = first_fit_time_;
     ctx.initial_position = lock_.identified.initial_position;
     ctx.initial_velocity = lock_.identified.initial_velocity;
-    const LockDesign<Scalar> d = design_rest_of_move(config_, est.wn, est.zeta, ctx);
+    if (lock_.driven_model && lock_.identified.ok() && config_.damping_fit != DampingFit::declared) {
+      const Scalar f = lock_.identified.input_damping_fraction;  // the mechanism the fit decided (NaN: 0)
+      ctx.input_damping_fraction = f > Scalar(1) ? Scalar(1) : (f > Scalar(0) ? f : Scalar(0));
+    }
+    const ModeEstimate<Scalar>& est = lock_.estimate;
+    if (!lock_.non_oscillatory && !est.ok()) return fail(ShaperFault::no_valid_estimate);
+    const LockDesign<Scalar> d = lock_.non_oscillatory ? design_pulse_remainder(config_, ctx)
+                                                       : design_rest_of_move(config_, est.wn, est.zeta, ctx);
     lock_.filter = d.filter;
     lock_.extra_periods = d.extra_periods;
     if (!d.ok()) return fail(d.fault);
     switch_times_ = d.switches.switch_times;
+    for (std::size_t i = 0; i < switch_count; ++i) caller_switch_times_[i] = start_time_ + switch_times_[i];
     velocities_ = d.switches.velocities;
     lock_.swing_cancelled = d.swing_cancelled;
     lock_.residual_swing = d.residual_swing;
@@ -495,13 +610,19 @@ class RealTimeShaper {
 
   Config config_;
   RefinedEstimator<Scalar> refined_;
-  ModeIdentifier<Scalar> identifier_;                      ///< samples since the start for the driven-mode fit
-  bool trolley_measured_ = false;                          ///< update(t, x, x_trolley) was called
-  Scalar first_fit_time_ = 0;                              ///< time of the first sample in identifier_
-  Scalar last_fit_time_ = 0;                               ///< time of the latest sample in identifier_
-  Scalar ramp_time_ = ramp_time_for(config_);              ///< τ of every switch
-  Scalar first_ramp_time_ = first_ramp_time_for(config_);  ///< τ0 of the first step
+  ModeIdentifier<Scalar> identifier_;             ///< samples since the start for the driven-mode fit
+  AdaptiveLock<Scalar> timer_;                    ///< LockTiming::adaptive: when to try a fit
+  bool trolley_measured_ = false;                 ///< update(t, x, x_trolley) was called
+  bool listened_ = false;                         ///< listen() came first: the caller's clock, idle history
+  bool stepped_ = false;                          ///< the first step has been commanded
+  Scalar start_time_ = 0;                         ///< the caller's time of the shaper's 0 (the first listen())
+  Scalar step_time_ = 0;                          ///< when the first step was commanded (shaper's time)
+  Scalar first_fit_time_ = 0;                     ///< time of the first sample in identifier_
+  Scalar last_fit_time_ = 0;                      ///< time of the latest sample in identifier_
+  Scalar ramp_time_ = common_ramp_time(config_);  ///< τ of every switch
+  Scalar first_ramp_time_ = first_step_ramp_time(config_);  ///< τ0 of the first step
   ModeEstimate<Scalar> candidate_;
+  std::optional<Scalar> hint_;  ///< the latest trial fit's ω̂n, the next fit's start
   LockInfo<Scalar> lock_;
   ShaperPhase phase_ = ShaperPhase::identifying;
   std::size_t rejected_ = 0;
@@ -510,22 +631,15 @@ class RealTimeShaper {
   Scalar last_sample_time_ = 0;  ///< latest accepted sample (0: the start)
   /// t_f = |distance| / v_max (paper section II-A), fixed by the config
   Scalar move_time_ = (config_.distance > Scalar(0) ? config_.distance : -config_.distance) / config_.v_max;
-  /// identification_travel_limit · |distance| / (K · v_max), fixed by the config
-  Scalar deadline_ = config_.pre_roll + config_.identification_travel_limit *
-                                            (config_.distance > Scalar(0) ? config_.distance : -config_.distance) /
-                                            (config_.K * config_.v_max);
-  std::array<Scalar, switch_count> switch_times_{};
+  /// identification_travel_limit · |distance| / (K · v_max): the first step's time budget
+  Scalar travel_time_ = config_.identification_travel_limit *
+                        (config_.distance > Scalar(0) ? config_.distance : -config_.distance) /
+                        (config_.K * config_.v_max);
+  Scalar deadline_ = 0;                                     ///< step_time_ + travel_time_ (identification_overrun)
+  std::array<Scalar, switch_count> switch_times_{};         ///< the shaper's time
+  std::array<Scalar, switch_count> caller_switch_times_{};  ///< the caller's clock
   std::array<Scalar, switch_count> velocities_{};
   Scalar last_velocity_ = 0;
-};
-
-/// What RealTimeShaper::create() returns: a shaper, or why there is none.
-template <typename Scalar>
-struct ShaperOrError {
-  std::optional<RealTimeShaper<Scalar>> shaper;  ///< set iff status is ok
-  validate::Status status;                       ///< the constructor's message when the config is rejected
-  bool ok() const noexcept { return shaper.has_value(); }
-  explicit operator bool() const noexcept { return ok(); }
 };
 
 template <typename Scalar>

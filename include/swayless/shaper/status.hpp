@@ -15,6 +15,7 @@ enum class ShaperPhase {
   shaping,      ///< locked; following the scheduled staircase
   finished,     ///< after the last switch; commanding 0
   faulted,      ///< stopped, see fault()
+  listening,    ///< idle, before the move: listen() samples the swing, nothing is commanded
 };
 
 enum class ShaperFault {
@@ -22,7 +23,7 @@ enum class ShaperFault {
   no_valid_estimate,           ///< no valid estimate inside the window
   late_first_switch,           ///< T̂1 ≤ t_lock and postponing was not allowed or too long
   design_failed,               ///< the TDF could not be designed from the estimate (e.g. K > M/(1+M))
-  move_too_short,              ///< t_f ≤ T̂2: the move ends before the filter does
+  move_too_short,              ///< the move is too short for the filter (t_f ≤ T̂1; or no room after a late lock)
   estimate_too_uncertain,      ///< the refined fit's std(ωn)/ωn exceeds max_relative_std
   sample_timeout,              ///< no accepted sample for more than sample_timeout while identifying
   sample_stream_lost,          ///< more than max_consecutive_rejected samples in a row without a usable time
@@ -38,12 +39,11 @@ enum class ShaperFault {
 template <>
 struct EnumNames<ShaperPhase> {
   static constexpr EnumName<ShaperPhase> names[] = {
-      {ShaperPhase::identifying, "identifying"},
-      {ShaperPhase::shaping, "shaping"},
-      {ShaperPhase::finished, "finished"},
-      {ShaperPhase::faulted, "faulted"},
+      {ShaperPhase::identifying, "identifying"}, {ShaperPhase::shaping, "shaping"},
+      {ShaperPhase::finished, "finished"},       {ShaperPhase::faulted, "faulted"},
+      {ShaperPhase::listening, "listening"},
   };
-  static constexpr std::size_t canonical = 4;
+  static constexpr std::size_t canonical = 5;
 };
 
 /// The fault's identifier ("ok", "sample_timeout", …), for logs and JSON: to_string().
@@ -74,7 +74,8 @@ inline const char* describe(ShaperFault f) noexcept {
     case ShaperFault::no_valid_estimate: return "no valid estimate inside the identification window";
     case ShaperFault::late_first_switch: return "the identified first switch time is already in the past at lock";
     case ShaperFault::design_failed: return "the time-delay filter cannot be designed from the estimate";
-    case ShaperFault::move_too_short: return "the move is shorter than the identified filter (t_f <= T2)";
+    case ShaperFault::move_too_short:
+      return "the move is too short for the identified filter (t_f <= T1, or no room left after a late lock)";
     case ShaperFault::estimate_too_uncertain:
       return "the identified natural frequency is too uncertain to shape on (std(wn)/wn above max_relative_std)";
     case ShaperFault::sample_timeout:

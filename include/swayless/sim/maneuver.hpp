@@ -9,7 +9,8 @@
 /// from t_k on. After the lock the drive executes the scheduled switches at their
 /// exact times (advance_along), as a stepper controller with its own timer does.
 /// While identifying and after a fault the command is constant between samples
-/// (with a pre-roll, the first step comes at ShaperConfig::pre_roll exactly).
+/// (with a pre-roll or listen, the first step comes at the sample the shaper
+/// commands it: the first at or after ShaperConfig::pre_roll or ManeuverOptions::listen).
 ///
 /// Real rigs (the last block of ManeuverOptions, and simulate_maneuver on a
 /// RigPlant of rig.hpp; all off by default, which leaves every result of the
@@ -42,6 +43,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -84,6 +86,10 @@ struct ManeuverOptions {
   Scalar timestamp_jitter = Scalar(0);
   /// Pass the simulated trolley position to update(t, x, x_trolley).
   bool encoder = false;
+  /// Seconds of idle frames before the move: the loop calls listen() for every
+  /// frame before t = listen and update() from the first frame at or after it,
+  /// the step (≥ 0; 0: the first frame is the step, or the config's pre_roll).
+  Scalar listen = Scalar(0);
 };
 
 template <typename Scalar>
@@ -128,6 +134,7 @@ validate::Status check(const ManeuverOptions<Scalar>& options, const char* who =
   if (!(s = check::positive(who, "sample_rate", options.sample_rate))) return s;
   if (!(s = check::nonnegative(who, "noise", options.noise))) return s;
   if (!(s = check::finite(who, "offset", options.offset))) return s;
+  if (!(s = check::nonnegative(who, "listen (s)", options.listen))) return s;
   if (!(s = check::in_closed_range(who, "outlier fraction", options.outlier_fraction, Scalar(0), Scalar(1)))) return s;
   if (!(s = check::finite(who, "outlier magnitude", options.outlier_magnitude))) return s;
   if (!isfinite(options.interval_jitter) || options.interval_jitter < Scalar(0) ||
@@ -188,10 +195,7 @@ class HeldVelocityDrive {
     const ShaperPhase p = shaper.phase();
     if (p == ShaperPhase::shaping || p == ShaperPhase::finished) {
       advance_along(plant_, t_next, shaper.switch_times(), velocity);
-    } else if (p == ShaperPhase::identifying && shaper.config().pre_roll > Scalar(0)) {
-      const std::array<Scalar, 1> step{shaper.config().pre_roll};
-      advance_along(plant_, t_next, step, velocity);
-    } else {
+    } else {  // the step comes at a sample (the shaper anchors it there): held from it on
       top_ = std::max(top_, abs(command));
       plant_.advance(t_next - plant_.time(), command);
     }
@@ -295,7 +299,15 @@ class RigDrive {
   /// agrees with every earlier one up to now): knots on its breaks; steps ramped
   /// at the drive's limit when the shaper does not ramp them itself.
   void follow(const RealTimeShaper<Scalar>& shaper) {
-    const Scalar tau = shaper.ramp_time(), pre = shaper.config().pre_roll;
+    // before the step nothing moves (the step comes at the sample the shaper commands
+    // it, executed from that sample's time on: not before the rig's present)
+    if (!shaper.stepped()) {
+      motion_ = PiecewiseLinearVelocity<Scalar>({Scalar(0)}, {Scalar(0)});
+      step_at_.reset();
+      return;
+    }
+    if (!step_at_) step_at_ = std::max(shaper.step_time(), rig_.time());
+    const Scalar tau = shaper.ramp_time(), pre = *step_at_;
     std::vector<Scalar> breaks{pre};
     if (tau > Scalar(0)) breaks.push_back(pre + shaper.first_ramp_time());
     const ShaperPhase p = shaper.phase();
@@ -316,8 +328,10 @@ class RigDrive {
       };
       for (const Scalar b : breaks) {
         const Scalar after = shaper.velocity_at(b);
-        const Scalar before =
-            tau > Scalar(0) ? after : shaper.velocity_at(std::nextafter(b, -std::numeric_limits<Scalar>::infinity()));
+        const Scalar before = b == pre ? Scalar(0)  // at rest until the step
+                              : tau > Scalar(0)
+                                  ? after
+                                  : shaper.velocity_at(std::nextafter(b, -std::numeric_limits<Scalar>::infinity()));
         knot(b, before);
         if (after != before) knot(b, after);
       }
@@ -330,7 +344,8 @@ class RigDrive {
   }
 
   PendulumRig<Scalar> rig_;
-  Scalar limit_;  ///< the drive's acceleration limit (0: ideal)
+  Scalar limit_;                   ///< the drive's acceleration limit (0: ideal)
+  std::optional<Scalar> step_at_;  ///< when the drive executed the first step
   PiecewiseLinearVelocity<Scalar> motion_;
 };
 
@@ -355,8 +370,8 @@ ManeuverResult<Scalar> run_maneuver(Drive& drive, const ShaperConfig<Scalar>& co
                                 " s: every sample would time out (raise the rate)");
   // The move lasts at least t_f (plus the filter, unknown until the lock).
   const double t_f_d = static_cast<double>(validate::move_time(who, config.distance, config.v_max));
-  const double samples_needed =
-      (t_f_d + static_cast<double>(config.pre_roll)) * static_cast<double>(options.sample_rate);
+  const double samples_needed = (t_f_d + static_cast<double>(config.pre_roll) + static_cast<double>(options.listen)) *
+                                static_cast<double>(options.sample_rate);
   if (!(samples_needed < static_cast<double>(options.max_simulated_samples)))
     throw std::invalid_argument("simulate_maneuver: the move (t_f = " + detail::show_number(t_f_d) + " s at " +
                                 detail::show_number(static_cast<double>(options.sample_rate)) + " Hz) needs at least " +
@@ -377,6 +392,7 @@ ManeuverResult<Scalar> run_maneuver(Drive& drive, const ShaperConfig<Scalar>& co
 
   drive.start(shaper);
   ShaperPhase phase = shaper.phase();
+  bool stepped = shaper.stepped();
   Scalar t = 0, command = 0;
   for (std::size_t k = 0;; ++k) {
     if (k >= options.max_simulated_samples)  // cannot happen: the checks above and at the lock bound the run
@@ -410,13 +426,16 @@ ManeuverResult<Scalar> run_maneuver(Drive& drive, const ShaperConfig<Scalar>& co
       measured = std::numeric_limits<Scalar>::quiet_NaN();
       ++r.dropped_frames;
     }
+    const bool idle = t < options.listen;  // the camera runs before the move is commanded
     const ShaperCommand<Scalar> c =
-        options.encoder ? shaper.update(stamp, measured, trolley) : shaper.update(stamp, measured);
+        idle ? (options.encoder ? shaper.listen(stamp, measured, trolley) : shaper.listen(stamp, measured))
+             : (options.encoder ? shaper.update(stamp, measured, trolley) : shaper.update(stamp, measured));
     command = c.velocity;
     r.max_abs_command = std::max(r.max_abs_command, abs(command));
     if (direction * command < Scalar(0)) ++r.wrong_sign_commands;
-    if (c.phase != phase) {
+    if (c.phase != phase || shaper.stepped() != stepped) {  // a new phase, or the step commanded
       phase = c.phase;
+      stepped = shaper.stepped();
       drive.changed(shaper, t);
     }
     if (c.phase == ShaperPhase::shaping && !schedule_checked) {

@@ -51,6 +51,39 @@ struct FitBuffers {
     return true;
   }
 
+  /// Halves the measured samples (every other one dropped, the first and the
+  /// newest kept) and keeps every input-only sample (they mark the trolley's
+  /// breaks); returns how many were dropped.
+  std::size_t thin() noexcept {
+    using std::isfinite;
+    std::size_t w = 0, measured = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const bool input_only = !isfinite(y[k]);
+      const bool keep = input_only || measured % 2 == 0 || k + 1 == n;
+      if (!input_only) ++measured;
+      if (!keep) continue;
+      t[w] = t[k];
+      y[w] = y[k];
+      xi[w] = xi[k];
+      ++w;
+    }
+    const std::size_t dropped = n - w;
+    n = w;
+    return dropped;
+  }
+
+  /// Drops the `count` oldest samples.
+  void drop_oldest(std::size_t count) noexcept {
+    if (count >= n) {
+      n = 0;
+      return;
+    }
+    std::copy(t.begin() + static_cast<std::ptrdiff_t>(count), t.begin() + static_cast<std::ptrdiff_t>(n), t.begin());
+    std::copy(y.begin() + static_cast<std::ptrdiff_t>(count), y.begin() + static_cast<std::ptrdiff_t>(n), y.begin());
+    std::copy(xi.begin() + static_cast<std::ptrdiff_t>(count), xi.begin() + static_cast<std::ptrdiff_t>(n), xi.begin());
+    n -= count;
+  }
+
   /// The window's range [first, last) of the stored samples.
   void window_range(const IdentifyOptions<Scalar>& options, std::size_t& first, std::size_t& last) const noexcept {
     first = 0;
