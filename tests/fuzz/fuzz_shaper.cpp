@@ -166,7 +166,10 @@ ShaperConfig<Scalar> make_config(Input& in, int style, bool& measured_trolley, b
       case 7: c.target_residual = to_scalar<Scalar>(in.log_uniform(1e-9, 2)); break;
       default: c.target_residual = to_scalar<Scalar>(in.log_uniform(1e-4, 0.1));
     }
-    c.trial_spacing = in.byte() % 8 == 7 ? to_scalar<Scalar>(in.special()) : to_scalar<Scalar>(in.log_uniform(1e-3, 2));
+    // (spacings below 0.05 and buffers beyond 1024 samples: a fit nearly every frame of a
+    // long identification, seconds per input under the sanitizers, the same paths)
+    c.trial_spacing = in.byte() % 8 == 7 ? to_scalar<Scalar>(in.special()) : to_scalar<Scalar>(in.log_uniform(0.05, 2));
+    if (c.capacity > 1024) c.capacity = 8 + c.capacity % (1024 - 8 + 1);
     const std::uint8_t policy = in.byte() % 4;
     c.late_lock = policy == 3 ? static_cast<LateLockPolicy>(7) : static_cast<LateLockPolicy>(policy);
   }
