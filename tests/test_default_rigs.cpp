@@ -132,6 +132,10 @@ TEST_CASE("listen(): idle samples on the caller's clock, then the step at the fi
     CHECK(c.phase == ShaperPhase::listening);
   }
   CHECK(s.start_time() == origin);
+  // an unusable time while listening commands 0 (it once repeated the step's K·v_max: fuzz_shaper)
+  CHECK(s.update(std::nan(""), 0.0).velocity == 0);
+  CHECK(s.update(origin, 0.0).velocity == 0);  // before the latest time: unusable too
+  CHECK(s.phase() == ShaperPhase::listening);
   const double step = origin + 1.0;
   const double V = s.first_step_velocity();
   for (int k = 300; s.phase() == ShaperPhase::identifying || s.phase() == ShaperPhase::listening; ++k) {

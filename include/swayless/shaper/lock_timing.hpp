@@ -55,6 +55,9 @@ class AdaptiveLock {
   static constexpr double min_trial_time = 0.05;
   /// The lock comes at this share of the identification deadline at the latest.
   static constexpr double deadline_share = 0.9;
+  /// ... and this long after the step, s, at the latest (a first step so slow that its
+  /// travel never runs out: K·v_max → 0).
+  static constexpr double longest_identification = 120;
   /// At the first switch the lock takes a trial predicting up to this many times the target.
   static constexpr double first_switch_factor = 4;
   /// Two trials agree within this relative difference whatever their stds (noise-free data).

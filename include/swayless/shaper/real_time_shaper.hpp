@@ -177,6 +177,7 @@ class RealTimeShaper {
       listened_ = true;
       start_time_ = t;
       phase_ = ShaperPhase::listening;
+      last_velocity_ = Scalar(0);  // an unusable update() while listening repeats 0, not the step
     }
     if (phase_ != ShaperPhase::listening) return update_sample(t, x, x_trolley, trolley_given);
     Scalar local;
@@ -447,7 +448,9 @@ class RealTimeShaper {
       return;
     }
     if (e.ok() && s > Scalar(0)) candidate_ = e;
-    if (s >= Scalar(AdaptiveLock<Scalar>::deadline_share) * travel_time_) return lock(t, LockReason::deadline);
+    if (s >= Scalar(AdaptiveLock<Scalar>::deadline_share) * travel_time_ ||
+        s >= Scalar(AdaptiveLock<Scalar>::longest_identification))
+      return lock(t, LockReason::deadline);
     if (timer_.sample(s - first_ramp_time_) && trial_fit(s)) return lock(t, LockReason::precision);
     // the next sample may come too late for the first switch: lock now if the estimate is close enough
     if (s + config_.command_latency + Scalar(2) * interval >= timer_.switch_deadline())
