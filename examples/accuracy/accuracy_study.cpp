@@ -403,8 +403,7 @@ CellResult run_cell(const Config& cfg, const Scenario& sc, int runs, Progress& p
 
   auto check_refined = [&](const swayless::RefinedEstimate<double>& r) {
     if (!std::isfinite(r.wn) || !std::isfinite(r.zeta) || !std::isfinite(r.wn_std)) ++res.refined_nan;
-    if (r.ok() && !(r.wn > 0 && r.zeta >= 0 && r.zeta < 1 && std::isfinite(r.wn_std)))
-      ++res.refined_unflagged_invalid;
+    if (r.ok() && !(r.wn > 0 && r.zeta >= 0 && r.zeta < 1 && std::isfinite(r.wn_std))) ++res.refined_unflagged_invalid;
   };
 
   for (int run = 0; run < runs; ++run) {

@@ -64,8 +64,9 @@ CLI::Option* add_enum_option(CLI::App& app, const std::string& flag, E& value, c
         return from_string(s, e) ? std::string() : s + " not in " + names;
       },
       names, "ENUM");
-  return app.add_option_function<std::string>(
-                flag, [&value](const std::string& s) { from_string(s, value); }, help)
+  return app
+      .add_option_function<std::string>(
+          flag, [&value](const std::string& s) { from_string(s, value); }, help)
       ->check(named)
       ->default_str(to_string(value));
 }
