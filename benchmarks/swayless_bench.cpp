@@ -552,8 +552,6 @@ void identify_log(benchmark::State& state) {
 }
 BENCHMARK(identify_log)->ArgName("case")->DenseRange(0, 6)->Unit(benchmark::kMicrosecond)->Apply(common);
 
-BENCHMARK_MAIN();
-
 // ---- the library's defaults: the adaptive lock's per-frame cost ----------------------
 
 namespace {
@@ -658,3 +656,5 @@ void shaper_default_frame(benchmark::State& state) {
   }
 }
 BENCHMARK(shaper_default_frame)->ArgName("rig")->DenseRange(0, 1)->Unit(benchmark::kMicrosecond)->Apply(common);
+
+BENCHMARK_MAIN();

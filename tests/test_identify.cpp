@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
+#include "swayless/common/levenberg_marquardt.hpp"
 #include "swayless/estimate/identify.hpp"
 #include "swayless/sim/cramer_rao.hpp"
 #include "test_helpers.hpp"
@@ -937,4 +938,62 @@ TEST_CASE("identify: bias and CRLB of each damping choice (the table of docs/acc
         WARN(row.str());
       }
     }
+}
+
+TEST_CASE("levenberg_marquardt: an exponential fitted exactly; keep_going stops a run where the caller says",
+          "[identify][levenberg_marquardt]") {
+  using Vec = Eigen::Matrix<double, 2, 1>;
+  using Mat = Eigen::Matrix<double, 2, 2>;
+  std::vector<double> t, y;
+  for (int k = 0; k < 20; ++k) {
+    t.push_back(0.1 * k);
+    y.push_back(3.0 * std::exp(-0.7 * t.back()));  // the truth: a = 3, b = -0.7
+  }
+  const auto pass = [&](const Vec& th, Mat& normal, Vec& gradient) {
+    normal.setZero();
+    gradient.setZero();
+    double cost = 0;
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      const double e = std::exp(th(1) * t[k]), r = y[k] - th(0) * e;
+      const Vec j(e, th(0) * t[k] * e);
+      normal += j * j.transpose();
+      gradient += j * r;
+      cost += r * r;
+    }
+    return cost;
+  };
+  const auto anywhere = [](const Vec&) { return true; };
+  Vec theta(1.0, 0.0), gradient;
+  Mat normal;
+  double cost = 0;
+  const auto full = swayless::levenberg_marquardt(theta, normal, gradient, cost, pass, anywhere);
+  CHECK(full.status == swayless::LevenbergMarquardtStatus::ok);
+  CHECK(theta(0) == Approx(3.0).epsilon(1e-9));
+  CHECK(theta(1) == Approx(-0.7).epsilon(1e-9));
+  CHECK(cost < 1e-16);
+  REQUIRE(full.iterations > 3);  // so that the run below is cut short
+
+  // stopped after the second accepted step: the state is that step's, the cost its own
+  theta = Vec(1.0, 0.0);
+  int accepted = 0, stopped_at = 0;
+  double cost_at_stop = 0;
+  const auto two_steps = [&](int tried, double now, double drop) {
+    CHECK(drop >= 0);
+    stopped_at = tried;
+    cost_at_stop = now;
+    return ++accepted < 2;
+  };
+  swayless::LevenbergMarquardtOptions<double> settings;
+  const auto cut = swayless::levenberg_marquardt(theta, normal, gradient, cost, pass, anywhere, settings, two_steps);
+  CHECK(cut.status == swayless::LevenbergMarquardtStatus::abandoned);
+  CHECK(accepted == 2);
+  CHECK(cut.iterations == stopped_at);
+  CHECK(cost == cost_at_stop);
+  CHECK(cut.final_cost == cost_at_stop);
+  CHECK(cost < cut.initial_cost);
+  Mat n2;
+  Vec g2;
+  CHECK(pass(theta, n2, g2) == cost);  // theta, normal, gradient and cost agree
+  CHECK((n2 - normal).norm() == 0.0);
+  CHECK(std::string(swayless::to_string(swayless::LevenbergMarquardtStatus::abandoned)) == "abandoned");
 }

@@ -247,9 +247,9 @@ TEST_CASE("every public enum has one table of names: to_string, from_string, one
   check_enum_names({ShaperPhase::identifying, ShaperPhase::shaping, ShaperPhase::finished, ShaperPhase::faulted,
                     ShaperPhase::listening},
                    "identifying, shaping, finished, faulted or listening");
-  check_enum_names(
-      {LevenbergMarquardtStatus::ok, LevenbergMarquardtStatus::stalled, LevenbergMarquardtStatus::iteration_limit},
-      "ok, stalled or iteration_limit");
+  check_enum_names({LevenbergMarquardtStatus::ok, LevenbergMarquardtStatus::stalled,
+                    LevenbergMarquardtStatus::iteration_limit, LevenbergMarquardtStatus::abandoned},
+                   "ok, stalled, iteration_limit or abandoned");
   // success is spelled ok; the older spellings still parse, to the same value
   EstimateStatus es = EstimateStatus::singular;
   CHECK((from_string("valid", es) && es == EstimateStatus::ok));

@@ -102,11 +102,16 @@ endforeach()
 # Documents outside the repository: the design notes and the shared folder the
 # project was written from are not part of it.
 set(outside_names "DESIGN\\.md" "\\.\\./shared/" "/work/shared")
+# (the folders recursively; the top-level files not: GLOB_RECURSE would also find
+# every *.md of a build tree inside the source tree, while another test writes some)
 file(GLOB_RECURSE files RELATIVE ${SOURCE_DIR}
      ${SOURCE_DIR}/include/* ${SOURCE_DIR}/python/swayless/* ${SOURCE_DIR}/python/src/* ${SOURCE_DIR}/python/tests/*
-     ${SOURCE_DIR}/examples/* ${SOURCE_DIR}/tests/* ${SOURCE_DIR}/benchmarks/* ${SOURCE_DIR}/docs/*.md
-     ${SOURCE_DIR}/scripts/* ${SOURCE_DIR}/cmake/* ${SOURCE_DIR}/*.md ${SOURCE_DIR}/CMakeLists.txt
+     ${SOURCE_DIR}/examples/* ${SOURCE_DIR}/tests/* ${SOURCE_DIR}/benchmarks/* ${SOURCE_DIR}/scripts/*
+     ${SOURCE_DIR}/cmake/*)
+file(GLOB top_files RELATIVE ${SOURCE_DIR}
+     ${SOURCE_DIR}/docs/*.md ${SOURCE_DIR}/*.md ${SOURCE_DIR}/CMakeLists.txt
      ${SOURCE_DIR}/python/*.md ${SOURCE_DIR}/python/*.py ${SOURCE_DIR}/python/*.toml)
+list(APPEND files ${top_files})
 foreach(f IN LISTS files)
   if(f MATCHES "(fuzz_corpus|/corpus/|\\.png$|\\.csv$)" OR f STREQUAL "tests/docs/check_architecture.cmake")
     continue()

@@ -48,6 +48,7 @@ enum class LevenbergMarquardtStatus {
   ok,               ///< converged: an accepted step below step_tolerance, or a cost decrease below cost_tolerance
   stalled,          ///< λ exceeded max_lambda: no step inside the domain lowers the cost any more
   iteration_limit,  ///< max_iterations steps tried without converging
+  abandoned,        ///< the caller's `keep_going` said stop (e.g. a start that cannot beat a better one)
 };
 
 template <>
@@ -56,8 +57,9 @@ struct EnumNames<LevenbergMarquardtStatus> {
       {LevenbergMarquardtStatus::ok, "ok"},
       {LevenbergMarquardtStatus::stalled, "stalled"},
       {LevenbergMarquardtStatus::iteration_limit, "iteration_limit"},
+      {LevenbergMarquardtStatus::abandoned, "abandoned"},
   };
-  static constexpr std::size_t canonical = 3;
+  static constexpr std::size_t canonical = 4;
 };
 
 /// What levenberg_marquardt() did.
@@ -71,17 +73,30 @@ struct LevenbergMarquardtSummary {
   [[deprecated("use .iterations")]] operator int() const noexcept { return iterations; }  // NOLINT: implicit
 };
 
+/// levenberg_marquardt()'s default `keep_going`: never stops a run early.
+struct KeepGoing {
+  template <typename Scalar>
+  bool operator()(int, Scalar, Scalar) const noexcept {
+    return true;
+  }
+};
+
 /// Minimises the cost returned by `pass` from `theta`.
 /// @param pass      (const Vec& θ, Mat& normal, Vec& gradient) → cost Σ r²; may keep
 ///                  the residuals at θ as a side effect
 /// @param in_domain (const Vec& θ) → bool: trial points outside are rejected unevaluated
+/// @param keep_going (int steps tried, Scalar cost, Scalar its decrease) → bool, after
+///                  every accepted step that has not converged: false stops the run
+///                  there (LevenbergMarquardtStatus::abandoned)
 /// @return the summary (steps tried, costs, status); on return theta, normal,
 ///         gradient and cost are those of the last accepted point, and `pass` was
 ///         last called there.
-template <typename Scalar, typename Vec, typename Mat, typename Pass, typename InDomain>
+template <typename Scalar, typename Vec, typename Mat, typename Pass, typename InDomain,
+          typename KeepGoingIf = KeepGoing>
 LevenbergMarquardtSummary<Scalar> levenberg_marquardt(Vec& theta, Mat& normal, Vec& gradient, Scalar& cost, Pass&& pass,
                                                       InDomain&& in_domain,
-                                                      const LevenbergMarquardtOptions<Scalar>& settings = {}) noexcept {
+                                                      const LevenbergMarquardtOptions<Scalar>& settings = {},
+                                                      KeepGoingIf&& keep_going = {}) noexcept {
   using std::abs;
   using std::isfinite;
   const auto p = theta.size();
@@ -108,7 +123,8 @@ LevenbergMarquardtSummary<Scalar> levenberg_marquardt(Vec& theta, Mat& normal, V
       bool small = abs(step(0)) <= settings.step_tolerance * abs(theta(0));
       for (Eigen::Index i = 1; i < p; ++i)
         small = small && abs(step(i)) <= settings.step_tolerance * (Scalar(1) + abs(theta(i)));
-      const bool converged = small || (cost - trial_cost) <= settings.cost_tolerance * cost;
+      const Scalar drop = cost - trial_cost;
+      const bool converged = small || drop <= settings.cost_tolerance * cost;
       theta = trial;
       normal = trial_normal;
       gradient = trial_gradient;
@@ -117,6 +133,10 @@ LevenbergMarquardtSummary<Scalar> levenberg_marquardt(Vec& theta, Mat& normal, V
       lambda = std::max(lambda / settings.lambda_decrease, settings.min_lambda);
       if (converged) {
         summary.status = LevenbergMarquardtStatus::ok;
+        break;
+      }
+      if (!keep_going(tried, cost, drop)) {
+        summary.status = LevenbergMarquardtStatus::abandoned;
         break;
       }
     } else {

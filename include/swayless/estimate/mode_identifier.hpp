@@ -71,21 +71,32 @@ class ModeIdentifier {
       r.initial_state_estimated = options.initial_state == InitialState::estimate;
       return r;
     }
-    // detect: the swing estimated, then the payload at rest (from the first's ω̂n);
-    // the swing is kept only if it lowers the cost by more than χ²₂ at 0.1 % of
-    // the noise variance
+    // detect: the swing estimated, then the payload at rest (from the first's
+    // ω̂n); the swing is kept only if it lowers the cost by more than χ²₂ at 0.1 %
+    // of the noise variance. The one-mode fits decide first: at rest, the second
+    // mode's search (the costly part: its grid) runs once, for that state; a swing,
+    // or a second mode found, and the whole fits of both states decide (a one-mode
+    // fit with the swing free absorbs some of a second mode: on the hook-and-payload
+    // rig of docs/guide.md it "detected" a swing in 2 of 20 seeds, and the
+    // swinging fit then found one mode)
     IdentifyOptions<Scalar> q = options;
     q.initial_state = InitialState::estimate;
-    IdentifyResult<Scalar> swinging = fit_state(q, wn_hint);
-    swinging.initial_state_estimated = true;
+    const IdentifyResult<Scalar> swinging = detail::one_mode::fit(buffers_, q, wn_hint);
     q.initial_state = InitialState::rest;
-    IdentifyResult<Scalar> at_rest = fit_state(q, swinging.ok() ? std::optional<Scalar>(swinging.wn) : wn_hint);
-    if (at_rest.ok() && swinging.ok()) {
-      const Scalar drop = residual_cost(at_rest) - residual_cost(swinging);
-      if (!(drop > Scalar(swing_detection_chi2) * swinging.noise_std * swinging.noise_std)) return at_rest;
-      return swinging;
+    const IdentifyResult<Scalar> at_rest =
+        detail::one_mode::fit(buffers_, q, swinging.ok() ? std::optional<Scalar>(swinging.wn) : wn_hint);
+    if (at_rest.ok() && swinging.ok() && !swing_kept(at_rest, swinging)) {
+      IdentifyResult<Scalar> r = bias_bounded(second_mode(q, at_rest));
+      if (!r.ok() || !r.second_mode) return r;  // one mode at rest
+      // the whole fits decide; the one at rest is r where it started where r did
+      q.initial_state = InitialState::estimate;
+      IdentifyResult<Scalar> swinging_full = fit_state(q, wn_hint);
+      swinging_full.initial_state_estimated = true;
+      if (swinging_full.ok() && swinging_full.wn == swinging.wn)
+        return swing_kept(r, swinging_full) ? swinging_full : r;
+      return whole_fits_decide(options, wn_hint, &swinging_full);
     }
-    return at_rest.ok() ? at_rest : swinging;
+    return whole_fits_decide(options, wn_hint, nullptr);
   }
 
   /// −2 ln(0.001): the 99.9 % quantile of χ² with 2 degrees of freedom (the
@@ -111,6 +122,26 @@ class ModeIdentifier {
   static constexpr double second_mode_min_share = 0.01;
 
  private:
+  /// InitialState::detect on the whole fits (second mode included): the swing
+  /// estimated (`swinging`, if already fitted), then at rest from its ω̂n.
+  IdentifyResult<Scalar> whole_fits_decide(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint,
+                                           const IdentifyResult<Scalar>* swinging_fitted) noexcept {
+    IdentifyOptions<Scalar> q = options;
+    q.initial_state = InitialState::estimate;
+    IdentifyResult<Scalar> swinging = swinging_fitted ? *swinging_fitted : fit_state(q, wn_hint);
+    swinging.initial_state_estimated = true;
+    q.initial_state = InitialState::rest;
+    IdentifyResult<Scalar> at_rest = fit_state(q, swinging.ok() ? std::optional<Scalar>(swinging.wn) : wn_hint);
+    if (at_rest.ok() && swinging.ok()) return swing_kept(at_rest, swinging) ? swinging : at_rest;
+    return at_rest.ok() ? at_rest : swinging;
+  }
+
+  /// The swing lowers the cost by more than χ²₂ at 0.1 % of the noise variance.
+  static bool swing_kept(const IdentifyResult<Scalar>& at_rest, const IdentifyResult<Scalar>& swinging) noexcept {
+    const Scalar drop = residual_cost(at_rest) - residual_cost(swinging);
+    return drop > Scalar(swing_detection_chi2) * swinging.noise_std * swinging.noise_std;
+  }
+
   /// Σ r² of a fit, from its noise level.
   static Scalar residual_cost(const IdentifyResult<Scalar>& r) noexcept {
     return r.noise_std * r.noise_std * (Scalar(r.samples) - Scalar(r.parameters));
@@ -119,8 +150,11 @@ class ModeIdentifier {
   /// fit() for a known initial state (rest or estimate): the models, then a
   /// held midpoint β's bias bound.
   IdentifyResult<Scalar> fit_state(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
-    IdentifyResult<Scalar> r = fit_models(options, wn_hint);
-    // β held at the midpoint: the bias bound |∂ω̂n/∂β| · ζ's reach · ω̂n in wn_std (IdentifyResult)
+    return bias_bounded(second_mode(options, detail::one_mode::fit(buffers_, options, wn_hint)));
+  }
+
+  /// β held at the midpoint: the bias bound |∂ω̂n/∂β| · ζ's reach · ω̂n in wn_std (IdentifyResult).
+  static IdentifyResult<Scalar> bias_bounded(IdentifyResult<Scalar> r) noexcept {
     using std::abs;
     using std::isfinite;
     if (r.ok() && !r.input_damping_estimated && isfinite(r.wn_input_damping_sensitivity) &&
@@ -134,9 +168,8 @@ class ModeIdentifier {
     return r;
   }
 
-  /// The one-mode fit, and the two-mode fit where options.second_mode asks for it.
-  IdentifyResult<Scalar> fit_models(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
-    IdentifyResult<Scalar> one = detail::one_mode::fit(buffers_, options, wn_hint);
+  /// The two-mode fit where options.second_mode asks for it, from the one-mode fit `one`.
+  IdentifyResult<Scalar> second_mode(const IdentifyOptions<Scalar>& options, IdentifyResult<Scalar> one) noexcept {
     if (options.second_mode == SecondMode::off || !one.ok()) return one;
     if (options.second_mode == SecondMode::on) {
       IdentifyResult<Scalar> two = detail::two_mode::fit(buffers_, options, one);

@@ -36,6 +36,70 @@ inline constexpr double max_grid_zeta = 0.2;
 /// two-mode fit's cost (docs/benchmarks.md).
 inline constexpr double grid_zero_zeta_decay = 0.1;
 inline constexpr std::size_t max_starts = 2;
+/// A start after the first is abandoned when this many times its pace (its last
+/// step's cost decrease, per step left) cannot reach the best cost so far.
+inline constexpr double abandon_pace = 10;
+
+/// The grid's starts (docs/identify.md, "A second mode") for `problem` on the
+/// samples of `b`, spanning `span` s, about the one-mode fit `one`: the
+/// (ω1[, ζ1], ω2) of its lowest local minima in `starts`; returns how many.
+template <typename Scalar, typename Problem>
+std::size_t grid_starts(Problem& problem, FitBuffers<Scalar>& b, const IdentifyResult<Scalar>& one,
+                        IdentifyReal<Scalar> span, IdentifyReal<Scalar> w2_max,
+                        std::array<typename Problem::NlVec, max_starts>& starts) noexcept {
+  using Real = IdentifyReal<Scalar>;
+  using std::isfinite;
+  const int nl = problem.nonlinear();
+  // the grid (docs/identify.md): ω1 about the one-mode ω̂1, ζ1 at its ζ̂ within
+  // [0, max_grid_zeta] and at 0, ω2 in steps of max(π/(4T), 5 %) from 1.5 ω̂1;
+  // the lowest local minima (≤ their four neighbours) of the lower of the two
+  // costs per point are the starts
+  const Real zeta_fit = std::min(std::max(Real(one.unclamped_zeta), Real(0)), Real(max_grid_zeta));
+  const Real lo = Real(1.5) * Real(one.wn), hi = std::min(Real(2) * pi<Real> * Real(25) / span, Real(0.9) * w2_max);
+  std::array<Real, max_grid> w2{};
+  std::size_t size = 0;
+  for (Real w = lo; w <= hi && size < max_grid; w += grid_step(span, w)) w2[size++] = w;
+  constexpr int rows = 2 * grid_w1_half_rows + 1;
+  static_assert(static_cast<std::size_t>(rows) <= Problem::max_grid_rows, "the two-mode grid's rows");
+  std::array<Real, rows> w1{};
+  for (int r = 0; r < rows; ++r)
+    w1[static_cast<std::size_t>(r)] = Real(one.wn) * (Real(1) + Real(r - grid_w1_half_rows) * Real(grid_w1_step));
+  std::array<Real, rows * max_grid> cost{}, cost_low{};
+  std::array<unsigned char, rows * max_grid> at_low{};
+  problem.grid(w1.data(), rows, zeta_fit, Real(one.wn), w2.data(), size, b.grid_rows.data(), cost.data(), max_grid);
+  // and at ζ1 = 0 where ζ̂ decays the modes over the span by e^(−grid_zero_zeta_decay)
+  // or more (the two grids differ): the better of the two per point
+  if (nl == 3 && zeta_fit * Real(one.wn) * span >= Real(grid_zero_zeta_decay)) {
+    problem.grid(w1.data(), rows, Real(0), Real(one.wn), w2.data(), size, b.grid_rows.data(), cost_low.data(),
+                 max_grid);
+    for (std::size_t at = 0; at < cost.size(); ++at)
+      if (cost_low[at] < cost[at] || !isfinite(cost[at])) {
+        cost[at] = cost_low[at];
+        at_low[at] = 1;
+      }
+  }
+  std::array<std::size_t, max_starts> minima{};  // r · max_grid + i, by cost
+  std::size_t found = 0;
+  for (int r = 0; r < rows; ++r) {
+    for (std::size_t i = 0; i < size; ++i) {
+      const std::size_t at = static_cast<std::size_t>(r) * max_grid + i;
+      const Real c = cost[at];
+      if (!isfinite(c)) continue;
+      if ((i > 0 && cost[at - 1] < c) || (i + 1 < size && cost[at + 1] < c) || (r > 0 && cost[at - max_grid] < c) ||
+          (r + 1 < rows && cost[at + max_grid] < c))
+        continue;
+      insert_by_cost(minima, found, at, [&](std::size_t j) { return cost[j]; });
+    }
+  }
+  for (std::size_t j = 0; j < found; ++j) {
+    typename Problem::NlVec& th = starts[j];
+    th.resize(nl);
+    if (nl == 3) th(1) = at_low[minima[j]] ? Real(0) : zeta_fit;
+    th(0) = w1[minima[j] / max_grid];
+    th(nl - 1) = w2[minima[j] % max_grid];
+  }
+  return found;
+}
 
 /// The two-mode fit (docs/identify.md, "A second mode") from the one-mode fit
 /// `one` on the same window and kept samples: a grid of (ω1, ω2) about ω̂1 and
@@ -72,48 +136,8 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
     two.status = IdentifyStatus::too_short;
     return two;
   }
-  // the grid (docs/identify.md): ω1 about the one-mode ω̂1, ζ1 at its ζ̂ within
-  // [0, max_grid_zeta] and at 0, ω2 in steps of max(π/(4T), 5 %) from 1.5 ω̂1;
-  // the lowest local minima (≤ their four neighbours) of the lower of the two
-  // costs per point are the starts
-  const Real zeta_fit = std::min(std::max(Real(one.unclamped_zeta), Real(0)), Real(max_grid_zeta));
-  const Real lo = Real(1.5) * Real(one.wn), hi = std::min(Real(2) * pi<Real> * Real(25) / span, Real(0.9) * w2_max);
-  std::array<Real, max_grid> w2{};
-  std::size_t size = 0;
-  for (Real w = lo; w <= hi && size < max_grid; w += grid_step(span, w)) w2[size++] = w;
-  constexpr int rows = 2 * grid_w1_half_rows + 1;
-  static_assert(static_cast<std::size_t>(rows) <= Problem::max_grid_rows, "the two-mode grid's rows");
-  std::array<Real, rows> w1{};
-  for (int r = 0; r < rows; ++r)
-    w1[static_cast<std::size_t>(r)] = Real(one.wn) * (Real(1) + Real(r - grid_w1_half_rows) * Real(grid_w1_step));
-  std::array<Real, rows * max_grid> cost{}, cost_low{};
-  std::array<unsigned char, rows * max_grid> at_low{};
-  problem.grid(w1.data(), rows, zeta_fit, Real(one.wn), w2.data(), size, b.grid_rows.data(), cost.data(), max_grid);
-  // and at ζ1 = 0 where ζ̂ decays the modes over the span by e^(−grid_zero_zeta_decay)
-  // or more (the two grids differ): the better of the two per point
-  if (nl == 3 && zeta_fit * Real(one.wn) * span >= Real(grid_zero_zeta_decay)) {
-    problem.grid(w1.data(), rows, Real(0), Real(one.wn), w2.data(), size, b.grid_rows.data(), cost_low.data(),
-                 max_grid);
-    for (std::size_t at = 0; at < cost.size(); ++at)
-      if (cost_low[at] < cost[at] || !isfinite(cost[at])) {
-        cost[at] = cost_low[at];
-        at_low[at] = 1;
-      }
-  }
-  NlVec theta(nl);
-  std::array<std::size_t, max_starts> minima{};  // r · max_grid + i, by cost
-  std::size_t found = 0;
-  for (int r = 0; r < rows; ++r) {
-    for (std::size_t i = 0; i < size; ++i) {
-      const std::size_t at = static_cast<std::size_t>(r) * max_grid + i;
-      const Real c = cost[at];
-      if (!isfinite(c)) continue;
-      if ((i > 0 && cost[at - 1] < c) || (i + 1 < size && cost[at + 1] < c) || (r > 0 && cost[at - max_grid] < c) ||
-          (r + 1 < rows && cost[at + max_grid] < c))
-        continue;
-      insert_by_cost(minima, found, at, [&](std::size_t j) { return cost[j]; });
-    }
-  }
+  std::array<NlVec, max_starts> starts;
+  const std::size_t found = grid_starts(problem, b, one, span, w2_max, starts);
   const LevenbergMarquardtOptions<Real> settings = fit_settings<Real>(options.max_iterations);
   const auto evaluate = [&](const NlVec& th, NlMat& nm, NlVec& gr) { return problem.pass(th, nm, gr); };
   const auto in_domain = [&](const NlVec& th) { return problem.in_domain(th); };
@@ -122,14 +146,18 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
   Real best_cost = std::numeric_limits<Real>::infinity();
   int iterations = one.iterations;
   for (std::size_t j = 0; j < found; ++j) {
-    NlVec th = theta;
-    if (nl == 3) th(1) = at_low[minima[j]] ? Real(0) : zeta_fit;
-    th(0) = w1[minima[j] / max_grid];
-    th(nl - 1) = w2[minima[j] % max_grid];
+    NlVec th = starts[j];
     NlMat normal(nl, nl);
     NlVec gradient(nl);
     Real c = 0;
-    iterations += levenberg_marquardt(th, normal, gradient, c, evaluate, in_domain, settings).iterations;
+    // a later start is abandoned once it cannot catch the best at its pace: ten
+    // times its last decrease per step, over the steps it has left, would not
+    // close the gap (on single-pendulum logs a second start crawled along a flat
+    // valley in ω2 for 100 steps, 0.3 % above the first one's cost: 9 ms)
+    const auto catching_up = [&](int tried, Real now, Real drop) {
+      return !(now - best_cost > Real(abandon_pace) * drop * Real(settings.max_iterations - tried));
+    };
+    iterations += levenberg_marquardt(th, normal, gradient, c, evaluate, in_domain, settings, catching_up).iterations;
     if (!isfinite(c)) continue;
     const typename Problem::LinVec at = problem.last_linear();
     c = problem.residual_cost(th, at);

@@ -130,13 +130,17 @@ class TwoModeProblem : public FitWindow<Scalar> {
     using Small = Eigen::Matrix<Real, values, values>;
     if (zeta_held_) z1 = *zeta_held_;
     Small constant = Small::Zero();  // the blocks of 1 and y
+    // mode 1's value i at sample k on row r: rows_store[per_sample k + 3 r + i], a
+    // sample's rows side by side (the column sweeps below read them sample by sample)
+    const std::size_t per_sample = 3 * static_cast<std::size_t>(rows);
     for (int r = 0; r < rows; ++r) {
-      Real* u = rows_store + 3 * m_ * static_cast<std::size_t>(r);
+      Real* u = rows_store + 3 * static_cast<std::size_t>(r);
       sweep_driven_mode(h_, velocity_, m_, w1[r], z1, fraction_, initial_velocity_, same_,
                         [&](std::size_t k, Real f, Real a, Real b) {
-                          u[3 * k] = f;
-                          u[3 * k + 1] = a;
-                          u[3 * k + 2] = b;
+                          Real* at = u + per_sample * k;
+                          at[0] = f;
+                          at[1] = a;
+                          at[2] = b;
                         });
     }
     for (std::size_t k = 0; k < m_; ++k) {
@@ -150,10 +154,11 @@ class TwoModeProblem : public FitWindow<Scalar> {
     for (int r = 0; r < rows; ++r) {
       Small& g = row_blocks[static_cast<std::size_t>(r)];
       g.setZero();
-      const Real* u = rows_store + 3 * m_ * static_cast<std::size_t>(r);
+      const Real* u = rows_store + 3 * static_cast<std::size_t>(r);
       for (std::size_t k = 0; k < m_; ++k) {
         if (keep_ && !keep_[k]) continue;
-        const Real v[5] = {u[3 * k], u[3 * k + 1], u[3 * k + 2], Real(1), Real(y_[k])};
+        const Real* at = u + per_sample * k;
+        const Real v[5] = {at[0], at[1], at[2], Real(1), Real(y_[k])};
         for (int i = 0; i < 3; ++i)
           for (int j = i; j < 5; ++j) g(i, j < 3 ? j : j + 3) += v[i] * v[j];
       }
@@ -176,19 +181,21 @@ class TwoModeProblem : public FitWindow<Scalar> {
     restrict_to_values();  // free shares: the same at every point
     for (std::size_t c = 0; c < columns; ++c) {
       Small column = constant;  // the blocks of mode 2 with itself, 1 and y
-      std::array<Eigen::Matrix<Real, 3, 3>, max_grid_rows> cross;
-      for (int r = 0; r < rows; ++r) cross[static_cast<std::size_t>(r)].setZero();
+      // cross[3 q + j], q = 3 r + i: Σ mode 1's value i (row r) × mode 2's value j,
+      // one contiguous run of the row values per sample
+      std::array<Real, 9 * max_grid_rows> cross{};
       sweep_driven_mode(h_, velocity_, m_, w2[c], z1 * w1_ref / w2[c], fraction_, initial_velocity_, same_,
                         [&](std::size_t k, Real f, Real a, Real b) {
                           if (keep_ && !keep_[k]) return;
                           const Real v[5] = {f, a, b, Real(1), Real(y_[k])};
                           for (int i = 0; i < 3; ++i)
                             for (int j = i; j < 5; ++j) column(3 + i, 3 + j) += v[i] * v[j];
-                          for (int r = 0; r < rows; ++r) {
-                            const Real* u = rows_store + 3 * (m_ * static_cast<std::size_t>(r) + k);
-                            Eigen::Matrix<Real, 3, 3>& x = cross[static_cast<std::size_t>(r)];
-                            for (int i = 0; i < 3; ++i)
-                              for (int j = 0; j < 3; ++j) x(i, j) += u[i] * v[j];
+                          const Real* u = rows_store + per_sample * k;
+                          Real* x = cross.data();
+                          for (std::size_t q = 0; q < per_sample; ++q, x += 3) {
+                            x[0] += u[q] * f;
+                            x[1] += u[q] * a;
+                            x[2] += u[q] * b;
                           }
                         });
       th(nonlinear_ - 1) = w2[c];
@@ -200,7 +207,8 @@ class TwoModeProblem : public FitWindow<Scalar> {
           continue;
         }
         Small g = column + row_blocks[static_cast<std::size_t>(r)];
-        g.template block<3, 3>(0, 3) = cross[static_cast<std::size_t>(r)];
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) g(i, 3 + j) = cross[static_cast<std::size_t>(9 * r + 3 * i + j)];
         if (chain_) restrict_to_values();  // Γ1 of this (ω1, ω2)
         out = solve_in(Small(g.template selfadjointView<Eigen::Upper>()), l8, t8);
       }
