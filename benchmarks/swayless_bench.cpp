@@ -391,7 +391,10 @@ namespace {
 ///     ζ1 = 0.01), the 60 mm/s step from rest, offset unknown, SecondMode::automatic
 ///     (the two-mode fit is tried, passes the test and is the result: the
 ///     chain's shares, SecondModeShare::chain, the default, a second two-mode fit);
-///  6: the logs of 5 with SecondModeShare::free (the test's fit is the result).
+///  6: the logs of 5 with SecondModeShare::free (the test's fit is the result);
+///  7: the logs of 0 with LatencyFit::automatic (the shaper's default where no
+///     encoder is fed): the latency's profile runs and is declined on logs without one;
+///  8: the logs of 1 with LatencyFit::automatic.
 struct DrivenLogs {
   struct Log {
     std::vector<double> t, y, xi;
@@ -400,13 +403,15 @@ struct DrivenLogs {
   swayless::IdentifyOptions<double> options;
 
   static const DrivenLogs& get(int variant) {
-    static const DrivenLogs d[7] = {make(0),
+    static const DrivenLogs d[9] = {make(0),
                                     make(1),
                                     make(2),
                                     with_second_mode(make(0), swayless::SecondMode::automatic),
                                     with_second_mode(make(0), swayless::SecondMode::on),
                                     make_rig(swayless::SecondModeShare::chain),
-                                    make_rig(swayless::SecondModeShare::free)};
+                                    make_rig(swayless::SecondModeShare::free),
+                                    with_latency(make(0), swayless::LatencyFit::automatic),
+                                    with_latency(make(1), swayless::LatencyFit::automatic)};
     return d[variant];
   }
   static DrivenLogs make_rig(swayless::SecondModeShare share) {
@@ -435,6 +440,10 @@ struct DrivenLogs {
       for (double& y : l.y) y += 55 + gauss(rng);
       d.logs.push_back(std::move(l));
     }
+    return d;
+  }
+  static DrivenLogs with_latency(DrivenLogs d, swayless::LatencyFit f) {
+    d.options.latency_fit = f;
     return d;
   }
   static DrivenLogs with_second_mode(DrivenLogs d, swayless::SecondMode m) {
@@ -538,7 +547,7 @@ void refine_identify(benchmark::State& state) {
   state.counters["samples"] = static_cast<double>(r.samples);
   state.counters["second_mode"] = r.second_mode;
 }
-BENCHMARK(refine_identify)->ArgName("case")->DenseRange(0, 6)->Unit(benchmark::kMicrosecond)->Apply(common);
+BENCHMARK(refine_identify)->ArgName("case")->DenseRange(0, 8)->Unit(benchmark::kMicrosecond)->Apply(common);
 
 /// identify(): the offline call on the same logs (validation, copies, no hint).
 void identify_log(benchmark::State& state) {

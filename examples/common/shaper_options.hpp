@@ -13,7 +13,8 @@
 ///     --drive-accel MM_S2  --damping absolute|relative|midpoint  --pre-roll S
 ///     --initial-state rest|estimate|detect  --sharp-first-ramp-up-to S
 ///     --command-latency S  --scale-unknown  --second-mode off|on|automatic
-///     --second-mode-share chain|free
+///     --second-mode-share chain|free  --latency-fit declared|estimated|automatic
+///     --latency S
 ///
 /// `--assume-zeta` (the old name of --known-damping) still works and prints a
 /// deprecation warning on stderr. The defaults are the library's
@@ -89,6 +90,7 @@ inline constexpr FlagName shaper_flag_names[] = {
     {"drive_acceleration", "--drive-accel"},
     {"pre_roll (s)", "--pre-roll"},
     {"command_latency (s)", "--command-latency"},
+    {"latency (s)", "--latency"},
 };
 
 /// A library error in the CLI's words: "--flag: <message>" when the message
@@ -198,6 +200,11 @@ class ShaperOptions {
     add_enum_option(app, "--second-mode-share", config_.second_mode_share,
                     "the two-mode fit's share of the first mode: chain (fixed by the two frequencies: the camera on "
                     "the payload of a hook-and-payload rig), free (fitted: a marker anywhere else)");
+    latency_fit_ =
+        add_enum_option(app, "--latency-fit", config_.latency_fit,
+                        "the drive's latency (the swing sees the trolley's motion late): automatic (estimated where no "
+                        "encoder is fed, kept where the log shows it), estimated, declared (--latency)");
+    app.add_option("--latency", config_.latency, "the drive's latency, s, declared (default 0)")->check(non_empty);
   }
 
   /// The ShaperConfig of the parsed options, as the library accepts it: RealTimeShaper
@@ -215,6 +222,7 @@ class ShaperOptions {
       c.damping_fit = p.damping_fit;
       if (!given(damping_)) c.damping = p.damping;
       if (!given(initial_state_)) c.initial_state = p.initial_state;
+      if (!given(latency_fit_)) c.latency_fit = p.latency_fit;
     } else if (given(damping_)) {
       c.damping_fit = DampingFit::declared;  // --damping declares the mechanism
     }
@@ -265,6 +273,7 @@ class ShaperOptions {
   CLI::Option* window_option_ = nullptr;
   CLI::Option* damping_ = nullptr;
   CLI::Option* initial_state_ = nullptr;
+  CLI::Option* latency_fit_ = nullptr;
   std::string window_;
   bool scale_unknown_ = false;
   std::optional<double> command_latency_;

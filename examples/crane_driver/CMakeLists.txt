@@ -90,6 +90,14 @@ add_test(NAME example_crane_driver_default_targets
           --seeds 3)
 set_tests_properties(example_crane_driver_default_targets PROPERTIES TIMEOUT 600)
 
+# A drive that executes every command late, nobody told (latency_targets.py): a model of the
+# real crane of tests/data/ais-hardware, latencies 0-80 ms over 20 seeds; no fault, on
+# target, the medians of the issue "Real hardware" (docs/real_rigs.md).
+add_test(NAME example_crane_driver_latency_targets
+  COMMAND ${SWAYLESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/latency_targets.py $<TARGET_FILE:crane_driver> --check
+          --seeds 20)
+set_tests_properties(example_crane_driver_latency_targets PROPERTIES TIMEOUT 600)
+
 # The reported wn_std on the shipped path (coverage_study.py): over 200 seeds per
 # scenario the interval wn +- 1.96 wn_std must hold the truth at a rate consistent
 # with 93-97 % (>= 90 % in the runs whose zeta was clamped to 0). 1000 seeds:

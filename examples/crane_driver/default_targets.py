@@ -96,6 +96,8 @@ def run(driver, flags, seed):
         "swing": lock["swing_estimated"],
         "damping_estimated": lock["damping_estimated"],
         "modes": lock["modes"],
+        "latency_estimated": lock.get("latency_estimated", False),
+        "latency_estimate": lock.get("latency"),
     }
 
 

@@ -80,6 +80,13 @@ void add_crane_options(CLI::App& app, Options& o) {
       ->capture_default_str();
   add_number(app, "--jitter", o.timestamp_jitter, "camera time stamps off by up to +-S seconds (uniform)")
       ->capture_default_str();
+  add_number(app, "--drive-latency", o.drive_latency,
+             "the simulated drive executes every command S seconds late (--plant single or double; the shaper "
+             "is not told: see --latency-fit)")
+      ->capture_default_str();
+  add_number(app, "--quantisation", o.quantisation,
+             "the sensor's step, mm: the relative swing rounded to multiples of it (an angle encoder's)")
+      ->capture_default_str();
   app.add_option("--encoder", o.encoder,
                  "feed the shaper the simulated trolley position (default: on for double and single, off otherwise)")
       ->check(CLI::IsMember({"on", "off"}));

@@ -33,6 +33,8 @@ struct Options {
   double swing_phase = 0;                // rad
   std::string rig_damping = "absolute";  // the simulated rig's mechanism
   double frame_drop = 0;                 // probability a frame is lost
+  double drive_latency = 0;              // --drive-latency, s: the simulated drive executes every command late
+  double quantisation = 0;               // --quantisation: the sensor's step (ManeuverOptions::quantisation)
   double timestamp_jitter = 0;           // --jitter, s: +- uniform time stamp error (ManeuverOptions::timestamp_jitter)
   std::optional<std::string> encoder;    // on|off; unset: on for the rig plants
   // the rig in the loop (full_chain.hpp)

@@ -96,6 +96,8 @@ nlohmann::json shaper_json(const swayless::ManeuverResult<double>& r, const sway
   js["pre_roll"] = config.pre_roll;
   js["initial_state"] = to_string(config.initial_state);
   js["command_latency"] = config.command_latency;
+  js["latency_fit"] = to_string(config.latency_fit);
+  js["latency"] = config.latency;
   js["lock_timing"] = to_string(config.lock_timing);
   js["target_residual"] = config.target_residual;
   js["late_lock"] = to_string(config.late_lock);
@@ -139,6 +141,8 @@ nlohmann::json samples_json(const Options& o, const swayless::ManeuverOptions<do
                        {"outliers", o.outliers}};
   jm["frame_drop"] = o.frame_drop;
   jm["jitter"] = o.timestamp_jitter;
+  jm["drive_latency"] = o.drive_latency;
+  jm["quantisation"] = o.quantisation;
   jm["dropped_frames"] = r.dropped_frames;
   jm["encoder"] = mo.encoder;
   return jm;
@@ -229,6 +233,9 @@ nlohmann::json lock_json(const swayless::LockInfo<double>& lk) {
   jl["damping_estimated"] = lk.driven_model && lk.identified.input_damping_estimated;
   jl["input_damping_fraction"] = lk.driven_model ? num(lk.identified.input_damping_fraction) : nullptr;
   jl["modes"] = lk.driven_model && lk.identified.second_mode ? 2 : 1;
+  jl["latency"] = lk.driven_model ? num(lk.identified.latency) : nullptr;
+  jl["latency_std"] = lk.driven_model ? num(lk.identified.latency_std) : nullptr;
+  jl["latency_estimated"] = lk.driven_model && lk.identified.latency_estimated;
   if (lk.driven_model) {
     const IdentifyResult<double>& id = lk.identified;
     jl["identified"] = {{"status", to_string(id.status)},

@@ -44,6 +44,8 @@ swayless::ManeuverOptions<double> maneuver_options(const Options& o) {
   mo.outlier_fraction = o.outliers;
   mo.frame_drop = o.frame_drop;
   mo.timestamp_jitter = o.timestamp_jitter;
+  mo.drive_latency = o.drive_latency;
+  mo.quantisation = o.quantisation;
   mo.encoder = o.encoder ? *o.encoder == "on" : rig_plant(o);
   mo.record = true;  // the samples of the fit, for its Cramér–Rao bound
   mo.listen = listen_seconds(o);

@@ -3,6 +3,7 @@
 
 #include "crane_driver/text_report.hpp"
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -112,6 +113,9 @@ void print_estimate(std::ostringstream& s, const nlohmann::json& j) {
       s << ", damping " << (lk["damping_estimated"].get<bool>() ? "estimated" : "declared") << ", "
         << lk["modes"].get<int>() << (lk["modes"].get<int>() == 1 ? " mode" : " modes") << ", swing "
         << (lk["swing_estimated"].get<bool>() ? "detected" : "none");
+    if (lk.contains("latency_estimated") && lk["latency_estimated"].get<bool>())
+      s << ", drive latency " << show_number(std::round(1e4 * lk["latency"].get<double>()) / 10) << " +- "
+        << show_number(std::round(1e4 * lk["latency_std"].get<double>()) / 10) << " ms (estimated)";
     if (lk["non_oscillatory"].get<bool>()) s << ", no oscillation: the move finished without a filter";
     s << "\n";
   }

@@ -9,6 +9,19 @@
 //   crane_identify LOG.csv --json                       # one JSON object on stdout
 //   crane_identify LOG.csv --time 0 --relative 2 --trolley 1 --window 0.2,1.4
 //   crane_identify LOG.csv --angle theta --length 530 --damping relative --plot fit.png
+//   crane_identify raw.csv --time payload_sample_time_s --clock move_time_sec
+//       --relative swing_mm --command-velocity 150 --command-stop 6.667 --window -0.5,3.6
+//
+// A log with no trolley column (the trolley known as commanded): --command-velocity
+// V [--command-start T0] [--command-stop T1] gives it as V (t - T0) between T0 and
+// T1 (held outside). A log whose sensor stamps its samples on its own clock, read
+// by a controller that logs its own (a row per tick, repeating the latest sample):
+// --time names the sensor's stamp, --clock the controller's; repeated samples are
+// dropped and the sensor's times moved onto the controller's clock by their
+// largest difference (a sample is never newer than the tick that reads it).
+// --latency-fit declared|estimated|automatic (default: automatic with
+// --command-velocity, else declared) and --latency S: the drive's latency
+// (identify_options.hpp, LatencyFit).
 //
 // The log: comma separated, a header line naming the columns, then one sample a
 // line; blank lines and lines starting with '#' are skipped. Columns are chosen
@@ -89,7 +102,13 @@ struct Options {
   bool offset_known = false, scale_unknown = false;
   std::optional<double> known_damping;
   double outlier_threshold = 0;
-  double initial_trolley_velocity = 0;  // mm/s, before the first fitted sample
+  double initial_trolley_velocity = 0;     // mm/s, before the first fitted sample
+  std::optional<double> command_velocity;  // mm/s: the trolley as commanded (no --trolley column)
+  double command_start = 0;                // s
+  std::optional<double> command_stop;      // s (none: the command never returns to 0)
+  std::optional<std::string> clock;        // the controller's clock column (--time: the sensor's stamps)
+  std::optional<std::string> latency_fit;  // declared | estimated | automatic
+  double latency = 0;                      // s
   bool json = false;
   std::optional<std::string> plot, fit_csv;
 };
@@ -143,9 +162,17 @@ Column resolve_column(const std::string& flag, const std::string& spec, const st
 struct Log {
   std::vector<double> t, relative, trolley;
   std::vector<std::size_t> line;  ///< 1-based line number of each sample
-  Column time, measured, position;
+  Column time, measured, position, clock;
   bool angle = false;
+  std::size_t repeated = 0;  ///< rows that repeated the previous sensor sample (--clock), dropped
+  double clock_offset = 0;   ///< s subtracted from the sensor's times (--clock)
 };
+
+/// The commanded trolley position at t (--command-velocity).
+double commanded_position(const Options& o, double t) {
+  const double stop = o.command_stop.value_or(std::numeric_limits<double>::infinity());
+  return *o.command_velocity * (std::min(std::max(t, o.command_start), stop) - o.command_start);
+}
 
 double parse_cell(const std::vector<std::string>& cells, const Column& c, const std::string& file, std::size_t line) {
   const std::string where = file + ":" + std::to_string(line) + ": column '" + c.name + "' (" + c.flag + ", index " +
@@ -179,12 +206,21 @@ Log read_log(const Options& o) {
       log.time = resolve_column("--time", o.time, header, o.log);
       log.measured = o.angle ? resolve_column("--angle", *o.angle, header, o.log)
                              : resolve_column("--relative", o.relative, header, o.log);
-      log.position = resolve_column("--trolley", o.trolley, header, o.log);
+      if (!o.command_velocity) log.position = resolve_column("--trolley", o.trolley, header, o.log);
+      if (o.clock) log.clock = resolve_column("--clock", *o.clock, header, o.log);
       continue;
     }
     const double t = parse_cell(cells, log.time, o.log, line);
     const double y = parse_cell(cells, log.measured, o.log, line);
-    const double x = parse_cell(cells, log.position, o.log, line);
+    const double x = o.command_velocity ? 0.0 : parse_cell(cells, log.position, o.log, line);
+    if (o.clock) {
+      const double tick = parse_cell(cells, log.clock, o.log, line);
+      if (!log.t.empty() && t == log.t.back()) {  // the tick read the previous sample again
+        ++log.repeated;
+        continue;
+      }
+      log.clock_offset = log.t.empty() ? t - tick : std::max(log.clock_offset, t - tick);
+    }
     if (!log.t.empty() && !(t > log.t.back()))
       fail(o.log + ":" + std::to_string(line) + ": column '" + log.time.name + "' (--time): the time " +
            show_number(t) + " s must be after " + show_number(log.t.back()) + " s on line " +
@@ -197,6 +233,10 @@ Log read_log(const Options& o) {
   if (in.bad()) fail("LOG " + o.log + ": read error: " + std::strerror(errno));
   if (header.empty()) fail("LOG " + o.log + ": no header line (the file holds no line that is not blank or a comment)");
   if (log.t.empty()) fail("LOG " + o.log + ": no data line after the header");
+  if (o.clock)
+    for (double& t : log.t) t -= log.clock_offset;
+  if (o.command_velocity)
+    for (std::size_t k = 0; k < log.t.size(); ++k) log.trolley[k] = commanded_position(o, log.t[k]);
   return log;
 }
 
@@ -216,6 +256,9 @@ swayless::IdentifyOptions<double> identify_options(const Options& o, const Log& 
   io.known_damping = o.known_damping;
   io.outlier_threshold = o.outlier_threshold;
   io.initial_trolley_velocity = o.initial_trolley_velocity;
+  io.latency = o.latency;
+  const std::string latency_fit = o.latency_fit.value_or(o.command_velocity ? "automatic" : "declared");
+  if (!swayless::from_string(latency_fit, io.latency_fit)) fail("--latency-fit " + latency_fit + ": not a choice");
   if (o.window) {
     const std::vector<double> w = examples::parse_number_pair(*o.window, "--window");
     io.window = std::make_pair(w[0], w[1]);
@@ -226,7 +269,8 @@ swayless::IdentifyOptions<double> identify_options(const Options& o, const Log& 
     fail(examples::flag_message(e.what(), {{"window start", "--window"},
                                            {"window end", "--window"},
                                            {"outlier_threshold", "--outlier-threshold"},
-                                           {"initial_trolley_velocity", "--initial-trolley-velocity"}}));
+                                           {"initial_trolley_velocity", "--initial-trolley-velocity"},
+                                           {"latency (s)", "--latency"}}));
   }
   // as identify(): the fit's parameters need p + 2 samples (inside the window)
   const int p = (io.known_damping ? 1 : 2) + (io.scale_known ? 0 : 1) +
@@ -270,7 +314,23 @@ std::vector<double> fitted_model(const Log& log, const swayless::IdentifyOptions
   const double beta = std::isfinite(r.unclamped_input_damping) ? r.unclamped_input_damping : r.input_damping;
   const double fraction = zeta != 0 ? beta / (2 * zeta * r.wn) : input_damping_fraction<double>(io.damping);
   std::vector<double> forced(m), free_r(m), free_v(m);
-  driven_mode_responses(log.t.data() + first, log.trolley.data() + first, m, r.wn, zeta, fraction,
+  // the input the fit saw: the trolley column delayed by the latency (FitBuffers::delay_input)
+  std::vector<double> input(log.trolley);
+  if (r.latency > 0)
+    for (std::size_t k = 0; k < n; ++k) {
+      const double s = log.t[k] - r.latency;
+      const auto after = std::upper_bound(log.t.begin(), log.t.end(), s);
+      if (after == log.t.begin()) {
+        input[k] = log.trolley[0] + io.initial_trolley_velocity * (s - log.t[0]);
+      } else if (after == log.t.end()) {
+        input[k] = log.trolley[n - 1];
+      } else {
+        const std::size_t j = static_cast<std::size_t>(after - log.t.begin()) - 1;
+        const double f = (s - log.t[j]) / (log.t[j + 1] - log.t[j]);
+        input[k] = log.trolley[j] + f * (log.trolley[j + 1] - log.trolley[j]);
+      }
+    }
+  driven_mode_responses(log.t.data() + first, input.data() + first, m, r.wn, zeta, fraction,
                         io.initial_trolley_velocity, forced.data(), free_r.data(), free_v.data());
   for (std::size_t k = 0; k < m; ++k)
     model[first + k] =
@@ -350,6 +410,10 @@ nlohmann::ordered_json to_json(const Options& o, const Log& log, const swayless:
   j["initial_position"] = num(r.initial_position);
   j["initial_velocity"] = num(r.initial_velocity);
   j["initial_swing"] = ok ? num(initial_swing(io, r)) : nlohmann::ordered_json(nullptr);
+  j["latency"] = num(r.latency);
+  j["latency_std"] = num(r.latency_std);
+  j["latency_estimated"] = r.latency_estimated;
+  j["latency_statistic"] = num(r.latency_statistic);
   j["noise_std"] = num(r.noise_std);
   j["residual_rms"] = num(residual_rms);
   j["samples"] = r.samples;
@@ -367,16 +431,29 @@ nlohmann::ordered_json to_json(const Options& o, const Log& log, const swayless:
       {"known_damping", io.known_damping ? nlohmann::ordered_json(*io.known_damping) : nlohmann::ordered_json(nullptr)},
       {"outlier_threshold", io.outlier_threshold},
       {"initial_trolley_velocity", io.initial_trolley_velocity},
+      {"latency_fit", to_string(io.latency_fit)},
+      {"latency", io.latency},
       {"window",
        io.window ? nlohmann::ordered_json{io.window->first, io.window->second} : nlohmann::ordered_json(nullptr)}};
-  j["log"] = {{"file", o.log},
-              {"rows", log.t.size()},
-              {"t_first", log.t.front()},
-              {"t_last", log.t.back()},
-              {"time_column", log.time.name},
-              {log.angle ? "angle_column" : "relative_column", log.measured.name},
-              {"trolley_column", log.position.name},
-              {"length", o.length ? nlohmann::ordered_json(*o.length) : nlohmann::ordered_json(nullptr)}};
+  j["log"] = {
+      {"file", o.log},
+      {"rows", log.t.size()},
+      {"t_first", log.t.front()},
+      {"t_last", log.t.back()},
+      {"time_column", log.time.name},
+      {log.angle ? "angle_column" : "relative_column", log.measured.name},
+      {"trolley_column",
+       o.command_velocity ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(log.position.name)},
+      {"command",
+       o.command_velocity
+           ? nlohmann::ordered_json{{"velocity", *o.command_velocity},
+                                    {"start", o.command_start},
+                                    {"stop", num(o.command_stop.value_or(std::numeric_limits<double>::quiet_NaN()))}}
+           : nlohmann::ordered_json(nullptr)},
+      {"clock_column", o.clock ? nlohmann::ordered_json(log.clock.name) : nlohmann::ordered_json(nullptr)},
+      {"repeated_rows", log.repeated},
+      {"clock_offset", log.clock_offset},
+      {"length", o.length ? nlohmann::ordered_json(*o.length) : nlohmann::ordered_json(nullptr)}};
   j["plot"] = o.plot ? nlohmann::ordered_json(*o.plot) : nlohmann::ordered_json(nullptr);
   return j;
 }
@@ -436,6 +513,14 @@ void print_report(const nlohmann::ordered_json& j) {
     else
       s << "  initial swing: " << value("initial_swing", 3) << " mm (r = " << value("initial_position", 3)
         << " mm, r' = " << value("initial_velocity", 3) << " mm/s at the first fitted sample)\n";
+    if (j["latency_estimated"].get<bool>())
+      s << "  latency = " << show_number(std::round(1e4 * j["latency"].get<double>()) / 10) << " +- "
+        << show_number(std::round(1e4 * j["latency_std"].get<double>()) / 10)
+        << " ms (estimated: the swing sees the trolley this late)\n";
+    else if (j["latency"].get<double>() > 0)
+      s << "  latency = " << show_number(1e3 * j["latency"].get<double>()) << " ms (declared)\n";
+    else if (opt["latency_fit"].get<std::string>() != "declared")
+      s << "  latency: none kept (the estimate did not lower the cost significantly)\n";
   }
   s << "  noise std = " << value("noise_std", 4) << " (residual rms " << value("residual_rms", 4) << "), "
     << j["samples"].get<std::size_t>() << " samples fitted, " << j["outliers"].get<std::size_t>() << " outliers, "
@@ -585,7 +670,27 @@ int main(int argc, char** argv) {
   CLI::Option* length = app.add_option("--length", o.length, "pendulum length, mm, for --angle")->check(non_empty);
   angle->excludes(relative)->needs(length);
   length->needs(angle);
-  app.add_option("--trolley", o.trolley, "column of the trolley position, mm (name or index)")->capture_default_str();
+  CLI::Option* trolley = app.add_option("--trolley", o.trolley, "column of the trolley position, mm (name or index)")
+                             ->capture_default_str();
+  CLI::Option* command =
+      app.add_option("--command-velocity", o.command_velocity,
+                     "no trolley column: the trolley as commanded, V mm/s from --command-start to --command-stop")
+          ->check(non_empty)
+          ->excludes(trolley);
+  app.add_option("--command-start", o.command_start, "s: when the commanded velocity starts (default 0)")
+      ->check(non_empty)
+      ->needs(command);
+  app.add_option("--command-stop", o.command_stop, "s: when the commanded velocity returns to 0 (default: never)")
+      ->check(non_empty)
+      ->needs(command);
+  app.add_option("--clock", o.clock,
+                 "the controller's clock column: --time is the sensor's own stamp, repeated samples are dropped and "
+                 "the sensor's times moved onto this clock");
+  app.add_option("--latency-fit", o.latency_fit,
+                 "the drive's latency: declared (--latency), estimated, automatic (estimated and kept where the log "
+                 "shows it; the default with --command-velocity, else declared)")
+      ->check(CLI::IsMember({"declared", "estimated", "automatic"}));
+  app.add_option("--latency", o.latency, "s: the drive's latency, declared (default 0)")->check(non_empty);
   app.add_option("--window", o.window, "fit only the samples with T0 <= t <= T1 (T0,T1 in s)");
   app.add_option("--damping", o.damping,
                  "where the damping acts: absolute (air drag, the paper's eq. 15), relative (rope, hook, pivot "

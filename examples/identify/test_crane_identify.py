@@ -342,6 +342,33 @@ def part_format():
     p = run(path("still.csv"), "--initial-state", "rest")
     check(p.returncode == 3 and "verdict" in p.stdout, "still log report: exit 3 with a verdict")
 
+    # the trolley as commanded (no trolley column) and a sensor on its own clock: scenario B's
+    # step, the sensor's stamps 5 s ahead of the controller's ticks, each sample read twice
+    y = noisy(B_TRUE, 0.3, 0.0, 13)
+    with_trolley = json_run(write_log(path("b_ref.csv"), TIMES, y, B_TROLLEY), *B_ARGS)
+    with open(path("b_command.csv"), "w") as f:
+        f.write("tick,stamp,swing\n")
+        for t, yy in zip(TIMES, y):
+            for late in (0.0, 0.002):  # the tick that reads the sample, and the next one
+                f.write(f"{t + late!r},{t + 5.0!r},{yy!r}\n")
+    cmd = ("--time", "stamp", "--clock", "tick", "--relative", "swing", "--command-velocity", repr(B.speed),
+           "--command-start", repr(B.t_start), "--latency-fit", "declared")
+    d = json_run(path("b_command.csv"), *cmd, *B_ARGS)
+    check(d is not None and d["log"]["repeated_rows"] == len(TIMES) and abs(d["log"]["clock_offset"] - 5.0) < 1e-9
+          and d["samples"] == len(TIMES) and abs(d["wn"] - with_trolley["wn"]) <= 1e-9 * with_trolley["wn"],
+          f"commanded trolley and two clocks: {d and (d['log'], d['wn'])} vs wn {with_trolley['wn']}")
+    # the drive executing 30 ms late: the command 30 ms before the motion the log saw
+    late = ("--command-start", repr(B.t_start - 0.03))
+    ignored = json_run(path("b_command.csv"), *cmd[:-4], *late, "--latency-fit", "declared", *B_ARGS)
+    d = json_run(path("b_command.csv"), *cmd[:-4], *late, *B_ARGS)  # automatic with a command
+    check(d is not None and d["latency_estimated"] and abs(d["latency"] - 0.03) <= 3 * d["latency_std"]
+          and abs(d["wn"] - B.wn) <= 3 * d["wn_std"] and abs(ignored["wn"] / B.wn - 1) > 0.01
+          and d["options"]["latency_fit"] == "automatic",
+          f"a 30 ms drive latency: estimated {d and (d['latency'], d['latency_std'], d['wn'], d['wn_std'])}, "
+          f"ignored wn {ignored and ignored['wn']}")
+    p = run(path("b_command.csv"), *cmd[:-4], *late, *B_ARGS)
+    check(p.returncode == 0 and "latency = " in p.stdout and "estimated" in p.stdout, "report: the latency")
+
 
 def part_errors():
     good = write_log(path("good.csv"), TIMES, noisy(A_TRUE, 0.5, 0, 3), A_TROLLEY)
@@ -380,6 +407,11 @@ def part_errors():
         ((good, "--relative", "relative", "--angle", "relative", "--length", "5"), ["--relative", "--angle"]),
         ((good, "--angle", "relative", "--length", "-3"), ["--length", "-3"]),
         ((good, "--outlier-threshold", "inf"), ["--outlier-threshold", "inf"]),
+        ((good, "--command-velocity", "150", "--trolley", "trolley"), ["--command-velocity", "--trolley"]),
+        ((good, "--command-start", "0.1"), ["--command-start", "--command-velocity"]),
+        ((good, "--latency", "-0.01"), ["--latency", "-0.01"]),
+        ((good, "--latency-fit", "bogus"), ["--latency-fit", "bogus"]),
+        ((good, "--clock", "nosuch"), ["--clock", "nosuch"]),
         ((good, "--no-such-flag"), ["--no-such-flag"]),
         ((), ["LOG"]),
     ]

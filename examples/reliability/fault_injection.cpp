@@ -12,7 +12,10 @@
 // shaper's Scalar (float or double) and its faults: white noise (0-1 mm),
 // glitches (0-2 % of the samples, +-20 mm), 5 % dropped frames, marker-loss
 // bursts (up to 100 ms, 0.5 per second), timestamp jitter (a spread of 30 % of the frame
-// interval, i.e. ±15 %) and, in a third of the runs, total sensor loss from a random time on.
+// interval, i.e. ±15 %), in a third of the runs total sensor loss from a random time on, and
+// in a third (drawn apart: the other runs' draws are unchanged) a drive that executes every
+// command 0-80 ms late, the camera then reading the swing relative to the trolley (plus the
+// commanded position, as a host without an encoder adds it).
 // The controller ticks at the frame rate and passes NaN for a frame it did not
 // get; the drive follows the schedule's exact switch times once it is known (a
 // stepper with its own timer) and holds the command between ticks before that.
@@ -55,7 +58,7 @@ struct Tally {
   long runs = 0, finished_shaped = 0, finished_fallback = 0, stopped = 0;
   long commands = 0, non_finite = 0, outside_range = 0, nonzero_when_faulted = 0;
   long off_target = 0, not_at_rest = 0, late_stop = 0;
-  long runs_float = 0, runs_double = 0, runs_sensor_loss = 0;
+  long runs_float = 0, runs_double = 0, runs_sensor_loss = 0, runs_drive_latency = 0;
   double worst_target_error = 0;  // mm, completed moves
   double worst_stop_latency = 0;  // s past the documented bound's start (last usable sample or window end)
   std::map<std::string, long> reasons;
@@ -70,6 +73,7 @@ struct Tally {
 struct Faults {
   double noise = 0, glitch_fraction = 0, drop_fraction = 0.05, burst_rate = 0.5, burst_max = 0.1, jitter = 0.3;
   double sensor_loss_at = -1;  // s; < 0: none
+  double drive_latency = 0;    // s the drive executes every command late
 };
 
 // A copy of the plant's kind and parameters, from rest.
@@ -125,32 +129,78 @@ void run_one(Plant plant, double distance, const Faults& f, double rate, std::mt
 
   double last_usable = 0, fault_time = -1, command = 0;
   const double t_end_limit = 60;
+  // the drive executes every command f.drive_latency late: the commands it has not yet
+  // executed, and the one it executes now
+  const double late = f.drive_latency;
+  std::vector<std::pair<double, double>> pending;
+  double acting = 0;
+  const auto advance_held = [&](double to) {
+    std::size_t i = 0;
+    for (; i < pending.size() && pending[i].first <= to; ++i) {
+      if (pending[i].first > plant.time()) plant.advance(pending[i].first - plant.time(), acting);
+      acting = pending[i].second;
+    }
+    pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(i));
+    if (to > plant.time()) plant.advance(to - plant.time(), acting);
+  };
+  // after the lock: the schedule, each level from its own switch time (a level read at
+  // (switch + late) - late could fall an ulp before the switch, on the old level)
+  const auto advance_late = [&](double to) {
+    while (plant.time() < to) {
+      const double s = plant.time();
+      double end = to;
+      Scalar level_at = static_cast<Scalar>(s - late);
+      for (const auto v : shaper.switch_times()) {
+        const double executed = static_cast<double>(v) + late;
+        if (executed <= s) {
+          level_at = v;
+        } else {
+          end = std::min(end, executed);
+          break;
+        }
+      }
+      if (!(end > s)) break;
+      plant.advance(end - s, static_cast<double>(shaper.velocity_at(level_at)));
+    }
+  };
   for (long k = 0;; ++k) {
     // frame k is captured at a jittered time with an exact time stamp
     const double t = k == 0 ? 0.0 : (static_cast<double>(k) + f.jitter * (unit(rng) - 0.5)) * h;
     if (k > 0) {
-      if (shaper.phase() == ShaperPhase::shaping || shaper.phase() == ShaperPhase::finished)
+      const bool scheduled = shaper.phase() == ShaperPhase::shaping || shaper.phase() == ShaperPhase::finished;
+      if (scheduled && late > 0)
+        advance_late(t);
+      else if (scheduled)
         advance_along(plant, t, shaper.switch_times(),
                       [&](double s) { return static_cast<double>(shaper.velocity_at(static_cast<Scalar>(s))); });
+      else if (late > 0)
+        advance_held(t);
       else
         plant.advance(t - plant.time(), command);
     }
     bool have = k == 0 || (unit(rng) >= f.drop_fraction && !in_burst(t));
     if (f.sensor_loss_at >= 0 && t >= f.sensor_loss_at) have = false;
-    double x = plant.payload_position() + f.noise * gauss(rng);
+    double x = (late > 0 ? plant.relative_position() +
+                               static_cast<double>(shaper.commanded_trolley_position(static_cast<Scalar>(t)))
+                         : plant.payload_position()) +
+               f.noise * gauss(rng);
     if (unit(rng) < f.glitch_fraction) x += unit(rng) < 0.5 ? -20 : 20;
     if (!have) x = std::nan("");
     const ShaperCommand<Scalar> c = shaper.update(static_cast<Scalar>(t), static_cast<Scalar>(x));
     check(c);
     if (have && shaper.phase() != ShaperPhase::faulted) last_usable = t;
     command = static_cast<double>(c.velocity);
+    if (late > 0) pending.emplace_back(t + late, command);
     if (c.phase == ShaperPhase::faulted) {
       fault_time = t;
       break;
     }
     if (c.phase == ShaperPhase::finished) {
-      advance_along(plant, static_cast<double>(shaper.switch_times().back()), shaper.switch_times(),
-                    [&](double s) { return static_cast<double>(shaper.velocity_at(static_cast<Scalar>(s))); });
+      if (late > 0)
+        advance_late(static_cast<double>(shaper.switch_times().back()) + late);
+      else
+        advance_along(plant, static_cast<double>(shaper.switch_times().back()), shaper.switch_times(),
+                      [&](double s) { return static_cast<double>(shaper.velocity_at(static_cast<Scalar>(s))); });
       break;
     }
     if (t > t_end_limit) break;  // neither finished nor faulted: counted below as not at rest
@@ -257,6 +307,14 @@ int main(int argc, char** argv) {
       ++tally.runs_sensor_loss;
     }
     const bool use_float = unit(rng) < 0.5, pendulum = unit(rng) < 0.5;
+    {  // the drive's latency, from a generator of its own (the draws above and in run_one unchanged)
+      std::seed_seq late_seq{o.seed, static_cast<std::uint64_t>(i), std::uint64_t{0x1a7e}};
+      std::mt19937_64 late_rng(late_seq);
+      if (unit(late_rng) < 1.0 / 3) {
+        f.drive_latency = 0.08 * unit(late_rng);
+        ++tally.runs_drive_latency;
+      }
+    }
     (use_float ? tally.runs_float : tally.runs_double)++;
     if (pendulum) {
       if (use_float)
@@ -281,6 +339,7 @@ int main(int argc, char** argv) {
   j["runs_float"] = tally.runs_float;
   j["runs_double"] = tally.runs_double;
   j["runs_with_sensor_loss"] = tally.runs_sensor_loss;
+  j["runs_with_drive_latency"] = tally.runs_drive_latency;
   j["commands_checked"] = tally.commands;
   j["outcome"] = {{"completed_shaped", tally.finished_shaped},
                   {"completed_fallback", tally.finished_fallback},
@@ -307,8 +366,8 @@ int main(int argc, char** argv) {
     std::cout << j.dump(2) << "\n";
   } else {
     std::cout << "fault injection: " << tally.runs << " maneuvers (" << tally.runs_float << " float, "
-              << tally.runs_double << " double; " << tally.runs_sensor_loss << " with total sensor loss), "
-              << tally.commands << " commands checked\n";
+              << tally.runs_double << " double; " << tally.runs_sensor_loss << " with total sensor loss, "
+              << tally.runs_drive_latency << " with a late drive), " << tally.commands << " commands checked\n";
     std::cout << "  completed shaped:      " << tally.finished_shaped
               << "\n  completed on fallback: " << tally.finished_fallback
               << "\n  stopped:               " << tally.stopped << "\n";

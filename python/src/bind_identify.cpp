@@ -83,6 +83,7 @@ std::string identify_repr(const IdResult& r) {
          (r.damping_clamped ? ", damping_clamped=True" : "") +
          (r.input_damping_estimated ? ", input_damping=" + fmt(r.input_damping) + " +- " + fmt(r.input_damping_std)
                                     : "") +
+         (r.latency != 0 || r.latency_estimated ? ", latency=" + fmt(r.latency) + " +- " + fmt(r.latency_std) : "") +
          ", status='" + swayless::to_string(r.status) + "')";
 }
 
@@ -172,6 +173,16 @@ second_mode_share : {'chain', 'free'}, default 'chain'
     The two-mode model's Gamma1: 'chain' fixes it by the two frequencies,
     Gamma1 = w2^2 / (w2^2 - w1^2) (the payload at the end of hook and rope: right
     after a velocity step its jerk is 0); 'free' fits it (a marker elsewhere).
+latency : float, default 0.0
+    s, >= 0: the swing sees the trolley column this late (a drive that executes
+    each command late, the trolley given as commanded).
+latency_fit : {'declared', 'estimated', 'automatic'}, default 'declared'
+    'declared' uses `latency`; 'estimated' fits it in [0, max_latency] (a profile
+    of the fit's cost; wn_std and zeta_std include its uncertainty); 'automatic'
+    keeps the estimate only where it lowers the cost by more than chi-square(1)
+    at 0.1 % of the noise variance, else `latency`.
+max_latency : float, default 0.15
+    s, in [0.001, 10]: the estimated latency's range.
 
 Returns
 -------
@@ -340,6 +351,13 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       member("second_mode_statistic", &IdResult::second_mode_statistic,
              "second_mode='automatic': (wn two - wn one)^2 / (var two - var one), chi-square with 1 dof"),
       member("second_mode_p_value", &IdResult::second_mode_p_value, "its p-value (NaN: not tested)"),
+      member("latency", &IdResult::latency, "the input's dead time the result was fitted with, s"),
+      member("latency_std", &IdResult::latency_std, "its standard deviation, s (0: declared)"),
+      member("latency_estimated", &IdResult::latency_estimated,
+             "the estimated latency is the result (latency_fit='estimated', or kept by 'automatic')"),
+      member("latency_statistic", &IdResult::latency_statistic,
+             "latency_fit='automatic': the cost the estimated latency removes, in noise variances (kept above "
+             "10.83); NaN: not tried"),
       computed(
           "status", [](const IdResult& r) { return std::string(swayless::to_string(r.status)); },
           [](IdResult& r, const py::handle& h) { r.status = parse_status(h); },
@@ -364,7 +382,8 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       [](const ArrayLike& t_obj, const ArrayLike& relative_obj, const ArrayLike& trolley_obj, const py::object& damping,
          const py::object& initial_state, bool offset_known, bool scale_known, std::optional<double> known_damping,
          double initial_trolley_velocity, std::optional<std::pair<double, double>> window, int max_iterations,
-         double outlier_threshold, const py::object& second_mode, const py::object& second_mode_share) {
+         double outlier_threshold, const py::object& second_mode, const py::object& second_mode_share, double latency,
+         const py::object& latency_fit, double max_latency) {
         const DoubleArray t_arr = vector_arg(t_obj.obj, "t");
         const std::vector<double> t(t_arr.data(), t_arr.data() + t_arr.shape(0));
         const std::vector<double> relative = log_array(relative_obj, "relative", &t_arr, "t");
@@ -375,6 +394,9 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
         o.outlier_threshold = outlier_threshold;
         o.second_mode = parse_second_mode(second_mode);
         o.second_mode_share = parse_second_mode_share(second_mode_share);
+        o.latency = latency;
+        o.latency_fit = parse_latency_fit(latency_fit);
+        o.max_latency = max_latency;
         py::gil_scoped_release release;
         // validates the rest; std::invalid_argument -> ValueError
         return swayless::identify(t, relative, trolley, o);
@@ -387,7 +409,10 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       py::arg("window") = py::none(), py::arg("max_iterations") = defaults.max_iterations,
       py::arg("outlier_threshold") = defaults.outlier_threshold,
       py::arg("second_mode") = py::str(swayless::to_string(defaults.second_mode)),
-      py::arg("second_mode_share") = py::str(swayless::to_string(defaults.second_mode_share)), identify_doc);
+      py::arg("second_mode_share") = py::str(swayless::to_string(defaults.second_mode_share)),
+      py::arg("latency") = defaults.latency,
+      py::arg("latency_fit") = py::str(swayless::to_string(defaults.latency_fit)),
+      py::arg("max_latency") = defaults.max_latency, identify_doc);
 
   // ---- identify_cramer_rao_bound() ------------------------------------------------------
   m.def(

@@ -169,6 +169,17 @@ command_latency : float, default 0.0
     s from a sample to the drive executing a command sent then (the host's
     cycle, the serial line, the drive's own buffer): the rest of the move is
     designed with no switch earlier than the lock plus this. >= 0.
+latency : float, default 0.0
+    s, >= 0: the drive's latency (the swing sees the trolley's motion this late:
+    a drive that executes each command late), as declared.
+latency_fit : {"declared", "estimated", "automatic"} or None, default None
+    None: the preset's ("automatic" by default, "declared" for preset="paper").
+    "automatic" estimates the latency in [0, max_latency] where the trolley is
+    not measured (no encoder fed) and keeps it where the log shows it (a
+    chi-square test at 0.1 %), else `latency`; "estimated" always estimates it;
+    "declared" uses `latency`.
+max_latency : float, default 0.15
+    s, in [0.001, 10]: the estimated latency's range.
 
 Raises
 ------
@@ -456,6 +467,13 @@ RuntimeError
       .def_property_readonly(
           "command_latency", [](const Shaper& s) { return s.config().command_latency; },
           "s: no switch is scheduled earlier than the lock plus this")
+      .def_property_readonly(
+          "latency", [](const Shaper& s) { return s.config().latency; }, "s: the declared drive latency")
+      .def_property_readonly(
+          "latency_fit", [](const Shaper& s) { return std::string(swayless::to_string(s.config().latency_fit)); },
+          "'declared', 'estimated' or 'automatic': how the fit treats the drive's latency")
+      .def_property_readonly(
+          "max_latency", [](const Shaper& s) { return s.config().max_latency; }, "s: the estimated latency's range")
       .def_property_readonly(
           "first_ramp_time", [](const Shaper& s) { return s.first_ramp_time(); },
           "s the first step ramps over (0 for an ideal drive)")

@@ -63,6 +63,9 @@ swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
   c.target_residual = k.target_residual;
   c.trial_spacing = k.trial_spacing;
   if (!k.damping_fit.is_none()) c.damping_fit = parse_damping_fit(k.damping_fit);
+  c.latency = k.latency;
+  if (!k.latency_fit.is_none()) c.latency_fit = parse_latency_fit(k.latency_fit);
+  c.max_latency = k.max_latency;
   return c;
 }
 

@@ -499,6 +499,10 @@ inline swayless::SecondMode parse_second_mode(const py::handle& h) {
 inline swayless::SecondModeShare parse_second_mode_share(const py::handle& h) {
   return parse_enum<swayless::SecondModeShare>(h, "second_mode_share");
 }
+/// "declared", "estimated" or "automatic" (strings only). @throws TypeError / ValueError
+inline swayless::LatencyFit parse_latency_fit(const py::handle& h) {
+  return parse_enum<swayless::LatencyFit>(h, "latency_fit");
+}
 /// "refined" or "pointwise" (strings only). @throws TypeError / ValueError
 swayless::EstimatorKind parse_estimator(const py::handle& h);
 
@@ -542,7 +546,10 @@ struct ShaperKwargs {
   py::object lock_timing;  ///< None: 'window' if a window is given, else 'adaptive'
   double target_residual, trial_spacing;
   py::object damping_fit;  ///< None: the preset's ('declared' when damping is given)
-  py::object preset;       ///< 'default' (ShaperConfig{}) or 'paper' (ShaperConfig::paper())
+  double latency;
+  py::object latency_fit;  ///< None: the preset's
+  double max_latency;
+  py::object preset;  ///< 'default' (ShaperConfig{}) or 'paper' (ShaperConfig::paper())
 };
 
 /// The pybind11 arguments of ShaperKwargs, in its order, with ShaperConfig<double>'s
@@ -566,7 +573,8 @@ inline auto shaper_kwargs_args(const py::object& capacity_default, const py::obj
       py::arg("second_mode_share") = py::str(swayless::to_string(d.second_mode_share)),
       py::arg("command_latency") = d.command_latency, py::arg("lock_timing") = py::none(),
       py::arg("target_residual") = d.target_residual, py::arg("trial_spacing") = d.trial_spacing,
-      py::arg("damping_fit") = py::none(), py::arg("preset") = py::str("default"));
+      py::arg("damping_fit") = py::none(), py::arg("latency") = d.latency, py::arg("latency_fit") = py::none(),
+      py::arg("max_latency") = d.max_latency, py::arg("preset") = py::str("default"));
 }
 
 /// f(head..., ShaperKwargs) as a function of (head..., the ShaperKwargs fields),
@@ -583,7 +591,7 @@ auto taking_shaper_kwargs(F f) {
           double pre_roll, const py::object& initial_state, bool scale_known, double sharp_first_ramp_up_to,
           const py::object& second_mode, const py::object& second_mode_share, double command_latency,
           const py::object& lock_timing, double target_residual, double trial_spacing, const py::object& damping_fit,
-          const py::object& preset) {
+          double latency, const py::object& latency_fit, double max_latency, const py::object& preset) {
         return f(std::forward<Head>(head)..., ShaperKwargs{K,
                                                            v_max,
                                                            distance,
@@ -612,6 +620,9 @@ auto taking_shaper_kwargs(F f) {
                                                            target_residual,
                                                            trial_spacing,
                                                            damping_fit,
+                                                           latency,
+                                                           latency_fit,
+                                                           max_latency,
                                                            preset});
       };
 }

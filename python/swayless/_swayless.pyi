@@ -21,6 +21,7 @@ _IdentifyDampingName = Literal["auto", "estimate", "absolute", "relative", "midp
 _InitialStatePolicyName = Literal["rest", "estimate", "detect"]
 _InitialStateName = Literal["rest", "estimate", "detect"]
 _SecondModeName = Literal["off", "on", "automatic"]
+_LatencyFitName = Literal["declared", "estimated", "automatic"]
 
 class _IntEnum:
     name: str
@@ -394,6 +395,14 @@ class IdentifyResult(_Value):
     @property
     def second_mode_p_value(self) -> float: ...
     @property
+    def latency(self) -> float: ...
+    @property
+    def latency_std(self) -> float: ...
+    @property
+    def latency_estimated(self) -> bool: ...
+    @property
+    def latency_statistic(self) -> float: ...
+    @property
     def status(self) -> Literal["ok", "no_excitation", "not_converged", "damping_out_of_range", "too_short"]: ...
     @property
     def ok(self) -> bool: ...
@@ -416,6 +425,9 @@ def identify(
     outlier_threshold: float = 0.0,
     second_mode: _SecondModeName = "off",
     second_mode_share: Literal["chain", "free"] = "chain",
+    latency: float = 0.0,
+    latency_fit: _LatencyFitName = "declared",
+    max_latency: float = 0.15,
 ) -> IdentifyResult: ...
 def identify_cramer_rao_bound(
     t: npt.ArrayLike,
@@ -592,6 +604,9 @@ class Shaper:
         target_residual: float = 0.001,
         trial_spacing: float = 0.1,
         damping_fit: Optional[Literal["declared", "estimated", "automatic"]] = None,
+        latency: float = 0.0,
+        latency_fit: Optional[_LatencyFitName] = None,
+        max_latency: float = 0.15,
         preset: Literal["default", "paper"] = "default",
     ) -> None: ...
     def listen(self, t: float, x: float, trolley: Optional[float] = None) -> Tuple[float, ShaperPhase]: ...
@@ -687,6 +702,12 @@ class Shaper:
     def second_mode_share(self) -> Literal["chain", "free"]: ...
     @property
     def command_latency(self) -> float: ...
+    @property
+    def latency(self) -> float: ...
+    @property
+    def latency_fit(self) -> _LatencyFitName: ...
+    @property
+    def max_latency(self) -> float: ...
     @property
     def first_ramp_time(self) -> float: ...
 
@@ -832,6 +853,9 @@ def simulate_maneuver(
     target_residual: float = 0.001,
     trial_spacing: float = 0.1,
     damping_fit: Optional[Literal["declared", "estimated", "automatic"]] = None,
+    latency: float = 0.0,
+    latency_fit: Optional[_LatencyFitName] = None,
+    max_latency: float = 0.15,
     preset: Literal["default", "paper"] = "default",
 ) -> ManeuverResult: ...
 def residual_amplitude(

@@ -235,7 +235,8 @@ def test_signatures_are_introspectable():
         "offset_known", "capacity", "outlier_threshold", "max_relative_std", "sample_timeout",
         "max_consecutive_rejected", "identification_travel_limit", "drive_acceleration", "damping", "pre_roll",
         "initial_state", "scale_known", "sharp_first_ramp_up_to", "second_mode", "second_mode_share", "command_latency",
-        "lock_timing", "target_residual", "trial_spacing", "damping_fit", "preset",
+        "lock_timing", "target_residual", "trial_spacing", "damping_fit", "latency", "latency_fit", "max_latency",
+        "preset",
     ]
     assert all(p.kind == p.KEYWORD_ONLY for p in sig.parameters.values())
     sm = inspect.signature(swayless.simulate_maneuver).parameters

@@ -252,6 +252,7 @@ FIELDS = {
     "input_damping_fraction", "input_damping_fraction_std", "unclamped_input_damping", "input_damping_estimated",
     "input_damping_clamped", "second_mode", "second_wn", "second_wn_std", "second_zeta", "first_mode_share",
     "first_mode_share_std", "share_from_frequencies", "second_mode_statistic", "second_mode_p_value",
+    "latency", "latency_std", "latency_estimated", "latency_statistic",
 }
 
 

@@ -15,7 +15,8 @@
 //     profile's distance is the requested one; steps add up and follow the sign.
 //  4  identify() on a random log (times with gaps, repeats and specials; any
 //     trolley motion; any options): only std::invalid_argument, and a valid
-//     result has ωn > 0, 0 ≤ ζ < 1 and finite, non-negative standard deviations.
+//     result has ωn > 0, 0 ≤ ζ < 1 and finite, non-negative standard deviations
+//     (an estimated latency: in [0, max_latency], its std finite and > 0).
 // Any other exception escapes and aborts; ASan/UBSan abort on memory errors / UB.
 
 #include <cmath>
@@ -520,8 +521,26 @@ void fuzz_identify(Input& in) {
   if (in.byte() % 4 == 0)
     o.window = std::make_pair(to_scalar<Scalar>(in.uniform(-1, 1)), to_scalar<Scalar>(in.uniform(-1, 2)));
   o.max_iterations = in.integer(0, 60);
+  // the input's latency (read last: older inputs decode as before)
+  switch (in.byte() % 8) {
+    case 1: o.latency = to_scalar<Scalar>(in.uniform(0, 0.2)); break;
+    case 2: o.latency_fit = LatencyFit::estimated; break;
+    case 3: o.latency_fit = LatencyFit::automatic; break;
+    case 4: o.latency = to_scalar<Scalar>(in.special()); break;
+    case 5:
+      o.latency_fit = LatencyFit::estimated;
+      o.max_latency = to_scalar<Scalar>(in.boolean() ? in.special() : in.log_uniform(1e-4, 20));
+      break;
+    case 6: o.latency_fit = static_cast<LatencyFit>(4); break;
+    default: break;
+  }
   try {
     const IdentifyResult<Scalar> r = identify(t, y, xi, o);
+    if (r.ok() && r.latency_estimated)
+      SWAYLESS_FUZZ_CHECK(r.latency >= Scalar(0) && r.latency <= o.max_latency &&
+                              std::isfinite(double(r.latency_std)) && r.latency_std > Scalar(0),
+                          "identify: estimated latency %.17g +- %.17g outside [0, %.17g]", double(r.latency),
+                          double(r.latency_std), double(o.max_latency));
     if (r.ok()) {
       SWAYLESS_FUZZ_CHECK(std::isfinite(double(r.wn)) && r.wn > Scalar(0), "identify: valid with wn %.17g",
                           double(r.wn));

@@ -172,6 +172,23 @@ ShaperConfig<Scalar> make_config(Input& in, int style, bool& measured_trolley, b
     if (c.capacity > 1024) c.capacity = 8 + c.capacity % (1024 - 8 + 1);
     const std::uint8_t policy = in.byte() % 4;
     c.late_lock = policy == 3 ? static_cast<LateLockPolicy>(7) : static_cast<LateLockPolicy>(policy);
+    // the drive's latency (read last: older inputs decode as before, the default automatic)
+    switch (in.byte() % 8) {
+      case 1: c.latency_fit = LatencyFit::declared; break;
+      case 2: c.latency_fit = LatencyFit::estimated; break;
+      case 3: c.latency = to_scalar<Scalar>(in.uniform(0, 0.2)); break;
+      case 4: c.latency = to_scalar<Scalar>(in.special()); break;
+      case 5: c.max_latency = to_scalar<Scalar>(in.boolean() ? in.special() : in.log_uniform(1e-4, 20)); break;
+      case 6: c.latency_fit = static_cast<LatencyFit>(5); break;
+      default: break;
+    }
+    // the latency's profile makes a trial about 20 one-mode fits: fewer trials on a
+    // smaller buffer keep a long identification within libFuzzer's 25 s under the
+    // sanitizers (the same paths)
+    if (c.latency_fit == LatencyFit::estimated || (c.latency_fit == LatencyFit::automatic && !measured_trolley)) {
+      if (c.capacity > 256) c.capacity = 8 + c.capacity % (256 - 8 + 1);
+      if (c.trial_spacing < Scalar(0.2)) c.trial_spacing = Scalar(0.2);
+    }
   }
   return c;
 }

@@ -87,6 +87,27 @@ struct EnumNames<SecondModeShare> {
   static constexpr std::size_t canonical = 2;
 };
 
+/// The dead time of the input (docs/identify.md, "The drive's latency"): the
+/// swing sees the trolley's motion `latency` s after the log's trolley column
+/// (a drive that executes each command late, the trolley known as commanded).
+enum class LatencyFit {
+  declared,   ///< the latency is IdentifyOptions::latency (0: the input as logged)
+  estimated,  ///< estimated in [0, max_latency] (a profile of the fit's cost)
+  /// estimated, and kept only where it lowers the cost by more than χ²₁ at
+  /// 0.1 % of the noise variance, else the declared latency
+  automatic,
+};
+
+template <>
+struct EnumNames<LatencyFit> {
+  static constexpr EnumName<LatencyFit> names[] = {
+      {LatencyFit::declared, "declared"},
+      {LatencyFit::estimated, "estimated"},
+      {LatencyFit::automatic, "automatic"},
+  };
+  static constexpr std::size_t canonical = 3;
+};
+
 template <typename Scalar>
 struct IdentifyOptions {
   DampingMechanism damping = DampingMechanism::midpoint;  ///< β; midpoint when not known (driven_mode.hpp)
@@ -113,12 +134,18 @@ struct IdentifyOptions {
   /// The two-mode model's share of the first mode: chain (its frequencies fix
   /// it: the payload of a hook-and-payload rig) or free (docs/identify.md).
   SecondModeShare second_mode_share = SecondModeShare::chain;
+  /// s, ≥ 0: the swing sees the trolley column delayed by this (LatencyFit::declared;
+  /// with automatic, the latency kept when the estimate is not significant).
+  Scalar latency = Scalar(0);
+  LatencyFit latency_fit = LatencyFit::declared;
+  /// s, > 0: the estimated latency's range [0, max_latency].
+  Scalar max_latency = Scalar(0.15);
 };
 
 /// The options' rules, reported: known ζ in [0, 1), a finite initial trolley
 /// velocity, an iteration limit in [1, 100000], a window with finite ends in
-/// increasing order, a finite outlier threshold, every enum one of its
-/// enumerators. `who` names the caller in the message.
+/// increasing order, a finite outlier threshold, a latency ≥ 0 and a latency
+/// range in [1 ms, 10 s], every enum one of its enumerators. `who` names the caller in the message.
 template <typename Scalar>
 validate::Status check(const IdentifyOptions<Scalar>& options, const char* who = "IdentifyOptions") {
   namespace check = validate::check;
@@ -128,6 +155,9 @@ validate::Status check(const IdentifyOptions<Scalar>& options, const char* who =
   if (!(s = check::one_of(who, "second_mode", options.second_mode))) return s;
   if (!(s = check::one_of(who, "damping", options.damping))) return s;
   if (!(s = check::one_of(who, "initial_state", options.initial_state))) return s;
+  if (!(s = check::one_of(who, "latency_fit", options.latency_fit))) return s;
+  if (!(s = check::nonnegative(who, "latency (s)", options.latency))) return s;
+  if (!(s = check::in_closed_range(who, "max_latency (s)", options.max_latency, Scalar(1e-3), Scalar(10)))) return s;
   if (options.known_damping && !(s = check::damping_ratio(who, "known damping ratio", *options.known_damping)))
     return s;
   if (!(s = check::finite(who, "initial_trolley_velocity", options.initial_trolley_velocity))) return s;

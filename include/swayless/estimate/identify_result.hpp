@@ -96,6 +96,15 @@ struct IdentifyResult {
   /// (docs/identify.md, "A second mode") and its χ²₁ p-value (NaN when the two-mode
   /// fit was not tried or failed).
   Scalar second_mode_statistic = nan, second_mode_p_value = nan;
+  /// The input's dead time the result was fitted with (s; IdentifyOptions::latency
+  /// where declared) and its std (0 where declared). latency_estimated: the
+  /// profile's estimate is the result (estimated, or kept by automatic); wn_std
+  /// and zeta_std then include the latency's uncertainty (docs/identify.md).
+  Scalar latency = 0, latency_std = 0;
+  bool latency_estimated = false;
+  /// LatencyFit::automatic: the cost the estimated latency removes, in noise
+  /// variances (kept above χ²₁ at 0.1 %, 10.83); NaN where not tried.
+  Scalar latency_statistic = nan;
   IdentifyStatus status = IdentifyStatus::not_converged;
   bool ok() const noexcept { return status == IdentifyStatus::ok; }
   [[deprecated("use ok()")]] bool valid() const noexcept { return ok(); }

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <optional>
 
 #include "swayless/common/statistics.hpp"
@@ -66,6 +67,151 @@ class ModeIdentifier {
   /// @param wn_hint an extra Levenberg–Marquardt start (e.g. the pointwise eq. 21 estimate)
   IdentifyResult<Scalar> fit(const IdentifyOptions<Scalar>& options,
                              std::optional<Scalar> wn_hint = std::nullopt) noexcept {
+    if (options.latency_fit == LatencyFit::declared) return fit_delayed(options, options.latency, wn_hint);
+    return fit_latency(options, wn_hint);
+  }
+
+  /// −2 ln(0.001) for one degree of freedom: LatencyFit::automatic keeps the
+  /// estimated latency where it lowers the cost by more than this many noise variances.
+  static constexpr double latency_detection_chi2 = 10.827566170662733;
+  /// The latency profile's grid: this many intervals over [0, max_latency] (30 ms
+  /// of the default 150: the profile is smooth, one minimum over a few tens of ms) ...
+  static constexpr int latency_grid_intervals = 5;
+  /// ... then golden-section steps in the best grid point's neighbourhood (its
+  /// two intervals shrink to 0.618^steps: 0.3 % of max_latency, 0.5 ms) ...
+  static constexpr int latency_golden_steps = 10;
+  /// ... and the curvature and the slopes of ω̂n, ζ̂ over ±this share of max_latency.
+  static constexpr double latency_step_share = 0.02;
+
+ private:
+  /// The fit with the input delayed by `latency` (fit_input() at 0).
+  IdentifyResult<Scalar> fit_delayed(const IdentifyOptions<Scalar>& options, Scalar latency,
+                                     std::optional<Scalar> wn_hint) noexcept {
+    if (!(latency > Scalar(0))) return fit_input(options, wn_hint);
+    buffers_.delay_input(latency, options.initial_trolley_velocity);
+    IdentifyResult<Scalar> r = fit_input(options, wn_hint);
+    buffers_.restore_input();
+    r.latency = latency;
+    return r;
+  }
+
+  /// LatencyFit::estimated / automatic (docs/identify.md, "The drive's
+  /// latency"): the latency τ by a profile of the one-mode fit's cost over [0,
+  /// max_latency] (a grid, then golden-section steps), the whole fit at τ̂; its
+  /// std from the profile's curvature, var τ̂ = 2 s² / c''(τ̂), and the fit's
+  /// stds widened by the slopes of the profile's ω̂n(τ), ζ̂(τ):
+  /// var ω̂n = var(ω̂n | τ̂) + (dω̂n/dτ)² var τ̂, the joint Fisher information's.
+  IdentifyResult<Scalar> fit_latency(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
+    using std::isfinite;
+    using std::sqrt;
+    constexpr Scalar inf = std::numeric_limits<Scalar>::infinity();
+    // the declared fit first: the result where the latency is not kept, and its
+    // outlier marks fix the samples every latency is judged on (each fit would
+    // reject its own, and a cost over fewer samples is lower)
+    IdentifyResult<Scalar> declared = fit_delayed(options, options.latency, wn_hint);
+    std::size_t first = 0, last = buffers_.n;
+    buffers_.window_range(options, first, last);
+    const std::size_t m = last - first;
+    const bool masked = options.outlier_threshold > Scalar(0) && declared.outliers > 0;
+    if (masked) buffers_.mask_rejected(first, m);
+    IdentifyOptions<Scalar> profile = options;
+    profile.second_mode = SecondMode::off;  // the whole fit at τ̂ decides on a second mode
+    profile.outlier_threshold = Scalar(0);
+    const Scalar range = options.max_latency;
+    std::optional<Scalar> hint = declared.ok() ? std::optional<Scalar>(declared.wn) : wn_hint;
+    const auto cost_at = [&](Scalar tau, IdentifyResult<Scalar>* out) {
+      const IdentifyResult<Scalar> r = fit_delayed(profile, tau, hint);
+      if (out) *out = r;
+      if (!r.ok()) return inf;
+      hint = r.wn;
+      return residual_cost(r);
+    };
+    constexpr int intervals = latency_grid_intervals;
+    Scalar best_tau = 0, best_cost = inf, cost_at_zero = inf;
+    for (int j = 0; j <= intervals; ++j) {
+      const Scalar tau = range * Scalar(j) / Scalar(intervals);
+      const Scalar c = cost_at(tau, nullptr);
+      if (j == 0) cost_at_zero = c;
+      if (c < best_cost) best_cost = c, best_tau = tau;
+    }
+    // golden section on the grid point's two intervals
+    const Scalar step = range / Scalar(intervals);
+    Scalar a = std::max(best_tau - step, Scalar(0)), b = std::min(best_tau + step, range);
+    const Scalar g = Scalar(0.6180339887498949);
+    Scalar c1 = b - g * (b - a), c2 = a + g * (b - a);
+    Scalar f1 = isfinite(best_cost) ? cost_at(c1, nullptr) : inf, f2 = isfinite(best_cost) ? cost_at(c2, nullptr) : inf;
+    for (int i = 0; i < latency_golden_steps && isfinite(best_cost); ++i) {
+      if (f1 <= f2) {
+        b = c2, c2 = c1, f2 = f1;
+        c1 = b - g * (b - a);
+        f1 = cost_at(c1, nullptr);
+      } else {
+        a = c1, c1 = c2, f1 = f2;
+        c2 = a + g * (b - a);
+        f2 = cost_at(c2, nullptr);
+      }
+    }
+    Scalar tau = f1 <= f2 ? c1 : c2;
+    if (!(std::min(f1, f2) <= best_cost)) tau = best_tau;
+    // the curvature and the slopes, centred where the range allows; the cost at the declared latency
+    const Scalar d = Scalar(latency_step_share) * range;
+    const Scalar centre = std::min(std::max(tau, d), range - d);
+    IdentifyResult<Scalar> lo, mid, hi;
+    const Scalar c_lo = isfinite(best_cost) ? cost_at(centre - d, &lo) : inf;
+    const Scalar c_hi = isfinite(best_cost) ? cost_at(centre + d, &hi) : inf;
+    const Scalar c_tau = isfinite(best_cost) ? cost_at(tau, &mid) : inf;
+    const Scalar c_mid = centre == tau ? c_tau : isfinite(best_cost) ? cost_at(centre, nullptr) : inf;
+    const Scalar c_declared = !(options.latency > Scalar(0)) ? cost_at_zero
+                              : isfinite(best_cost)         ? cost_at(options.latency, nullptr)
+                                                            : inf;
+    if (masked) buffers_.unmask_rejected(first, m);
+    const Scalar s2 = mid.ok() ? mid.noise_std * mid.noise_std : Scalar(0);
+    const Scalar curvature = (c_lo - Scalar(2) * c_mid + c_hi) / (d * d);
+    // a profile without curvature there does not determine the latency: the declared fit
+    if (!(curvature > Scalar(0) && isfinite(curvature) && s2 > Scalar(0))) return declared;
+    // automatic: kept where it lowers the cost significantly; a log the declared
+    // model fits to 1e-6 of its swing (a noise-free simulation) is not tested
+    const Scalar drop = isfinite(c_declared) ? (c_declared - c_tau) / s2 : inf;
+    declared.latency_statistic = drop;
+    // (and only against a valid declared fit: a latency that rescues a fit the
+    // declared input cannot make is one parameter too many for the log, as in the
+    // adaptive lock's first trials a few samples after the step)
+    if (options.latency_fit == LatencyFit::automatic &&
+        (!declared.ok() || !(drop > Scalar(latency_detection_chi2) && isfinite(drop)) ||
+         fitted_to_rounding(declared, first, m)))
+      return declared;
+    IdentifyResult<Scalar> r = fit_delayed(options, tau, hint);
+    if (!r.ok()) return declared;
+    const Scalar var_tau = Scalar(2) * s2 / curvature;
+    const bool slopes = lo.ok() && hi.ok();
+    const Scalar dwn = slopes ? (hi.wn - lo.wn) / (Scalar(2) * d) : Scalar(0);
+    const Scalar dzeta = slopes ? (hi.zeta - lo.zeta) / (Scalar(2) * d) : Scalar(0);
+    r.latency = tau;
+    r.latency_std = sqrt(var_tau);
+    r.latency_estimated = true;
+    r.latency_statistic = drop;
+    const auto widened = [var_tau](Scalar std, Scalar slope) {
+      return slope == Scalar(0) ? std : std::sqrt(std * std + slope * slope * var_tau);
+    };
+    r.wn_std = widened(r.wn_std, dwn);
+    r.unclamped_wn_std = widened(r.unclamped_wn_std, dwn);
+    r.zeta_std = widened(r.zeta_std, dzeta);
+    return r;
+  }
+
+  /// The fit leaves no noise a sensor has: its noise below 1e-6 of the largest |y| of the window
+  /// (a simulated, noise-free log; there any model error, an integrator's, would pass the test).
+  bool fitted_to_rounding(const IdentifyResult<Scalar>& r, std::size_t first, std::size_t m) const noexcept {
+    using std::abs;
+    using std::isfinite;
+    Scalar largest = 0;
+    for (std::size_t k = 0; k < m; ++k)
+      if (isfinite(buffers_.y[first + k])) largest = std::max(largest, Scalar(abs(buffers_.y[first + k])));
+    return r.noise_std <= std::max(Scalar(1e-6), Scalar(100) * std::numeric_limits<Scalar>::epsilon()) * largest;
+  }
+
+  /// fit() on the input as it stands (the latency applied or none).
+  IdentifyResult<Scalar> fit_input(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
     if (options.initial_state != InitialState::detect) {
       IdentifyResult<Scalar> r = fit_state(options, wn_hint);
       r.initial_state_estimated = options.initial_state == InitialState::estimate;
@@ -99,6 +245,7 @@ class ModeIdentifier {
     return whole_fits_decide(options, wn_hint, nullptr);
   }
 
+ public:
   /// −2 ln(0.001): the 99.9 % quantile of χ² with 2 degrees of freedom (the
   /// initial state's two parameters), InitialState::detect's threshold.
   static constexpr double swing_detection_chi2 = 13.815510557964274;

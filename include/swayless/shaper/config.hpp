@@ -221,6 +221,18 @@ struct ShaperConfig {
   /// chain, Γ1 = ω2² / (ω2² − ω1²), for the payload at the end of hook and rope
   /// (the camera on the payload); free, a fitted Γ1 (a marker elsewhere).
   SecondModeShare second_mode_share = SecondModeShare::chain;
+  /// The drive's latency, s: the swing sees the trolley's motion this late
+  /// (IdentifyOptions::latency_fit): a drive that executes each command late,
+  /// the trolley known as commanded. automatic (default) estimates it in [0,
+  /// max_latency] where the trolley is not measured and keeps it where the log
+  /// shows it (a χ²₁ test at 0.1 %), else `latency`; with an encoder fed the
+  /// input is the measured motion: `latency` as declared (estimated: always
+  /// estimated). A pure delay of every command moves the whole schedule alike,
+  /// so the schedule needs no change; the fit does (ω̂n −74 % at 45 ms undeclared
+  /// on docs/real_rigs.md's crane). ≥ 0; declared with `latency` 0: the paper's.
+  LatencyFit latency_fit = LatencyFit::automatic;
+  Scalar latency = Scalar(0);
+  Scalar max_latency = Scalar(0.15);  ///< s, in [1 ms, 10 s]: the estimated latency's range
 
   /// The paper's Algorithm 1 (its model, its window, its filter) with the
   /// refined fit: the defaults before the adaptive ones, kept so that the
@@ -234,6 +246,7 @@ struct ShaperConfig {
     c.damping = DampingMechanism::absolute;
     c.damping_fit = DampingFit::declared;
     c.initial_state = InitialState::rest;
+    c.latency_fit = LatencyFit::declared;
     return c;
   }
 };
@@ -269,6 +282,9 @@ IdentifyOptions<Scalar> identify_options(const ShaperConfig<Scalar>& c) {
   o.second_mode = c.second_mode;
   o.second_mode_share = c.second_mode_share;
   o.initial_state = c.initial_state;
+  o.latency_fit = c.latency_fit;
+  o.latency = c.latency;
+  o.max_latency = c.max_latency;
   return o;
 }
 
@@ -335,6 +351,10 @@ validate::Status check(const ShaperConfig<Scalar>& c) {
   if (!(s = validate::check::one_of(who, "estimator", c.estimator))) return s;
   if (!(s = validate::check::one_of(who, "late_lock", c.late_lock))) return s;
   if (!(s = validate::check::one_of(who, "damping_fit", c.damping_fit))) return s;
+  if (!(s = validate::check::one_of(who, "latency_fit", c.latency_fit))) return s;
+  if (!(s = validate::check::nonnegative(who, "latency (s)", c.latency))) return s;
+  if (!(s = validate::check::in_closed_range(who, "max_latency (s)", c.max_latency, Scalar(1e-3), Scalar(10))))
+    return s;
   if (window && c.initial_state == InitialState::estimate && !(c.pre_roll > Scalar(0)))
     return failed("pre_roll (s)",
                   std::string("be > 0 when initial_state is ") + to_string(c.initial_state) +

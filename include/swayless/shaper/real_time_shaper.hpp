@@ -460,7 +460,7 @@ class RealTimeShaper {
   /// LockTiming::adaptive: a one-mode fit of the samples so far; true if it is
   /// enough to lock on (AdaptiveLock::judge, lock_timing.hpp).
   bool trial_fit(Scalar s) noexcept {
-    IdentifyOptions<Scalar> o = identify_options(config_);
+    IdentifyOptions<Scalar> o = fit_options();
     o.second_mode = SecondMode::off;  // the lock's own fit decides on a second mode
     if (o.initial_state == InitialState::detect)
       o.initial_state = idle_history() ? InitialState::estimate : InitialState::rest;
@@ -480,6 +480,14 @@ class RealTimeShaper {
     return n > 1 ? (last_fit_time_ - first_fit_time_) / Scalar(n - 1) : Scalar(0);
   }
 
+  /// The driven-mode fit's options (identify_options()); LatencyFit::automatic
+  /// estimates the drive's latency only where the trolley is not measured.
+  IdentifyOptions<Scalar> fit_options() const noexcept {
+    IdentifyOptions<Scalar> o = identify_options(config_);
+    if (o.latency_fit == LatencyFit::automatic && trolley_measured_) o.latency_fit = LatencyFit::declared;
+    return o;
+  }
+
   /// Idle samples before the step: listened, or a pre-roll.
   bool idle_history() const noexcept { return listened_ || config_.pre_roll > Scalar(0); }
 
@@ -488,7 +496,7 @@ class RealTimeShaper {
   bool lock_driven_fit() noexcept {
     std::optional<Scalar> hint = hint_;
     if (!hint && candidate_.ok()) hint = candidate_.wn;
-    IdentifyOptions<Scalar> o = identify_options(config_);  // no idle samples: no swing to detect (trial_fit)
+    IdentifyOptions<Scalar> o = fit_options();  // no idle samples: no swing to detect (trial_fit)
     if (o.initial_state == InitialState::detect && !idle_history()) o.initial_state = InitialState::rest;
     IdentifyResult<Scalar> r = identifier_.fit(o, hint);
     // at a precision (or first-switch) lock the last trial was good enough: a full fit that fails

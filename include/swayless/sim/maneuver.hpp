@@ -34,6 +34,9 @@
 ///    ::command). After a fault the drive stops at its limit. The rig may swing
 ///    at the start (RigPlant::swing before the call). The swing left in each mode
 ///    is reported (ManeuverResult::mode_residual) next to the largest one.
+///    With `drive_latency` every knot of that motion comes that much later (a
+///    drive that executes each command late; a fault's stop too);
+///  - `quantisation`: the sensor's steps (the relative swing rounded to them).
 /// The plants of plant.hpp hold a velocity between steps: a declared
 /// drive_acceleration needs a RigPlant (std::invalid_argument otherwise).
 
@@ -90,6 +93,12 @@ struct ManeuverOptions {
   /// frame before t = listen and update() from the first frame at or after it,
   /// the step (≥ 0; 0: the first frame is the step, or the config's pre_roll).
   Scalar listen = Scalar(0);
+  /// s, ≥ 0: the drive executes every command this late (a RigPlant only; the
+  /// swing follows the delayed motion, the host knows the commanded one).
+  Scalar drive_latency = Scalar(0);
+  /// ≥ 0: the sensor's step (an angle encoder's: the relative swing rounded to
+  /// multiples of it before the noise; 0: none).
+  Scalar quantisation = Scalar(0);
 };
 
 template <typename Scalar>
@@ -135,6 +144,8 @@ validate::Status check(const ManeuverOptions<Scalar>& options, const char* who =
   if (!(s = check::nonnegative(who, "noise", options.noise))) return s;
   if (!(s = check::finite(who, "offset", options.offset))) return s;
   if (!(s = check::nonnegative(who, "listen (s)", options.listen))) return s;
+  if (!(s = check::nonnegative(who, "drive_latency (s)", options.drive_latency))) return s;
+  if (!(s = check::nonnegative(who, "quantisation", options.quantisation))) return s;
   if (!(s = check::in_closed_range(who, "outlier fraction", options.outlier_fraction, Scalar(0), Scalar(1)))) return s;
   if (!(s = check::finite(who, "outlier magnitude", options.outlier_magnitude))) return s;
   if (!isfinite(options.interval_jitter) || options.interval_jitter < Scalar(0) ||
@@ -166,8 +177,13 @@ class HeldVelocityDrive {
 
   explicit HeldVelocityDrive(Plant plant) : plant_(std::move(plant)) {}
 
-  /// @throws std::invalid_argument if the shaper declares a drive that ramps.
-  static void check(const ShaperConfig<Scalar>& config) {
+  /// @throws std::invalid_argument if the shaper declares a drive that ramps,
+  /// or the options a drive latency.
+  static void check(const ShaperConfig<Scalar>& config, const ManeuverOptions<Scalar>& options) {
+    if (options.drive_latency > Scalar(0))
+      throw std::invalid_argument("simulate_maneuver: this plant executes every command at once; the drive_latency " +
+                                  detail::show_number(static_cast<double>(options.drive_latency)) +
+                                  " s needs a RigPlant (sim/rig.hpp)");
     if (config.drive_acceleration)
       throw std::invalid_argument(
           "simulate_maneuver: this plant holds its velocity between steps; the declared drive_acceleration " +
@@ -227,7 +243,9 @@ class RigDrive {
   static constexpr bool trolley_is_commanded = false;
 
   /// @throws std::invalid_argument unless the rig is at t = 0 with its trolley at rest at 0.
-  explicit RigDrive(const RigPlant<Scalar>& plant) : rig_(plant.rig()), limit_(plant.drive_acceleration()) {
+  /// latency: s the drive executes every command late (ManeuverOptions::drive_latency).
+  RigDrive(const RigPlant<Scalar>& plant, Scalar latency)
+      : rig_(plant.rig()), limit_(plant.drive_acceleration()), latency_(latency) {
     if (!(rig_.time() == Scalar(0) && rig_.trolley_position() == Scalar(0) && rig_.trolley_velocity() == Scalar(0)))
       throw std::invalid_argument(
           "simulate_maneuver: the rig must start at t = 0 with its trolley at rest at 0 (got t = " +
@@ -236,7 +254,7 @@ class RigDrive {
           detail::show_number(static_cast<double>(rig_.trolley_velocity())) + ")");
   }
 
-  static void check(const ShaperConfig<Scalar>&) {}
+  static void check(const ShaperConfig<Scalar>&, const ManeuverOptions<Scalar>&) {}
 
   Scalar wn() const { return rig_.linearisation().natural_frequency(0); }
   Scalar time() const { return rig_.time(); }
@@ -249,7 +267,7 @@ class RigDrive {
   /// The shaper's phase changed at t: follow its new commands, or stop (a fault).
   void changed(const RealTimeShaper<Scalar>& shaper, Scalar t) {
     if (shaper.phase() == ShaperPhase::faulted)
-      motion_.command(t, Scalar(0), limit_);
+      motion_.command(t + latency_, Scalar(0), limit_);
     else
       follow(shaper);
   }
@@ -341,10 +359,19 @@ class RigDrive {
       for (const Scalar b : breaks) m.command(b, shaper.velocity_at(b), limit_);
       motion_ = std::move(m);
     }
+    if (latency_ > Scalar(0)) {  // every knot latency_ later (at rest until then)
+      std::vector<Scalar> times{Scalar(0)}, velocities{Scalar(0)};
+      for (std::size_t k = 0; k < motion_.times().size(); ++k) {
+        times.push_back(motion_.times()[k] + latency_);
+        velocities.push_back(motion_.velocities()[k]);
+      }
+      motion_ = PiecewiseLinearVelocity<Scalar>(std::move(times), std::move(velocities));
+    }
   }
 
   PendulumRig<Scalar> rig_;
   Scalar limit_;                   ///< the drive's acceleration limit (0: ideal)
+  Scalar latency_ = 0;             ///< s every command is executed late
   std::optional<Scalar> step_at_;  ///< when the drive executed the first step
   PiecewiseLinearVelocity<Scalar> motion_;
 };
@@ -358,7 +385,7 @@ ManeuverResult<Scalar> run_maneuver(Drive& drive, const ShaperConfig<Scalar>& co
   constexpr const char* who = "simulate_maneuver";
   validate::require(check(options, who), who, "options");
   RealTimeShaper<Scalar> shaper(config);
-  Drive::check(config);
+  Drive::check(config, options);
   observe_steps(options.observe, Scalar(5e-4), drive.wn());  // fail before the run
   const double longest_interval =
       (1.0 + static_cast<double>(options.interval_jitter)) / static_cast<double>(options.sample_rate);
@@ -414,14 +441,16 @@ ManeuverResult<Scalar> run_maneuver(Drive& drive, const ShaperConfig<Scalar>& co
       stamp = t + options.timestamp_jitter * Scalar(2.0 * unit(camera_rng) - 1.0);
     const bool lost = options.frame_drop > Scalar(0) && Scalar(unit(camera_rng)) < options.frame_drop;
     const Scalar trolley = drive.trolley_position();
+    Scalar relative = drive.relative_position();
+    if (options.quantisation > Scalar(0)) relative = options.quantisation * std::round(relative / options.quantisation);
     Scalar measured;
     if (options.encoder)
-      measured = drive.relative_position() + error + trolley;
-    else if (Drive::trolley_is_commanded && stamp == t)
+      measured = relative + error + trolley;
+    else if (Drive::trolley_is_commanded && stamp == t && !(options.quantisation > Scalar(0)))
       measured = drive.payload_position() + error;
     else  // the host adds the trolley position it commanded, at the stamp
-      measured = drive.relative_position() + error +
-                 (phase == ShaperPhase::identifying ? shaper.commanded_trolley_position(stamp) : trolley);
+      measured =
+          relative + error + (phase == ShaperPhase::identifying ? shaper.commanded_trolley_position(stamp) : trolley);
     if (lost) {
       measured = std::numeric_limits<Scalar>::quiet_NaN();
       ++r.dropped_frames;
@@ -504,7 +533,8 @@ ManeuverResult<Scalar> simulate_maneuver(Plant plant, const ShaperConfig<Scalar>
 template <typename Scalar>
 ManeuverResult<Scalar> simulate_maneuver(RigPlant<Scalar> plant, const ShaperConfig<Scalar>& config,
                                          const ManeuverOptions<Scalar>& options = {}) {
-  detail::RigDrive<Scalar> drive(plant);
+  validate::require(check(options), "simulate_maneuver", "options");
+  detail::RigDrive<Scalar> drive(plant, options.drive_latency);
   return detail::run_maneuver(drive, config, options);
 }
 

@@ -28,6 +28,8 @@ struct FitBuffers {
         t(capacity),
         y(capacity),
         xi(capacity),
+        delayed(capacity),
+        held(capacity),
         h(capacity),
         velocity(capacity),
         residual(capacity),
@@ -84,6 +86,43 @@ struct FitBuffers {
     n -= count;
   }
 
+  /// The input delayed by `latency` s (IdentifyOptions::latency): xi[k] becomes
+  /// the stored trolley column linearly interpolated at t[k] − latency (before the
+  /// first sample: at the trolley's velocity v0 then); restore_input() undoes
+  /// it. Between the stored samples the delayed input is linear again (the
+  /// model's input): a break of the trolley's motion is spread over one
+  /// interval with its impulse and its centroid kept, an error of the order
+  /// (ωn h)² of the response (docs/identify.md, "The drive's latency").
+  void delay_input(Scalar latency, Scalar v0) noexcept {
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const Scalar s = t[k] - latency;
+      if (!(s > t[0])) {
+        delayed[k] = xi[0] + v0 * (s - t[0]);
+        continue;
+      }
+      while (j + 1 < n && t[j + 1] < s) ++j;  // t[j] < s <= t[j + 1]
+      const Scalar f = (s - t[j]) / (t[j + 1] - t[j]);
+      delayed[k] = xi[j] + f * (xi[j + 1] - xi[j]);
+    }
+    xi.swap(delayed);
+  }
+  void restore_input() noexcept { xi.swap(delayed); }
+
+  /// The samples of the window [first, first + m) that the last fit's outlier
+  /// rejection dropped (keep[k] == 0) made input-only for the fits that follow
+  /// (their y held aside): fits on one set of samples, whatever each would
+  /// reject (the latency's profile compares their costs). unmask_rejected() undoes it.
+  void mask_rejected(std::size_t first, std::size_t m) noexcept {
+    for (std::size_t k = 0; k < m; ++k) {
+      held[k] = y[first + k];
+      if (!keep[k]) y[first + k] = std::numeric_limits<Scalar>::quiet_NaN();
+    }
+  }
+  void unmask_rejected(std::size_t first, std::size_t m) noexcept {
+    for (std::size_t k = 0; k < m; ++k) y[first + k] = held[k];
+  }
+
   /// The window's range [first, last) of the stored samples.
   void window_range(const IdentifyOptions<Scalar>& options, std::size_t& first, std::size_t& last) const noexcept {
     first = 0;
@@ -97,6 +136,8 @@ struct FitBuffers {
 
   std::size_t capacity = 0, n = 0;
   std::vector<Scalar> t, y, xi;
+  std::vector<Scalar> delayed;  ///< delay_input()'s other buffer (the stored column while delayed)
+  std::vector<Scalar> held;     ///< mask_rejected()'s copy of the window's y
   std::vector<Real> h, velocity, residual, scratch, exp_re, exp_im;
   std::vector<Real> modes;      ///< the two-mode fit's first-mode sweep, 9 per sample
   std::vector<Real> grid_rows;  ///< the two-mode grid's first-mode values, 3 per sample and ω1
