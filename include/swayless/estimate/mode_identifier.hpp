@@ -134,13 +134,17 @@ class ModeIdentifier {
       if (j == 0) cost_at_zero = c;
       if (c < best_cost) best_cost = c, best_tau = tau;
     }
+    if (!isfinite(best_cost)) {  // no fit at any latency
+      if (masked) buffers_.unmask_rejected(first, m);
+      return declared;
+    }
     // golden section on the grid point's two intervals
     const Scalar step = range / Scalar(intervals);
     Scalar a = std::max(best_tau - step, Scalar(0)), b = std::min(best_tau + step, range);
     const Scalar g = Scalar(0.6180339887498949);
     Scalar c1 = b - g * (b - a), c2 = a + g * (b - a);
-    Scalar f1 = isfinite(best_cost) ? cost_at(c1, nullptr) : inf, f2 = isfinite(best_cost) ? cost_at(c2, nullptr) : inf;
-    for (int i = 0; i < latency_golden_steps && isfinite(best_cost); ++i) {
+    Scalar f1 = cost_at(c1, nullptr), f2 = cost_at(c2, nullptr);
+    for (int i = 0; i < latency_golden_steps; ++i) {
       if (f1 <= f2) {
         b = c2, c2 = c1, f2 = f1;
         c1 = b - g * (b - a);
@@ -157,13 +161,9 @@ class ModeIdentifier {
     const Scalar d = Scalar(latency_step_share) * range;
     const Scalar centre = std::min(std::max(tau, d), range - d);
     IdentifyResult<Scalar> lo, mid, hi;
-    const Scalar c_lo = isfinite(best_cost) ? cost_at(centre - d, &lo) : inf;
-    const Scalar c_hi = isfinite(best_cost) ? cost_at(centre + d, &hi) : inf;
-    const Scalar c_tau = isfinite(best_cost) ? cost_at(tau, &mid) : inf;
-    const Scalar c_mid = centre == tau ? c_tau : isfinite(best_cost) ? cost_at(centre, nullptr) : inf;
-    const Scalar c_declared = !(options.latency > Scalar(0)) ? cost_at_zero
-                              : isfinite(best_cost)         ? cost_at(options.latency, nullptr)
-                                                            : inf;
+    const Scalar c_lo = cost_at(centre - d, &lo), c_hi = cost_at(centre + d, &hi), c_tau = cost_at(tau, &mid);
+    const Scalar c_mid = centre == tau ? c_tau : cost_at(centre, nullptr);
+    const Scalar c_declared = options.latency > Scalar(0) ? cost_at(options.latency, nullptr) : cost_at_zero;
     if (masked) buffers_.unmask_rejected(first, m);
     const Scalar s2 = mid.ok() ? mid.noise_std * mid.noise_std : Scalar(0);
     const Scalar curvature = (c_lo - Scalar(2) * c_mid + c_hi) / (d * d);
