@@ -394,7 +394,11 @@ namespace {
 ///  6: the logs of 5 with SecondModeShare::free (the test's fit is the result);
 ///  7: the logs of 0 with LatencyFit::automatic (the shaper's default where no
 ///     encoder is fed): the latency's profile runs and is declined on logs without one;
-///  8: the logs of 1 with LatencyFit::automatic.
+///  8: the logs of 1 with LatencyFit::automatic;
+///  9: the logs of 0 with SecondMode::automatic and SecondModeDecay::free (a fast
+///     transient tried and declined: its grid over ζ2 and the free ω2 range);
+/// 10: as 9 with LatencyFit::automatic: the transient at every latency of its
+///     profile (30 grid intervals), declined, then the one-mode profile.
 struct DrivenLogs {
   struct Log {
     std::vector<double> t, y, xi;
@@ -403,15 +407,17 @@ struct DrivenLogs {
   swayless::IdentifyOptions<double> options;
 
   static const DrivenLogs& get(int variant) {
-    static const DrivenLogs d[9] = {make(0),
-                                    make(1),
-                                    make(2),
-                                    with_second_mode(make(0), swayless::SecondMode::automatic),
-                                    with_second_mode(make(0), swayless::SecondMode::on),
-                                    make_rig(swayless::SecondModeShare::chain),
-                                    make_rig(swayless::SecondModeShare::free),
-                                    with_latency(make(0), swayless::LatencyFit::automatic),
-                                    with_latency(make(1), swayless::LatencyFit::automatic)};
+    static const DrivenLogs d[11] = {make(0),
+                                     make(1),
+                                     make(2),
+                                     with_second_mode(make(0), swayless::SecondMode::automatic),
+                                     with_second_mode(make(0), swayless::SecondMode::on),
+                                     make_rig(swayless::SecondModeShare::chain),
+                                     make_rig(swayless::SecondModeShare::free),
+                                     with_latency(make(0), swayless::LatencyFit::automatic),
+                                     with_latency(make(1), swayless::LatencyFit::automatic),
+                                     with_transient(make(0), swayless::LatencyFit::declared),
+                                     with_transient(make(0), swayless::LatencyFit::automatic)};
     return d[variant];
   }
   static DrivenLogs make_rig(swayless::SecondModeShare share) {
@@ -443,6 +449,12 @@ struct DrivenLogs {
     return d;
   }
   static DrivenLogs with_latency(DrivenLogs d, swayless::LatencyFit f) {
+    d.options.latency_fit = f;
+    return d;
+  }
+  static DrivenLogs with_transient(DrivenLogs d, swayless::LatencyFit f) {
+    d.options.second_mode = swayless::SecondMode::automatic;
+    d.options.second_mode_decay = swayless::SecondModeDecay::free;
     d.options.latency_fit = f;
     return d;
   }
@@ -547,7 +559,7 @@ void refine_identify(benchmark::State& state) {
   state.counters["samples"] = static_cast<double>(r.samples);
   state.counters["second_mode"] = r.second_mode;
 }
-BENCHMARK(refine_identify)->ArgName("case")->DenseRange(0, 8)->Unit(benchmark::kMicrosecond)->Apply(common);
+BENCHMARK(refine_identify)->ArgName("case")->DenseRange(0, 10)->Unit(benchmark::kMicrosecond)->Apply(common);
 
 /// identify(): the offline call on the same logs (validation, copies, no hint).
 void identify_log(benchmark::State& state) {

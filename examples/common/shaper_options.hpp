@@ -13,7 +13,7 @@
 ///     --drive-accel MM_S2  --damping absolute|relative|midpoint  --pre-roll S
 ///     --initial-state rest|estimate|detect  --sharp-first-ramp-up-to S
 ///     --command-latency S  --scale-unknown  --second-mode off|on|automatic
-///     --second-mode-share chain|free  --latency-fit declared|estimated|automatic
+///     --second-mode-share chain|free  --second-mode-decay tied|free  --latency-fit declared|estimated|automatic
 ///     --latency S
 ///
 /// `--assume-zeta` (the old name of --known-damping) still works and prints a
@@ -200,6 +200,9 @@ class ShaperOptions {
     add_enum_option(app, "--second-mode-share", config_.second_mode_share,
                     "the two-mode fit's share of the first mode: chain (fixed by the two frequencies: the camera on "
                     "the payload of a hook-and-payload rig), free (fitted: a marker anywhere else)");
+    add_enum_option(app, "--second-mode-decay", config_.second_mode_decay,
+                    "the second mode's damping: tied (to the first mode's decay rate: a chain), free (fitted with "
+                    "both gains: a fast transient of rope, hook or sensor mount excited by the step's jerk)");
     latency_fit_ =
         add_enum_option(app, "--latency-fit", config_.latency_fit,
                         "the drive's latency (the swing sees the trolley's motion late): automatic (estimated where no "

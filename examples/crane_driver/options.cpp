@@ -129,8 +129,10 @@ void add_mode_options(CLI::App& app, Options& o) {
                  "spectrum (.png, by plot_run.py) into the existing directory DIR")
       ->check(non_empty);
   app.add_option("--input", o.input,
-                 "replay a recorded log (the CSV of --log: t_s, measured_mm, trolley_mm): identify and design again "
-                 "with the shaper's flags, the offset unknown; no crane is simulated")
+                 "replay a recorded log (the CSV of --log: t_s, measured_mm, trolley_mm; or t_s, relative_mm: the "
+                 "swing relative to the trolley of a rig with no encoder, the trolley then the one the shaper "
+                 "commands): identify and design again with the shaper's flags, the offset unknown; no crane is "
+                 "simulated")
       ->check(non_empty);
   app.add_flag("--json", o.json, "print one JSON object instead of the report");
 }

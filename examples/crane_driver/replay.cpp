@@ -21,7 +21,8 @@ namespace {
 
 using swayless::detail::show_number;
 
-/// One row of the log: the time, the measurement (NaN: a lost frame), the trolley.
+/// One row of the log: the time, the measurement (NaN: a lost frame), the trolley
+/// (NaN in a log of the swing relative to the trolley with no trolley column).
 struct LogRow {
   double t = 0, measured = 0, trolley = 0;
 };
@@ -36,7 +37,9 @@ std::vector<std::string> split_cells(const std::string& line) {
 }
 
 /// The CSV of --log read row by row: the columns t_s, measured_mm and trolley_mm of its
-/// header line; a file, header, line or cell it cannot read exits 2 naming it.
+/// header line, or t_s and relative_mm (the swing relative to the trolley, no trolley
+/// column: a rig with a swing sensor on the trolley and no encoder, whose trolley is
+/// the commanded one); a file, header, line or cell it cannot read exits 2 naming it.
 class LogReader {
  public:
   explicit LogReader(const std::string& path) : path_(path), f_(path) {
@@ -45,9 +48,15 @@ class LogReader {
       fail("--input " + path_ + ": empty file (a CSV with a header line is expected)");
     header_ = split_cells(header_line_);
     t_ = column("t_s");
-    measured_ = column("measured_mm");
-    trolley_ = column("trolley_mm");
+    const bool has_relative = std::find(header_.begin(), header_.end(), "relative_mm") != header_.end();
+    const bool has_trolley = std::find(header_.begin(), header_.end(), "trolley_mm") != header_.end();
+    relative_ = has_relative && !has_trolley;
+    measured_ = column(relative_ ? "relative_mm" : "measured_mm");
+    if (!relative_) trolley_ = column("trolley_mm");
   }
+
+  /// The log has the swing relative to the trolley and no trolley column.
+  bool relative() const { return relative_; }
 
   /// The next row (empty lines skipped); nullopt at the end of the file.
   std::optional<LogRow> next() {
@@ -60,7 +69,7 @@ class LogReader {
       LogRow row;
       row.t = value(cells, t_, false);
       row.measured = value(cells, measured_, true);
-      row.trolley = value(cells, trolley_, false);
+      row.trolley = relative_ ? std::numeric_limits<double>::quiet_NaN() : value(cells, trolley_, false);
       return row;
     }
     return std::nullopt;
@@ -91,6 +100,7 @@ class LogReader {
   std::string header_line_;
   std::vector<std::string> header_;
   std::size_t t_ = 0, measured_ = 0, trolley_ = 0;
+  bool relative_ = false;
   std::size_t number_ = 1;  // the current line's number (the header's is 1)
 };
 
@@ -105,10 +115,21 @@ nlohmann::json replay(const Options& o) {
   RealTimeShaper<double> shaper(config);
   std::size_t rows = 0;
   double last_t = 0;
+  // a relative log: the host knows the trolley only as commanded (no encoder), and
+  // measures the payload as that plus the relative swing: update(t, x) alone
+  double commanded = 0, velocity = 0, previous_t = std::numeric_limits<double>::quiet_NaN();
   while (const std::optional<LogRow> row = log.next()) {
     ++rows;
     last_t = row->t;
-    const ShaperCommand<double> cmd = shaper.update(row->t, row->measured, row->trolley);
+    ShaperCommand<double> cmd;
+    if (log.relative()) {
+      if (row->t > previous_t) commanded += velocity * (row->t - previous_t);
+      if (!(row->t <= previous_t)) previous_t = row->t;
+      cmd = shaper.update(row->t, row->measured + commanded);
+      velocity = cmd.velocity;
+    } else {
+      cmd = shaper.update(row->t, row->measured, row->trolley);
+    }
     if (cmd.phase != ShaperPhase::identifying) break;
   }
   if (shaper.phase() == ShaperPhase::identifying)

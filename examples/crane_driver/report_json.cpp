@@ -310,7 +310,12 @@ nlohmann::json replay_json(const std::string& path, std::size_t rows, const sway
                    {"status", to_string(e.status)},
                    {"estimator", to_string(lk.used)},
                    {"wn_std", lk.used == EstimatorKind::refined ? num(lk.refined.wn_std) : nlohmann::json(nullptr)},
-                   {"driven_model", lk.driven_model}};
+                   {"driven_model", lk.driven_model},
+                   {"latency", num(lk.identified.latency)},
+                   {"latency_estimated", lk.identified.latency_estimated},
+                   {"second_mode", lk.identified.second_mode},
+                   {"second_decay_free", lk.identified.second_decay_free},
+                   {"second_wn", num(lk.identified.second_wn)}};
   j["shaper"] = {{"phase", to_string(shaper.phase())},
                  {"fault", to_string(lk.fault)},
                  {"fault_message", lk.fault == ShaperFault::ok ? "" : describe(lk.fault)}};

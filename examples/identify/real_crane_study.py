@@ -1,7 +1,7 @@
 """identify() on the runs of a real lab crane: the drive's latency, and what the first second holds.
 
 Usage:
-    real_crane_study.py [--data DIR] [--out FILE.md] [--check]
+    real_crane_study.py [--data DIR] [--out FILE.md] [--check] [--crane-driver CRANE_DRIVER]
                         [--plot FILE.png --crane-identify CRANE_IDENTIFY]
 
 The runs: tests/data/ais-hardware (a public dataset, MIT licence; its README),
@@ -15,8 +15,10 @@ Each run is then fitted from 0.5 s before the step to 0.4 and 0.5 of its period,
 1.0 s and 3.6 s after it (the peer's own window), with the trolley as commanded,
 damping decided by the data, at rest, the offset unknown: with the latency
 ignored (latency_fit='declared', 0), with latency_fit='automatic' (the shaper's
-default where no encoder is fed) and with 'estimated' (kept whatever the test
-says). Reported: the median and largest
+default where no encoder is fed), with 'estimated' (kept whatever the test
+says), and automatic with the fast transient at the step fitted (second_mode=
+'automatic', second_mode_decay='free': a second mode of its own decay and gain,
+at every latency of the profile). Reported: the median and largest
 |error| of wn, how often |error| <= 1.96 sigma, in how many runs the latency was
 kept, and its median.
 
@@ -25,7 +27,14 @@ issue's targets: at half a period they are not met, docs/real_rigs.md says why):
 the references of a length agree within 0.1 %; at 3.6 s the automatic latency is
 kept in every run, with a median error <= 0.5 %, a largest <= 1 % and coverage >=
 90 %; at every window the automatic fit is no worse than the latency ignored
-(median within 0.1 point).
+(median within 0.1 point); with the transient, at 0.4 period a median <= 2 %,
+at 0.5 period a median <= 2 % and a largest <= 3.5 % (the issue's 1 % / 3 % are
+not met), at 1.0 s a median <= 2.5 % and a largest <= 4 % (the issue's 1 % is not met).
+
+--crane-driver: the shaper's own lock on each run, replayed by crane_driver --input
+(the run as a relative log, the trolley the one the shaper commands: no encoder), with
+the defaults and with the transient (--second-mode-decay free); --check asserts the
+transient's median <= 1 % and largest <= 2 %.
 
 --plot: the first two seconds of one run per length with crane_identify's fit over
 3.6 s (its --fit-csv): the measured swing, the model with the estimated latency,
@@ -33,6 +42,7 @@ and what is left (the fast transient at the step).
 """
 import argparse
 import glob
+import json
 import math
 import os
 import statistics
@@ -46,7 +56,16 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_DATA = os.path.join(HERE, "..", "..", "tests", "data", "ais-hardware")
 V = 150.0  # mm/s, the commanded velocity
 STOP = 1000.0 / V  # s, when the command returns to 0 (summary.txt: 6.667)
-FITS = ("declared", "automatic", "estimated")
+FITS = ("declared", "automatic", "estimated", "transient")
+# each fit's identify() keywords beyond the common ones
+FIT_OPTIONS = {
+    "declared": dict(latency_fit="declared"),
+    "automatic": dict(latency_fit="automatic"),
+    "estimated": dict(latency_fit="estimated"),
+    # the fast transient at the step fitted as a second mode of its own decay,
+    # decided by the two-mode test, at every latency of the automatic profile
+    "transient": dict(latency_fit="automatic", second_mode="automatic", second_mode_decay="free"),
+}
 WINDOWS = (("0.4 period", 0.4, None), ("0.5 period", 0.5, None), ("1.0 s", None, 1.0), ("3.6 s", None, 3.6))
 
 
@@ -102,11 +121,59 @@ def study(data):
             m = (t >= -0.5) & (t <= end)
             for fit in FITS:
                 r = swayless.identify(t[m], x[m], V * np.clip(t[m], 0, STOP), damping="auto", initial_state="rest",
-                                      offset_known=False, latency_fit=fit)
+                                      offset_known=False, **FIT_OPTIONS[fit])
                 fits[(name, fit)] = r
         rows.append({"run": os.path.basename(run), "length": os.path.basename(os.path.dirname(run)), "wn": wn,
                      "fits": fits})
     return rows
+
+
+REPLAYS = (("defaults", ()), ("with the transient", ("--second-mode-decay", "free")))
+# --check: the shaper's lock with the transient (measured 0.42 % / 1.15 %; the issue's 1 % / 3 %)
+REPLAY_MEDIAN, REPLAY_LARGEST = 1.0, 2.0
+
+
+def replay_locks(data, crane_driver):
+    """The shaper's own lock on each pulse run: crane_driver --input with the run as a
+    relative log (t_s, relative_mm; a row at the command's instant 0 added, at rest), the
+    trolley the one the shaper commands (no encoder): K 0.25 of 600 mm/s is the runs'
+    150 mm/s first step (the distance only has to leave room for the schedule: the
+    replay stops at the lock). Returns {replay name: [(lock time, % error, covered)]}."""
+    out = {name: [] for name, _ in REPLAYS}
+    with tempfile.TemporaryDirectory() as tmp:
+        for run in sorted(glob.glob(os.path.join(data, "L*", "*_pulse_*"))):
+            t, x = load(run)
+            wn = free_swing_wn(t, x)
+            path = os.path.join(tmp, "run.csv")
+            with open(path, "w") as f:
+                f.write("t_s,relative_mm\n0,0\n")
+                for a, b in zip(t, x):
+                    if 0 < a < STOP:
+                        f.write(f"{a:.6f},{b:.6f}\n")
+            for name, flags in REPLAYS:
+                p = subprocess.run([crane_driver, "--input", path, "--json", "--K", "0.25", "--v-max", "600",
+                                    "--distance", "4000", *flags], capture_output=True, text=True)
+                if p.returncode != 0:
+                    sys.exit(f"real_crane_study: crane_driver --input {run} {' '.join(flags)}: exit "
+                             f"{p.returncode}: {p.stderr.strip()}")
+                e = json.loads(p.stdout)["estimate"]
+                covered = e["wn_std"] is not None and abs(e["wn"] - wn) <= 1.96 * e["wn_std"]
+                out[name].append((e["t_lock"] * wn / (2 * math.pi), 100 * (e["wn"] / wn - 1), covered))
+    return out
+
+
+def replay_table(locks):
+    lines = ["| the shaper's lock (crane_driver --input) | lock, in periods (median, range) | wn error median / max "
+             "| within 1.96 sigma |", "|---|---|---|---|"]
+    stats = {}
+    for name, rows in locks.items():
+        at = [a for a, _, _ in rows]
+        errs = [abs(e) for _, e, _ in rows]
+        cover = sum(c for _, _, c in rows)
+        stats[name] = (statistics.median(errs), max(errs), cover)
+        lines.append(f"| {name} | {statistics.median(at):.2f} ({min(at):.2f}-{max(at):.2f}) | "
+                     f"{statistics.median(errs):.2f} % / {max(errs):.2f} % | {cover} of {len(rows)} |")
+    return "\n".join(lines), stats
 
 
 def peer_errors(data, refs):
@@ -139,7 +206,8 @@ def table(rows):
             cover = sum(abs(r["fits"][(name, fit)].wn - r["wn"]) <= 1.96 * r["fits"][(name, fit)].wn_std for r in rows)
             kept = [1e3 * r["fits"][(name, fit)].latency for r in rows if r["fits"][(name, fit)].latency_estimated]
             stats[(name, fit)] = (statistics.median(errs), max(errs), cover, len(kept))
-            label = {"declared": "ignored", "automatic": "automatic", "estimated": "estimated (no test)"}[fit]
+            label = {"declared": "ignored", "automatic": "automatic", "estimated": "estimated (no test)",
+                     "transient": "automatic, with the transient"}[fit]
             median_latency = f"{statistics.median(kept):.0f} ms" if kept else "-"
             lines.append(f"| {name} | {label} | {statistics.median(errs):.2f} % / {max(errs):.2f} % | "
                          f"{cover} of {len(rows)} | {len(kept)} of {len(rows)} | {median_latency} |")
@@ -192,6 +260,7 @@ def main():
     ap.add_argument("--check", action="store_true")
     ap.add_argument("--plot")
     ap.add_argument("--crane-identify")
+    ap.add_argument("--crane-driver", help="also replay the shaper's lock on every run (crane_driver --input)")
     a = ap.parse_args()
     rows = study(a.data)
     text, stats = table(rows)
@@ -201,6 +270,9 @@ def main():
     ref_line = ", ".join(f"{k} {statistics.median(v):.3f} rad/s" for k, v in sorted(refs.items()))
     print(f"{len(rows)} pulse runs; free-swing references: {ref_line}\n")
     noise = [r["fits"][("1.0 s", "declared")].noise_std for r in rows]
+    clamped = sum(r["fits"][("0.5 period", "transient")].damping_clamped for r in rows)
+    print(f"with the transient at 0.5 period: zeta < 0 (reported as 0, wn the unconstrained fit's) in {clamped} "
+          f"of {len(rows)} runs\n")
     print(f"residual noise_std over 1.0 s (the latency ignored): median {statistics.median(noise):.1f} mm, "
           f"{min(noise):.1f}-{max(noise):.1f} mm (the encoder's 1.41 mm steps alone: 0.41 mm)\n")
     peer = peer_errors(a.data, refs)
@@ -208,6 +280,10 @@ def main():
         text += (f"\n| {statistics.median(t for t, _ in peer):.1f} s | the peer's own lock ({len(peer)} shaped runs' "
                  f"summary.txt) | {statistics.median(abs(e) for _, e in peer):.2f} % / "
                  f"{max(abs(e) for _, e in peer):.2f} % | | | |")
+    replay_stats = None
+    if a.crane_driver:
+        replay_text, replay_stats = replay_table(replay_locks(a.data, a.crane_driver))
+        text += "\n\n" + replay_text
     print(text)
     if a.out:
         with open(a.out, "w") as f:
@@ -231,6 +307,15 @@ def main():
         for name, _, _ in WINDOWS:
             if stats[(name, "automatic")][0] > stats[(name, "declared")][0] + 0.1:
                 problems.append(f"{name}: the automatic latency is worse than none")
+        for name, most_median, most_largest in (("0.4 period", 2.0, None), ("0.5 period", 2.0, 3.5),
+                                                ("1.0 s", 2.5, 4.0)):
+            median, largest, _, _ = stats[(name, "transient")]
+            if median > most_median or (most_largest is not None and largest > most_largest):
+                problems.append(f"{name}, with the transient: median {median:.2f} %, largest {largest:.2f} %")
+        if replay_stats:
+            median, largest, _ = replay_stats["with the transient"]
+            if median > REPLAY_MEDIAN or largest > REPLAY_LARGEST:
+                problems.append(f"the shaper's lock with the transient: median {median:.2f} %, largest {largest:.2f} %")
         if problems:
             sys.exit("real_crane_study: " + "; ".join(problems))
 

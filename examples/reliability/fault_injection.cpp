@@ -15,7 +15,8 @@
 // interval, i.e. ±15 %), in a third of the runs total sensor loss from a random time on, and
 // in a third (drawn apart: the other runs' draws are unchanged) a drive that executes every
 // command 0-80 ms late, the camera then reading the swing relative to the trolley (plus the
-// commanded position, as a host without an encoder adds it).
+// commanded position, as a host without an encoder adds it), and in a quarter (drawn the same
+// way) the shaper fitting a fast transient as its second mode (second_mode_decay = free).
 // The controller ticks at the frame rate and passes NaN for a frame it did not
 // get; the drive follows the schedule's exact switch times once it is known (a
 // stepper with its own timer) and holds the command between ticks before that.
@@ -58,7 +59,7 @@ struct Tally {
   long runs = 0, finished_shaped = 0, finished_fallback = 0, stopped = 0;
   long commands = 0, non_finite = 0, outside_range = 0, nonzero_when_faulted = 0;
   long off_target = 0, not_at_rest = 0, late_stop = 0;
-  long runs_float = 0, runs_double = 0, runs_sensor_loss = 0, runs_drive_latency = 0;
+  long runs_float = 0, runs_double = 0, runs_sensor_loss = 0, runs_drive_latency = 0, runs_transient_fit = 0;
   double worst_target_error = 0;  // mm, completed moves
   double worst_stop_latency = 0;  // s past the documented bound's start (last usable sample or window end)
   std::map<std::string, long> reasons;
@@ -74,6 +75,7 @@ struct Faults {
   double noise = 0, glitch_fraction = 0, drop_fraction = 0.05, burst_rate = 0.5, burst_max = 0.1, jitter = 0.3;
   double sensor_loss_at = -1;  // s; < 0: none
   double drive_latency = 0;    // s the drive executes every command late
+  bool transient_fit = false;  // the shaper fits a fast transient (ShaperConfig::second_mode_decay = free)
 };
 
 // A copy of the plant's kind and parameters, from rest.
@@ -96,6 +98,7 @@ void run_one(Plant plant, double distance, const Faults& f, double rate, std::mt
   config.window_start = Scalar(0.35);
   config.window_end = Scalar(0.6);
   config.offset_known = true;
+  if (f.transient_fit) config.second_mode_decay = SecondModeDecay::free;
   RealTimeShaper<Scalar> shaper(config);
   const double v_max = static_cast<double>(config.v_max), h = 1.0 / rate;
   const double timeout = static_cast<double>(shaper.config().sample_timeout);
@@ -314,6 +317,10 @@ int main(int argc, char** argv) {
         f.drive_latency = 0.08 * unit(late_rng);
         ++tally.runs_drive_latency;
       }
+      if (unit(late_rng) < 0.25) {
+        f.transient_fit = true;
+        ++tally.runs_transient_fit;
+      }
     }
     (use_float ? tally.runs_float : tally.runs_double)++;
     if (pendulum) {
@@ -340,6 +347,7 @@ int main(int argc, char** argv) {
   j["runs_double"] = tally.runs_double;
   j["runs_with_sensor_loss"] = tally.runs_sensor_loss;
   j["runs_with_drive_latency"] = tally.runs_drive_latency;
+  j["runs_with_transient_fit"] = tally.runs_transient_fit;
   j["commands_checked"] = tally.commands;
   j["outcome"] = {{"completed_shaped", tally.finished_shaped},
                   {"completed_fallback", tally.finished_fallback},

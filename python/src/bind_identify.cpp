@@ -173,6 +173,12 @@ second_mode_share : {'chain', 'free'}, default 'chain'
     The two-mode model's Gamma1: 'chain' fixes it by the two frequencies,
     Gamma1 = w2^2 / (w2^2 - w1^2) (the payload at the end of hook and rope: right
     after a velocity step its jerk is 0); 'free' fits it (a marker elsewhere).
+second_mode_decay : {'tied', 'free'}, default 'tied'
+    The second mode's damping: 'tied' to the first mode's decay rate (a chain);
+    'free' fits it too, with both modes' gains (a fast transient of rope, hook or
+    sensor mount excited by the step's jerk, gone in a fraction of a second;
+    shares then free). With a latency estimated, the transient is fitted at
+    every latency of its profile.
 latency : float, default 0.0
     s, >= 0: the swing sees the trolley column this late (a drive that executes
     each command late, the trolley given as commanded).
@@ -341,7 +347,11 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
              "the two-mode model (second_mode='on', or chosen by 'automatic') is the result"),
       member("second_wn", &IdResult::second_wn, "the second mode's natural frequency, rad/s (NaN: one mode)"),
       member("second_wn_std", &IdResult::second_wn_std, "its standard deviation, rad/s"),
-      member("second_zeta", &IdResult::second_zeta, "the second mode's damping ratio, held at zeta wn / second_wn"),
+      member("second_zeta", &IdResult::second_zeta,
+             "the second mode's damping ratio: held at zeta wn / second_wn, or fitted (second_decay_free)"),
+      member("second_zeta_std", &IdResult::second_zeta_std, "its standard deviation (0 where held)"),
+      member("second_decay_free", &IdResult::second_decay_free,
+             "second_zeta was fitted (second_mode_decay='free'): a fast transient"),
       member("first_mode_share", &IdResult::first_mode_share,
              "Gamma1, the first mode's share of the payload's response (1 for one mode)"),
       member("first_mode_share_std", &IdResult::first_mode_share_std, "its standard deviation (0 for one mode)"),
@@ -382,8 +392,8 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       [](const ArrayLike& t_obj, const ArrayLike& relative_obj, const ArrayLike& trolley_obj, const py::object& damping,
          const py::object& initial_state, bool offset_known, bool scale_known, std::optional<double> known_damping,
          double initial_trolley_velocity, std::optional<std::pair<double, double>> window, int max_iterations,
-         double outlier_threshold, const py::object& second_mode, const py::object& second_mode_share, double latency,
-         const py::object& latency_fit, double max_latency) {
+         double outlier_threshold, const py::object& second_mode, const py::object& second_mode_share,
+         const py::object& second_mode_decay, double latency, const py::object& latency_fit, double max_latency) {
         const DoubleArray t_arr = vector_arg(t_obj.obj, "t");
         const std::vector<double> t(t_arr.data(), t_arr.data() + t_arr.shape(0));
         const std::vector<double> relative = log_array(relative_obj, "relative", &t_arr, "t");
@@ -394,6 +404,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
         o.outlier_threshold = outlier_threshold;
         o.second_mode = parse_second_mode(second_mode);
         o.second_mode_share = parse_second_mode_share(second_mode_share);
+        o.second_mode_decay = parse_second_mode_decay(second_mode_decay);
         o.latency = latency;
         o.latency_fit = parse_latency_fit(latency_fit);
         o.max_latency = max_latency;
@@ -410,6 +421,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       py::arg("outlier_threshold") = defaults.outlier_threshold,
       py::arg("second_mode") = py::str(swayless::to_string(defaults.second_mode)),
       py::arg("second_mode_share") = py::str(swayless::to_string(defaults.second_mode_share)),
+      py::arg("second_mode_decay") = py::str(swayless::to_string(defaults.second_mode_decay)),
       py::arg("latency") = defaults.latency,
       py::arg("latency_fit") = py::str(swayless::to_string(defaults.latency_fit)),
       py::arg("max_latency") = defaults.max_latency, identify_doc);

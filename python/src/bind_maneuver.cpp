@@ -161,7 +161,7 @@ preset, K, v_max, distance, window, lock_timing, target_residual, trial_spacing,
     the adaptive lock; preset="paper" or a window: the window (0.35, 0.6)).
 outlier_threshold, max_relative_std, sample_timeout, max_consecutive_rejected, identification_travel_limit : see Shaper
     The Shaper's safety settings, with its defaults.
-drive_acceleration, damping, damping_fit, pre_roll, initial_state, scale_known, sharp_first_ramp_up_to, second_mode, second_mode_share, command_latency, latency, latency_fit, max_latency : see Shaper
+drive_acceleration, damping, damping_fit, pre_roll, initial_state, scale_known, sharp_first_ramp_up_to, second_mode, second_mode_share, second_mode_decay, command_latency, latency, latency_fit, max_latency : see Shaper
     The Shaper's real-rig settings, with its defaults.
 offset_known : bool, optional
     Whether the estimator knows the offset (False: the refined fit estimates

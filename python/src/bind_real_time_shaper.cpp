@@ -165,6 +165,11 @@ second_mode_share : {"chain", "free"}, default "chain"
     Gamma1 = w2^2 / (w2^2 - w1^2) (the camera on the payload of a
     hook-and-payload rig: the payload's jerk is 0 just after a velocity step),
     "free" fits it (a marker on the hook, or any other two-mode plant).
+second_mode_decay : {"tied", "free"}, default "tied"
+    The second mode's damping: "tied" to the first mode's decay rate (a
+    chain); "free" fits it with both modes' gains (a fast transient of rope,
+    hook or sensor mount excited by the step's jerk); with the latency
+    estimated, its profile fits the transient at every latency (costlier).
 command_latency : float, default 0.0
     s from a sample to the drive executing a command sent then (the host's
     cycle, the serial line, the drive's own buffer): the rest of the move is
@@ -464,6 +469,10 @@ RuntimeError
           "second_mode_share",
           [](const Shaper& s) { return std::string(swayless::to_string(s.config().second_mode_share)); },
           "'chain' or 'free': the two-mode fit's share of the first mode")
+      .def_property_readonly(
+          "second_mode_decay",
+          [](const Shaper& s) { return std::string(swayless::to_string(s.config().second_mode_decay)); },
+          "'tied' or 'free': the second mode's damping (free: a fast transient)")
       .def_property_readonly(
           "command_latency", [](const Shaper& s) { return s.config().command_latency; },
           "s: no switch is scheduled earlier than the lock plus this")

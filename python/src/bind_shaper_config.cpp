@@ -59,6 +59,7 @@ swayless::ShaperConfig<double> shaper_config(const ShaperKwargs& k) {
   c.sharp_first_ramp_up_to = k.sharp_first_ramp_up_to;
   c.second_mode = parse_second_mode(k.second_mode);
   c.second_mode_share = parse_second_mode_share(k.second_mode_share);
+  c.second_mode_decay = parse_second_mode_decay(k.second_mode_decay);
   c.command_latency = k.command_latency;
   c.target_residual = k.target_residual;
   c.trial_spacing = k.trial_spacing;

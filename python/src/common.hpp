@@ -499,6 +499,10 @@ inline swayless::SecondMode parse_second_mode(const py::handle& h) {
 inline swayless::SecondModeShare parse_second_mode_share(const py::handle& h) {
   return parse_enum<swayless::SecondModeShare>(h, "second_mode_share");
 }
+/// "tied" or "free" (strings only). @throws TypeError / ValueError
+inline swayless::SecondModeDecay parse_second_mode_decay(const py::handle& h) {
+  return parse_enum<swayless::SecondModeDecay>(h, "second_mode_decay");
+}
 /// "declared", "estimated" or "automatic" (strings only). @throws TypeError / ValueError
 inline swayless::LatencyFit parse_latency_fit(const py::handle& h) {
   return parse_enum<swayless::LatencyFit>(h, "latency_fit");
@@ -542,6 +546,7 @@ struct ShaperKwargs {
   double sharp_first_ramp_up_to;
   py::object second_mode;
   py::object second_mode_share;
+  py::object second_mode_decay;
   double command_latency;
   py::object lock_timing;  ///< None: 'window' if a window is given, else 'adaptive'
   double target_residual, trial_spacing;
@@ -571,6 +576,7 @@ inline auto shaper_kwargs_args(const py::object& capacity_default, const py::obj
       py::arg("sharp_first_ramp_up_to") = d.sharp_first_ramp_up_to,
       py::arg("second_mode") = py::str(swayless::to_string(d.second_mode)),
       py::arg("second_mode_share") = py::str(swayless::to_string(d.second_mode_share)),
+      py::arg("second_mode_decay") = py::str(swayless::to_string(d.second_mode_decay)),
       py::arg("command_latency") = d.command_latency, py::arg("lock_timing") = py::none(),
       py::arg("target_residual") = d.target_residual, py::arg("trial_spacing") = d.trial_spacing,
       py::arg("damping_fit") = py::none(), py::arg("latency") = d.latency, py::arg("latency_fit") = py::none(),
@@ -589,9 +595,10 @@ auto taking_shaper_kwargs(F f) {
           double outlier_threshold, double max_relative_std, double sample_timeout, long long max_consecutive_rejected,
           double identification_travel_limit, std::optional<double> drive_acceleration, const py::object& damping,
           double pre_roll, const py::object& initial_state, bool scale_known, double sharp_first_ramp_up_to,
-          const py::object& second_mode, const py::object& second_mode_share, double command_latency,
-          const py::object& lock_timing, double target_residual, double trial_spacing, const py::object& damping_fit,
-          double latency, const py::object& latency_fit, double max_latency, const py::object& preset) {
+          const py::object& second_mode, const py::object& second_mode_share, const py::object& second_mode_decay,
+          double command_latency, const py::object& lock_timing, double target_residual, double trial_spacing,
+          const py::object& damping_fit, double latency, const py::object& latency_fit, double max_latency,
+          const py::object& preset) {
         return f(std::forward<Head>(head)..., ShaperKwargs{K,
                                                            v_max,
                                                            distance,
@@ -615,6 +622,7 @@ auto taking_shaper_kwargs(F f) {
                                                            sharp_first_ramp_up_to,
                                                            second_mode,
                                                            second_mode_share,
+                                                           second_mode_decay,
                                                            command_latency,
                                                            lock_timing,
                                                            target_residual,

@@ -387,6 +387,10 @@ class IdentifyResult(_Value):
     @property
     def second_zeta(self) -> float: ...
     @property
+    def second_zeta_std(self) -> float: ...
+    @property
+    def second_decay_free(self) -> bool: ...
+    @property
     def first_mode_share(self) -> float: ...
     @property
     def first_mode_share_std(self) -> float: ...
@@ -425,6 +429,7 @@ def identify(
     outlier_threshold: float = 0.0,
     second_mode: _SecondModeName = "off",
     second_mode_share: Literal["chain", "free"] = "chain",
+    second_mode_decay: Literal["tied", "free"] = "tied",
     latency: float = 0.0,
     latency_fit: _LatencyFitName = "declared",
     max_latency: float = 0.15,
@@ -599,6 +604,7 @@ class Shaper:
         sharp_first_ramp_up_to: float = 0.5,
         second_mode: _SecondModeName = "automatic",
         second_mode_share: Literal["chain", "free"] = "chain",
+        second_mode_decay: Literal["tied", "free"] = "tied",
         command_latency: float = 0.0,
         lock_timing: Optional[Literal["adaptive", "window"]] = None,
         target_residual: float = 0.001,
@@ -700,6 +706,8 @@ class Shaper:
     def second_mode(self) -> _SecondModeName: ...
     @property
     def second_mode_share(self) -> Literal["chain", "free"]: ...
+    @property
+    def second_mode_decay(self) -> Literal["tied", "free"]: ...
     @property
     def command_latency(self) -> float: ...
     @property
@@ -848,6 +856,7 @@ def simulate_maneuver(
     sharp_first_ramp_up_to: float = 0.5,
     second_mode: _SecondModeName = "automatic",
     second_mode_share: Literal["chain", "free"] = "chain",
+    second_mode_decay: Literal["tied", "free"] = "tied",
     command_latency: float = 0.0,
     lock_timing: Optional[Literal["adaptive", "window"]] = None,
     target_residual: float = 0.001,

@@ -234,7 +234,8 @@ def test_signatures_are_introspectable():
         "K", "v_max", "distance", "window", "known_damping", "late_lock", "max_extra_periods", "estimator",
         "offset_known", "capacity", "outlier_threshold", "max_relative_std", "sample_timeout",
         "max_consecutive_rejected", "identification_travel_limit", "drive_acceleration", "damping", "pre_roll",
-        "initial_state", "scale_known", "sharp_first_ramp_up_to", "second_mode", "second_mode_share", "command_latency",
+        "initial_state", "scale_known", "sharp_first_ramp_up_to", "second_mode", "second_mode_share",
+        "second_mode_decay", "command_latency",
         "lock_timing", "target_residual", "trial_spacing", "damping_fit", "latency", "latency_fit", "max_latency",
         "preset",
     ]

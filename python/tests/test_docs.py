@@ -163,7 +163,7 @@ def test_every_method_with_arguments_has_numpydoc_sections(qualname, method):
 def test_help_of_shaper_documents_all_its_parameters():
     text = pydoc.render_doc(swayless.Shaper, renderer=pydoc.plaintext)
     params = list(inspect.signature(swayless.Shaper).parameters)
-    assert len(params) == 32
+    assert len(params) == 33
     for p in params:
         assert re.search(rf"^\s*\|?\s*{p} :", text, re.M), p
 

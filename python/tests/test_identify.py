@@ -206,6 +206,10 @@ def test_bad_options_raise_value_or_type_error():
         swayless.identify(T, R, X, max_iterations=0)
     with pytest.raises(ValueError, match=r"second_mode_share must be 'chain' or 'free', got 'loose'"):
         swayless.identify(T, R, X, second_mode="on", second_mode_share="loose")
+    with pytest.raises(ValueError, match=r"second_mode_decay must be 'tied' or 'free', got 'fast'"):
+        swayless.identify(T, R, X, second_mode="on", second_mode_decay="fast")
+    with pytest.raises(TypeError, match="second_mode_decay must be the string"):
+        swayless.identify(T, R, X, second_mode_decay=1)
     # both shares are accepted; on this single-mode log 'off' and 'automatic' agree whichever
     for share in ("chain", "free"):
         assert swayless.identify(T, R, X, second_mode_share=share).valid
@@ -250,7 +254,8 @@ FIELDS = {
     "status", "outliers", "unclamped_zeta", "unclamped_wn_std", "wn_input_damping_sensitivity",
     "zeta_input_damping_sensitivity", "damping_bias_bound", "input_damping", "input_damping_std",
     "input_damping_fraction", "input_damping_fraction_std", "unclamped_input_damping", "input_damping_estimated",
-    "input_damping_clamped", "second_mode", "second_wn", "second_wn_std", "second_zeta", "first_mode_share",
+    "input_damping_clamped", "second_mode", "second_wn", "second_wn_std", "second_zeta", "second_zeta_std",
+    "second_decay_free", "first_mode_share",
     "first_mode_share_std", "share_from_frequencies", "second_mode_statistic", "second_mode_p_value",
     "latency", "latency_std", "latency_estimated", "latency_statistic",
 }
@@ -407,3 +412,43 @@ def test_estimate_with_noise_is_near_its_bound_on_a_long_log():
     # 60 runs: the sample RMSE of an efficient estimator is within +-25 % of its bound
     # with probability > 0.99 (chi-square with 60 degrees of freedom)
     assert 0.75 * bound.wn_std <= rmse <= 1.25 * bound.wn_std
+
+
+# ---- (6) a fast transient: a second mode with its own decay -------------------------------------
+
+def _transient_log(noise, seed, delay=0.04):
+    """A delayed 150 mm/s step into a 3.262 rad/s swing (gain 0.95) and an 84 rad/s
+    transient (zeta 0.07, gain 10), 100 Hz over half a period: the analytic response,
+    written here."""
+    t = np.arange(-50, 97) / 100.0
+    def mode(w, z):
+        s = np.clip(t - delay, 0, None)
+        wd = w * math.sqrt(1 - z * z)
+        return -150.0 / wd * np.exp(-z * w * s) * np.sin(wd * s)
+    y = 0.95 * mode(3.262, 0.003) + 10.0 * mode(84.0, 0.07) + 1.5
+    y = y + noise * np.random.default_rng(seed).standard_normal(t.size)
+    return t, y, 150.0 * np.clip(t, 0, None)
+
+
+def test_a_fast_transient_is_fitted_with_its_own_decay():
+    t, y, trolley = _transient_log(0.0, 1)
+    kw = dict(damping="relative", initial_state="rest", second_mode="on", second_mode_share="free", latency=0.04)
+    r = swayless.identify(t, y, trolley, second_mode_decay="free", **kw)
+    assert r.valid and r.second_mode and r.second_decay_free
+    assert r.wn == pytest.approx(3.262, rel=1e-6) and r.second_wn == pytest.approx(84.0, rel=1e-6)
+    assert r.second_zeta == pytest.approx(0.07, rel=1e-6) and r.second_zeta_std >= 0
+    assert r.scale == pytest.approx(10.95, rel=1e-6) and r.first_mode_share == pytest.approx(0.95 / 10.95, rel=1e-6)
+    tied = swayless.identify(t, y, trolley, second_mode_decay="tied", scale_known=False, **kw)
+    assert not tied.second_decay_free and tied.second_zeta_std == 0
+    assert tied.noise_std > 100 * max(r.noise_std, 1e-9)  # a tied decay cannot follow it
+
+
+def test_the_transient_with_the_latency_estimated():
+    t, y, trolley = _transient_log(0.4, 2)
+    r = swayless.identify(t, y, trolley, damping="relative", initial_state="rest", second_mode="automatic",
+                          second_mode_decay="free", latency_fit="automatic")
+    assert r.valid and r.second_decay_free and r.latency_estimated
+    assert abs(r.latency - 0.04) <= 3 * r.latency_std + 1e-3
+    assert abs(r.wn - 3.262) <= 3 * r.wn_std  # 0.11 % off, sigma 0.14 %
+    one = swayless.identify(t, y, trolley, damping="relative", initial_state="rest", latency_fit="automatic")
+    assert abs(one.wn / 3.262 - 1) > 0.005  # one mode is pulled by the transient (1.2 % here)

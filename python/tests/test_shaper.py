@@ -391,6 +391,13 @@ def test_second_mode_share_reaches_the_lock_time_fit(share):
     assert fit.second_wn == pytest.approx(20.0, rel=1e-9)
 
 
+def test_second_mode_decay_reaches_the_shaper_and_is_validated():
+    assert swayless.Shaper().second_mode_decay == "tied"
+    assert swayless.Shaper(second_mode_decay="free").second_mode_decay == "free"
+    with pytest.raises(ValueError, match=r"second_mode_decay must be 'tied' or 'free', got 'loose'"):
+        swayless.Shaper(second_mode_decay="loose")
+
+
 def test_second_mode_share_is_validated():
     assert swayless.Shaper().second_mode_share == "chain"
     with pytest.raises(ValueError, match=r"second_mode_share must be 'chain' or 'free', got 'loose'"):

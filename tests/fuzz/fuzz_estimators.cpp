@@ -16,7 +16,8 @@
 //  4  identify() on a random log (times with gaps, repeats and specials; any
 //     trolley motion; any options): only std::invalid_argument, and a valid
 //     result has ωn > 0, 0 ≤ ζ < 1 and finite, non-negative standard deviations
-//     (an estimated latency: in [0, max_latency], its std finite and > 0).
+//     (an estimated latency: in [0, max_latency], its std finite and > 0; a
+//     second mode, a fast transient's too: ω2 > ωn, ζ2 finite).
 // Any other exception escapes and aborts; ASan/UBSan abort on memory errors / UB.
 
 #include <cmath>
@@ -534,8 +535,30 @@ void fuzz_identify(Input& in) {
     case 6: o.latency_fit = static_cast<LatencyFit>(4); break;
     default: break;
   }
+  // a second mode: its share and decay (a fast transient); read after the latency
+  switch (in.byte() % 8) {
+    case 1: o.second_mode = SecondMode::on; break;
+    case 2: o.second_mode = SecondMode::automatic; break;
+    case 3:
+      o.second_mode = SecondMode::on;
+      o.second_mode_share = SecondModeShare::free;
+      break;
+    case 4:
+    case 5:
+      o.second_mode = in.boolean() ? SecondMode::on : SecondMode::automatic;
+      o.second_mode_decay = SecondModeDecay::free;
+      break;
+    case 6: o.second_mode_decay = static_cast<SecondModeDecay>(2 + in.byte() % 3); break;
+    default: break;
+  }
   try {
     const IdentifyResult<Scalar> r = identify(t, y, xi, o);
+    if (r.ok() && r.second_mode)
+      SWAYLESS_FUZZ_CHECK(std::isfinite(double(r.second_wn)) && r.second_wn > r.wn &&
+                              std::isfinite(double(r.second_zeta)) &&
+                              r.second_decay_free == (o.second_mode_decay == SecondModeDecay::free),
+                          "identify: second mode wn2 %.17g zeta2 %.17g (wn %.17g)", double(r.second_wn),
+                          double(r.second_zeta), double(r.wn));
     if (r.ok() && r.latency_estimated)
       SWAYLESS_FUZZ_CHECK(r.latency >= Scalar(0) && r.latency <= o.max_latency &&
                               std::isfinite(double(r.latency_std)) && r.latency_std > Scalar(0),

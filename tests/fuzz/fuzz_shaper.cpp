@@ -185,9 +185,22 @@ ShaperConfig<Scalar> make_config(Input& in, int style, bool& measured_trolley, b
     // the latency's profile makes a trial about 20 one-mode fits: fewer trials on a
     // smaller buffer keep a long identification within libFuzzer's 25 s under the
     // sanitizers (the same paths)
-    if (c.latency_fit == LatencyFit::estimated || (c.latency_fit == LatencyFit::automatic && !measured_trolley)) {
+    const bool latency_estimated =
+        c.latency_fit == LatencyFit::estimated || (c.latency_fit == LatencyFit::automatic && !measured_trolley);
+    if (latency_estimated) {
       if (c.capacity > 256) c.capacity = 8 + c.capacity % (256 - 8 + 1);
       if (c.trial_spacing < Scalar(0.2)) c.trial_spacing = Scalar(0.2);
+    }
+    // a fast transient as the second mode (read after the latency): with the latency
+    // estimated its profile is about 30 two-mode fits a trial, so fewer and smaller
+    switch (in.byte() % 8) {
+      case 1: c.second_mode_decay = SecondModeDecay::free; break;
+      case 2: c.second_mode_decay = static_cast<SecondModeDecay>(3); break;
+      default: break;
+    }
+    if (c.second_mode_decay == SecondModeDecay::free && latency_estimated) {
+      if (c.capacity > 96) c.capacity = 8 + c.capacity % (96 - 8 + 1);
+      if (c.trial_spacing < Scalar(0.5)) c.trial_spacing = Scalar(0.5);
     }
   }
   return c;

@@ -87,6 +87,24 @@ struct EnumNames<SecondModeShare> {
   static constexpr std::size_t canonical = 2;
 };
 
+/// The two-mode model's second decay rate (docs/identify.md, "A fast transient").
+enum class SecondModeDecay {
+  tied,  ///< ζ2 = ζ1 ω1 / ω2: both modes decay alike (the two links of a hook-and-payload chain)
+  /// ζ2 one more nonlinear parameter, and each mode's gain fitted: a fast
+  /// transient of the same input (the rope, hook or sensor mount excited by the
+  /// step's jerk) that dies out in a fraction of a second; the shares are free
+  free,
+};
+
+template <>
+struct EnumNames<SecondModeDecay> {
+  static constexpr EnumName<SecondModeDecay> names[] = {
+      {SecondModeDecay::tied, "tied"},
+      {SecondModeDecay::free, "free"},
+  };
+  static constexpr std::size_t canonical = 2;
+};
+
 /// The dead time of the input (docs/identify.md, "The drive's latency"): the
 /// swing sees the trolley's motion `latency` s after the log's trolley column
 /// (a drive that executes each command late, the trolley known as commanded).
@@ -134,6 +152,9 @@ struct IdentifyOptions {
   /// The two-mode model's share of the first mode: chain (its frequencies fix
   /// it: the payload of a hook-and-payload rig) or free (docs/identify.md).
   SecondModeShare second_mode_share = SecondModeShare::chain;
+  /// The second mode's decay: tied to the first's (a chain) or free (a fast
+  /// transient: then the shares are free and both gains fitted, docs/identify.md).
+  SecondModeDecay second_mode_decay = SecondModeDecay::tied;
   /// s, ≥ 0: the swing sees the trolley column delayed by this (LatencyFit::declared;
   /// with automatic, the latency kept when the estimate is not significant).
   Scalar latency = Scalar(0);
@@ -153,6 +174,7 @@ validate::Status check(const IdentifyOptions<Scalar>& options, const char* who =
   if (!(s = check::one_of(who, "damping_fit", options.damping_fit))) return s;
   if (!(s = check::one_of(who, "second_mode_share", options.second_mode_share))) return s;
   if (!(s = check::one_of(who, "second_mode", options.second_mode))) return s;
+  if (!(s = check::one_of(who, "second_mode_decay", options.second_mode_decay))) return s;
   if (!(s = check::one_of(who, "damping", options.damping))) return s;
   if (!(s = check::one_of(who, "initial_state", options.initial_state))) return s;
   if (!(s = check::one_of(who, "latency_fit", options.latency_fit))) return s;

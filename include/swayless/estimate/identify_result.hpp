@@ -86,15 +86,19 @@ struct IdentifyResult {
   /// initial_velocity its free response (in units of its unit-gain response).
   bool second_mode = false;
   Scalar second_wn = nan, second_wn_std = nan;  ///< ω̂2 and its std (two-mode fit)
-  Scalar second_zeta = nan;                     ///< ζ2 = ζ̂1 ω̂1 / ω̂2, held (the first mode's decay rate)
+  /// ζ2: ζ̂1 ω̂1 / ω̂2, held (the first mode's decay rate), or fitted with
+  /// SecondModeDecay::free (second_decay_free), and its std (0 where held).
+  Scalar second_zeta = nan, second_zeta_std = nan;
+  bool second_decay_free = false;
   /// Γ1, the first mode's share of the unit response (Γ2 = 1 − Γ1), and its std:
   /// 1 / 0 for the one-mode fit. share_from_frequencies: the chain's
   /// Γ1 = ω̂2² / (ω̂2² − ω̂1²) (SecondModeShare::chain; false: fitted).
   Scalar first_mode_share = 1, first_mode_share_std = 0;
   bool share_from_frequencies = false;
   /// SecondMode::automatic: the test statistic (ω̂1,two − ω̂1,one)² / (σ²two − σ²one)
-  /// (docs/identify.md, "A second mode") and its χ²₁ p-value (NaN when the two-mode
-  /// fit was not tried or failed).
+  /// (docs/identify.md, "A second mode") and its χ²₁ p-value, or with a free decay
+  /// the cost the transient removes in noise variances and its χ²₈ p-value ("A
+  /// fast transient"); NaN when the two-mode fit was not tried or failed.
   Scalar second_mode_statistic = nan, second_mode_p_value = nan;
   /// The input's dead time the result was fitted with (s; IdentifyOptions::latency
   /// where declared) and its std (0 where declared). latency_estimated: the
@@ -115,7 +119,7 @@ namespace detail {
 /// stays the unconstrained fit's (unbiased); its std becomes the larger of the
 /// one it has (a projected β̂ may have widened it) and clamped_damping_wn_std()
 /// of the unconstrained fit's (statistics.hpp), computed in Real; the input
-/// damping 2fζωn (unless estimated) and a second mode's ζ2 = ζ1 ω1 / ω2 are 0 with it.
+/// damping 2fζωn (unless estimated) and a second mode's ζ2 = ζ1 ω1 / ω2 (unless free) are 0 with it.
 template <typename Real, typename Scalar>
 void clamp_negative_damping(IdentifyResult<Scalar>& r) noexcept {
   r.wn_std = std::max(r.wn_std, Scalar(clamped_damping_wn_std<Real>(Real(r.unclamped_wn_std), Real(r.zeta),
@@ -123,7 +127,7 @@ void clamp_negative_damping(IdentifyResult<Scalar>& r) noexcept {
   r.zeta = Scalar(0);
   r.damping_clamped = true;
   if (!r.input_damping_estimated) r.input_damping = Scalar(0);
-  if (r.second_mode) r.second_zeta = Scalar(0);
+  if (r.second_mode && !r.second_decay_free) r.second_zeta = Scalar(0);
 }
 }  // namespace detail
 

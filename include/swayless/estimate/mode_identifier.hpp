@@ -77,6 +77,13 @@ class ModeIdentifier {
   /// The latency profile's grid: this many intervals over [0, max_latency] (30 ms
   /// of the default 150: the profile is smooth, one minimum over a few tens of ms) ...
   static constexpr int latency_grid_intervals = 5;
+  /// With a fast transient fitted (SecondModeDecay::free) the profile is no longer
+  /// smooth: a latency half the transient's period later fits it again with the
+  /// opposite gain (minima every π/ω2, 33 ms on the real crane of docs/real_rigs.md),
+  /// so the grid's intervals are at most this long (s) ...
+  static constexpr double latency_transient_grid_step = 0.005;
+  /// ... and at most this many.
+  static constexpr int latency_transient_max_intervals = 60;
   /// ... then golden-section steps in the best grid point's neighbourhood (its
   /// two intervals shrink to 0.618^steps: 0.3 % of max_latency, 0.5 ms) ...
   static constexpr int latency_golden_steps = 10;
@@ -102,6 +109,28 @@ class ModeIdentifier {
   /// stds widened by the slopes of the profile's ω̂n(τ), ζ̂(τ):
   /// var ω̂n = var(ω̂n | τ̂) + (dω̂n/dτ)² var τ̂, the joint Fisher information's.
   IdentifyResult<Scalar> fit_latency(const IdentifyOptions<Scalar>& options, std::optional<Scalar> wn_hint) noexcept {
+    // a fast transient asked for (SecondModeDecay::free): the profile fits it at
+    // every latency; where the whole fit at τ̂ then declines it, the result is the
+    // one-mode profile's, exactly as with second_mode off (the τ̂ of a profile
+    // fitted with a transient the log does not have is chosen for that model:
+    // ω̂n up to 1.2 % off on the single-mode logs of tests/test_transient.cpp, 0.2 %
+    // with one mode), with the declined test's statistic
+    if (options.second_mode != SecondMode::off && options.second_mode_decay == SecondModeDecay::free) {
+      const IdentifyResult<Scalar> with = profile_latency(options, true, wn_hint);
+      if (with.ok() && with.second_mode && with.second_decay_free) return with;
+      IdentifyOptions<Scalar> single = options;
+      single.second_mode = SecondMode::off;
+      IdentifyResult<Scalar> r = profile_latency(single, false, wn_hint);
+      r.second_mode_statistic = with.second_mode_statistic;
+      r.second_mode_p_value = with.second_mode_p_value;
+      return r;
+    }
+    return profile_latency(options, false, wn_hint);
+  }
+
+  /// fit_latency()'s profile: a fast transient fitted at every latency (`transient`) or none.
+  IdentifyResult<Scalar> profile_latency(const IdentifyOptions<Scalar>& options, bool transient,
+                                         std::optional<Scalar> wn_hint) noexcept {
     using std::isfinite;
     using std::sqrt;
     constexpr Scalar inf = std::numeric_limits<Scalar>::infinity();
@@ -115,7 +144,9 @@ class ModeIdentifier {
     const bool masked = options.outlier_threshold > Scalar(0) && declared.outliers > 0;
     if (masked) buffers_.mask_rejected(first, m);
     IdentifyOptions<Scalar> profile = options;
-    profile.second_mode = SecondMode::off;  // the whole fit at τ̂ decides on a second mode
+    // the whole fit at τ̂ decides on a second mode; a fast transient is fitted at
+    // every latency (its 10–15 Hz swing at the step is what moves the one-mode τ̂)
+    profile.second_mode = transient ? SecondMode::on : SecondMode::off;
     profile.outlier_threshold = Scalar(0);
     const Scalar range = options.max_latency;
     std::optional<Scalar> hint = declared.ok() ? std::optional<Scalar>(declared.wn) : wn_hint;
@@ -126,7 +157,11 @@ class ModeIdentifier {
       hint = r.wn;
       return residual_cost(r);
     };
-    constexpr int intervals = latency_grid_intervals;
+    const int intervals =
+        transient ? std::min(latency_transient_max_intervals,
+                             std::max(latency_grid_intervals,
+                                      static_cast<int>(std::ceil(double(range) / latency_transient_grid_step))))
+                  : latency_grid_intervals;
     Scalar best_tau = 0, best_cost = inf, cost_at_zero = inf;
     for (int j = 0; j <= intervals; ++j) {
       const Scalar tau = range * Scalar(j) / Scalar(intervals);
@@ -267,6 +302,17 @@ class ModeIdentifier {
   /// much (−5.6 % for Γ2 = −0.049 on the example rig), below any target; on
   /// noise-free logs the tests above flag any model error (an integrator's).
   static constexpr double second_mode_min_share = 0.01;
+  /// The two-sided normal quantile at 1 %: a fast transient's |Γ̂2| ≥ this · std(Γ̂1).
+  static constexpr double transient_resolution_z = 2.5758293035489004;
+  /// A fast transient is kept where it lowers the cost by more than this many
+  /// noise variances: χ²₈ at 0.1 %. Its law on single-mode logs (a search over ω2
+  /// and ζ2 with the gains and, in a profile, the latency) is χ²₈-like: on
+  /// tests/test_transient.cpp's logs, median 7.4–8.3 and 95 % point 12.8–16.7 over
+  /// 60 seeds with the latency declared or estimated, as χ²₈'s 7.3 and 15.5 (that
+  /// test checks the median of its 20); a transient of the real crane's size
+  /// lowers the cost by thousands.
+  static constexpr double transient_detection_chi2 = 26.12448155837614;
+  static constexpr int transient_detection_dof = 8;
 
  private:
   /// InitialState::detect on the whole fits (second mode included): the swing
@@ -331,8 +377,11 @@ class ModeIdentifier {
     test_options.second_mode_share = SecondModeShare::free;
     IdentifyResult<Scalar> two = detail::two_mode::fit(buffers_, test_options, one);
     if (!two.ok()) return one;
-    // automatic: the test of docs/identify.md on the difference of the two ω̂1
     using std::isfinite;
+    const Real cost_one = Real(one.noise_std) * Real(one.noise_std) * (Real(one.samples) - Real(one.parameters));
+    const Real cost_two = Real(two.noise_std) * Real(two.noise_std) * (Real(two.samples) - Real(two.parameters));
+    if (options.second_mode_decay == SecondModeDecay::free) return transient_kept(one, two, cost_one, cost_two);
+    // automatic: the test of docs/identify.md on the difference of the two ω̂1
     const Real one_std = Real(one.unclamped_wn_std), two_std = Real(two.unclamped_wn_std);
     const Real difference = Real(two.wn) - Real(one.wn);
     // var(ω̂1,two − ω̂1,one) = σ²two − σ²one when the one-mode fit is efficient
@@ -343,8 +392,6 @@ class ModeIdentifier {
     one.second_mode_statistic = two.second_mode_statistic = Scalar(statistic);
     one.second_mode_p_value = two.second_mode_p_value = Scalar(p_value);
     one.iterations = two.iterations;
-    const Real cost_one = Real(one.noise_std) * Real(one.noise_std) * (Real(one.samples) - Real(one.parameters));
-    const Real cost_two = Real(two.noise_std) * Real(two.noise_std) * (Real(two.samples) - Real(two.parameters));
     // one-sided: a pendulum's second mode enters with Γ2 < 0 (file comment),
     // and it must be resolved: Γ̂1 − 1 significant at the same level
     const Real share = Real(two.first_mode_share) - Real(1);  // −Γ2
@@ -363,6 +410,29 @@ class ModeIdentifier {
     chain.second_mode_p_value = two.second_mode_p_value;
     chain.iterations += two.iterations - one.iterations;  // both count the one-mode fit's
     return chain;
+  }
+
+  /// SecondMode::automatic with a free decay (docs/identify.md, "A fast
+  /// transient"): the transient's fit `two` is kept where it lowers the one-mode
+  /// cost by more than transient_detection_chi2 of its noise variance and its share
+  /// is resolved two-sided (either sign). Not the ω̂1 test of a chain's mode: a
+  /// transient moves ω̂1 mostly through the latency, which a fit at one latency
+  /// does not see (on the real crane's runs at 45 ms, with the gain free, the two
+  /// ω̂1 agree within 0.5 % while the transient is 90 % of the residual).
+  static IdentifyResult<Scalar> transient_kept(IdentifyResult<Scalar> one, IdentifyResult<Scalar> two, Real cost_one,
+                                               Real cost_two) noexcept {
+    using std::abs;
+    using std::isfinite;
+    const Real variance = Real(two.noise_std) * Real(two.noise_std);
+    const Real drop = variance > Real(0) ? (cost_one - cost_two) / variance : std::numeric_limits<Real>::infinity();
+    const Real p_value = chi_square_tail(drop, transient_detection_dof);
+    one.second_mode_statistic = two.second_mode_statistic = Scalar(drop);
+    one.second_mode_p_value = two.second_mode_p_value = Scalar(p_value);
+    one.iterations = two.iterations;
+    const Real size = abs(Real(two.first_mode_share) - Real(1));  // |Γ2|
+    const bool resolved =
+        size >= Real(transient_resolution_z) * Real(two.first_mode_share_std) && size >= Real(second_mode_min_share);
+    return isfinite(drop) && drop > Real(transient_detection_chi2) && resolved ? two : one;
   }
 
   static std::size_t checked_capacity(std::size_t capacity) {

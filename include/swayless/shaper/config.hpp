@@ -221,6 +221,12 @@ struct ShaperConfig {
   /// chain, Γ1 = ω2² / (ω2² − ω1²), for the payload at the end of hook and rope
   /// (the camera on the payload); free, a fitted Γ1 (a marker elsewhere).
   SecondModeShare second_mode_share = SecondModeShare::chain;
+  /// The second mode's decay (IdentifyOptions::second_mode_decay): tied to the
+  /// first's (a chain), or free: a fast transient of the same input (rope, hook
+  /// or sensor mount excited by the step's jerk, 10–15 Hz on the real crane of
+  /// docs/real_rigs.md), both gains fitted; with the latency estimated its
+  /// profile then fits the transient at every latency (a finer grid: costlier).
+  SecondModeDecay second_mode_decay = SecondModeDecay::tied;
   /// The drive's latency, s: the swing sees the trolley's motion this late
   /// (IdentifyOptions::latency_fit): a drive that executes each command late,
   /// the trolley known as commanded. automatic (default) estimates it in [0,
@@ -281,6 +287,7 @@ IdentifyOptions<Scalar> identify_options(const ShaperConfig<Scalar>& c) {
   o.outlier_threshold = c.outlier_threshold;
   o.second_mode = c.second_mode;
   o.second_mode_share = c.second_mode_share;
+  o.second_mode_decay = c.second_mode_decay;
   o.initial_state = c.initial_state;
   o.latency_fit = c.latency_fit;
   o.latency = c.latency;
@@ -348,6 +355,7 @@ validate::Status check(const ShaperConfig<Scalar>& c) {
   if (!(s = validate::check::one_of(who, "initial_state", c.initial_state))) return s;
   if (!(s = validate::check::one_of(who, "second_mode", c.second_mode))) return s;
   if (!(s = validate::check::one_of(who, "second_mode_share", c.second_mode_share))) return s;
+  if (!(s = validate::check::one_of(who, "second_mode_decay", c.second_mode_decay))) return s;
   if (!(s = validate::check::one_of(who, "estimator", c.estimator))) return s;
   if (!(s = validate::check::one_of(who, "late_lock", c.late_lock))) return s;
   if (!(s = validate::check::one_of(who, "damping_fit", c.damping_fit))) return s;

@@ -139,6 +139,8 @@ struct DrivenModeTruth {
   /// share Γ1 (Γ2 = 1 − Γ1) and the second mode's free response. Used by the
   /// bound when options.second_mode is not off.
   std::optional<Scalar> second_wn;
+  /// ζ2 with SecondModeDecay::free (a fast transient; unset: ζ ωn / ω2 there too).
+  std::optional<Scalar> second_zeta;
   Scalar first_mode_share = 1;
   Scalar second_initial_position = 0, second_initial_velocity = 0;
 };
@@ -211,7 +213,10 @@ CramerRaoBound<Scalar> cramer_rao_bound(const std::vector<Scalar>& times, const 
     typename Two::NlVec th(fit.nonlinear());
     th(0) = Real(truth.wn);
     if (!fit.damping_known()) th(1) = Real(truth.zeta);
-    th(fit.nonlinear() - 1) = Real(*truth.second_wn);
+    th(fit.w2_index()) = Real(*truth.second_wn);
+    if (fit.free_decay())
+      th(fit.w2_index() + 1) =
+          truth.second_zeta ? Real(*truth.second_zeta) : Real(truth.zeta) * Real(truth.wn) / Real(*truth.second_wn);
     const auto c = fit.linear_for(Real(truth.scale), Real(truth.first_mode_share), Real(truth.initial_position),
                                   Real(truth.initial_velocity), Real(truth.second_initial_position),
                                   Real(truth.second_initial_velocity), Real(truth.offset));

@@ -36,6 +36,9 @@ inline constexpr double max_grid_zeta = 0.2;
 /// two-mode fit's cost (docs/benchmarks.md).
 inline constexpr double grid_zero_zeta_decay = 0.1;
 inline constexpr std::size_t max_starts = 2;
+/// SecondModeDecay::free: the grid at each of these ζ2 (docs/identify.md, "A fast
+/// transient": the real crane's 10–15 Hz transient decays with ζ2 ≈ 0.03–0.10).
+inline constexpr std::array<double, 2> grid_free_zeta2 = {0.03, 0.1};
 /// A start after the first is abandoned when this many times its pace (its last
 /// step's cost decrease, per step left) cannot reach the best cost so far.
 inline constexpr double abandon_pace = 10;
@@ -55,7 +58,11 @@ std::size_t grid_starts(Problem& problem, FitBuffers<Scalar>& b, const IdentifyR
   // the lowest local minima (≤ their four neighbours) of the lower of the two
   // costs per point are the starts
   const Real zeta_fit = std::min(std::max(Real(one.unclamped_zeta), Real(0)), Real(max_grid_zeta));
-  const Real lo = Real(1.5) * Real(one.wn), hi = std::min(Real(2) * pi<Real> * Real(25) / span, Real(0.9) * w2_max);
+  // (a fast transient, SecondModeDecay::free, at any ω2 up to 0.9 w2_max: it dies
+  // out early, so the span does not bound its number of cycles)
+  const Real lo = Real(1.5) * Real(one.wn),
+             hi = problem.free_decay() ? Real(0.9) * w2_max
+                                       : std::min(Real(2) * pi<Real> * Real(25) / span, Real(0.9) * w2_max);
   std::array<Real, max_grid> w2{};
   std::size_t size = 0;
   for (Real w = lo; w <= hi && size < max_grid; w += grid_step(span, w)) w2[size++] = w;
@@ -64,19 +71,27 @@ std::size_t grid_starts(Problem& problem, FitBuffers<Scalar>& b, const IdentifyR
   std::array<Real, rows> w1{};
   for (int r = 0; r < rows; ++r)
     w1[static_cast<std::size_t>(r)] = Real(one.wn) * (Real(1) + Real(r - grid_w1_half_rows) * Real(grid_w1_step));
-  std::array<Real, rows * max_grid> cost{}, cost_low{};
-  std::array<unsigned char, rows * max_grid> at_low{};
-  problem.grid(w1.data(), rows, zeta_fit, Real(one.wn), w2.data(), size, b.grid_rows.data(), cost.data(), max_grid);
-  // and at ζ1 = 0 where ζ̂ decays the modes over the span by e^(−grid_zero_zeta_decay)
-  // or more (the two grids differ): the better of the two per point
-  if (nl == 3 && zeta_fit * Real(one.wn) * span >= Real(grid_zero_zeta_decay)) {
-    problem.grid(w1.data(), rows, Real(0), Real(one.wn), w2.data(), size, b.grid_rows.data(), cost_low.data(),
-                 max_grid);
-    for (std::size_t at = 0; at < cost.size(); ++at)
-      if (cost_low[at] < cost[at] || !isfinite(cost[at])) {
-        cost[at] = cost_low[at];
-        at_low[at] = 1;
-      }
+  std::array<Real, rows * max_grid> cost{}, cost_other{};
+  // per point: which ζ1 (bit 0: 0, else ζ̂) and which free ζ2 (the rest) gave its cost
+  std::array<unsigned char, rows * max_grid> choice{};
+  const bool free_decay = problem.free_decay();
+  const std::size_t decays = free_decay ? grid_free_zeta2.size() : 1;
+  // at ζ1 = 0 too where ζ̂ decays the modes over the span by e^(−grid_zero_zeta_decay)
+  // or more (the two grids differ): the better of the grids per point
+  const bool zero_zeta = !problem.damping_known() && zeta_fit * Real(one.wn) * span >= Real(grid_zero_zeta_decay);
+  for (std::size_t d = 0; d < decays; ++d) {
+    const Real z2 = free_decay ? Real(grid_free_zeta2[d]) : Real(0);
+    for (int low = 0; low <= (zero_zeta ? 1 : 0); ++low) {
+      const bool first_grid = d == 0 && low == 0;
+      problem.grid(w1.data(), rows, low ? Real(0) : zeta_fit, Real(one.wn), w2.data(), size, b.grid_rows.data(),
+                   first_grid ? cost.data() : cost_other.data(), max_grid, z2);
+      if (first_grid) continue;
+      for (std::size_t at = 0; at < cost.size(); ++at)
+        if (cost_other[at] < cost[at] || !isfinite(cost[at])) {
+          cost[at] = cost_other[at];
+          choice[at] = static_cast<unsigned char>(2 * d + static_cast<std::size_t>(low));
+        }
+    }
   }
   std::array<std::size_t, max_starts> minima{};  // r · max_grid + i, by cost
   std::size_t found = 0;
@@ -94,9 +109,11 @@ std::size_t grid_starts(Problem& problem, FitBuffers<Scalar>& b, const IdentifyR
   for (std::size_t j = 0; j < found; ++j) {
     typename Problem::NlVec& th = starts[j];
     th.resize(nl);
-    if (nl == 3) th(1) = at_low[minima[j]] ? Real(0) : zeta_fit;
+    const unsigned char chose = choice[minima[j]];
+    if (!problem.damping_known()) th(1) = (chose & 1) ? Real(0) : zeta_fit;
     th(0) = w1[minima[j] / max_grid];
-    th(nl - 1) = w2[minima[j] % max_grid];
+    th(problem.w2_index()) = w2[minima[j] % max_grid];
+    if (free_decay) th(problem.w2_index() + 1) = Real(grid_free_zeta2[chose / 2]);
   }
   return found;
 }

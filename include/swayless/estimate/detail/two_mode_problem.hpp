@@ -23,8 +23,10 @@ namespace detail {
 
 /// The least-squares problem of the two-mode fit (docs/identify.md, "A second
 /// mode") over one window, on caller-owned buffers (no allocation). Non-linear
-/// θ = (ω1, [ζ1], ω2) with ζ2 = ζ1 ω1 / ω2 held (equal decay rates); linear c =
-/// ([Γ1] or [g Γ1, g Γ2], [the free responses' coefficients of both modes], [o]).
+/// θ = (ω1, [ζ1], ω2) with ζ2 = ζ1 ω1 / ω2 held (equal decay rates), or θ =
+/// (ω1, [ζ1], ω2, ζ2) with SecondModeDecay::free (a fast transient, "A fast
+/// transient"); linear c = ([Γ1] or [g Γ1, g Γ2] (always with a free decay),
+/// [the free responses' coefficients of both modes], [o]).
 /// A point costs two sweeps in dual numbers (the first mode's kept in `store`,
 /// 9 values per sample, and reused while (ω1, ζ1) do not change) that accumulate
 /// the Gram matrix of the 20 signals s = (u1, ∂u1, u2, ∂u2, 1, y), u = (f, φr, φv)
@@ -40,7 +42,7 @@ class TwoModeProblem : public FitWindow<Scalar> {
   using Real = IdentifyReal<Scalar>;
   using Base::covariance;
   using Base::damping_known;
-  static constexpr int signals = 20, max_linear = 7, max_parameters = 10;
+  static constexpr int signals = 20, max_linear = 7, max_parameters = 11;
   /// At most this many values of ω1 in grid().
   static constexpr std::size_t max_grid_rows = detail::max_grid_rows;
   using D = Dual<Real, 2>;
@@ -61,16 +63,22 @@ class TwoModeProblem : public FitWindow<Scalar> {
                  const unsigned char* keep, Real* store, const IdentifyOptions<Scalar>& o, Real beta_fraction,
                  Real w2_max) noexcept
       : Base(t, y, xi, m, h, velocity, keep, o), store_(store), fraction_(beta_fraction), w2_max_(w2_max) {
-    chain_ = o.second_mode_share == SecondModeShare::chain;
-    nonlinear_ = zeta_held_ ? 2 : 3;
+    free_decay_ = o.second_mode_decay == SecondModeDecay::free;
+    chain_ = o.second_mode_share == SecondModeShare::chain && !free_decay_;
+    gains_free_ = fit_scale_ || free_decay_;
+    w2_at_ = zeta_held_ ? 1 : 2;
+    nonlinear_ = w2_at_ + (free_decay_ ? 2 : 1);
     q_ = share_columns() + (fit_state_ ? 4 : 0) + (fit_offset_ ? 1 : 0);
   }
 
   int parameters() const noexcept { return nonlinear_ + q_; }
   int nonlinear() const noexcept { return nonlinear_; }
   Real zeta1(const NlVec& th) const noexcept { return zeta_held_ ? *zeta_held_ : th(1); }
-  Real wn2(const NlVec& th) const noexcept { return th(nonlinear_ - 1); }
-  Real zeta2(const NlVec& th) const noexcept { return zeta1(th) * th(0) / wn2(th); }
+  /// θ's index of ω2 (ζ2 follows it with a free decay).
+  int w2_index() const noexcept { return w2_at_; }
+  bool free_decay() const noexcept { return free_decay_; }
+  Real wn2(const NlVec& th) const noexcept { return th(w2_at_); }
+  Real zeta2(const NlVec& th) const noexcept { return free_decay_ ? th(w2_at_ + 1) : zeta1(th) * th(0) / wn2(th); }
   /// SecondModeShare::chain: Γ1 = ω2² / (ω2² − ω1²) and its derivatives in ω1, ω2.
   static Real chain_share(Real w1, Real w2) noexcept { return w2 * w2 / (w2 * w2 - w1 * w1); }
   static Real chain_share_dw1(Real w1, Real w2) noexcept {
@@ -82,12 +90,14 @@ class TwoModeProblem : public FitWindow<Scalar> {
     return Real(-2) * w2 * w1 * w1 / (d * d);
   }
 
-  /// ω1 > 0, −0.9 < ζ1 < 0.99, 1.2 ω1 < ω2 < w2_max, a growth below e^max_growth.
+  /// ω1 > 0, −0.9 < ζ1 < 0.99, 1.2 ω1 < ω2 < w2_max, a growth below e^max_growth
+  /// (and the same bounds on a free ζ2).
   bool in_domain(const NlVec& th) const noexcept {
     using std::isfinite;
-    const Real z = zeta1(th), w1 = th(0), w2 = wn2(th);
+    const Real z = zeta1(th), w1 = th(0), w2 = wn2(th), z2 = zeta2(th);
     return w1 > Real(0) && isfinite(w1) && isfinite(w2) && z > Real(-0.9) && z < Real(0.99) && w2 > Real(1.2) * w1 &&
-           w2 < w2_max_ && -z * w1 * span_ < max_growth;
+           w2 < w2_max_ && -z * w1 * span_ < max_growth &&
+           (!free_decay_ || (isfinite(z2) && z2 > Real(-0.9) && z2 < Real(0.99) && -z2 * w2 * span_ < max_growth));
   }
 
   /// The Gram matrix of the signals at θ (two sweeps; the first mode's reused
@@ -124,9 +134,10 @@ class TwoModeProblem : public FitWindow<Scalar> {
   /// sweep per ω1 (its values into rows_store: 3 m per row) and per ω2; a point
   /// then costs the 9 products of the two modes' values per sample and an 8 × 8
   /// solve. For the grid only, ζ2 = z1 · w1_ref / ω2 in every row (the log barely
-  /// carries ζ2, docs/identify.md; the fit from the starts holds ζ1 ω1 / ω2).
+  /// carries ζ2, docs/identify.md; the fit from the starts holds ζ1 ω1 / ω2); with
+  /// a free decay ζ2 = z2 at every point.
   void grid(const Real* w1, int rows, Real z1, Real w1_ref, const Real* w2, std::size_t columns, Real* rows_store,
-            Real* cost, std::size_t stride) noexcept {
+            Real* cost, std::size_t stride, Real z2 = Real(0)) noexcept {
     using Small = Eigen::Matrix<Real, values, values>;
     if (zeta_held_) z1 = *zeta_held_;
     Small constant = Small::Zero();  // the blocks of 1 and y
@@ -167,7 +178,8 @@ class TwoModeProblem : public FitWindow<Scalar> {
     Eigen::Matrix<Real, values, Eigen::Dynamic, 0, values, max_linear> l8(values, q_);
     Eigen::Matrix<Real, values, 1> t8;
     NlVec th(nonlinear_);
-    if (nonlinear_ == 3) th(1) = z1;
+    if (!zeta_held_) th(1) = z1;
+    if (free_decay_) th(w2_at_ + 1) = z2;
     const auto restrict_to_values = [&]() {  // the columns and target at th, in the values' signals
       linear_columns(th, l);
       const Signal target = unit(Y) - fixed(th);
@@ -177,15 +189,15 @@ class TwoModeProblem : public FitWindow<Scalar> {
       }
     };
     th(0) = w1_ref;
-    th(nonlinear_ - 1) = Real(2) * w1_ref;
+    th(w2_at_) = Real(2) * w1_ref;
     restrict_to_values();  // free shares: the same at every point
     for (std::size_t c = 0; c < columns; ++c) {
       Small column = constant;  // the blocks of mode 2 with itself, 1 and y
       // cross[3 q + j], q = 3 r + i: Σ mode 1's value i (row r) × mode 2's value j,
       // one contiguous run of the row values per sample
       std::array<Real, 9 * max_grid_rows> cross{};
-      sweep_driven_mode(h_, velocity_, m_, w2[c], z1 * w1_ref / w2[c], fraction_, initial_velocity_, same_,
-                        [&](std::size_t k, Real f, Real a, Real b) {
+      sweep_driven_mode(h_, velocity_, m_, w2[c], free_decay_ ? z2 : z1 * w1_ref / w2[c], fraction_, initial_velocity_,
+                        same_, [&](std::size_t k, Real f, Real a, Real b) {
                           if (keep_ && !keep_[k]) return;
                           const Real v[5] = {f, a, b, Real(1), Real(y_[k])};
                           for (int i = 0; i < 3; ++i)
@@ -198,7 +210,7 @@ class TwoModeProblem : public FitWindow<Scalar> {
                             x[2] += u[q] * b;
                           }
                         });
-      th(nonlinear_ - 1) = w2[c];
+      th(w2_at_) = w2[c];
       for (int r = 0; r < rows; ++r) {
         th(0) = w1[r];
         Real& out = cost[static_cast<std::size_t>(r) * stride + c];
@@ -329,7 +341,7 @@ class TwoModeProblem : public FitWindow<Scalar> {
     const Real k1 = scale * first_mode_share, k2 = scale * (Real(1) - first_mode_share);
     if (chain_) {
       if (fit_scale_) c(i++) = scale;
-    } else if (fit_scale_) {
+    } else if (gains_free_) {
       c(i++) = k1;
       c(i++) = k2;
     } else {
@@ -358,6 +370,7 @@ class TwoModeProblem : public FitWindow<Scalar> {
     r.zeta = Scalar(z1);
     r.second_wn = Scalar(wn2(th));
     r.second_zeta = Scalar(zeta2(th));
+    r.second_decay_free = free_decay_;
     const Real noise = sqrt(std::max(cost, Real(0)) / (Real(kept) - Real(p)));
     r.noise_std = Scalar(noise);
     Mat cov;
@@ -367,7 +380,8 @@ class TwoModeProblem : public FitWindow<Scalar> {
     }
     const Real wn_std = sqrt(cov(0, 0));
     r.wn_std = Scalar(wn_std);
-    r.second_wn_std = Scalar(sqrt(cov(n - 1, n - 1)));
+    r.second_wn_std = Scalar(sqrt(cov(w2_at_, w2_at_)));
+    r.second_zeta_std = Scalar(free_decay_ ? sqrt(cov(w2_at_ + 1, w2_at_ + 1)) : Real(0));
     r.zeta_std = Scalar(zeta_held_ ? Real(0) : sqrt(cov(1, 1)));
     r.wn_zeta_correlation = Scalar(zeta_held_ ? Real(0) : cov(0, 1) / (wn_std * sqrt(cov(1, 1))));
     const Signal k = model(th, c);
@@ -378,7 +392,7 @@ class TwoModeProblem : public FitWindow<Scalar> {
       const Real w2 = wn2(th);
       Vec b = Vec::Zero(p);
       b(0) = chain_share_dw1(w1, w2);
-      b(n - 1) = chain_share_dw2(w1, w2);
+      b(w2_at_) = chain_share_dw2(w1, w2);
       r.first_mode_share = Scalar(chain_share(w1, w2));
       r.first_mode_share_std = Scalar(sqrt(std::max(Real(b.dot(cov * b)), Real(0))));
       if (fit_scale_) {
@@ -386,7 +400,7 @@ class TwoModeProblem : public FitWindow<Scalar> {
         r.scale_std = Scalar(sqrt(cov(i, i)));
         i += 1;
       }
-    } else if (fit_scale_) {
+    } else if (gains_free_) {
       // g = c0 + c1, Γ1 = c0 / g (delta method)
       const Real g = c(0) + c(1);
       Vec a = Vec::Zero(p), b = Vec::Zero(p);
@@ -441,12 +455,13 @@ class TwoModeProblem : public FitWindow<Scalar> {
     e(i) = 1;
     return e;
   }
-  /// The columns of the shares: chain 1 (the gain) or 0; free 2 (g Γ1, g Γ2) or 1 (Γ1).
-  int share_columns() const noexcept { return chain_ ? (fit_scale_ ? 1 : 0) : (fit_scale_ ? 2 : 1); }
+  /// The columns of the shares: chain 1 (the gain) or 0; free 2 (g Γ1, g Γ2: a
+  /// free decay's always) or 1 (Γ1).
+  int share_columns() const noexcept { return chain_ ? (fit_scale_ ? 1 : 0) : (gains_free_ ? 2 : 1); }
   /// The part of the model without a linear parameter at θ: free, Γ2 = 1 − Γ1
   /// of f2 (as f2 − Γ1 f2); chain, Γ1 f1 + Γ2 f2 with the gain known.
   Signal fixed(const NlVec& th) const noexcept {
-    if (fit_scale_) return Signal::Zero();
+    if (gains_free_) return Signal::Zero();
     if (!chain_) return unit(F2);
     const Real share = chain_share(th(0), wn2(th));
     return share * unit(F1) + (Real(1) - share) * unit(F2);
@@ -460,7 +475,7 @@ class TwoModeProblem : public FitWindow<Scalar> {
         l(F1, i) = share;
         l(F2, i++) = Real(1) - share;
       }
-    } else if (fit_scale_) {
+    } else if (gains_free_) {
       l(F1, i++) = 1;
       l(F2, i++) = 1;
     } else {
@@ -482,7 +497,8 @@ class TwoModeProblem : public FitWindow<Scalar> {
     return q_ > 0 ? Signal(fixed(th) + l * c) : fixed(th);
   }
   /// ∂model/∂θ as weights of the signals, into the first nonlinear_ columns of j:
-  /// mode 2 through ζ2 = ζ1 ω1 / ω2 too, and the chain's Γ1(ω1, ω2) of f1 − f2.
+  /// mode 2 through ζ2 = ζ1 ω1 / ω2 too (a free ζ2: its own column), and the
+  /// chain's Γ1(ω1, ω2) of f1 − f2.
   void derivative_columns(const NlVec& th, const LinVec& c, Columns& j) const noexcept {
     const Signal k = model(th, c);
     const Real w1 = th(0), z1 = zeta1(th), w2 = wn2(th), z2 = zeta2(th);
@@ -494,6 +510,13 @@ class TwoModeProblem : public FitWindow<Scalar> {
       d2z(F2 + 4 + 2 * u) = k(F2 + u);
     }
     int i = 0;
+    if (free_decay_) {
+      j.col(i++) = d1w;
+      if (!zeta_held_) j.col(i++) = d1z;
+      j.col(i) = d2w;
+      j.col(i + 1) = d2z;
+      return;
+    }
     j.col(i++) = d1w + (z1 / w2) * d2z;
     if (!zeta_held_) j.col(i++) = d1z + (w1 / w2) * d2z;
     j.col(i) = d2w - (z2 / w2) * d2z;
@@ -507,8 +530,8 @@ class TwoModeProblem : public FitWindow<Scalar> {
 
   Real* store_;
   Real fraction_, w2_max_;
-  bool chain_ = true;
-  int nonlinear_ = 3, q_ = 1;
+  bool chain_ = true, free_decay_ = false, gains_free_ = false;
+  int w2_at_ = 2, nonlinear_ = 3, q_ = 1;
   Real stored_w1_ = std::numeric_limits<Real>::quiet_NaN(), stored_z1_ = std::numeric_limits<Real>::quiet_NaN();
   Gram last_gram_ = Gram::Zero();
   LinVec last_c_;
