@@ -21,7 +21,9 @@
 // largest difference (a sample is never newer than the tick that reads it).
 // --latency-fit declared|estimated|automatic (default: automatic with
 // --command-velocity, else declared) and --latency S: the drive's latency
-// (identify_options.hpp, LatencyFit).
+// (identify_options.hpp, LatencyFit). --second-mode off|on|automatic,
+// --second-mode-share chain|free and --second-mode-decay tied|free: a second mode
+// of the same input (a hook's, or with a free decay a fast transient at the step).
 //
 // The log: comma separated, a header line naming the columns, then one sample a
 // line; blank lines and lines starting with '#' are skipped. Columns are chosen
@@ -109,6 +111,7 @@ struct Options {
   std::optional<std::string> clock;        // the controller's clock column (--time: the sensor's stamps)
   std::optional<std::string> latency_fit;  // declared | estimated | automatic
   double latency = 0;                      // s
+  std::string second_mode = "off", second_mode_share = "chain", second_mode_decay = "tied";
   bool json = false;
   std::optional<std::string> plot, fit_csv;
 };
@@ -259,6 +262,11 @@ swayless::IdentifyOptions<double> identify_options(const Options& o, const Log& 
   io.latency = o.latency;
   const std::string latency_fit = o.latency_fit.value_or(o.command_velocity ? "automatic" : "declared");
   if (!swayless::from_string(latency_fit, io.latency_fit)) fail("--latency-fit " + latency_fit + ": not a choice");
+  if (!swayless::from_string(o.second_mode, io.second_mode)) fail("--second-mode " + o.second_mode + ": not a choice");
+  if (!swayless::from_string(o.second_mode_share, io.second_mode_share))
+    fail("--second-mode-share " + o.second_mode_share + ": not a choice");
+  if (!swayless::from_string(o.second_mode_decay, io.second_mode_decay))
+    fail("--second-mode-decay " + o.second_mode_decay + ": not a choice");
   if (o.window) {
     const std::vector<double> w = examples::parse_number_pair(*o.window, "--window");
     io.window = std::make_pair(w[0], w[1]);
@@ -332,9 +340,21 @@ std::vector<double> fitted_model(const Log& log, const swayless::IdentifyOptions
     }
   driven_mode_responses(log.t.data() + first, input.data() + first, m, r.wn, zeta, fraction,
                         io.initial_trolley_velocity, forced.data(), free_r.data(), free_v.data());
+  // a second mode: g Γ1 times the first mode's response plus g (1 − Γ1) times the
+  // second's forced one, ζ2 its fitted or tied value (with the initial state
+  // estimated, the second mode's free response is not reported: not drawn)
+  const double first_gain = r.second_mode ? r.scale * r.first_mode_share : r.scale;
+  std::vector<double> second(m, 0.0);
+  if (r.second_mode) {
+    const double zeta2 = r.second_decay_free ? r.second_zeta : zeta * r.wn / r.second_wn;
+    std::vector<double> unused_r(m), unused_v(m);
+    driven_mode_responses(log.t.data() + first, input.data() + first, m, r.second_wn, zeta2, fraction,
+                          io.initial_trolley_velocity, second.data(), unused_r.data(), unused_v.data());
+    for (double& v : second) v *= r.scale * (1 - r.first_mode_share);
+  }
   for (std::size_t k = 0; k < m; ++k)
-    model[first + k] =
-        r.scale * (forced[k] + r.initial_position * free_r[k] + r.initial_velocity * free_v[k]) + r.offset;
+    model[first + k] = first_gain * (forced[k] + r.initial_position * free_r[k] + r.initial_velocity * free_v[k]) +
+                       second[k] + r.offset;
   return model;
 }
 
@@ -414,6 +434,14 @@ nlohmann::ordered_json to_json(const Options& o, const Log& log, const swayless:
   j["latency_std"] = num(r.latency_std);
   j["latency_estimated"] = r.latency_estimated;
   j["latency_statistic"] = num(r.latency_statistic);
+  j["second_mode"] = r.second_mode;
+  j["second_wn"] = num(r.second_wn);
+  j["second_wn_std"] = num(r.second_wn_std);
+  j["second_zeta"] = num(r.second_zeta);
+  j["second_zeta_std"] = num(r.second_zeta_std);
+  j["second_decay_free"] = r.second_decay_free;
+  j["first_mode_share"] = num(r.first_mode_share);
+  j["second_mode_statistic"] = num(r.second_mode_statistic);
   j["noise_std"] = num(r.noise_std);
   j["residual_rms"] = num(residual_rms);
   j["samples"] = r.samples;
@@ -433,6 +461,9 @@ nlohmann::ordered_json to_json(const Options& o, const Log& log, const swayless:
       {"initial_trolley_velocity", io.initial_trolley_velocity},
       {"latency_fit", to_string(io.latency_fit)},
       {"latency", io.latency},
+      {"second_mode", to_string(io.second_mode)},
+      {"second_mode_share", to_string(io.second_mode_share)},
+      {"second_mode_decay", to_string(io.second_mode_decay)},
       {"window",
        io.window ? nlohmann::ordered_json{io.window->first, io.window->second} : nlohmann::ordered_json(nullptr)}};
   j["log"] = {
@@ -521,6 +552,14 @@ void print_report(const nlohmann::ordered_json& j) {
       s << "  latency = " << show_number(1e3 * j["latency"].get<double>()) << " ms (declared)\n";
     else if (opt["latency_fit"].get<std::string>() != "declared")
       s << "  latency: none kept (the estimate did not lower the cost significantly)\n";
+    if (j["second_mode"].get<bool>())
+      s << "  second mode: wn2 = " << value("second_wn", 5) << " +- " << value("second_wn_std", 5)
+        << " rad/s, zeta2 = " << value("second_zeta", 4)
+        << (j["second_decay_free"].get<bool>() ? " +- " + value("second_zeta_std", 4) + " (a fast transient)"
+                                               : std::string(" (the first mode's decay rate)"))
+        << ", first mode's share " << value("first_mode_share", 4) << "\n";
+    else if (opt["second_mode"].get<std::string>() == "automatic")
+      s << "  second mode: none kept (it did not explain the log significantly better)\n";
   }
   s << "  noise std = " << value("noise_std", 4) << " (residual rms " << value("residual_rms", 4) << "), "
     << j["samples"].get<std::size_t>() << " samples fitted, " << j["outliers"].get<std::size_t>() << " outliers, "
@@ -691,6 +730,20 @@ int main(int argc, char** argv) {
                  "shows it; the default with --command-velocity, else declared)")
       ->check(CLI::IsMember({"declared", "estimated", "automatic"}));
   app.add_option("--latency", o.latency, "s: the drive's latency, declared (default 0)")->check(non_empty);
+  app.add_option("--second-mode", o.second_mode,
+                 "a second mode of the same input: off, on, automatic (kept where it explains the log significantly "
+                 "better)")
+      ->check(CLI::IsMember({"off", "on", "automatic"}))
+      ->capture_default_str();
+  app.add_option("--second-mode-share", o.second_mode_share,
+                 "its share of the first mode: chain (fixed by the two frequencies: a hook and its payload), free")
+      ->check(CLI::IsMember({"chain", "free"}))
+      ->capture_default_str();
+  app.add_option("--second-mode-decay", o.second_mode_decay,
+                 "its damping: tied (the first mode's decay rate: a chain), free (fitted with both gains: a fast "
+                 "transient of rope, hook or sensor mount at the step)")
+      ->check(CLI::IsMember({"tied", "free"}))
+      ->capture_default_str();
   app.add_option("--window", o.window, "fit only the samples with T0 <= t <= T1 (T0,T1 in s)");
   app.add_option("--damping", o.damping,
                  "where the damping acts: absolute (air drag, the paper's eq. 15), relative (rope, hook, pivot "

@@ -36,9 +36,10 @@ not met), at 1.0 s a median <= 2.5 % and a largest <= 4 % (the issue's 1 % is no
 the defaults and with the transient (--second-mode-decay free); --check asserts the
 transient's median <= 1 % and largest <= 2 %.
 
---plot: the first two seconds of one run per length with crane_identify's fit over
-3.6 s (its --fit-csv): the measured swing, the model with the estimated latency,
-and what is left (the fast transient at the step).
+--plot: the first two seconds of one run per length with crane_identify's fits (its
+--fit-csv): the measured swing, the one-mode model over 3.6 s with the estimated
+latency and what it leaves (the fast transient at the step), and the fit with the
+transient over half a period.
 """
 import argparse
 import glob
@@ -220,34 +221,43 @@ def plot(rows, data, crane_identify, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    chosen = []
-    for length in ("L050", "L090", "L130"):
-        chosen += [r for r in rows if r["length"] == length][:1]
-    fig, axes = plt.subplots(len(chosen), 1, figsize=(9, 2.6 * len(chosen)), sharex=True)
-    for ax, r in zip(np.atleast_1d(axes), chosen):
-        raw = os.path.join(data, r["length"], r["run"], "raw.csv")
+    def fit(raw, window, *extra):
         with tempfile.TemporaryDirectory() as tmp:
             csv = os.path.join(tmp, "fit.csv")
             args = [crane_identify, raw, "--time", "payload_sample_time_s", "--clock", "move_time_sec", "--relative",
-                    "swing_mm", "--command-velocity", repr(V), "--command-stop", repr(STOP), "--window", "-0.5,3.6",
-                    "--initial-state", "rest", "--damping", "auto", "--json", "--fit-csv", csv]
+                    "swing_mm", "--command-velocity", repr(V), "--command-stop", repr(STOP), "--window",
+                    f"-0.5,{window!r}", "--initial-state", "rest", "--damping", "auto", "--json", "--fit-csv", csv,
+                    *extra]
             p = subprocess.run(args, capture_output=True, text=True, timeout=120)
             if p.returncode != 0:
                 sys.exit(f"{' '.join(args)}: exit {p.returncode}: {p.stderr.strip()}")
-            import json
+            return json.loads(p.stdout), np.genfromtxt(csv, delimiter=",", names=True)
 
-            j = json.loads(p.stdout)
-            fit = np.genfromtxt(csv, delimiter=",", names=True)
-        m = (fit["t"] >= -0.2) & (fit["t"] <= 2.0)
-        ax.plot(fit["t"][m], fit["measured"][m], ".", ms=3, color="0.3", label="measured swing")
-        ax.plot(fit["t"][m], fit["model"][m], "-", color="C0",
-                label=f"fit over 3.6 s: latency {1e3 * j['latency']:.0f} ms, wn {j['wn']:.3f} rad/s")
-        ax.plot(fit["t"][m], fit["residual"][m], "-", lw=0.8, color="C3", label="left: the fast transient")
+    chosen = []
+    for length in ("L050", "L090", "L130"):
+        chosen += [r for r in rows if r["length"] == length][:1]
+    fig, axes = plt.subplots(len(chosen), 1, figsize=(9, 2.8 * len(chosen)), sharex=True)
+    for ax, r in zip(np.atleast_1d(axes), chosen):
+        raw = os.path.join(data, r["length"], r["run"], "raw.csv")
+        j, long = fit(raw, 3.6)
+        half = math.pi / r["wn"]
+        jt, short = fit(raw, half, "--second-mode", "automatic", "--second-mode-decay", "free")
+        m = (long["t"] >= -0.2) & (long["t"] <= 2.0)
+        ax.plot(long["t"][m], long["measured"][m], ".", ms=3, color="0.3", label="measured swing")
+        ax.plot(long["t"][m], long["model"][m], "-", color="C0",
+                label=f"one mode over 3.6 s: latency {1e3 * j['latency']:.0f} ms, wn {100 * (j['wn'] / r['wn'] - 1):+.2f} %")
+        ax.plot(long["t"][m], long["residual"][m], "-", lw=0.8, color="C3", label="left by it: the fast transient")
+        ax.plot(short["t"][m], short["model"][m], "-", lw=1.2, color="C1",
+                label=f"with the transient over half a period: {jt['second_wn'] / (2 * math.pi):.1f} Hz, "
+                      f"zeta2 {jt['second_zeta']:.2f}, latency {1e3 * jt['latency']:.0f} ms, "
+                      f"wn {100 * (jt['wn'] / r['wn'] - 1):+.2f} %")
         ax.axvline(0, color="0.6", lw=0.8)
         ax.set_ylabel(f"{r['length']}: mm")
-        ax.legend(fontsize=7, loc="lower right")
+        low, high = ax.get_ylim()
+        ax.set_ylim(low, high + 0.4 * (high - low))  # room for the legend above the curves
+        ax.legend(fontsize=6.5, loc="upper left", ncol=2)
         ax.grid(alpha=0.3)
-    np.atleast_1d(axes)[-1].set_xlabel("s from the commanded step")
+    np.atleast_1d(axes)[-1].set_xlabel("s from the commanded step (wn errors against the run's own free swing)")
     fig.suptitle("Real crane runs (Kryptopher/adaptive-input-shaping): the first two seconds", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -16,6 +16,7 @@ Usage: test_crane_identify.py PATH_TO_crane_identify PART [--plot-python PYTHON]
   plot: --plot writes a non-empty PNG; without its python it exits 2.
   example-log OUT.csv: writes the README's example log (not a test).
 """
+import csv
 import json
 import math
 import os
@@ -369,6 +370,32 @@ def part_format():
     p = run(path("b_command.csv"), *cmd[:-4], *late, *B_ARGS)
     check(p.returncode == 0 and "latency = " in p.stdout and "estimated" in p.stdout, "report: the latency")
 
+    # a fast transient at the step (a second mode of its own decay, gain 10), commanded
+    # at 150 mm/s, 100 Hz, half a period: analytic, written here
+    def mode(t, w, z, delay=0.04):
+        s = t - delay
+        return 0.0 if s <= 0 else -150.0 / (w * math.sqrt(1 - z * z)) * math.exp(-z * w * s) * math.sin(
+            w * math.sqrt(1 - z * z) * s)
+    ts = [k / 100.0 for k in range(-50, 97)]
+    ys = [0.95 * mode(t, 3.262, 0.003) + 10.0 * mode(t, 84.0, 0.07) + 1.5 for t in ts]
+    with open(path("transient.csv"), "w") as f:
+        f.write("t,swing\n")
+        for t, yy in zip(ts, ys):
+            f.write(f"{t!r},{yy!r}\n")
+    tr = ("--relative", "swing", "--command-velocity", "150", "--initial-state", "rest", "--damping", "relative",
+          "--latency", "0.04", "--latency-fit", "declared")
+    d = json_run(path("transient.csv"), *tr, "--second-mode", "on", "--second-mode-share", "free",
+                 "--second-mode-decay", "free", "--fit-csv", path("transient_fit.csv"))
+    with open(path("transient_fit.csv")) as f:
+        worst = max(abs(float(r["residual"])) for r in csv.DictReader(f) if r["residual"] not in ("", "nan"))
+    check(d is not None and d["second_mode"] and d["second_decay_free"] and abs(d["wn"] / 3.262 - 1) < 1e-6
+          and abs(d["second_wn"] / 84.0 - 1) < 1e-6 and abs(d["second_zeta"] / 0.07 - 1) < 1e-6 and worst < 1e-6
+          and d["options"]["second_mode_decay"] == "free",
+          f"a fast transient: {d and (d['wn'], d['second_wn'], d['second_zeta'])}, fit-csv residual {worst}")
+    p = run(path("transient.csv"), *tr, "--second-mode", "automatic", "--second-mode-decay", "free")
+    check(p.returncode == 0 and "second mode: wn2 = " in p.stdout and "a fast transient" in p.stdout,
+          f"report: the transient ({p.stdout[-300:]!r})")
+
 
 def part_errors():
     good = write_log(path("good.csv"), TIMES, noisy(A_TRUE, 0.5, 0, 3), A_TROLLEY)
@@ -411,6 +438,9 @@ def part_errors():
         ((good, "--command-start", "0.1"), ["--command-start", "--command-velocity"]),
         ((good, "--latency", "-0.01"), ["--latency", "-0.01"]),
         ((good, "--latency-fit", "bogus"), ["--latency-fit", "bogus"]),
+        ((good, "--second-mode", "twice"), ["--second-mode", "twice"]),
+        ((good, "--second-mode-decay", "fast"), ["--second-mode-decay", "fast"]),
+        ((good, "--second-mode-share", "half"), ["--second-mode-share", "half"]),
         ((good, "--clock", "nosuch"), ["--clock", "nosuch"]),
         ((good, "--no-such-flag"), ["--no-such-flag"]),
         ((), ["LOG"]),
