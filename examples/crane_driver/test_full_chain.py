@@ -203,6 +203,20 @@ with tempfile.TemporaryDirectory() as tmp:
     p = run("--input", os.path.join(tmp, "bad.csv"))
     check(p.returncode == 2 and "'abc' is not a number" in p.stderr and "line 2" in p.stderr,
           f"--input with a bad cell: exit {p.returncode} {p.stderr!r}")
+    # a relative log (no trolley column: the trolley as the shaper commands it), bad and short
+    with open(os.path.join(tmp, "relative_bad.csv"), "w") as f:
+        f.write("t_s,relative_mm\n0,0\n0.01,x\n")
+    p = run("--input", os.path.join(tmp, "relative_bad.csv"))
+    check(p.returncode == 2 and "'x' is not a number" in p.stderr and "relative_mm" in p.stderr,
+          f"--input relative log with a bad cell: exit {p.returncode} {p.stderr!r}")
+    with open(os.path.join(tmp, "relative_short.csv"), "w") as f:
+        f.write("t_s,relative_mm\n0,0\n0.1,-1\n")
+    p = run("--input", os.path.join(tmp, "relative_short.csv"))
+    check(p.returncode == 2 and "no lock" in p.stderr, f"--input relative log too short: exit {p.returncode} {p.stderr!r}")
+    with open(os.path.join(tmp, "no_measure.csv"), "w") as f:
+        f.write("t_s,swing\n0,0\n")
+    p = run("--input", os.path.join(tmp, "no_measure.csv"))
+    check(p.returncode == 2 and "measured_mm" in p.stderr, f"--input without a measurement column: {p.stderr!r}")
     p = run("--input", os.path.join(tmp, "missing.csv"))
     check(p.returncode == 2 and "cannot open" in p.stderr, f"--input missing: exit {p.returncode} {p.stderr!r}")
     p = run("--log", os.path.join(tmp, "no", "such", "dir", "run.csv"))
