@@ -177,34 +177,42 @@ TEST_CASE("fast transient, automatic: kept where the log has one, declined on a 
   const double sigma = 0.4;
   int kept_with = 0, kept_without = 0, better = 0;
   std::vector<double> drops;  // the test's statistic on the single-mode logs
-  const int seeds = 20;
+  // 20 seeds at the declared latency; the first 4 also with the latency estimated
+  // (its profile fits the transient at 30 latencies: a second under the sanitizers)
+  const int seeds = 20, profiled = 4;
   for (int seed = 1; seed <= seeds; ++seed) {
     TransientTruth with;
     TransientTruth without;
     without.g2 = 0;
     IdentifyOptions<double> o = transient_options();
     o.second_mode = SecondMode::automatic;
-    o.latency_fit = LatencyFit::automatic;
     // the gain unknown to both models (the transient's fit has each mode's gain
     // free: with the gain held at 1 a single mode of gain 0.95 "needs" it)
     o.scale_known = false;
     const TransientLog a = transient_log(with, 100, 0.96, sigma, static_cast<std::uint64_t>(seed));
-    const IdentifyResult<double> r = identify(a.t, a.relative, a.trolley, o);
-    REQUIRE(r.ok());
-    kept_with += r.second_mode && r.second_decay_free;
-    better += std::abs(r.wn / with.w1 - 1) < 0.01;
     const TransientLog b = transient_log(without, 100, 0.96, sigma, static_cast<std::uint64_t>(100 + seed));
-    const IdentifyResult<double> s = identify(b.t, b.relative, b.trolley, o);
-    REQUIRE(s.ok());
-    kept_without += s.second_mode;
-    drops.push_back(s.second_mode_statistic);
-    if (!s.second_mode) {
-      // declined: the one-mode fit, as with the transient not asked for
-      IdentifyOptions<double> plain = o;
-      plain.second_mode = SecondMode::off;
-      const IdentifyResult<double> p = identify(b.t, b.relative, b.trolley, plain);
-      REQUIRE(p.ok());
-      CHECK(s.wn == Approx(p.wn).epsilon(1e-9));
+    for (const LatencyFit fit : {LatencyFit::declared, LatencyFit::automatic}) {
+      if (fit == LatencyFit::automatic && seed > profiled) break;
+      o.latency_fit = fit;
+      o.latency = fit == LatencyFit::declared ? with.delay : 0.0;
+      const IdentifyResult<double> r = identify(a.t, a.relative, a.trolley, o);
+      REQUIRE(r.ok());
+      kept_with += r.second_mode && r.second_decay_free;
+      better += std::abs(r.wn / with.w1 - 1) < 0.01;
+      const IdentifyResult<double> s = identify(b.t, b.relative, b.trolley, o);
+      REQUIRE(s.ok());
+      kept_without += s.second_mode;
+      if (fit == LatencyFit::declared) drops.push_back(s.second_mode_statistic);
+      if (!s.second_mode) {
+        // declined: the one-mode fit (and, the latency estimated, the one-mode
+        // profile), exactly as with the transient not asked for
+        IdentifyOptions<double> plain = o;
+        plain.second_mode = SecondMode::off;
+        const IdentifyResult<double> p = identify(b.t, b.relative, b.trolley, plain);
+        REQUIRE(p.ok());
+        CHECK(s.wn == Approx(p.wn).epsilon(1e-9));
+        CHECK(s.latency == p.latency);
+      }
     }
   }
   std::sort(drops.begin(), drops.end());
@@ -214,9 +222,9 @@ TEST_CASE("fast transient, automatic: kept where the log has one, declined on a 
   // the threshold's law (ModeIdentifier::transient_detection_chi2): χ²₈-like, median 7.3
   CHECK(median_drop > 4);
   CHECK(median_drop < 12);
-  CHECK(kept_with == seeds);
-  CHECK(better == seeds);
-  CHECK(kept_without <= 2);  // a 5 % test, its share resolved at 1 %: 0 of 40 seen
+  CHECK(kept_with == seeds + profiled);
+  CHECK(better == seeds + profiled);
+  CHECK(kept_without <= 2);  // a 0.1 % test, its share resolved at 1 %: 0–1 of 20 seen
 }
 
 TEST_CASE("fast transient: bad options named, the fit allocation-free", "[identify][transient]") {

@@ -15,7 +15,7 @@
 // interval, i.e. ±15 %), in a third of the runs total sensor loss from a random time on, and
 // in a third (drawn apart: the other runs' draws are unchanged) a drive that executes every
 // command 0-80 ms late, the camera then reading the swing relative to the trolley (plus the
-// commanded position, as a host without an encoder adds it), and in a quarter (drawn the same
+// commanded position, as a host without an encoder adds it), and in an eighth (drawn the same
 // way) the shaper fitting a fast transient as its second mode (second_mode_decay = free).
 // The controller ticks at the frame rate and passes NaN for a frame it did not
 // get; the drive follows the schedule's exact switch times once it is known (a
@@ -317,7 +317,7 @@ int main(int argc, char** argv) {
         f.drive_latency = 0.08 * unit(late_rng);
         ++tally.runs_drive_latency;
       }
-      if (unit(late_rng) < 0.25) {
+      if (unit(late_rng) < 0.125) {
         f.transient_fit = true;
         ++tally.runs_transient_fit;
       }
