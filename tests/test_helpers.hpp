@@ -28,6 +28,15 @@ inline std::vector<double> sample_times(double h, double t_end, double jitter, s
   return t;
 }
 
+// The swing relative to the trolley after a velocity step of v at `delay` from
+// rest, damping on the swing (r'' + 2ζωn r' + ωn² r = −ẍ), analytic.
+inline double delayed_step_response(double t, double wn, double zeta, double v, double delay) {
+  const double s = t - delay;
+  if (s <= 0) return 0;
+  const double wd = wn * std::sqrt(1 - zeta * zeta);
+  return -v / wd * std::exp(-zeta * wn * s) * std::sin(wd * s);
+}
+
 // Analytic response of eq. 15-16 to a velocity step V at t = 0 from rest
 // (independent of the library's plant): with e = x − V t,
 // e'' + 2ζω e' + ω² e = −2ζω V, e(0) = 0, e'(0) = −V.

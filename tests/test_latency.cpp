@@ -19,14 +19,7 @@ using namespace swayless;
 
 namespace latency_test {
 
-/// The swing relative to the trolley after a velocity step of v at `delay`
-/// (damping on the swing: r'' + 2ζωn r' + ωn² r = −ẍ), analytic.
-double delayed_step_response(double t, double wn, double zeta, double v, double delay) {
-  const double s = t - delay;
-  if (s <= 0) return 0;
-  const double wd = wn * std::sqrt(1 - zeta * zeta);
-  return -v / wd * std::exp(-zeta * wn * s) * std::sin(wd * s);
-}
+using swayless_test::delayed_step_response;
 
 struct DelayedLog {
   std::vector<double> t, relative, trolley;

@@ -19,22 +19,13 @@ using namespace swayless;
 
 namespace transient_test {
 
-/// A mode's swing relative to the trolley after a velocity step of v at `delay`
-/// (damping on the swing: r'' + 2ζω r' + ω² r = −ẍ), analytic.
-double transient_step_response(double t, double w, double zeta, double v, double delay) {
-  const double s = t - delay;
-  if (s <= 0) return 0;
-  const double wd = w * std::sqrt(1 - zeta * zeta);
-  return -v / wd * std::exp(-zeta * w * s) * std::sin(wd * s);
-}
-
 /// The measured swing: g1 times the slow mode's response, g2 times the fast
-/// one's, plus an offset (the data's parameters p = ω1, ζ1, ω2, ζ2, g1, g2, o).
+/// one's, plus an offset (the log's parameters p = ω1, ζ1, ω2, ζ2, g1, g2, o).
 struct TransientTruth {
   double w1 = 3.262, z1 = 0.003, w2 = 84, z2 = 0.07, g1 = 0.95, g2 = 10, offset = 1.5, delay = 0.04, v = 150;
   double at(double t) const {
-    return g1 * transient_step_response(t, w1, z1, v, delay) + g2 * transient_step_response(t, w2, z2, v, delay) +
-           offset;
+    return g1 * swayless_test::delayed_step_response(t, w1, z1, v, delay) +
+           g2 * swayless_test::delayed_step_response(t, w2, z2, v, delay) + offset;
   }
 };
 
@@ -68,7 +59,7 @@ IdentifyOptions<double> transient_options() {
 }
 
 /// The CRLB of ω1 with (ω1, ζ1, ω2, ζ2, g1, g2, o) unknown, from central
-/// differences of TransientTruth::at (σ the noise), at the data's times.
+/// differences of TransientTruth::at (σ the noise), at the log's times.
 double crlb_w1(const TransientLog& data, const TransientTruth& truth, double sigma) {
   constexpr int p = 7;
   Eigen::MatrixXd J(static_cast<Eigen::Index>(data.t.size()), p);

@@ -117,14 +117,18 @@ nlohmann::json replay(const Options& o) {
   double last_t = 0;
   // a relative log: the host knows the trolley only as commanded (no encoder), and
   // measures the payload as that plus the relative swing: update(t, x) alone
-  double commanded = 0, velocity = 0, previous_t = std::numeric_limits<double>::quiet_NaN();
+  // (the last command held from the latest time on: a row at an earlier time adds nothing)
+  double commanded = 0, velocity = 0;
+  std::optional<double> previous_t;
   while (const std::optional<LogRow> row = log.next()) {
     ++rows;
     last_t = row->t;
     ShaperCommand<double> cmd;
     if (log.relative()) {
-      if (row->t > previous_t) commanded += velocity * (row->t - previous_t);
-      if (!(row->t <= previous_t)) previous_t = row->t;
+      if (!previous_t || row->t > *previous_t) {
+        if (previous_t) commanded += velocity * (row->t - *previous_t);
+        previous_t = row->t;
+      }
       cmd = shaper.update(row->t, row->measured + commanded);
       velocity = cmd.velocity;
     } else {
