@@ -82,8 +82,15 @@ class ModeIdentifier {
   /// opposite gain (minima every π/ω2, 33 ms on the real crane of docs/real_rigs.md),
   /// so the grid's intervals are at most this long (s) ...
   static constexpr double latency_transient_grid_step = 0.005;
-  /// ... and at most this many.
+  /// ... and at most this many. The transient's own search (its grid of ω2, ζ2)
+  /// runs at every this-many-th of them (15 ms at 5 ms: under half the π/ω2
+  /// between its basins); each other latency starts from its neighbour's
+  /// solution (continuation: one Levenberg–Marquardt start, no grid), as do the
+  /// golden section, the curvature and the whole fit at τ̂ from the best so far.
+  /// On the real crane's 15 runs the results are those of a search at every
+  /// latency (a search every 6th point moved 4 shaper locks by 1–3 %), at 0.42 of its cost.
   static constexpr int latency_transient_max_intervals = 60;
+  static constexpr int latency_transient_search_every = 3;
   /// ... then golden-section steps in the best grid point's neighbourhood (its
   /// two intervals shrink to 0.618^steps: 0.3 % of max_latency, 0.5 ms) ...
   static constexpr int latency_golden_steps = 10;
@@ -150,13 +157,29 @@ class ModeIdentifier {
     profile.outlier_threshold = Scalar(0);
     const Scalar range = options.max_latency;
     std::optional<Scalar> hint = declared.ok() ? std::optional<Scalar>(declared.wn) : wn_hint;
-    const auto cost_at = [&](Scalar tau, IdentifyResult<Scalar>* out) {
+    // a transient's search (its grid) at every latency_transient_search_every-th
+    // grid point and at the declared latency; elsewhere continuation: the
+    // previous grid point's transient (`previous`), or for the golden section and
+    // the curvature the best so far (`best_start`), is the fit's one start
+    using Start = detail::two_mode::TransientStart<Real>;
+    std::optional<Start> previous, best_start;
+    Scalar lowest = inf;
+    const auto cost_at = [&](Scalar tau, IdentifyResult<Scalar>* out, const std::optional<Start>& from) {
+      transient_start_ = transient ? from : std::nullopt;
       const IdentifyResult<Scalar> r = fit_delayed(profile, tau, hint);
+      transient_start_.reset();
       if (out) *out = r;
+      previous.reset();
       if (!r.ok()) return inf;
       hint = r.wn;
-      return residual_cost(r);
+      const Scalar c = residual_cost(r);
+      if (r.second_mode && r.second_decay_free) {
+        previous = detail::two_mode::transient_start(r);
+        if (c < lowest) lowest = c, best_start = previous;
+      }
+      return c;
     };
+    const std::optional<Start> search;
     const int intervals =
         transient ? std::min(latency_transient_max_intervals,
                              std::max(latency_grid_intervals,
@@ -165,7 +188,7 @@ class ModeIdentifier {
     Scalar best_tau = 0, best_cost = inf, cost_at_zero = inf;
     for (int j = 0; j <= intervals; ++j) {
       const Scalar tau = range * Scalar(j) / Scalar(intervals);
-      const Scalar c = cost_at(tau, nullptr);
+      const Scalar c = cost_at(tau, nullptr, j % latency_transient_search_every == 0 ? search : previous);
       if (j == 0) cost_at_zero = c;
       if (c < best_cost) best_cost = c, best_tau = tau;
     }
@@ -178,16 +201,16 @@ class ModeIdentifier {
     Scalar a = std::max(best_tau - step, Scalar(0)), b = std::min(best_tau + step, range);
     const Scalar g = Scalar(0.6180339887498949);
     Scalar c1 = b - g * (b - a), c2 = a + g * (b - a);
-    Scalar f1 = cost_at(c1, nullptr), f2 = cost_at(c2, nullptr);
+    Scalar f1 = cost_at(c1, nullptr, best_start), f2 = cost_at(c2, nullptr, best_start);
     for (int i = 0; i < latency_golden_steps; ++i) {
       if (f1 <= f2) {
         b = c2, c2 = c1, f2 = f1;
         c1 = b - g * (b - a);
-        f1 = cost_at(c1, nullptr);
+        f1 = cost_at(c1, nullptr, best_start);
       } else {
         a = c1, c1 = c2, f1 = f2;
         c2 = a + g * (b - a);
-        f2 = cost_at(c2, nullptr);
+        f2 = cost_at(c2, nullptr, best_start);
       }
     }
     Scalar tau = f1 <= f2 ? c1 : c2;
@@ -196,9 +219,10 @@ class ModeIdentifier {
     const Scalar d = Scalar(latency_step_share) * range;
     const Scalar centre = std::min(std::max(tau, d), range - d);
     IdentifyResult<Scalar> lo, mid, hi;
-    const Scalar c_lo = cost_at(centre - d, &lo), c_hi = cost_at(centre + d, &hi), c_tau = cost_at(tau, &mid);
-    const Scalar c_mid = centre == tau ? c_tau : cost_at(centre, nullptr);
-    const Scalar c_declared = options.latency > Scalar(0) ? cost_at(options.latency, nullptr) : cost_at_zero;
+    const Scalar c_lo = cost_at(centre - d, &lo, best_start), c_hi = cost_at(centre + d, &hi, best_start),
+                 c_tau = cost_at(tau, &mid, best_start);
+    const Scalar c_mid = centre == tau ? c_tau : cost_at(centre, nullptr, best_start);
+    const Scalar c_declared = options.latency > Scalar(0) ? cost_at(options.latency, nullptr, search) : cost_at_zero;
     if (masked) buffers_.unmask_rejected(first, m);
     const Scalar s2 = mid.ok() ? mid.noise_std * mid.noise_std : Scalar(0);
     const Scalar curvature = (c_lo - Scalar(2) * c_mid + c_hi) / (d * d);
@@ -215,7 +239,10 @@ class ModeIdentifier {
         (!declared.ok() || !(drop > Scalar(latency_detection_chi2) && isfinite(drop)) ||
          fitted_to_rounding(declared, first, m)))
       return declared;
+    // (the transient from the profile's solution: the basin it chose τ̂ in)
+    transient_start_ = transient ? best_start : std::nullopt;
     IdentifyResult<Scalar> r = fit_delayed(options, tau, hint);
+    transient_start_.reset();
     if (!r.ok()) return declared;
     const Scalar var_tau = Scalar(2) * s2 / curvature;
     const bool slopes = lo.ok() && hi.ok();
@@ -365,7 +392,8 @@ class ModeIdentifier {
   IdentifyResult<Scalar> second_mode(const IdentifyOptions<Scalar>& options, IdentifyResult<Scalar> one) noexcept {
     if (options.second_mode == SecondMode::off || !one.ok()) return one;
     if (options.second_mode == SecondMode::on) {
-      IdentifyResult<Scalar> two = detail::two_mode::fit(buffers_, options, one);
+      IdentifyResult<Scalar> two =
+          detail::two_mode::fit(buffers_, options, one, transient_start_ ? &*transient_start_ : nullptr);
       return two.ok() ? two : one;
     }
     // automatic: the test below on the free shares' fit, whichever the shares
@@ -375,7 +403,8 @@ class ModeIdentifier {
     // with the free shares); the chain's fit is the result when it passes
     IdentifyOptions<Scalar> test_options = options;
     test_options.second_mode_share = SecondModeShare::free;
-    IdentifyResult<Scalar> two = detail::two_mode::fit(buffers_, test_options, one);
+    IdentifyResult<Scalar> two =
+        detail::two_mode::fit(buffers_, test_options, one, transient_start_ ? &*transient_start_ : nullptr);
     if (!two.ok()) return one;
     using std::isfinite;
     const Real cost_one = Real(one.noise_std) * Real(one.noise_std) * (Real(one.samples) - Real(one.parameters));
@@ -442,6 +471,9 @@ class ModeIdentifier {
   }
 
   detail::FitBuffers<Scalar> buffers_;
+  /// profile_latency()'s continuation: the start of the transient's fit at the
+  /// latency being fitted (SecondMode::on, a free decay), instead of its grid.
+  std::optional<detail::two_mode::TransientStart<Real>> transient_start_;
 };
 
 }  // namespace swayless

@@ -43,6 +43,21 @@ inline constexpr std::array<double, 2> grid_free_zeta2 = {0.03, 0.1};
 /// step's cost decrease, per step left) cannot reach the best cost so far.
 inline constexpr double abandon_pace = 10;
 
+/// A fast transient's solution at a neighbouring latency (SecondModeDecay::free,
+/// the latency profile of mode_identifier.hpp): the next fit's one start instead
+/// of its grid (continuation along the profile).
+template <typename Real>
+struct TransientStart {
+  Real w1 = 0, zeta1 = 0, w2 = 0, zeta2 = 0;
+};
+
+/// The start of `r`, a fit that kept a fast transient.
+template <typename Scalar>
+TransientStart<IdentifyReal<Scalar>> transient_start(const IdentifyResult<Scalar>& r) noexcept {
+  using Real = IdentifyReal<Scalar>;
+  return {Real(r.wn), Real(r.unclamped_zeta), Real(r.second_wn), Real(r.second_zeta)};
+}
+
 /// The grid's starts (docs/identify.md, "A second mode") for `problem` on the
 /// samples of `b`, spanning `span` s, about the one-mode fit `one`: the
 /// (ω1[, ζ1], ω2) of its lowest local minima in `starts`; returns how many.
@@ -122,10 +137,12 @@ std::size_t grid_starts(Problem& problem, FitBuffers<Scalar>& b, const IdentifyR
 /// `one` on the same window and kept samples: a grid of (ω1, ω2) about ω̂1 and
 /// above 1.5 ω̂1 with ζ1 at the one-mode ζ̂ within [0, max_grid_zeta],
 /// Levenberg–Marquardt on (ω1[, ζ1], ω2) from its two lowest local minima,
-/// the lowest cost wins.
+/// the lowest cost wins. With a free decay and `start` given, Levenberg–Marquardt
+/// from it alone (no grid).
 template <typename Scalar>
 IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>& options,
-                           const IdentifyResult<Scalar>& one) noexcept {
+                           const IdentifyResult<Scalar>& one,
+                           const TransientStart<IdentifyReal<Scalar>>* start = nullptr) noexcept {
   using Real = IdentifyReal<Scalar>;
   using Problem = TwoModeProblem<Scalar>;
   using NlVec = typename Problem::NlVec;
@@ -154,7 +171,17 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
     return two;
   }
   std::array<NlVec, max_starts> starts;
-  const std::size_t found = grid_starts(problem, b, one, span, w2_max, starts);
+  std::size_t found = 0;
+  if (start && problem.free_decay()) {
+    NlVec& th = starts[0];
+    th.resize(nl);
+    th(0) = start->w1;
+    if (!problem.damping_known()) th(1) = start->zeta1;
+    th(problem.w2_index()) = start->w2;
+    th(problem.w2_index() + 1) = start->zeta2;
+    found = problem.in_domain(th) ? 1 : 0;
+  }
+  if (found == 0) found = grid_starts(problem, b, one, span, w2_max, starts);
   const LevenbergMarquardtOptions<Real> settings = fit_settings<Real>(options.max_iterations);
   const auto evaluate = [&](const NlVec& th, NlMat& nm, NlVec& gr) { return problem.pass(th, nm, gr); };
   const auto in_domain = [&](const NlVec& th) { return problem.in_domain(th); };
