@@ -4,7 +4,8 @@ add_executable(swayless_tests
   main.cpp alloc_counter.cpp test_integrals.cpp test_estimator.cpp test_tdf.cpp test_profile.cpp
   test_shaper.cpp test_plant_analysis.cpp test_spectrum.cpp test_maneuver.cpp test_refined.cpp test_reliability.cpp
   test_identify.cpp test_rig.cpp test_shaper_rig.cpp test_shaper_factory.cpp test_second_mode.cpp
-  test_old_include_paths.cpp test_default_rigs.cpp test_latency.cpp test_transient.cpp)
+  test_old_include_paths.cpp test_default_rigs.cpp test_latency.cpp test_transient.cpp
+  test_whiteness.cpp)
 target_link_libraries(swayless_tests PRIVATE swayless::swayless swayless_warnings Catch2::Catch2)
 # Unity groups: the test files that share most of their Eigen instantiations compiled
 # together (a full build of swayless_tests in about 35 % less CPU time; the groups avoid

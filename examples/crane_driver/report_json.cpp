@@ -315,7 +315,10 @@ nlohmann::json replay_json(const std::string& path, std::size_t rows, const sway
                    {"latency_estimated", lk.identified.latency_estimated},
                    {"second_mode", lk.identified.second_mode},
                    {"second_decay_free", lk.identified.second_decay_free},
-                   {"second_wn", num(lk.identified.second_wn)}};
+                   {"second_wn", num(lk.identified.second_wn)},
+                   // does the lock's model explain the log? (IdentifyResult::residual_white())
+                   {"residual_white", lk.identified.residual_white()},
+                   {"residual_whiteness_p_value", num(lk.identified.residual_whiteness_p_value)}};
   j["shaper"] = {{"phase", to_string(shaper.phase())},
                  {"fault", to_string(lk.fault)},
                  {"fault_message", lk.fault == ShaperFault::ok ? "" : describe(lk.fault)}};

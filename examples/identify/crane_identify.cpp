@@ -368,6 +368,20 @@ std::string verdict(const swayless::IdentifyResult<double>& r) {
       std::string s = std::string("valid: wn known to ") + percent + " % (1 sigma)";
       if (r.damping_clamped)
         s += "; the fitted zeta was negative and is reported as 0 (wn_std widened for the constraint zeta >= 0)";
+      if (!r.residual_white()) {
+        char test[96];
+        std::snprintf(test, sizeof test, "Ljung-Box Q = %.4g over %d lags, p = %.2g", r.residual_whiteness_statistic,
+                      r.residual_whiteness_lags, r.residual_whiteness_p_value);
+        s += std::string("; but the model does not explain the log: its residual is correlated (") + test +
+             "), so wn_std, computed for white noise, may understate the error (what the model leaves out: a fast "
+             "transient, the drive's latency, a second mode; or noise that is not white: a quantised or stale "
+             "sensor";
+        std::string untried;  // the models the fit did not keep
+        if (!r.latency_estimated) untried += "--latency-fit estimated";
+        if (!(r.second_mode && r.second_decay_free))
+          untried += std::string(untried.empty() ? "" : "; ") + "--second-mode automatic --second-mode-decay free";
+        s += untried.empty() ? ")" : "; try " + untried + ")";
+      }
       return s;
     }
     case IdentifyStatus::too_short:
@@ -444,6 +458,10 @@ nlohmann::ordered_json to_json(const Options& o, const Log& log, const swayless:
   j["second_mode_statistic"] = num(r.second_mode_statistic);
   j["noise_std"] = num(r.noise_std);
   j["residual_rms"] = num(residual_rms);
+  j["residual_whiteness_statistic"] = num(r.residual_whiteness_statistic);
+  j["residual_whiteness_lags"] = r.residual_whiteness_lags;
+  j["residual_whiteness_p_value"] = num(r.residual_whiteness_p_value);
+  j["residual_white"] = r.residual_white();
   j["samples"] = r.samples;
   j["outliers"] = r.outliers;
   j["parameters"] = r.parameters;
@@ -564,6 +582,13 @@ void print_report(const nlohmann::ordered_json& j) {
   s << "  noise std = " << value("noise_std", 4) << " (residual rms " << value("residual_rms", 4) << "), "
     << j["samples"].get<std::size_t>() << " samples fitted, " << j["outliers"].get<std::size_t>() << " outliers, "
     << j["parameters"].get<int>() << " parameters, " << j["iterations"].get<int>() << " iterations\n";
+  if (j["residual_whiteness_lags"].get<int>() > 0) {
+    char test[96];
+    std::snprintf(test, sizeof test, "Ljung-Box Q = %.4g over %d lags, p = %.2g",
+                  j["residual_whiteness_statistic"].get<double>(), j["residual_whiteness_lags"].get<int>(),
+                  j["residual_whiteness_p_value"].get<double>());
+    s << "  residual: " << (j["residual_white"].get<bool>() ? "white" : "correlated") << " (" << test << ")\n";
+  }
   s << "  status: " << j["status"].get<std::string>() << "\n";
   s << "  verdict: " << j["verdict"].get<std::string>() << "\n";
   if (!j["plot"].is_null()) s << "  plot: " << j["plot"].get<std::string>() << "\n";

@@ -139,7 +139,8 @@ def replay_locks(data, crane_driver):
     relative log (t_s, relative_mm; a row at the command's instant 0 added, at rest), the
     trolley the one the shaper commands (no encoder): K 0.25 of 600 mm/s is the runs'
     150 mm/s first step (the distance only has to leave room for the schedule: the
-    replay stops at the lock). Returns {replay name: [(lock time, % error, covered)]}."""
+    replay stops at the lock). Returns {replay name: [(lock time, % error, covered, residual
+    correlated)]}."""
     out = {name: [] for name, _ in REPLAYS}
     with tempfile.TemporaryDirectory() as tmp:
         for run in sorted(glob.glob(os.path.join(data, "L*", "*_pulse_*"))):
@@ -159,21 +160,24 @@ def replay_locks(data, crane_driver):
                              f"{p.returncode}: {p.stderr.strip()}")
                 e = json.loads(p.stdout)["estimate"]
                 covered = e["wn_std"] is not None and abs(e["wn"] - wn) <= 1.96 * e["wn_std"]
-                out[name].append((e["t_lock"] * wn / (2 * math.pi), 100 * (e["wn"] / wn - 1), covered))
+                out[name].append((e["t_lock"] * wn / (2 * math.pi), 100 * (e["wn"] / wn - 1), covered,
+                                  not e["residual_white"]))
     return out
 
 
 def replay_table(locks):
     lines = ["| the shaper's lock (crane_driver --input) | lock, in periods (median, range) | wn error median / max "
-             "| within 1.96 sigma |", "|---|---|---|---|"]
+             "| within 1.96 sigma | residual correlated |", "|---|---|---|---|---|"]
     stats = {}
     for name, rows in locks.items():
-        at = [a for a, _, _ in rows]
-        errs = [abs(e) for _, e, _ in rows]
-        cover = sum(c for _, _, c in rows)
+        at = [row[0] for row in rows]
+        errs = [abs(row[1]) for row in rows]
+        cover = sum(row[2] for row in rows)
+        correlated = sum(row[3] for row in rows)
         stats[name] = (statistics.median(errs), max(errs), cover)
         lines.append(f"| {name} | {statistics.median(at):.2f} ({min(at):.2f}-{max(at):.2f}) | "
-                     f"{statistics.median(errs):.2f} % / {max(errs):.2f} % | {cover} of {len(rows)} |")
+                     f"{statistics.median(errs):.2f} % / {max(errs):.2f} % | {cover} of {len(rows)} | "
+                     f"{correlated} of {len(rows)} |")
     return "\n".join(lines), stats
 
 
@@ -199,19 +203,22 @@ def peer_errors(data, refs):
 
 def table(rows):
     lines = ["| window after the step | latency | wn error median / max | within 1.96 sigma | latency kept | "
-             "its median |", "|---|---|---|---|---|---|"]
+             "its median | residual correlated |", "|---|---|---|---|---|---|---|"]
     stats = {}
     for name, _, _ in WINDOWS:
         for fit in FITS:
             errs = [100 * abs(r["fits"][(name, fit)].wn / r["wn"] - 1) for r in rows]
             cover = sum(abs(r["fits"][(name, fit)].wn - r["wn"]) <= 1.96 * r["fits"][(name, fit)].wn_std for r in rows)
             kept = [1e3 * r["fits"][(name, fit)].latency for r in rows if r["fits"][(name, fit)].latency_estimated]
-            stats[(name, fit)] = (statistics.median(errs), max(errs), cover, len(kept))
+            # the fit's residual test (Ljung-Box at 0.1 %): the model does not explain the log
+            correlated = sum(not r["fits"][(name, fit)].residual_white for r in rows)
+            stats[(name, fit)] = (statistics.median(errs), max(errs), cover, len(kept), correlated)
             label = {"declared": "ignored", "automatic": "automatic", "estimated": "estimated (no test)",
                      "transient": "automatic, with the transient"}[fit]
             median_latency = f"{statistics.median(kept):.0f} ms" if kept else "-"
             lines.append(f"| {name} | {label} | {statistics.median(errs):.2f} % / {max(errs):.2f} % | "
-                         f"{cover} of {len(rows)} | {len(kept)} of {len(rows)} | {median_latency} |")
+                         f"{cover} of {len(rows)} | {len(kept)} of {len(rows)} | {median_latency} | "
+                         f"{correlated} of {len(rows)} |")
     return "\n".join(lines), stats
 
 
@@ -289,7 +296,7 @@ def main():
     if peer:
         text += (f"\n| {statistics.median(t for t, _ in peer):.1f} s | the peer's own lock ({len(peer)} shaped runs' "
                  f"summary.txt) | {statistics.median(abs(e) for _, e in peer):.2f} % / "
-                 f"{max(abs(e) for _, e in peer):.2f} % | | | |")
+                 f"{max(abs(e) for _, e in peer):.2f} % | | | | |")
     replay_stats = None
     if a.crane_driver:
         replay_text, replay_stats = replay_table(replay_locks(a.data, a.crane_driver))
@@ -307,7 +314,7 @@ def main():
         for length, v in refs.items():
             if (max(v) - min(v)) / statistics.median(v) > 1e-3:
                 problems.append(f"{length}: the free-swing references spread {min(v):.4f}-{max(v):.4f} rad/s")
-        median, largest, cover, kept = stats[("3.6 s", "automatic")]
+        median, largest, cover, kept, _ = stats[("3.6 s", "automatic")]
         if kept != len(rows):
             problems.append(f"3.6 s: the latency kept in {kept} of {len(rows)} runs")
         if not (median <= 0.5 and largest <= 1.0):
@@ -317,9 +324,13 @@ def main():
         for name, _, _ in WINDOWS:
             if stats[(name, "automatic")][0] > stats[(name, "declared")][0] + 0.1:
                 problems.append(f"{name}: the automatic latency is worse than none")
+            # the one-mode model does not explain these logs (15 of 15 measured at every window)
+            if stats[(name, "automatic")][4] < len(rows) - 2:
+                problems.append(f"{name}: the residual test flags {stats[(name, 'automatic')][4]} of {len(rows)} "
+                                "one-mode fits (the model leaves the transient out)")
         for name, most_median, most_largest in (("0.4 period", 2.0, None), ("0.5 period", 2.0, 3.5),
                                                 ("1.0 s", 2.5, 4.0)):
-            median, largest, _, _ = stats[(name, "transient")]
+            median, largest, _, _, _ = stats[(name, "transient")]
             if median > most_median or (most_largest is not None and largest > most_largest):
                 problems.append(f"{name}, with the transient: median {median:.2f} %, largest {largest:.2f} %")
         if replay_stats:

@@ -200,7 +200,7 @@ def part_accuracy():
     for name, sc, truth, trolley, offset, sigma, seeds, args in (
             ("A", A, A_TRUE, A_TROLLEY, A_OFFSET, 0.5, 40, A_ARGS),
             ("B", B, B_TRUE, B_TROLLEY, 0.0, 0.5, 24, B_ARGS)):
-        z, errors, stds = [], [], []
+        z, errors, stds, correlated = [], [], [], 0
         for seed in range(seeds):
             log = write_log(path(f"{name}_noisy.csv"), TIMES, noisy(truth, sigma, offset, 1000 + seed), trolley)
             d = json_run(log, *args)
@@ -211,6 +211,10 @@ def part_accuracy():
             stds.append(d["wn_std"])
             z.append(errors[-1] / d["wn_std"])
             check(0.7 * sigma <= d["noise_std"] <= 1.3 * sigma, f"{name} seed {seed}: noise_std {d['noise_std']}")
+            correlated += not d["residual_white"]
+        # white noise on the model's own response: the residual test (at 0.1 %) flags
+        # a log in 1 of 1000; 2 of these 40 or 24 would happen with p < 1e-3
+        check(correlated <= 1, f"{name}: residual called correlated in {correlated} of {seeds} white-noise logs")
         if not z:
             continue
         n = len(z)
@@ -235,7 +239,9 @@ def part_format():
     ref_log = write_log(path("ref.csv"), TIMES, y, A_TROLLEY)
     ref = json_run(ref_log, *A_ARGS)
     for key in ("wn", "zeta", "wn_std", "zeta_std", "offset", "scale", "noise_std", "valid", "status", "samples",
-                "wn_hz", "wn_hz_std", "initial_swing", "verdict", "outliers", "residual_rms"):
+                "wn_hz", "wn_hz_std", "initial_swing", "verdict", "outliers", "residual_rms",
+                "residual_whiteness_statistic", "residual_whiteness_lags", "residual_whiteness_p_value",
+                "residual_white"):
         check(key in ref, f"JSON has {key}")
     check(ref["samples"] == len(TIMES), f"samples {ref['samples']} == {len(TIMES)}")
     check(abs(ref["wn_hz"] - ref["wn"] / (2 * math.pi)) <= 1e-12, "wn_hz = wn / 2 pi")
@@ -245,6 +251,21 @@ def part_format():
     n, p = ref["samples"], ref["parameters"]
     s = ref["residual_rms"] * math.sqrt(n / (n - p))
     check(abs(s - ref["noise_std"]) <= 1e-6 * ref["noise_std"], f"residual rms {s} vs noise_std {ref['noise_std']}")
+    # the residual test: Ljung-Box over min(10, n / 4) lags of the --fit-csv residuals
+    # (mean removed), computed here; the chi-square tail by its series
+    d = json_run(ref_log, *A_ARGS, "--fit-csv", path("ref_fit.csv"))
+    with open(path("ref_fit.csv")) as f:
+        res = [float(r["residual"]) for r in csv.DictReader(f) if r["residual"] not in ("", "nan")]
+    mean = sum(res) / len(res)
+    e = [v - mean for v in res]
+    n, lags = len(e), min(10, len(e) // 4)
+    c0 = sum(v * v for v in e)
+    q = n * (n + 2) * sum((sum(e[i] * e[i - k] for i in range(k, n)) / c0) ** 2 / (n - k) for k in range(1, lags + 1))
+    tail = math.exp(-q / 2) * sum((q / 2) ** j / math.factorial(j) for j in range(lags // 2))  # even lags
+    check(d is not None and d["residual_whiteness_lags"] == lags == 10
+          and abs(d["residual_whiteness_statistic"] - q) <= 1e-9 * q
+          and abs(d["residual_whiteness_p_value"] - tail) <= 1e-9 and d["residual_white"] == (tail >= 1e-3),
+          f"residual test: {d and (d['residual_whiteness_statistic'], d['residual_whiteness_p_value'])} vs Q {q}, p {tail}")
 
     def same(d, what, tol=1e-9):
         check(d is not None and abs(d["wn"] - ref["wn"]) <= tol * ref["wn"]
@@ -392,6 +413,11 @@ def part_format():
           and abs(d["second_wn"] / 84.0 - 1) < 1e-6 and abs(d["second_zeta"] / 0.07 - 1) < 1e-6 and worst < 1e-6
           and d["options"]["second_mode_decay"] == "free",
           f"a fast transient: {d and (d['wn'], d['second_wn'], d['second_zeta'])}, fit-csv residual {worst}")
+    # fitted with one mode, the transient stays in the residual: the test flags it and the verdict says so
+    d = json_run(path("transient.csv"), *tr)
+    check(d is not None and not d["residual_white"] and d["residual_whiteness_p_value"] < 1e-3
+          and "does not explain the log" in d["verdict"] and "--second-mode-decay free" in d["verdict"],
+          f"one mode on a transient: {d and (d['residual_white'], d['residual_whiteness_p_value'], d['verdict'])}")
     p = run(path("transient.csv"), *tr, "--second-mode", "automatic", "--second-mode-decay", "free")
     check(p.returncode == 0 and "second mode: wn2 = " in p.stdout and "a fast transient" in p.stdout,
           f"report: the transient ({p.stdout[-300:]!r})")

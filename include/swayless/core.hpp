@@ -14,6 +14,7 @@
 #include "swayless/common/outlier_rejection.hpp"
 #include "swayless/common/statistics.hpp"
 #include "swayless/common/validate.hpp"
+#include "swayless/common/whiteness.hpp"
 // model: the swing mode
 #include "swayless/model/damping_mechanism.hpp"
 #include "swayless/model/driven_mode.hpp"

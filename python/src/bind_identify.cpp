@@ -368,12 +368,20 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       member("latency_statistic", &IdResult::latency_statistic,
              "latency_fit='automatic': the cost the estimated latency removes, in noise variances (kept above "
              "10.83); NaN: not tried"),
+      member("residual_whiteness_statistic", &IdResult::residual_whiteness_statistic,
+             "the Ljung-Box statistic Q of the result's residuals (NaN: fewer than 8 samples)"),
+      member("residual_whiteness_lags", &IdResult::residual_whiteness_lags, "its lags L (0: not computed)"),
+      member("residual_whiteness_p_value", &IdResult::residual_whiteness_p_value,
+             "its chi-square p-value with L dof (below 0.001: the residual is correlated, the model does not "
+             "explain the log and wn_std understates the error)"),
       computed(
           "status", [](const IdResult& r) { return std::string(swayless::to_string(r.status)); },
           [](IdResult& r, const py::handle& h) { r.status = parse_status(h); },
           "'ok', 'no_excitation', 'not_converged', 'damping_out_of_range' or 'too_short'"));
   picklable_value_object(result, result_fields);
   result.def_property_readonly("ok", &IdResult::ok, "status == 'ok'")
+      .def_property_readonly("residual_white", &IdResult::residual_white,
+                             "the residual passed the whiteness test (p >= 0.001), or it was not computed")
       .def_property_readonly("valid", &IdResult::ok, "status == 'ok' (the older name of ok)")
       .def_property_readonly(
           "participation", [](const IdResult& r) { return r.first_mode_share; }, "the older name of first_mode_share")

@@ -257,7 +257,8 @@ FIELDS = {
     "input_damping_clamped", "second_mode", "second_wn", "second_wn_std", "second_zeta", "second_zeta_std",
     "second_decay_free", "first_mode_share",
     "first_mode_share_std", "share_from_frequencies", "second_mode_statistic", "second_mode_p_value",
-    "latency", "latency_std", "latency_estimated", "latency_statistic",
+    "latency", "latency_std", "latency_estimated", "latency_statistic", "residual_whiteness_statistic",
+    "residual_whiteness_lags", "residual_whiteness_p_value",
 }
 
 
@@ -337,6 +338,29 @@ def test_a_clamped_damping_keeps_wn_and_widens_its_std():
         else:
             assert res.zeta == res.unclamped_zeta and res.wn_std == res.unclamped_wn_std
     assert seen >= 5
+
+
+def test_the_residual_test_flags_what_the_model_leaves_out():
+    # white noise on the rig simulated here: the Ljung-Box test passes (0.1 % level);
+    # the same log with a 12 Hz transient the one-mode fit leaves out: flagged
+    rng = np.random.default_rng(11)
+    transient = 8.0 * np.exp(-6.0 * T) * np.sin(2 * math.pi * 12.0 * T) * (T > 0)
+    flagged_white, flagged_transient = 0, 0
+    for _ in range(20):
+        noise = 0.5 * rng.standard_normal(T.size)
+        white = swayless.identify(T, R + 55.0 + noise, X, damping="absolute", initial_state="rest")
+        left_out = swayless.identify(T, R + 55.0 + transient + noise, X, damping="absolute", initial_state="rest")
+        assert white.ok and left_out.ok
+        assert white.residual_whiteness_lags == 10 and 0.0 <= white.residual_whiteness_p_value <= 1.0
+        assert white.residual_white == (white.residual_whiteness_p_value >= 1e-3)
+        flagged_white += not white.residual_white
+        flagged_transient += not left_out.residual_white
+    assert flagged_white <= 1 and flagged_transient == 20
+    # too few samples for the test: not computed, called white
+    short = swayless.identify(T[:7], R[:7], X[:7], damping="absolute", initial_state="rest", known_damping=ZETA,
+                              offset_known=True)
+    assert short.residual_whiteness_lags == 0 and math.isnan(short.residual_whiteness_p_value)
+    assert short.residual_white
 
 
 def test_a_held_midpoint_carries_its_bias_bound_in_wn_std():

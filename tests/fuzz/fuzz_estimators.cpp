@@ -573,6 +573,16 @@ void fuzz_identify(Input& in) {
       SWAYLESS_FUZZ_CHECK(std::isfinite(double(r.noise_std)) && r.noise_std >= Scalar(0), "identify: noise_std %.17g",
                           double(r.noise_std));
     }
+    // the residual test: computed with 1-10 lags and a p-value in [0, 1], or not at all (NaN, 0 lags)
+    if (r.residual_whiteness_lags > 0)
+      SWAYLESS_FUZZ_CHECK(
+          r.residual_whiteness_lags <= residual_whiteness_max_lags && r.residual_whiteness_statistic >= Scalar(0) &&
+              r.residual_whiteness_p_value >= Scalar(0) && r.residual_whiteness_p_value <= Scalar(1),
+          "identify: residual test Q %.17g over %d lags, p %.17g", double(r.residual_whiteness_statistic),
+          r.residual_whiteness_lags, double(r.residual_whiteness_p_value));
+    else
+      SWAYLESS_FUZZ_CHECK(std::isnan(double(r.residual_whiteness_p_value)) && r.residual_white(),
+                          "identify: residual test without lags, p %.17g", double(r.residual_whiteness_p_value));
   } catch (const std::invalid_argument&) {
   }
 }

@@ -10,6 +10,7 @@
 
 #include "swayless/common/enum_names.hpp"
 #include "swayless/common/statistics.hpp"
+#include "swayless/common/whiteness.hpp"
 
 namespace swayless {
 
@@ -109,12 +110,33 @@ struct IdentifyResult {
   /// LatencyFit::automatic: the cost the estimated latency removes, in noise
   /// variances (kept above χ²₁ at 0.1 %, 10.83); NaN where not tried.
   Scalar latency_statistic = nan;
+  /// Does the model explain the log (docs/identify.md)? The Ljung–Box test
+  /// (whiteness.hpp) of the result's residuals over the fitted samples: its
+  /// statistic Q, its lags L (0: not computed, fewer than 8 samples) and its χ²_L
+  /// p-value. residual_white() false (p < 0.1 %): the residual is correlated —
+  /// the log holds what the model leaves out (a transient, the drive's lag) or
+  /// noise that is not white (a quantised or stale sensor), and wn_std, computed
+  /// for white noise, understates the error.
+  Scalar residual_whiteness_statistic = nan, residual_whiteness_p_value = nan;
+  int residual_whiteness_lags = 0;
   IdentifyStatus status = IdentifyStatus::not_converged;
   bool ok() const noexcept { return status == IdentifyStatus::ok; }
+  /// The residual passed the whiteness test (or it was not computed).
+  bool residual_white() const noexcept { return !(residual_whiteness_p_value < Scalar(residual_whiteness_level)); }
   [[deprecated("use ok()")]] bool valid() const noexcept { return ok(); }
 };
 
 namespace detail {
+/// Fills r's whiteness test from the residuals of its m window samples (keep: those fitted).
+template <typename Real, typename Scalar>
+void fill_whiteness(IdentifyResult<Scalar>& r, const Real* residual, const unsigned char* keep,
+                    std::size_t m) noexcept {
+  const Whiteness<Real> w = ljung_box(residual, keep, m);
+  r.residual_whiteness_statistic = Scalar(w.statistic);
+  r.residual_whiteness_p_value = Scalar(w.p_value);
+  r.residual_whiteness_lags = w.lags;
+}
+
 /// A valid fit's ζ̂ < 0 (noise on a mode with ζ ≈ 0) reported as ζ = 0: ω̂n
 /// stays the unconstrained fit's (unbiased); its std becomes the larger of the
 /// one it has (a projected β̂ may have widened it) and clamped_damping_wn_std()

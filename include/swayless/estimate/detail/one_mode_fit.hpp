@@ -70,8 +70,9 @@ std::size_t reject(FitBuffers<Scalar>& b, std::size_t first, std::size_t m, std:
 
 /// The one-mode fit of the stored samples inside options.window (docs/identify.md,
 /// "The fit"): the grid, Levenberg–Marquardt from its lowest minima and the
-/// hint, outlier rejection, the covariance, a ζ̂ < 0 clamped, and β held at the
-/// midpoint or estimated where the log carries it. noexcept, allocation-free.
+/// hint, outlier rejection, the covariance, the residual's whiteness test, a ζ̂ < 0
+/// clamped, and β held at the midpoint or estimated where the log carries it.
+/// noexcept, allocation-free.
 template <typename Scalar>
 IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>& options,
                            std::optional<Scalar> wn_hint) noexcept {
@@ -214,6 +215,8 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
     Vec full_gradient;
     problem.full(gram, linear, full_normal, full_gradient);
     problem.fill(r, problem.full_parameters(best_theta, linear), full_normal, best_cost, kept);
+    problem.residual_cost(best_theta, linear, b.residual.data());
+    fill_whiteness(r, b.residual.data(), b.keep.data(), m);
     r.outliers = rejected;
     r.iterations = iterations;
     if (!problem.damping_known() && r.ok() && r.zeta < Scalar(0)) clamp_negative_damping<Real>(r);

@@ -315,8 +315,9 @@ class TwoModeProblem : public FitWindow<Scalar> {
   const LinVec& last_linear() const noexcept { return last_c_; }
 
   /// Σ r² over the kept samples from the residuals themselves (the Gram
-  /// matrix's cost cancels digits when the fit is close).
-  Real residual_cost(const NlVec& th, const LinVec& c) noexcept {
+  /// matrix's cost cancels digits when the fit is close); the kept samples'
+  /// residuals stored in `out` if given.
+  Real residual_cost(const NlVec& th, const LinVec& c, Real* out = nullptr) noexcept {
     store_first_mode(th);
     const Signal k = model(th, c);
     Real cost = 0;
@@ -326,6 +327,7 @@ class TwoModeProblem : public FitWindow<Scalar> {
                         const Real* s = store_ + 9 * i;
                         const Real r = Real(y_[i]) - (k(F1) * s[0] + k(A1) * s[1] + k(B1) * s[2] + k(F2) * f +
                                                       k(A2) * a + k(B2) * b + k(One));
+                        if (out) out[i] = r;
                         cost += r * r;
                       });
     using std::isfinite;
