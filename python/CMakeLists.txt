@@ -124,11 +124,14 @@ set_tests_properties(python_example_window_choice PROPERTIES ENVIRONMENT "${_swa
 
 # identify() on the runs of a real crane (tests/data/ais-hardware): the drive's latency
 # estimated, the fast transient fitted, and the shaper's lock replayed through
-# crane_driver --input; the figures this study measured must hold (its --check; docs/real_rigs.md).
+# crane_driver --input; the figures this study measured must hold (its --check; docs/real_rigs.md);
+# and its residual figure drawn through crane_identify (docs/figures/real_crane_residual.png).
 add_test(NAME example_real_crane_study
   COMMAND "${Python_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/examples/identify/real_crane_study.py" --check
           "--data=${PROJECT_SOURCE_DIR}/tests/data/ais-hardware"
           "$<$<TARGET_EXISTS:crane_driver>:--crane-driver=$<TARGET_FILE:crane_driver>>"
+          "$<$<TARGET_EXISTS:crane_identify>:--crane-identify=$<TARGET_FILE:crane_identify>>"
+          "$<$<TARGET_EXISTS:crane_identify>:--plot-residual=${CMAKE_CURRENT_BINARY_DIR}/real_crane_residual.png>"
   WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 set_tests_properties(example_real_crane_study PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 600)
 
