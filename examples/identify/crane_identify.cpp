@@ -376,11 +376,11 @@ std::string verdict(const swayless::IdentifyResult<double>& r) {
              "), so wn_std, computed for white noise, may understate the error (what the model leaves out: a fast "
              "transient, the drive's latency, a second mode; or noise that is not white: a quantised or stale "
              "sensor";
-        std::string untried;  // the models the fit did not keep
-        if (!r.latency_estimated) untried += "--latency-fit estimated";
-        if (!(r.second_mode && r.second_decay_free))
-          untried += std::string(untried.empty() ? "" : "; ") + "--second-mode automatic --second-mode-decay free";
-        s += untried.empty() ? ")" : "; try " + untried + ")";
+        // the transient where it is not fitted (on the real crane of docs/real_rigs.md it takes half a
+        // period from 7.5 % to 1.8 %; an estimated latency without its test there is worse: 15.5 %)
+        s += r.second_mode && r.second_decay_free
+                 ? std::string("; --fit-csv shows the residual)")
+                 : std::string("; --fit-csv shows the residual; try --second-mode automatic --second-mode-decay free)");
       }
       return s;
     }
