@@ -358,6 +358,13 @@ std::vector<double> fitted_model(const Log& log, const swayless::IdentifyOptions
   return model;
 }
 
+/// The residual test in words: "Ljung-Box Q = ... over L lags, p = ...".
+std::string residual_test_text(double statistic, int lags, double p_value) {
+  char text[96];
+  std::snprintf(text, sizeof text, "Ljung-Box Q = %.4g over %d lags, p = %.2g", statistic, lags, p_value);
+  return text;
+}
+
 /// What went wrong, in a rig builder's words (or what the estimate is worth).
 std::string verdict(const swayless::IdentifyResult<double>& r) {
   using swayless::IdentifyStatus;
@@ -369,10 +376,9 @@ std::string verdict(const swayless::IdentifyResult<double>& r) {
       if (r.damping_clamped)
         s += "; the fitted zeta was negative and is reported as 0 (wn_std widened for the constraint zeta >= 0)";
       if (!r.residual_white()) {
-        char test[96];
-        std::snprintf(test, sizeof test, "Ljung-Box Q = %.4g over %d lags, p = %.2g", r.residual_whiteness_statistic,
-                      r.residual_whiteness_lags, r.residual_whiteness_p_value);
-        s += std::string("; but the model does not explain the log: its residual is correlated (") + test +
+        s += "; but the model does not explain the log: its residual is correlated (" +
+             residual_test_text(r.residual_whiteness_statistic, r.residual_whiteness_lags,
+                                r.residual_whiteness_p_value) +
              "), so wn_std, computed for white noise, may understate the error (what the model leaves out: a fast "
              "transient, the drive's latency, a second mode; or noise that is not white: a quantised or stale "
              "sensor";
@@ -582,13 +588,11 @@ void print_report(const nlohmann::ordered_json& j) {
   s << "  noise std = " << value("noise_std", 4) << " (residual rms " << value("residual_rms", 4) << "), "
     << j["samples"].get<std::size_t>() << " samples fitted, " << j["outliers"].get<std::size_t>() << " outliers, "
     << j["parameters"].get<int>() << " parameters, " << j["iterations"].get<int>() << " iterations\n";
-  if (j["residual_whiteness_lags"].get<int>() > 0) {
-    char test[96];
-    std::snprintf(test, sizeof test, "Ljung-Box Q = %.4g over %d lags, p = %.2g",
-                  j["residual_whiteness_statistic"].get<double>(), j["residual_whiteness_lags"].get<int>(),
-                  j["residual_whiteness_p_value"].get<double>());
-    s << "  residual: " << (j["residual_white"].get<bool>() ? "white" : "correlated") << " (" << test << ")\n";
-  }
+  if (j["residual_whiteness_lags"].get<int>() > 0)
+    s << "  residual: " << (j["residual_white"].get<bool>() ? "white" : "correlated") << " ("
+      << residual_test_text(j["residual_whiteness_statistic"].get<double>(), j["residual_whiteness_lags"].get<int>(),
+                            j["residual_whiteness_p_value"].get<double>())
+      << ")\n";
   s << "  status: " << j["status"].get<std::string>() << "\n";
   s << "  verdict: " << j["verdict"].get<std::string>() << "\n";
   if (!j["plot"].is_null()) s << "  plot: " << j["plot"].get<std::string>() << "\n";

@@ -373,7 +373,7 @@ A value object: compares equal by value (NaN equals NaN), pickles, to_dict().)do
       member("residual_whiteness_lags", &IdResult::residual_whiteness_lags, "its lags L (0: not computed)"),
       member("residual_whiteness_p_value", &IdResult::residual_whiteness_p_value,
              "its chi-square p-value with L dof (below 0.001: the residual is correlated, the model does not "
-             "explain the log and wn_std understates the error)"),
+             "explain the log and wn_std may understate the error)"),
       computed(
           "status", [](const IdResult& r) { return std::string(swayless::to_string(r.status)); },
           [](IdResult& r, const py::handle& h) { r.status = parse_status(h); },

@@ -116,7 +116,7 @@ struct IdentifyResult {
   /// p-value. residual_white() false (p < 0.1 %): the residual is correlated —
   /// the log holds what the model leaves out (a transient, the drive's lag) or
   /// noise that is not white (a quantised or stale sensor), and wn_std, computed
-  /// for white noise, understates the error.
+  /// for white noise, may understate the error.
   Scalar residual_whiteness_statistic = nan, residual_whiteness_p_value = nan;
   int residual_whiteness_lags = 0;
   IdentifyStatus status = IdentifyStatus::not_converged;

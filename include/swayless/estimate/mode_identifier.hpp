@@ -164,9 +164,12 @@ class ModeIdentifier {
     using Start = detail::two_mode::TransientStart<Real>;
     std::optional<Start> previous, best_start;
     Scalar lowest = inf;
+    // (a point's result gives its cost, slopes and noise level: no residual test)
     const auto cost_at = [&](Scalar tau, IdentifyResult<Scalar>* out, const std::optional<Start>& from) {
       transient_start_ = transient ? from : std::nullopt;
+      buffers_.residual_test = false;
       const IdentifyResult<Scalar> r = fit_delayed(profile, tau, hint);
+      buffers_.residual_test = true;
       transient_start_.reset();
       if (out) *out = r;
       previous.reset();

@@ -135,6 +135,9 @@ struct FitBuffers {
   }
 
   std::size_t capacity = 0, n = 0;
+  /// The fits run the residual's whiteness test (off for the points of a latency
+  /// profile, whose results only give their costs: ModeIdentifier::profile_latency()).
+  bool residual_test = true;
   std::vector<Scalar> t, y, xi;
   std::vector<Scalar> delayed;  ///< delay_input()'s other buffer (the stored column while delayed)
   std::vector<Scalar> held;     ///< mask_rejected()'s copy of the window's y

@@ -215,8 +215,10 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
     Vec full_gradient;
     problem.full(gram, linear, full_normal, full_gradient);
     problem.fill(r, problem.full_parameters(best_theta, linear), full_normal, best_cost, kept);
-    problem.residual_cost(best_theta, linear, b.residual.data());
-    fill_whiteness(r, b.residual.data(), b.keep.data(), m);
+    if (b.residual_test) {
+      problem.residual_cost(best_theta, linear, b.residual.data());
+      fill_whiteness(r, b.residual.data(), b.keep.data(), m);
+    }
     r.outliers = rejected;
     r.iterations = iterations;
     if (!problem.damping_known() && r.ok() && r.zeta < Scalar(0)) clamp_negative_damping<Real>(r);

@@ -219,8 +219,10 @@ IdentifyResult<Scalar> fit(FitBuffers<Scalar>& b, const IdentifyOptions<Scalar>&
   typename Problem::Vec gradient;
   problem.full(g, best_theta, best_c, normal, gradient);
   problem.fill(two, best_theta, best_c, normal, best_cost, one.samples);
-  problem.residual_cost(best_theta, best_c, b.residual.data());
-  fill_whiteness(two, b.residual.data(), b.keep.data(), m);
+  if (b.residual_test) {
+    problem.residual_cost(best_theta, best_c, b.residual.data());
+    fill_whiteness(two, b.residual.data(), b.keep.data(), m);
+  }
   two.wn_input_damping_sensitivity = one.wn_input_damping_sensitivity;  // β at the midpoint: fit()
   two.zeta_input_damping_sensitivity = one.zeta_input_damping_sensitivity;
   two.outliers = one.outliers;
