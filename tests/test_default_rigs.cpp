@@ -155,6 +155,34 @@ TEST_CASE("listen(): idle samples on the caller's clock, then the step at the fi
   CHECK(s.velocity_at(origin + 0.5) == 0);  // before the step
 }
 
+TEST_CASE("listen(): a sensor quieter at rest than in motion keeps its moving samples (idle samples scaled apart)",
+          "[default][shaper][outliers]") {
+  // A quantised encoder at rest reads one value, a camera sees no blur: the idle
+  // history's residuals are all but zero. Judged against the median of every sample,
+  // the moving ones were all outliers (no_valid_estimate at the lock, seen on camera
+  // frames with a pre-roll). Here: 1 s idle reading exactly 0, then the analytic
+  // response quantised to 1 mm (uniform error, 0.29 mm rms).
+  const double wn = 4.273, zeta = 0.01, q = 1.0;
+  for (const bool paper : {true, false}) {
+    ShaperConfig<double> config = paper ? ShaperConfig<double>::paper() : ShaperConfig<double>{};
+    RealTimeShaper<double> s(config);
+    const double V = s.first_step_velocity();
+    for (int k = -300; k < 0; ++k) s.listen(k / 300.0, 0.0);
+    for (int k = 0; s.phase() == ShaperPhase::identifying || s.phase() == ShaperPhase::listening; ++k) {
+      const double t = k / 300.0;
+      s.update(t, q * std::round(swayless_test::velocity_step_response(t, wn, zeta, V) / q));
+      REQUIRE(k < 3000);
+    }
+    const LockInfo<double>& lock = s.lock_info();
+    INFO((paper ? "paper" : "default") << ": " << to_string(s.fault()) << ", wn " << lock.estimate.wn << " +- "
+                                       << lock.refined.wn_std << ", outliers " << lock.refined.outliers << " of "
+                                       << lock.refined.samples + lock.refined.outliers);
+    REQUIRE(s.phase() == ShaperPhase::shaping);
+    CHECK(lock.refined.outliers <= 0.02 * (lock.refined.samples + lock.refined.outliers));
+    CHECK(swayless_test::rel_err(lock.estimate.wn, wn) < 0.02);
+  }
+}
+
 TEST_CASE("a non-oscillatory mode (zeta -> 1) finishes its move without a filter", "[default][shaper]") {
   ShaperConfig<double> config;  // (the plant's model needs zeta < 1; the fit's domain ends at 0.99)
   const ManeuverResult<double> r = simulate_maneuver(LinearModePlant<double>(2 * pi<double>, 0.998), config);

@@ -65,7 +65,10 @@ std::size_t reject(FitBuffers<Scalar>& b, std::size_t first, std::size_t m, std:
     if (b.keep[k]) largest = std::max(largest, Real(abs(b.y[first + k])));
   // never call round-off an outlier (noise-free data)
   const Real floor = Real(roundoff_floor) * std::numeric_limits<Scalar>::epsilon() * (largest + Real(1));
-  return reject_outliers(b.residual, b.keep, b.scratch, m, kept, threshold, floor);
+  // idle samples (the trolley where it was at the first sample: a pre-roll) get a scale of their own
+  std::size_t split = 0;
+  while (split < m && b.xi[first + split] == b.xi[first]) ++split;
+  return reject_outliers(b.residual, b.keep, b.scratch, m, kept, threshold, floor, split);
 }
 
 /// The one-mode fit of the stored samples inside options.window (docs/identify.md,
