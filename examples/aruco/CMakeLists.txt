@@ -90,6 +90,21 @@ if(TARGET CLI11::CLI11)
             -DDIR=${CMAKE_CURRENT_BINARY_DIR}/independent_corners -DFLAGS= -DTOL=0.002 "-DEXTRA=--refinement=none"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/run_independent.cmake)
   set_tests_properties(example_aruco_independent_corners_fail PROPERTIES WILL_FAIL TRUE)
+  # Motion blur and the camera path's zero (blur_study.py, plain python3): the frame at the
+  # step, exposed across it, is off the rest by K·v_max·exposure/8; a pre-roll's zero or the
+  # library's defaults remove the bias; the issue's camera targets on 3 ms-exposure frames.
+  add_test(NAME example_aruco_bad_arguments
+    COMMAND ${CMAKE_COMMAND} -DRENDER=$<TARGET_FILE:aruco_render> -DREPLAY=$<TARGET_FILE:aruco_replay>
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/bad_arguments -P ${CMAKE_CURRENT_SOURCE_DIR}/bad_arguments.cmake)
+  set_tests_properties(example_aruco_bad_arguments PROPERTIES TIMEOUT 60)
+  find_program(_aruco_study_python NAMES python3)
+  if(_aruco_study_python)
+    add_test(NAME example_aruco_blur_study
+      COMMAND ${_aruco_study_python} ${CMAKE_CURRENT_SOURCE_DIR}/blur_study.py --render $<TARGET_FILE:aruco_render>
+              --replay $<TARGET_FILE:aruco_replay> --seeds 3 --exposures 0,3 --pre-roll 0.1 --quick --work ${CMAKE_CURRENT_BINARY_DIR}/blur_study
+              --check)
+    set_tests_properties(example_aruco_blur_study PROPERTIES TIMEOUT 300)
+  endif()
 else()
   message(STATUS "examples/aruco: CLI11 not found; skipping aruco_replay")
 endif()

@@ -19,6 +19,8 @@
 #include <fstream>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <sstream>
 #include <string>
 
 #include "aruco/camera_sim.hpp"
@@ -30,6 +32,9 @@ int main(int argc, char** argv) {
   double duration = 0.7, rate = 300, wn = 4.273, zeta = 0.01, velocity = 60;
   bool like = false;
   unsigned seed = 1;
+  double exposure_ms = -1, pre_roll = 0;
+  int exposure_samples = 0;
+  std::optional<double> tilt;
   CameraSimConfig c;
   CLI::App app{"Render a marker sequence with the independent camera simulator (for aruco_replay --load)"};
   app.add_option("--out", out, "existing directory for frame_NNNNN.png and sequence.csv")->required();
@@ -43,12 +48,41 @@ int main(int argc, char** argv) {
   app.add_option("--k2", c.camera.distortion.k2, "radial distortion k2");
   app.add_option("--p1", c.camera.distortion.p1, "tangential distortion p1");
   app.add_option("--p2", c.camera.distortion.p2, "tangential distortion p2");
+  app.add_option("--pre-roll", pre_roll,
+                 "s of still frames before the step (stamped from -PRE_ROLL; the step is at t = 0)")
+      ->capture_default_str();
+  app.add_option("--exposure-ms", exposure_ms,
+                 "exposure time (motion blur), ms, centred on the frame's time stamp (default: 0, --camera-like 1)");
+  app.add_option("--exposure-samples", exposure_samples, "sub-frames averaged over the exposure (default 5)");
+  app.add_option("--tilt-per-mm", tilt,
+                 "in-plane roll of the card, rad per mm of swing (default: 0, --camera-like 1/530)");
   app.add_option("--seed", seed, "noise seed")->capture_default_str();
   if (const auto code = swayless::examples::parse_command_line(app, argc, argv, "aruco_render")) return *code;
   auto fail = [](const std::string& m) { swayless::examples::exit_with_bad_input("aruco_render", m); };
   if (!(duration > 0) || !(rate > 0) || !(wn > 0) || !(zeta >= 0 && zeta < 1))
     fail("--duration, --rate, --wn must be positive and --zeta in [0, 1)");
+  auto show = [](double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  if (!(pre_roll >= 0 && pre_roll <= 60)) fail("--pre-roll must be in [0, 60] s, got " + show(pre_roll));
   if (like) c = camera_like(c);
+  if (tilt) {
+    if (!std::isfinite(*tilt)) fail("--tilt-per-mm must be finite, got " + show(*tilt));
+    c.tilt_per_mm = *tilt;
+  }
+  if (app.count("--exposure-ms")) {
+    if (!(exposure_ms >= 0 && exposure_ms < 1000 / rate))
+      fail("--exposure-ms must be in [0, " + show(1000 / rate) + ") ms (below the frame period at --rate " +
+           show(rate) + "), got " + show(exposure_ms));
+    c.exposure_s = exposure_ms * 1e-3;
+  }
+  if (app.count("--exposure-samples")) {
+    if (exposure_samples < 1 || exposure_samples > 200)
+      fail("--exposure-samples must be in [1, 200], got " + std::to_string(exposure_samples));
+    c.exposure_samples = exposure_samples;
+  }
   std::ofstream csv(out + "/sequence.csv");
   if (!csv) fail("cannot write '" + out + "/sequence.csv' (does the directory exist?)");
   csv << "frame,t_s,trolley_mm,truth_relative_mm\n";
@@ -60,13 +94,13 @@ int main(int argc, char** argv) {
   };
   try {
     CameraSimulator sim(c, seed);
-    const long frames = std::lround(duration * rate);
+    const long still = std::lround(pre_roll * rate), frames = still + std::lround(duration * rate);
     for (long k = 0; k < frames; ++k) {
-      const double t = static_cast<double>(k) / rate;
+      const double t = static_cast<double>(k - still) / rate;
       char name[32];
       std::snprintf(name, sizeof name, "frame_%05ld.png", k);
       if (!cv::imwrite(out + "/" + name, sim.render(t, swing))) fail("cannot write '" + out + "/" + name + "'");
-      csv << k << ',' << t << ',' << velocity * t << ',' << swing(t) << '\n';
+      csv << k << ',' << t << ',' << velocity * std::max(t, 0.0) << ',' << swing(t) << '\n';
     }
     std::cout << "aruco_render: " << frames << " frames (" << (like ? "camera-like" : "clean")
               << (c.camera.distortion.none() ? "" : ", distorted") << ") in " << out << "\n";

@@ -62,7 +62,7 @@ struct Options {
   double side_mm = 50;
   double depth_mm = 533, rest_offset_mm = -55;
   unsigned seed = 1;
-  std::string save_dir, load_dir;
+  std::string save_dir, load_dir, track_csv;
   std::optional<double> expect_wn;
   double tolerance = 0.03;
   LensDistortion distortion;
@@ -167,6 +167,9 @@ int main(int argc, char** argv) {
   app.add_option("--depth-mm", o.depth_mm, "marker plane depth, mm");
   app.add_option("--rest-offset-mm", o.rest_offset_mm, "camera-frame x of the marker at rest, mm");
   app.add_option("--seed", o.seed, "synthetic: noise seed");
+  app.add_option("--track-csv", o.track_csv,
+                 "write every tracked frame (frame, t_s, measured relative position, truth, both from the first "
+                 "frame's) to this CSV file");
   app.add_option("--save", o.save_dir, "write the frames and sequence.csv to this (existing) directory");
   app.add_option("--load", o.load_dir, "replay frames from this directory instead of synthesizing");
   app.add_option("--expect-wn", o.expect_wn, "exit 1 unless the identified wn is within --tolerance of this");
@@ -218,6 +221,13 @@ int main(int argc, char** argv) {
     csv << "frame,t_s,trolley_mm,truth_relative_mm\n";
     csv.precision(12);
   }
+  std::ofstream track_csv;
+  if (!o.track_csv.empty()) {
+    track_csv.open(o.track_csv);
+    if (!track_csv) fail("cannot write --track-csv '" + o.track_csv + "'");
+    track_csv << "frame,t_s,measured_relative_mm,truth_relative_mm\n";
+    track_csv.precision(12);
+  }
 
   // --- the loop of Algorithm 1 ---------------------------------------------------
   std::optional<double> rest;  // tracker reading at rest (first detected frame)
@@ -226,7 +236,13 @@ int main(int argc, char** argv) {
   double err2 = 0, err_max = 0;
   long err_n = 0;
   const double t_limit = sc.window_end + 1.0;
-  while (shaper->phase() == ShaperPhase::identifying) {
+  // Frames stamped before the step (t < 0, a pre-roll: the camera runs before the move)
+  // are listened to, and the zero is the mean of their readings: the first frame after
+  // them straddles the step when the exposure is centred on its stamp (its reading holds
+  // part of the first motion, about K·v_max·exposure/8), so it is no zero for the rest.
+  double pre_sum = 0;
+  long pre_n = 0;
+  while (shaper->phase() == ShaperPhase::identifying || shaper->phase() == ShaperPhase::listening) {
     std::optional<Frame> f = seq->next(command);
     if (!f || f->t > t_limit) break;
     if (!o.save_dir.empty()) {
@@ -244,15 +260,25 @@ int main(int argc, char** argv) {
     }
     if (obs.refine == RefineStatus::converged) ++refined;
     if (obs.refine == RefineStatus::not_converged) ++fallback;
-    if (!rest) rest = obs.relative_mm;
+    const bool before_step = f->t < 0;
+    if (before_step) {
+      pre_sum += obs.relative_mm;
+      ++pre_n;
+    }
+    if (!rest || (before_step && pre_n > 0)) rest = before_step ? pre_sum / pre_n : obs.relative_mm;
     if (f->truth) {
       const double e = (obs.relative_mm - *rest) - *f->truth;  // truth is 0 at rest
       err2 += e * e;
       err_max = std::max(err_max, std::abs(e));
       ++err_n;
     }
+    if (track_csv.is_open()) {
+      track_csv << frames - 1 << ',' << f->t << ',' << obs.relative_mm - *rest << ',';
+      if (f->truth) track_csv << *f->truth;
+      track_csv << '\n';
+    }
     const double x = absolute_payload_position(obs.relative_mm, f->trolley, *rest);
-    command = shaper->update(f->t, x).velocity;
+    command = before_step ? shaper->listen(f->t, x).velocity : shaper->update(f->t, x).velocity;
   }
 
   const double rms = err_n > 0 ? std::sqrt(err2 / err_n) : 0;
