@@ -31,6 +31,7 @@ pybind11_add_module(_swayless
   src/bind_algebraic_estimator.cpp
   src/bind_tdf.cpp
   src/bind_profile.cpp
+  src/bind_robust_shapers.cpp
   src/bind_ramped_profile.cpp
   src/bind_stepper_schedule.cpp
   src/bind_refined_estimator.cpp
@@ -55,7 +56,7 @@ if(SWAYLESS_UNITY_BUILD AND CMAKE_VERSION VERSION_GREATER_EQUAL 3.18)
   set_target_properties(_swayless PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
   set_source_files_properties(
     src/bind_integrals.cpp src/bind_algebraic_estimator.cpp
-    src/bind_tdf.cpp src/bind_profile.cpp src/bind_ramped_profile.cpp src/bind_stepper_schedule.cpp
+    src/bind_tdf.cpp src/bind_profile.cpp src/bind_robust_shapers.cpp src/bind_ramped_profile.cpp src/bind_stepper_schedule.cpp
     src/bind_shaper_config.cpp src/bind_shaper_status.cpp src/bind_lock_info.cpp src/bind_real_time_shaper.cpp
     src/bind_plant.cpp src/bind_maneuver.cpp src/bind_analysis.cpp src/bind_spectrum.cpp
     PROPERTIES UNITY_GROUP bind_a)
@@ -112,6 +113,10 @@ add_test(NAME python_example_refined_estimator
   WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 set_tests_properties(python_example_refined_estimator PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 600)
 
+add_test(NAME python_example_shaper_family
+  COMMAND "${Python_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/examples/python/shaper_family.py" --check
+  WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+set_tests_properties(python_example_shaper_family PROPERTIES ENVIRONMENT "${_swayless_py_env}" TIMEOUT 120)
 add_test(NAME python_example_lock_tradeoff
   COMMAND "${Python_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/examples/python/lock_tradeoff.py" --check
   WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")

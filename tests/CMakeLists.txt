@@ -5,7 +5,7 @@ add_executable(swayless_tests
   test_shaper.cpp test_plant_analysis.cpp test_spectrum.cpp test_maneuver.cpp test_refined.cpp test_reliability.cpp
   test_identify.cpp test_rig.cpp test_shaper_rig.cpp test_shaper_factory.cpp test_second_mode.cpp
   test_old_include_paths.cpp test_default_rigs.cpp test_latency.cpp test_transient.cpp
-  test_whiteness.cpp)
+  test_whiteness.cpp test_robust_shapers.cpp)
 target_link_libraries(swayless_tests PRIVATE swayless::swayless swayless_warnings Catch2::Catch2)
 # Unity groups: the test files that share most of their Eigen instantiations compiled
 # together (a full build of swayless_tests in about 35 % less CPU time; the groups avoid
@@ -19,7 +19,7 @@ if(SWAYLESS_UNITY_BUILD AND CMAKE_VERSION VERSION_GREATER_EQUAL 3.18)  # GROUP m
                               PROPERTIES UNITY_GROUP identify)
   set_source_files_properties(test_shaper_factory.cpp test_maneuver.cpp test_rig.cpp PROPERTIES UNITY_GROUP maneuver)
   set_source_files_properties(test_plant_analysis.cpp test_spectrum.cpp test_profile.cpp test_integrals.cpp
-                              PROPERTIES UNITY_GROUP analysis)
+                              test_robust_shapers.cpp PROPERTIES UNITY_GROUP analysis)
 endif()
 add_test(NAME cpp_unit_tests COMMAND swayless_tests --order rand --rng-seed 1)
 

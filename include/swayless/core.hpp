@@ -31,6 +31,7 @@
 // design: from (ωn, ζ) to a move
 #include "swayless/design/profile.hpp"
 #include "swayless/design/ramped_profile.hpp"
+#include "swayless/design/robust_shapers.hpp"
 #include "swayless/design/stepper_schedule.hpp"
 #include "swayless/design/swing_cancellation.hpp"
 #include "swayless/design/tdf.hpp"

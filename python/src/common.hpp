@@ -645,6 +645,7 @@ void bind_integrals(py::module_& m);            // estimate/integrals.hpp
 void bind_algebraic_estimator(py::module_& m);  // estimate/algebraic_estimator.hpp
 void bind_tdf(py::module_& m);                  // design/tdf.hpp
 void bind_profile(py::module_& m);              // design/profile.hpp
+void bind_robust_shapers(py::module_& m);       // design/robust_shapers.hpp
 void bind_ramped_profile(py::module_& m);       // design/ramped_profile.hpp
 void bind_stepper_schedule(py::module_& m);     // design/stepper_schedule.hpp
 void bind_refined_estimator(py::module_& m);    // estimate/refined_estimator.hpp

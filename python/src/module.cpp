@@ -13,6 +13,7 @@ refer to the paper "real-time time-delay filtering ... ArUco" (docs/).)doc";
   swayless_py::bind_algebraic_estimator(m);
   swayless_py::bind_tdf(m);
   swayless_py::bind_profile(m);  // after bind_tdf: staircase() takes a TimeDelayFilter
+  swayless_py::bind_robust_shapers(m);
   swayless_py::bind_ramped_profile(m);
   swayless_py::bind_stepper_schedule(m);
   swayless_py::bind_refined_estimator(m);  // before the shaper: LockInfo.refined is a RefinedEstimate

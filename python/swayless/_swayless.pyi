@@ -210,6 +210,76 @@ def try_design_tdf(
 ) -> Tuple[DesignStatus, Optional[TimeDelayFilter]]: ...
 def max_first_step_gain(zeta: float, extra_periods: int = 0) -> float: ...
 
+class ShaperKind(_IntEnum):
+    k_family: ShaperKind
+    zv: ShaperKind
+    zvd: ShaperKind
+    zvdd: ShaperKind
+    ei: ShaperKind
+    two_hump_ei: ShaperKind
+    three_hump_ei: ShaperKind
+
+class ShaperDesignStatus(_IntEnum):
+    ok: ShaperDesignStatus
+    natural_frequency_not_positive: ShaperDesignStatus
+    damping_out_of_range: ShaperDesignStatus
+    tolerance_out_of_range: ShaperDesignStatus
+    gain_out_of_range: ShaperDesignStatus
+    first_step_too_large: ShaperDesignStatus
+    kind_unknown: ShaperDesignStatus
+    not_representable: ShaperDesignStatus
+
+_ShaperKindName = Literal["k_family", "zv", "zvd", "zvdd", "ei", "two_hump_ei", "three_hump_ei"]
+
+class ImpulseShaper(_Value):
+    @property
+    def kind(self) -> ShaperKind: ...
+    @property
+    def amplitudes(self) -> _F64: ...
+    @property
+    def times(self) -> _F64: ...
+    @property
+    def wn(self) -> float: ...
+    @property
+    def zeta(self) -> float: ...
+    @property
+    def v_tol(self) -> float: ...
+    @property
+    def real_time_frame(self) -> bool: ...
+    @property
+    def count(self) -> int: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def first_impulse(self) -> float: ...
+    @overload
+    def residual_vibration(self, w: _Scalar, zeta: _Scalar = 0.0) -> float: ...
+    @overload
+    def residual_vibration(self, w: npt.ArrayLike, zeta: npt.ArrayLike = 0.0) -> _F64: ...
+    def worst_residual(
+        self, w_lo: float, w_hi: float, zeta_lo: float, zeta_hi: float, points: int = 129
+    ) -> float: ...
+
+def design_shaper(
+    kind: Union[_ShaperKindName, ShaperKind], wn: float, zeta: float = 0.0, v_tol: float = 0.05, K: float = 0.25
+) -> ImpulseShaper: ...
+def real_time_shaper(
+    kind: Union[_ShaperKindName, ShaperKind], wn: float, zeta: float = 0.0, K: float = 0.25, v_tol: float = 0.05
+) -> ImpulseShaper: ...
+@overload
+def residual_vibration(design: ImpulseShaper, wn_grid: _Scalar, zeta: _Scalar = 0.0) -> float: ...
+@overload
+def residual_vibration(design: ImpulseShaper, wn_grid: npt.ArrayLike, zeta: npt.ArrayLike = 0.0) -> _F64: ...
+def recommend_shaper(
+    wn: float,
+    wn_std: float,
+    zeta: float = 0.0,
+    zeta_std: float = 0.0,
+    K: float = 0.25,
+    v_tol: float = 0.005,
+    k: float = 1.96,
+) -> Dict[str, Any]: ...
+
 class RefinedEstimate(_Value):
     @property
     def wn(self) -> float: ...

@@ -181,6 +181,10 @@ KEYWORD_CALLS = {
     "amplitude_spectrum": (swayless.amplitude_spectrum, ([0.0, 1.0, 0.0, -1.0], 4.0)),
     "cramer_rao_bound": (swayless.cramer_rao_bound, (T, 4.273, 0.01, 60.0, 1.0)),
     "design_tdf": (swayless.design_tdf, (4.0, 0.0, 0.25)),
+    "design_shaper": (swayless.design_shaper, ("zvd", 4.0)),
+    "real_time_shaper": (swayless.real_time_shaper, ("ei", 4.0)),
+    "recommend_shaper": (swayless.recommend_shaper, (4.0, 0.04)),
+    "residual_vibration": (swayless.residual_vibration, (swayless.design_shaper("zv", 4.0), [3.0, 4.0])),
     "identify": (swayless.identify, (T, swayless.velocity_step_response(T, 4.273, 0.01, 60.0)[0] - 60 * T, 60 * T)),
     "identify_cramer_rao_bound": (
         functools.partial(swayless.identify_cramer_rao_bound, wn=4.273, zeta=0.01, sigma=1.0),

@@ -11,6 +11,11 @@
 //  2  try_design_tdf / design_tdf / max_first_step_gain with random and extreme
 //     arguments: ok() ⇒ T and the amplitudes finite, amplitudes in [0, 1]
 //     summing to 1; design_tdf agrees and throws only std::invalid_argument.
+//     Then the shaper family (robust_shapers.hpp) at the same mode and K, with any
+//     kind (also out of range) and V_tol: try_design_shaper / try_real_time_shaper
+//     ok ⇒ amplitudes ≥ 0 summing to 1, times from 0 increasing, the real-time
+//     frame's first impulse K exactly; the throwing twins agree; recommend_shaper
+//     chooses a feasible row, and its worst residual is ≥ 0 and not NaN.
 //  3  pulse / staircase / to_step_segments: only std::invalid_argument; the
 //     profile's distance is the requested one; steps add up and follow the sign.
 //  4  identify() on a random log (times with gaps, repeats and specials; any
@@ -32,6 +37,7 @@
 
 #include "fuzz_input.hpp"
 #include "swayless/design/profile.hpp"
+#include "swayless/design/robust_shapers.hpp"
 #include "swayless/design/stepper_schedule.hpp"
 #include "swayless/design/tdf.hpp"
 #include "swayless/estimate/algebraic_estimator.hpp"
@@ -345,6 +351,62 @@ int design_periods(Input& in) {
 }
 
 template <typename Scalar>
+void check_impulses(const ShaperDesign<Scalar>& d, const char* who, int kind, double wn, double zeta, double K,
+                    double v_tol, bool real_time) {
+  if (!d.ok()) return;
+  const ImpulseShaper<Scalar>& s = d.shaper;
+  SWAYLESS_FUZZ_CHECK(s.count >= 1 && s.count <= max_shaper_impulses && s.times[0] == Scalar(0),
+                      "%s(kind %d, wn %.17g, zeta %.17g, K %.17g, v_tol %.17g): %d impulses, first at %.17g", who, kind,
+                      wn, zeta, K, v_tol, s.count, double(s.times[0]));
+  double total = 0;
+  for (int i = 0; i < s.count; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    SWAYLESS_FUZZ_CHECK(std::isfinite(s.amplitudes[k]) && s.amplitudes[k] >= Scalar(0) && std::isfinite(s.times[k]) &&
+                            (i == 0 || s.times[k] > s.times[k - 1]),
+                        "%s(kind %d, wn %.17g, zeta %.17g, K %.17g, v_tol %.17g): impulse %d = %.17g at %.17g", who,
+                        kind, wn, zeta, K, v_tol, i, double(s.amplitudes[k]), double(s.times[k]));
+    total += double(s.amplitudes[k]);
+  }
+  SWAYLESS_FUZZ_CHECK(std::abs(total - 1) <= 256 * eps<Scalar>(),
+                      "%s(kind %d, wn %.17g, zeta %.17g, K %.17g, v_tol %.17g): amplitudes sum to 1 %+.3g", who, kind,
+                      wn, zeta, K, v_tol, total - 1);
+  if (real_time)
+    SWAYLESS_FUZZ_CHECK(s.real_time_frame && double(s.amplitudes[0]) == K,
+                        "%s(kind %d, wn %.17g, zeta %.17g, K %.17g): first impulse %.17g", who, kind, wn, zeta, K,
+                        double(s.amplitudes[0]));
+}
+
+template <typename Scalar>
+void fuzz_family(Input& in, Scalar wn, Scalar zeta, Scalar K) {
+  const int kind = in.byte() % 9;  // 7, 8: not a ShaperKind
+  const Scalar v_tol = to_scalar<Scalar>(in.byte() % 8 == 7 ? in.special() : in.uniform(-0.05, 0.55));
+  const ShaperKind k = static_cast<ShaperKind>(kind);
+  const ShaperDesign<Scalar> d = try_design_shaper(k, wn, zeta, v_tol, K);
+  check_impulses(d, "try_design_shaper", kind, double(wn), double(zeta), double(K), double(v_tol), false);
+  const ShaperDesign<Scalar> r = try_real_time_shaper(k, wn, zeta, K, v_tol);
+  check_impulses(r, "try_real_time_shaper", kind, double(wn), double(zeta), double(K), double(v_tol), true);
+  try {
+    (void)real_time_shaper(k, wn, zeta, K, v_tol);
+    SWAYLESS_FUZZ_CHECK(r.ok(), "real_time_shaper succeeded where try_real_time_shaper says %s", to_string(r.status));
+  } catch (const std::invalid_argument&) {
+    SWAYLESS_FUZZ_CHECK(!r.ok(), "real_time_shaper threw where try_real_time_shaper is ok");
+  }
+  const Scalar wn_std = to_scalar<Scalar>(in.byte() % 8 == 7 ? in.special() : in.uniform(0, 0.3) * double(wn));
+  const Scalar zeta_std = to_scalar<Scalar>(in.byte() % 8 == 7 ? in.special() : in.uniform(0, 0.1));
+  const ShaperRecommendation<Scalar> rec = recommend_shaper(wn, wn_std, zeta, zeta_std, K, v_tol);
+  if (const ShaperChoice<Scalar>* c = rec.choice()) {
+    SWAYLESS_FUZZ_CHECK(
+        c->status == ShaperDesignStatus::ok && !(c->worst_residual < Scalar(0)) && !std::isnan(c->worst_residual),
+        "recommend_shaper(wn %.17g +- %.17g, zeta %.17g +- %.17g, K %.17g): chose %s, status %s, "
+        "worst %.17g",
+        double(wn), double(wn_std), double(zeta), double(zeta_std), double(K), to_string(c->kind), to_string(c->status),
+        double(c->worst_residual));
+    check_impulses(ShaperDesign<Scalar>{ShaperDesignStatus::ok, c->shaper, Scalar(0)}, "recommend_shaper", kind,
+                   double(wn), double(zeta), double(K), double(v_tol), true);
+  }
+}
+
+template <typename Scalar>
 void check_design(const TdfDesign<Scalar>& d, Scalar wn, Scalar zeta, Scalar K, int m) {
   // design_tdf is the throwing twin: same result or std::invalid_argument
   try {
@@ -398,6 +460,7 @@ void fuzz_tdf(Input& in) {
   }
   const TdfDesign<Scalar> d = try_design_tdf(wn, zeta, K, m);
   check_design(d, wn, zeta, K, m);
+  fuzz_family(in, wn, zeta, K);
   // the documented largest K is designable (moderate ωn: tiny ones make T overflow)
   if (wn >= Scalar(1e-6) && wn <= Scalar(1e6) && zeta >= Scalar(0) && zeta < Scalar(0.9) && m >= 0 && m <= 4 &&
       K == kmax)

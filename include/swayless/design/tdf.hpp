@@ -25,6 +25,7 @@
 #include <array>
 #include <cmath>
 #include <complex>
+#include <cstddef>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -34,6 +35,30 @@
 #include "swayless/common/validate.hpp"
 
 namespace swayless {
+
+namespace detail {
+
+/// V(ω, ζ) of impulses a[i] at t[i] (i < n, t[n−1] the last), the residual
+/// vibration measure below; e^{−ζω t_N} folded into each term (no overflow).
+template <typename Scalar>
+Scalar impulse_residual_vibration(const Scalar* a, const Scalar* t, std::size_t n, Scalar w,
+                                  Scalar zeta_mode) noexcept {
+  using std::cos;
+  using std::exp;
+  using std::sin;
+  using std::sqrt;
+  const Scalar wd = w * sqrt(Scalar(1) - zeta_mode * zeta_mode);
+  const Scalar tn = n > 0 ? t[n - 1] : Scalar(0);
+  Scalar c = 0, s = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Scalar e = exp(zeta_mode * w * (t[i] - tn));
+    c += a[i] * e * cos(wd * t[i]);
+    s += a[i] * e * sin(wd * t[i]);
+  }
+  return sqrt(c * c + s * s);
+}
+
+}  // namespace detail
 
 /// A designed TDF: amplitudes {K, A1, A2} at delays {0, T1, T2}.
 template <typename Scalar>
@@ -70,21 +95,9 @@ struct TimeDelayFilter {
   /// input-shaping sensitivity measure). V = 0 at the design point.
   ///   V = e^{−ζω t_N} √(C² + S²),  C = Σ A_i e^{ζω t_i} cos(ωd t_i),  S = Σ A_i e^{ζω t_i} sin(ωd t_i)
   Scalar residual_vibration(Scalar w, Scalar zeta_mode) const noexcept {
-    using std::cos;
-    using std::exp;
-    using std::sin;
-    using std::sqrt;
-    const Scalar wd = w * sqrt(Scalar(1) - zeta_mode * zeta_mode);
     const auto a = amplitudes();
     const auto d = delays();
-    const Scalar tn = d[2];
-    Scalar c = 0, s = 0;
-    for (int i = 0; i < 3; ++i) {
-      const Scalar e = exp(zeta_mode * w * (d[i] - tn));  // folded e^{−ζω t_N}
-      c += a[i] * e * cos(wd * d[i]);
-      s += a[i] * e * sin(wd * d[i]);
-    }
-    return sqrt(c * c + s * s);
+    return detail::impulse_residual_vibration(a.data(), d.data(), 3, w, zeta_mode);
   }
 };
 
