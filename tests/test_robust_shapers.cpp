@@ -235,8 +235,8 @@ TEST_CASE("recommend_shaper: the shortest design that holds V_tol over the inter
   // the choice is the shortest of those that meet, checked here by brute force
   double shortest = 1e9;
   for (const ShaperChoice<double>& c : sure.table)
-    if (c.status == ShaperDesignStatus::ok && c.meets) shortest = std::min(shortest, c.duration);
-  CHECK(sure.choice()->duration == shortest);
+    if (c.status == ShaperDesignStatus::ok && c.meets) shortest = std::min(shortest, c.shaper.duration());
+  CHECK(sure.choice()->shaper.duration() == shortest);
   // the rows: two- and three-hump EI cannot start with K = 1/4
   CHECK(sure.table[static_cast<std::size_t>(ShaperKind::two_hump_ei)].status ==
         ShaperDesignStatus::first_step_too_large);

@@ -20,8 +20,8 @@
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
-#include <sstream>
 #include <string>
+#include <swayless/common/errors.hpp>
 
 #include "aruco/camera_sim.hpp"
 #include "common/cli.hpp"
@@ -61,21 +61,17 @@ int main(int argc, char** argv) {
   auto fail = [](const std::string& m) { swayless::examples::exit_with_bad_input("aruco_render", m); };
   if (!(duration > 0) || !(rate > 0) || !(wn > 0) || !(zeta >= 0 && zeta < 1))
     fail("--duration, --rate, --wn must be positive and --zeta in [0, 1)");
-  auto show = [](double v) {
-    std::ostringstream o;
-    o << v;
-    return o.str();
-  };
-  if (!(pre_roll >= 0 && pre_roll <= 60)) fail("--pre-roll must be in [0, 60] s, got " + show(pre_roll));
+  using swayless::detail::show_number;
+  if (!(pre_roll >= 0 && pre_roll <= 60)) fail("--pre-roll must be in [0, 60] s, got " + show_number(pre_roll));
   if (like) c = camera_like(c);
   if (tilt) {
-    if (!std::isfinite(*tilt)) fail("--tilt-per-mm must be finite, got " + show(*tilt));
+    if (!std::isfinite(*tilt)) fail("--tilt-per-mm must be finite, got " + show_number(*tilt));
     c.tilt_per_mm = *tilt;
   }
   if (app.count("--exposure-ms")) {
     if (!(exposure_ms >= 0 && exposure_ms < 1000 / rate))
-      fail("--exposure-ms must be in [0, " + show(1000 / rate) + ") ms (below the frame period at --rate " +
-           show(rate) + "), got " + show(exposure_ms));
+      fail("--exposure-ms must be in [0, " + show_number(1000 / rate) + ") ms (below the frame period at --rate " +
+           show_number(rate) + "), got " + show_number(exposure_ms));
     c.exposure_s = exposure_ms * 1e-3;
   }
   if (app.count("--exposure-samples")) {

@@ -168,8 +168,8 @@ int main(int argc, char** argv) {
   app.add_option("--rest-offset-mm", o.rest_offset_mm, "camera-frame x of the marker at rest, mm");
   app.add_option("--seed", o.seed, "synthetic: noise seed");
   app.add_option("--track-csv", o.track_csv,
-                 "write every tracked frame (frame, t_s, measured relative position, truth, both from the first "
-                 "frame's) to this CSV file");
+                 "write every tracked frame (frame, t_s, measured relative position from the zero -- the pre-roll's "
+                 "mean, else the first frame -- and the truth) to this CSV file");
   app.add_option("--save", o.save_dir, "write the frames and sequence.csv to this (existing) directory");
   app.add_option("--load", o.load_dir, "replay frames from this directory instead of synthesizing");
   app.add_option("--expect-wn", o.expect_wn, "exit 1 unless the identified wn is within --tolerance of this");
@@ -265,7 +265,10 @@ int main(int argc, char** argv) {
       pre_sum += obs.relative_mm;
       ++pre_n;
     }
-    if (!rest || (before_step && pre_n > 0)) rest = before_step ? pre_sum / pre_n : obs.relative_mm;
+    if (before_step)
+      rest = pre_sum / static_cast<double>(pre_n);
+    else if (!rest)
+      rest = obs.relative_mm;
     if (f->truth) {
       const double e = (obs.relative_mm - *rest) - *f->truth;  // truth is 0 at rest
       err2 += e * e;

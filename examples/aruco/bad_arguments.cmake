@@ -6,8 +6,8 @@
 # Each case is "TOOL|ARGS|REGEX" (TOOL render or replay; ARGS separated by spaces).
 file(MAKE_DIRECTORY ${WORK_DIR})
 set(cases
-  "render|--exposure-ms 5|--exposure-ms must be in .0, 3.33333. ms .below the frame period at --rate 300., got 5"
-  "render|--exposure-ms -1|--exposure-ms must be in .0, 3.33333. ms.*got -1"
+  "render|--exposure-ms 5|--exposure-ms must be in .0, 3.333333333. ms .below the frame period at --rate 300., got 5"
+  "render|--exposure-ms -1|--exposure-ms must be in .0, 3.333333333. ms.*got -1"
   "render|--rate 100 --exposure-ms 10|--exposure-ms must be in .0, 10. ms .below the frame period at --rate 100., got 10"
   "render|--exposure-ms 1 --exposure-samples 0|--exposure-samples must be in .1, 200., got 0"
   "render|--exposure-samples 201|--exposure-samples must be in .1, 200., got 201"

@@ -17,13 +17,19 @@ py::array_t<double> impulse_head(const std::array<double, swayless::max_shaper_i
   return to_numpy<double>(std::vector<double>(a.begin(), a.begin() + count));
 }
 
+/// V of a design over numpy-broadcast (w, zeta): the method and the module function.
+py::object residual_grid(const Impulses& s, const ArrayLike& w, const ArrayLike& zeta) {
+  return map_binary<double>(w.obj, "w", zeta.obj, "zeta",
+                            [&s](double a, double z) { return s.residual_vibration(a, z); });
+}
+
 py::dict choice_row(const swayless::ShaperChoice<double>& c, double v_tol) {
   py::dict row;
   row["design"] = swayless::to_string(c.kind);
   row["status"] = swayless::to_string(c.status);
   const bool ok = c.status == swayless::ShaperDesignStatus::ok;
   row["impulses"] = ok ? py::object(py::int_(c.shaper.count)) : py::object(py::none());
-  row["duration"] = ok ? py::object(py::float_(c.duration)) : py::object(py::none());
+  row["duration"] = ok ? py::object(py::float_(c.shaper.duration())) : py::object(py::none());
   row["worst_residual"] = ok ? py::object(py::float_(c.worst_residual)) : py::object(py::none());
   row["meets"] = ok && c.meets;
   row["v_tol"] = v_tol;
@@ -79,13 +85,7 @@ value, pickles, to_dict().)doc");
           "count", [](const Impulses& s) { return s.count; }, "number of impulses")
       .def_property_readonly("duration", &Impulses::duration, "the last impulse's time: what it adds to a move, s")
       .def_property_readonly("first_impulse", &Impulses::first_impulse, "A_0")
-      .def(
-          "residual_vibration",
-          [](const Impulses& s, const ArrayLike& w, const ArrayLike& zeta) {
-            return map_binary<double>(w.obj, "w", zeta.obj, "zeta",
-                                      [&s](double a, double z) { return s.residual_vibration(a, z); });
-          },
-          py::arg("w"), py::arg("zeta") = ArrayLike{py::float_(0.0)}, R"doc(
+      .def("residual_vibration", &residual_grid, py::arg("w"), py::arg("zeta") = ArrayLike{py::float_(0.0)}, R"doc(
 Residual vibration V(w, zeta) left in a mode (w, zeta), relative to the unshaped
 step: e^{-zeta w t_N} |sum A_i e^{(zeta w + j w_d) t_i}|.
 
@@ -202,13 +202,8 @@ ValueError
     K above the design's first impulse (the message gives it: lower K or choose
     another design), or a bad value as for design_shaper().)doc");
 
-  m.def(
-      "residual_vibration",
-      [](const Impulses& s, const ArrayLike& w, const ArrayLike& zeta) {
-        return map_binary<double>(w.obj, "w", zeta.obj, "zeta",
-                                  [&s](double a, double z) { return s.residual_vibration(a, z); });
-      },
-      py::arg("design"), py::arg("wn_grid"), py::arg("zeta") = ArrayLike{py::float_(0.0)}, R"doc(
+  m.def("residual_vibration", &residual_grid, py::arg("design"), py::arg("wn_grid"),
+        py::arg("zeta") = ArrayLike{py::float_(0.0)}, R"doc(
 The sensitivity curve of a design: its residual vibration over a grid of modes.
 
 Parameters

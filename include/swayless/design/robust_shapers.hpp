@@ -48,7 +48,6 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
-#include <utility>
 
 #include "swayless/common/constants.hpp"
 #include "swayless/common/enum_names.hpp"
@@ -137,7 +136,7 @@ struct ImpulseShaper {
       const Scalar w = w_lo + (w_hi - w_lo) * Scalar(k) / Scalar(points - 1);
       for (const Scalar z : {zeta_lo, zeta_hi}) {
         const Scalar v = residual_vibration(w, z);
-        if (v != v) return v;  // NaN (a NaN bound or mode): no worst case
+        if (std::isnan(v)) return v;  // a NaN bound or mode: no worst case
         if (v > worst) worst = v;
       }
     }
@@ -172,14 +171,13 @@ inline bool is_ei_family(ShaperKind kind) noexcept {
   return kind == ShaperKind::ei || kind == ShaperKind::two_hump_ei || kind == ShaperKind::three_hump_ei;
 }
 
-/// Impulses `amplitudes[i]` at i·T, weighted by K_d^i for ζ > 0 when `weight`, normalised to Σ = 1.
+/// Impulses `amplitudes[i]` at i·T, weighted by K_d^i (1 at ζ = 0), normalised to Σ = 1.
 template <typename Scalar>
-void set_uniform(ImpulseShaper<Scalar>& s, const Scalar* amplitudes, int count, Scalar T, Scalar kd,
-                 bool weight) noexcept {
+void set_uniform(ImpulseShaper<Scalar>& s, const Scalar* amplitudes, int count, Scalar T, Scalar kd) noexcept {
   Scalar sum = 0, w = 1;
   for (int i = 0; i < count; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
-    s.amplitudes[k] = amplitudes[i] * (weight ? w : Scalar(1));
+    s.amplitudes[k] = amplitudes[i] * w;
     s.times[k] = T * Scalar(i);
     sum += s.amplitudes[k];
     w *= kd;
@@ -244,22 +242,22 @@ ShaperDesign<Scalar> try_design_shaper(ShaperKind kind, Scalar wn, Scalar zeta,
     }
     case ShaperKind::zv: {
       const Scalar a[2] = {1, 1};
-      detail::set_uniform(s, a, 2, T, kd, true);
+      detail::set_uniform(s, a, 2, T, kd);
       break;
     }
     case ShaperKind::zvd: {
       const Scalar a[3] = {1, 2, 1};
-      detail::set_uniform(s, a, 3, T, kd, true);
+      detail::set_uniform(s, a, 3, T, kd);
       break;
     }
     case ShaperKind::zvdd: {
       const Scalar a[4] = {1, 3, 3, 1};
-      detail::set_uniform(s, a, 4, T, kd, true);
+      detail::set_uniform(s, a, 4, T, kd);
       break;
     }
     case ShaperKind::ei: {
       const Scalar a[3] = {(Scalar(1) + V) / Scalar(4), (Scalar(1) - V) / Scalar(2), (Scalar(1) + V) / Scalar(4)};
-      detail::set_uniform(s, a, 3, T, kd, true);
+      detail::set_uniform(s, a, 3, T, kd);
       break;
     }
     case ShaperKind::two_hump_ei: {
@@ -267,14 +265,14 @@ ShaperDesign<Scalar> try_design_shaper(ShaperKind kind, Scalar wn, Scalar zeta,
       const Scalar X = cbrt(V2 * (sqrt(Scalar(1) - V2) + Scalar(1)));
       const Scalar a1 = (Scalar(3) * X * X + Scalar(2) * X + Scalar(3) * V2) / (Scalar(16) * X);
       const Scalar a[4] = {a1, Scalar(0.5) - a1, Scalar(0.5) - a1, a1};
-      detail::set_uniform(s, a, 4, T, kd, true);
+      detail::set_uniform(s, a, 4, T, kd);
       break;
     }
     case ShaperKind::three_hump_ei: {
       const Scalar a1 = (Scalar(1) + Scalar(3) * V + Scalar(2) * sqrt(Scalar(2) * V * (V + Scalar(1)))) / Scalar(16);
       const Scalar a2 = (Scalar(1) - V) / Scalar(4);
       const Scalar a[5] = {a1, a2, (Scalar(1) + V) / Scalar(2) - Scalar(2) * a1, a2, a1};
-      detail::set_uniform(s, a, 5, T, kd, true);
+      detail::set_uniform(s, a, 5, T, kd);
       break;
     }
     default: d.status = ShaperDesignStatus::kind_unknown; return d;
@@ -285,48 +283,8 @@ ShaperDesign<Scalar> try_design_shaper(ShaperKind kind, Scalar wn, Scalar zeta,
   return d;
 }
 
-/// The convolution a ⊗ b (impulse times added, amplitudes multiplied; impulses at
-/// times equal to 1e-12 of the longer duration merged). False if the result would
-/// hold more than max_shaper_impulses impulses. noexcept, allocation-free.
-template <typename Scalar>
-bool convolve_shapers(const ImpulseShaper<Scalar>& a, const ImpulseShaper<Scalar>& b,
-                      ImpulseShaper<Scalar>& out) noexcept {
-  using std::abs;
-  std::array<Scalar, max_shaper_impulses * max_shaper_impulses> amp{}, time{};
-  std::size_t n = 0;
-  const Scalar tol = Scalar(1e-12) * (a.duration() + b.duration() + std::numeric_limits<Scalar>::min());
-  for (std::size_t i = 0; i < a.size(); ++i)
-    for (std::size_t j = 0; j < b.size(); ++j) {
-      const Scalar t = a.times[i] + b.times[j], w = a.amplitudes[i] * b.amplitudes[j];
-      std::size_t k = 0;
-      while (k < n && !(abs(time[k] - t) <= tol)) ++k;
-      if (k == n) {
-        time[n] = t;
-        amp[n] = w;
-        ++n;
-      } else {
-        amp[k] += w;
-      }
-    }
-  if (n > static_cast<std::size_t>(max_shaper_impulses)) return false;
-  // insertion sort by time (n ≤ 8)
-  for (std::size_t i = 1; i < n; ++i)
-    for (std::size_t k = i; k > 0 && time[k] < time[k - 1]; --k) {
-      std::swap(time[k], time[k - 1]);
-      std::swap(amp[k], amp[k - 1]);
-    }
-  out = a;
-  out.count = static_cast<int>(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    out.amplitudes[k] = amp[k];
-    out.times[k] = time[k];
-  }
-  for (std::size_t k = n; k < static_cast<std::size_t>(max_shaper_impulses); ++k) out.amplitudes[k] = out.times[k] = 0;
-  return true;
-}
-
 /// The design `kind` in the real-time frame (file comment): first impulse K, the
-/// rest S ⊗ (K/a0 + (1 − K/a0) e^{−sT}). The K-family is itself in that frame
+/// rest S ⊗ (K/a0 + (1 − K/a0) e^{−sT}), T the design's impulse spacing. The K-family is itself in that frame
 /// (design_tdf at K). noexcept, allocation-free.
 template <typename Scalar>
 ShaperDesign<Scalar> try_real_time_shaper(ShaperKind kind, Scalar wn, Scalar zeta, Scalar K,
@@ -358,19 +316,20 @@ ShaperDesign<Scalar> try_real_time_shaper(ShaperKind kind, Scalar wn, Scalar zet
     for (std::size_t i = 1; i < d.shaper.size(); ++i) d.shaper.amplitudes[i] *= (Scalar(1) - K) / rest;
     return d;
   }
-  ImpulseShaper<Scalar> z = d.shaper;
-  z.count = 2;
-  z.amplitudes[0] = K / a0;
-  z.amplitudes[1] = Scalar(1) - K / a0;
-  z.times[0] = 0;
-  z.times[1] = pi<Scalar> / (wn * sqrt(Scalar(1) - zeta * zeta));
-  ImpulseShaper<Scalar> g;
-  if (!convolve_shapers(d.shaper, z, g)) {
+  // Every design here has its N impulses at i·T (set_uniform), so S ⊗ (r + (1 − r) e^{−sT})
+  // is N + 1 impulses at i·T: g_i = r a_i + (1 − r) a_{i−1}, with g_0 = r a0 = K exactly.
+  ImpulseShaper<Scalar>& s = d.shaper;
+  const std::size_t n = s.size();
+  if (n + 1 > static_cast<std::size_t>(max_shaper_impulses)) {
     d.status = ShaperDesignStatus::not_representable;
     return d;
   }
-  g.amplitudes[0] = K;  // a0 · K/a0, exactly
-  d.shaper = g;
+  const Scalar r = K / a0, T = s.times[1];
+  for (std::size_t i = n; i > 0; --i)
+    s.amplitudes[i] = r * (i < n ? s.amplitudes[i] : Scalar(0)) + (Scalar(1) - r) * s.amplitudes[i - 1];
+  s.amplitudes[0] = K;
+  s.times[n] = T * Scalar(n);
+  s.count = static_cast<int>(n + 1);
   return d;
 }
 
@@ -379,9 +338,8 @@ ShaperDesign<Scalar> try_real_time_shaper(ShaperKind kind, Scalar wn, Scalar zet
 template <typename Scalar>
 struct ShaperChoice {
   ShaperKind kind = ShaperKind::k_family;
-  ShaperDesignStatus status = ShaperDesignStatus::ok;  ///< not ok: the design cannot start with K
-  ImpulseShaper<Scalar> shaper;
-  Scalar duration = std::numeric_limits<Scalar>::quiet_NaN();        ///< the time it adds to the move, s
+  ShaperDesignStatus status = ShaperDesignStatus::ok;                ///< not ok: the design cannot start with K
+  ImpulseShaper<Scalar> shaper;                                      ///< its duration() the time it adds to the move
   Scalar worst_residual = std::numeric_limits<Scalar>::quiet_NaN();  ///< max V over the interval
   bool meets = false;                                                ///< worst_residual ≤ v_tol
 };
@@ -389,7 +347,7 @@ struct ShaperChoice {
 /// The whole family for one estimate: every design's row, and the one chosen.
 template <typename Scalar>
 struct ShaperRecommendation {
-  static constexpr int kinds = 7;
+  static constexpr int kinds = static_cast<int>(EnumNames<ShaperKind>::canonical);
   std::array<ShaperChoice<Scalar>, kinds> table{};  ///< in ShaperKind order
   /// The shortest design that meets v_tol over the interval; if none does, the
   /// feasible design with the smallest worst residual (`meets` false: say so). −1:
@@ -436,11 +394,10 @@ ShaperRecommendation<Scalar> recommend_shaper(Scalar wn, Scalar wn_std, Scalar z
     c.status = d.status;
     if (!d.ok()) continue;
     c.shaper = d.shaper;
-    c.duration = d.shaper.duration();
     c.worst_residual = d.shaper.worst_residual(r.w_lo, r.w_hi, r.zeta_lo, r.zeta_hi);
     c.meets = c.worst_residual <= v_tol;
-    if (c.meets && c.duration < best_short) {
-      best_short = c.duration;
+    if (c.meets && c.shaper.duration() < best_short) {
+      best_short = c.shaper.duration();
       shortest = i;
     }
     if (c.worst_residual < best_robust) {
